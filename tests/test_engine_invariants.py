@@ -15,10 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import flightkit
-from srtfs.core.engine import Settings, fly
+from srtfs.core.engine import NoiseTerm, Settings, fly
 from srtfs.core.records import EVENT_NAMES
 from srtfs.core.rng import flight_keys
-from srtfs.core.sampling import NoiseTerm
 
 NOISE = (NoiseTerm("thrust_scale", "gaussian", 0.01), NoiseTerm("cd_scale", "uniform", 0.02),
          NoiseTerm("density_scale", "wiener", 0.002))

@@ -128,34 +128,26 @@ def test_hermite_exact_for_cubics(coeffs):
         np.testing.assert_allclose(got[0], poly(t0 + s * h), rtol=1e-13, atol=1e-13)
 
 
-def test_hermite_row_combines_rows():
-    # coeff · Y(s) for a state of two linear functions y = (t, 2t) on [0, 1]: 3·s + 1·2s = 5s
-    y0, f0 = np.zeros((2, 1)), np.array([[1.0], [2.0]])
-    y1, f1 = np.array([[1.0], [2.0]]), f0.copy()
-    coeff = np.array([[3.0], [1.0]])
-    got = integrate.hermite_row(y0, f0, y1, f1, np.array([1.0]), 0.4, coeff)
-    np.testing.assert_allclose(got, [2.0], rtol=1e-14)
-
-
 # -- event location ----------------------------------------------------------------------------
-def test_locate_crossing_linear_roots():
-    roots = np.array([0.0137, 0.5, 0.999, 0.25])
-    s = integrate.locate_crossing(lambda x: x - roots, roots.size)
-    np.testing.assert_allclose(s, roots, rtol=0, atol=2.0**-39)
-    assert np.all(s >= roots)  # the returned bracket end is at or after the crossing
+def test_hermite_root_linear_roots():
+    # g(s) = s − r on a unit step: values −r and 1 − r, slopes 1 (a cubic Hermite that is linear)
+    for r in (0.0137, 0.5, 0.999, 0.25):
+        s = integrate.hermite_root(-r, 1.0, 1.0 - r, 1.0, 1.0)
+        np.testing.assert_allclose(s, r, rtol=0, atol=2.0**-39)
+        assert s >= r  # the returned bracket end is at or after the crossing
 
 
-def test_locate_crossing_nonlinear_and_sign_of_slope():
-    # g = cos(π s) crosses zero at s = 1/2 (falling); g = s² − 0.3 at √0.3 (rising).
-    s1 = integrate.locate_crossing(lambda x: np.cos(np.pi * x), 1)
-    s2 = integrate.locate_crossing(lambda x: x**2 - 0.3, 1)
-    np.testing.assert_allclose(s1, 0.5, atol=1e-12)
-    np.testing.assert_allclose(s2, np.sqrt(0.3), atol=1e-12)
+def test_hermite_root_nonlinear_and_sign_of_slope():
+    # g = s² − 0.3 (Hermite-exact) rises through √0.3; g = 0.25 − s² falls through 1/2.
+    s1 = integrate.hermite_root(-0.3, 0.0, 0.7, 2.0, 1.0)
+    s2 = integrate.hermite_root(0.25, 0.0, -0.75, -2.0, 1.0)
+    np.testing.assert_allclose(s1, np.sqrt(0.3), atol=1e-12)
+    np.testing.assert_allclose(s2, 0.5, atol=1e-12)
 
 
-def test_locate_crossing_on_the_step_end():
+def test_hermite_root_on_the_step_end():
     # g(1) = 0 exactly: the crossing is the end of the step.
-    s = integrate.locate_crossing(lambda x: x - 1.0, 2)
+    s = integrate.hermite_root(-1.0, 1.0, 0.0, 1.0, 1.0)
     np.testing.assert_allclose(s, 1.0, atol=1e-15)
 
 
@@ -164,13 +156,25 @@ def test_event_time_of_hermite_interpolated_flight():
     # z = 0 at t* = (v0 + √(v0² + 2 g z0))/g, located to better than 1 µs on a 0.5 s step.
     g, z0, v0, h = 9.81, 1.0, -3.0, 0.5
     t_star = (v0 + np.sqrt(v0**2 + 2 * g * z0)) / g
-    y0 = np.array([[z0], [v0]])
-    f0 = np.array([[v0], [-g]])
-    y1 = np.array([[z0 + v0 * h - g * h * h / 2], [v0 - g * h]])
-    f1 = np.array([[v0 - g * h], [-g]])
-    s = integrate.locate_crossing(
-        lambda x: integrate.hermite(y0, f0, y1, f1, np.array([h]), x)[0], 1)
+    s = integrate.hermite_root(z0, v0, z0 + v0 * h - g * h * h / 2, v0 - g * h, h)
     np.testing.assert_allclose(s * h, t_star, rtol=0, atol=1e-6)
+
+
+def test_kernel_step_functions_match_the_oracle():
+    # the kernel's own stage and solution sums on y' = y (one flight, one row)
+    y, h = np.ones(1), 0.1
+    k = np.zeros((6, 1))
+    yi = np.empty(1)
+    k[0] = y
+    for i in range(1, 6):
+        integrate.stage_state(y, k, i, h, 1, yi)
+        k[i] = yi
+    out, err = np.empty(1), np.empty(1)
+    integrate.solution(y, k, h, 1, False, out, err)
+    np.testing.assert_allclose(out, [Y4_ORACLE], rtol=0, atol=1e-13)
+    np.testing.assert_allclose(out + err, [Y5_ORACLE], rtol=0, atol=1e-13)
+    integrate.solution(y, k, h, 1, True, out, np.empty(0))
+    np.testing.assert_allclose(out, [Y5_ORACLE], rtol=0, atol=1e-13)
 
 
 # -- adaptive step control ---------------------------------------------------------------------

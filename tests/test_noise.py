@@ -1,4 +1,4 @@
-"""Per-step noise (``StepNoise``): per-step statistics, independence, Wiener growth, reproducibility.
+"""Per-step noise (the kernel's ``_noise``): per-step statistics, independence, Wiener growth, reproducibility.
 
 Expected values: a gaussian step noise has std σ; a uniform one on [−hw, hw] has std hw/√3; a
 Wiener walk with increments σ√h has Var W(t) = σ² t (Karatzas & Shreve, "Brownian Motion and
@@ -17,8 +17,10 @@ import yaml
 from scipy import stats
 
 from srtfs.config import load_config_text
-from srtfs.core import rng
-from srtfs.core.sampling import NoiseTerm, StepNoise
+from srtfs.core import engine, kernel, rng
+from srtfs.core._jit import jit
+from srtfs.core.dynamics import KNOBS
+from srtfs.core.engine import NoiseTerm
 from srtfs.montecarlo.noise import KNOB_OF_PATH, noise_terms
 
 SMALL = pathlib.Path(__file__).parent / "data" / "small.yaml"
@@ -26,15 +28,34 @@ K_SE = 5.0
 SEED = 3
 
 
+@jit
+def _draw_flights(keys, walk, counters, h, knob, process, scale, word, out):
+    """The kernel's per-step noise of each flight (its knob offsets); advances the walks."""
+    for i in range(keys.shape[0]):
+        kn = np.zeros(KNOBS)
+        nxt = walk[:, i].copy()
+        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word)
+        for k in range(knob.shape[0]):
+            out[k, i] = kn[knob[k]]
+        walk[:, i] = nxt
+
+
+def draw(terms, keys, walk, counters, h):
+    """Offsets (T, n) of ``terms`` for flights ``keys`` at step ``counters`` (n,)."""
+    out = np.empty((len(terms), keys.size))
+    _draw_flights(keys, walk, np.asarray(counters, np.uint64), np.asarray(h, float),
+                  *engine._noise(tuple(terms)), out)
+    return out
+
+
 def steps(terms, flights: int, n_steps: int, h_s=0.01, seed: int = SEED, first: int = 0):
     """(n_steps, T, flights) offsets of ``terms`` over steps 0..n_steps-1, as the engine draws them."""
     keys = rng.flight_keys(seed, np.arange(first, first + flights))
-    noise = StepNoise(tuple(terms), flights)
-    walk = noise.walk.copy()
+    walk = np.zeros((len(terms), flights))
     out = np.empty((n_steps, len(terms), flights))
     for n in range(n_steps):
         h = np.broadcast_to(np.asarray(h_s(n) if callable(h_s) else h_s, float), (flights,))
-        out[n] = noise.draw(keys, walk, np.full(flights, n, np.uint64), h)
+        out[n] = draw(terms, keys, walk, np.full(flights, n, np.uint64), h)
     return out
 
 
@@ -105,7 +126,7 @@ def test_reproducible_for_a_flight_whatever_the_batch():
     # flights at different step counts in one call: each draws its own counter
     keys = rng.flight_keys(SEED, np.arange(100))
     counters = np.arange(100, dtype=np.uint64) % 30
-    mixed = StepNoise(tuple(terms[:2]), 100).draw(keys, np.zeros((2, 100)), counters, np.full(100, 0.01))
+    mixed = draw(terms[:2], keys, np.zeros((2, 100)), counters, np.full(100, 0.01))
     np.testing.assert_array_equal(mixed[:, 45], big[45 % 30, :2, 45])
 
 

@@ -124,7 +124,10 @@ def test_coarse_grid():
 @pytest.fixture(scope="module")
 def tiny_cfg(tmp_path_factory):
     path = tmp_path_factory.mktemp("opt") / "tiny.yaml"
-    path.write_text(TINY_YAML, encoding="utf-8")
+    # the planar model: these tests check the search against the drift geometry of a rocket that
+    # flies in its rail's plane (the 3-D model's weathercocking moves the zones; test_engine_*)
+    path.write_text(TINY_YAML.replace("max_time: 200 s}", "max_time: 200 s, model: planar}"),
+                    encoding="utf-8")
     return srtfs.load_config(path)
 
 

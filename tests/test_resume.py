@@ -3,8 +3,6 @@ uninterrupted run writes (SPEC §3), byte for byte, /history included (chunk-ord
 
 from __future__ import annotations
 
-import os
-import pathlib
 import signal
 import subprocess
 import sys
@@ -48,15 +46,6 @@ def wait_for_a_chunk(proc) -> str:
     return line
 
 
-def worker_pids(pid: int) -> list[int]:
-    """The process-pool workers: forked children sharing the parent's command line."""
-    cmd = pathlib.Path(f"/proc/{pid}/cmdline").read_bytes()
-    kids = []
-    for task in pathlib.Path(f"/proc/{pid}/task").iterdir():
-        kids += [int(k) for k in (task / "children").read_text().split()]
-    return [k for k in kids if pathlib.Path(f"/proc/{k}/cmdline").read_bytes() == cmd]
-
-
 def check_interrupted(out, ref, stderr: str, rc: int, reason: str) -> None:
     errors = [line for line in stderr.splitlines() if line.startswith("error:")]
     assert rc == 1, stderr
@@ -93,17 +82,20 @@ def test_ctrl_c_then_resume(setup, tmp_path, workers):
     resume_and_compare(cfg_path, out, ref, workers=3 - workers)
 
 
-@pytest.mark.skipif(not pathlib.Path("/proc/self/task").is_dir(), reason="needs Linux /proc")
-def test_killed_worker_leaves_a_store_that_resumes(setup, tmp_path):
+def test_killed_run_leaves_a_store_that_resumes(setup, tmp_path):
+    # SIGKILL: no handler runs, so only what each chunk's write committed survives (local
+    # workers are threads of this one process; a lost Dask worker is test_dask's concern)
     cfg_path, ref = setup
     out = tmp_path / "run.h5"
     proc = start(cfg_path, out, 2)
     wait_for_a_chunk(proc)
-    pids = worker_pids(proc.pid)
-    assert pids, "no worker process found"
-    os.kill(pids[0], signal.SIGKILL)
-    _, err = proc.communicate(timeout=120)
-    check_interrupted(out, ref, err, proc.returncode, "worker process died")
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate(timeout=120)
+    res = srtfs.open_results(out)
+    done = res.status == 0
+    assert not res.attrs["complete"] and 0 < done.sum() <= FLIGHTS
+    full = srtfs.open_results(ref)
+    np.testing.assert_array_equal(res.events["apogee_agl_m"][done], full.events["apogee_agl_m"][done])
     resume_and_compare(cfg_path, out, ref, workers=1)
 
 

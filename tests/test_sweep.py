@@ -27,8 +27,11 @@ TINY_YAML = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(enc
 
 @pytest.fixture
 def tiny(tmp_path):
+    # the planar model: the drift checks below take the apogee above the pad, as a rocket that
+    # flies in its rail's plane has it (the 3-D model weathercocks into this cross wind)
     path = tmp_path / "tiny.yaml"
-    path.write_text(TINY_YAML, encoding="utf-8")
+    path.write_text(TINY_YAML.replace("max_time: 200 s}", "max_time: 200 s, model: planar}"),
+                    encoding="utf-8")
     return path
 
 

@@ -8,8 +8,10 @@ from scipy.signal import welch
 
 from srtfs.core.wind import (
     PINK_STD,
+    gust_at,
     gust_samples,
-    interpolate_samples,
+    gust_series,
+    gust_start,
     kasdin_coefficients,
     log_law_speed,
     mean_wind_enu,
@@ -155,12 +157,24 @@ def test_gust_samples(long_series):
     np.testing.assert_allclose(gusts.std(), 1.0, rtol=0.02)
 
 
-def test_interpolate_samples():
-    samples = np.array([[0.0, 1.0, 3.0], [10.0, 20.0, 30.0]])
-    # row 0 holds indices 0..2 (t = 0, 0.05, 0.1 s); row 1 holds 4..6 (t = 0.2, 0.25, 0.3 s)
-    out = interpolate_samples(np.array([0.075, 0.225]), samples, 20.0, np.array([0, 4]))
-    np.testing.assert_allclose(out, [2.0, 15.0], rtol=1e-12)
-    exact = interpolate_samples(0.1, samples, 20.0, 0)
-    np.testing.assert_allclose(exact, [3.0, 30.0], rtol=1e-12)
-    ends = interpolate_samples(np.array([-1.0, 99.0]), samples, 20.0, 0)
-    np.testing.assert_allclose(ends, [0.0, 30.0], rtol=1e-12)
+def test_kernel_gust_series_is_the_filtered_stream():
+    # the kernel's per-flight series: sample k is the Kasdin filter over the flight's own
+    # N(0, 1) gust stream (counters 0, 1, ...), the first 10 outputs dropped, over PINK_STD
+    from srtfs.core import rng
+
+    key = rng.flight_keys(3, np.arange(1))[0]
+    normals = rng.normals(np.array([key]), rng.STREAM_GUST, np.arange(410)[None, :])
+    np.testing.assert_allclose(gust_series(key, 400), gust_samples(normals)[0, :400], rtol=1e-12)
+
+
+def test_kernel_gust_interpolates_between_samples():
+    from srtfs.core import rng
+
+    key = np.uint64(rng.flight_keys(5, np.arange(1))[0])
+    ring, state = np.zeros(32), np.zeros(3)
+    gust_start(ring, state, key)
+    at = [gust_at(t, ring, state, key) for t in (0.0, 0.05, 0.075, 0.1, 0.125)]
+    np.testing.assert_allclose(at[2], 0.5 * (at[1] + at[3]), rtol=1e-12)
+    samples = gust_series(key, 4)
+    np.testing.assert_allclose([at[0], at[1], at[3]], samples[:3], rtol=1e-12)
+    np.testing.assert_allclose(at[4], 0.5 * (samples[2] + samples[3]), rtol=1e-12)

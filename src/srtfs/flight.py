@@ -184,4 +184,4 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
 def build_settings(cfg: Config) -> Settings:
     s = cfg.simulation
     return Settings(dt_s=s.dt, descent_dt_s=s.descent_dt, output_dt_s=s.output_dt, max_time_s=s.max_time,
-                    adaptive=s.integrator == "rkf45-adaptive", rtol=s.rtol, atol=s.atol)
+                    adaptive=s.integrator == "rkf45-adaptive", rtol=s.rtol, atol=s.atol, model=s.model)

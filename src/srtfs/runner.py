@@ -23,6 +23,7 @@ import numpy as np
 
 from srtfs import geo
 from srtfs.config import Config, load_config_text, quantity_unit
+from srtfs.core._jit import engine_label
 from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
@@ -30,9 +31,9 @@ from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
 from srtfs.store import StoreWriter, open_results
 
-# Flights per chunk: the step loop costs a fixed ~0.5 ms of numpy overhead per step whatever the
-# chunk holds, so chunks of a few thousand flights vectorise well (docs/performance.md); four or
-# more chunks keep two workers busy; 5,000 flights keep a chunk's memory and its save small.
+# Flights per chunk: a chunk is the unit of saving and resuming; its flights run in parallel
+# blocks inside the kernel. Four or more chunks give an interrupted run something to keep;
+# 5,000 flights keep a chunk's memory and its save small.
 MAX_CHUNK = 5000
 MIN_CHUNK = 250
 
@@ -130,7 +131,7 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool):
         keep_trajectories=_keep(cfg, flights), param_names=names,
         param_units={name: quantity_unit(name) or "1" for name in names},
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
-        overwrite=overwrite,
+        overwrite=overwrite, attrs={"engine": engine_label(), "model": cfg.simulation.model},
     )
 
 

@@ -33,6 +33,7 @@ class Simulation(StrictModel):
     dt: Annotated[Time, Positive] = 0.01
     descent_dt: Annotated[Time, Positive] = 0.05
     integrator: Literal["rkf45", "rkf45-adaptive"] = "rkf45"
+    model: Literal["5dof", "planar"] = "5dof"  # body axis free in 3-D, or the seed's planar 3-DOF
     output_dt: Annotated[Time, Positive] = 0.1
     keep_trajectories: Annotated[int | str, BeforeValidator(_keep)] = 1000
     max_time: Annotated[Time, Positive] = 1800.0

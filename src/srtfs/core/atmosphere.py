@@ -1,16 +1,20 @@
 """US Standard Atmosphere 1976 (0-86 km), ISA + dT site adaptation, humidity, viscosity.
 
-Every function takes scalars or numpy arrays and broadcasts. Altitudes are geometric metres
-above mean sea level unless a name says geopotential (``h_m``). See
-docs/physics-atmosphere-wind.md for the equations and the choices.
+The scalar ``@jit`` functions (``layer_tp``, ``air_state``, ``saturation_pressure_pa``) are the
+model the flight kernel evaluates; the array functions below (``standard_atmosphere``,
+``layered_atmosphere``, ``site_layers``) run those same scalar functions over arrays, for the
+API, the config-time set-up and the tests. Altitudes are geometric metres above mean sea level
+unless a name says geopotential (``h_m``). See docs/physics-atmosphere-wind.md.
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from srtfs.core._jit import jit
 from srtfs.core.constants import (
     BUCK_A,
     BUCK_B_C,
@@ -35,21 +39,77 @@ from srtfs.core.constants import (
     US76_TOP_M,
 )
 
-_G_OVER_R = G0_MPS2 / R_AIR  # K/m, g0 M0 / R* = 0.034163195
+G_OVER_R = G0_MPS2 / R_AIR  # K/m, g0 M0 / R* = 0.034163195
+GAMMA_R = GAMMA_AIR * R_AIR
+MOIST_K = 1.0 / R_AIR - 1.0 / R_VAPOUR
 
 
-def geopotential_height_m(z_m):
+# -- the scalar model (what the kernel calls) ---------------------------------------------------
+@jit
+def geopotential(z_m):
     """Geopotential height H = r0 z / (r0 + z) of a geometric altitude z [US76 eq. 18]."""
-    z_m = np.asarray(z_m, dtype=float)
     return R0_M * z_m / (R0_M + z_m)
 
 
-def geometric_height_m(h_m):
-    """Geometric altitude z = r0 H / (r0 - H) of a geopotential height H (inverse of the above)."""
-    h_m = np.asarray(h_m, dtype=float)
-    return R0_M * h_m / (R0_M - h_m)
+@jit
+def layer_index(h_m, base_h):
+    """The layer holding geopotential height h: the last base at or below it (0 below the first).
+    Bases past the profile may be padded with +inf."""
+    i = 0
+    while i + 1 < base_h.shape[0] and base_h[i + 1] <= h_m:
+        i += 1
+    return i
 
 
+@jit
+def pressure_in_layer(p_base, t_base, lapse, dh):
+    """Hydrostatic pressure dh above a layer base [US76 eqs. 33a, 33b]:
+    p_b (T_b / T)^(g0 / (R L)) in a gradient layer, p_b exp(-g0 dh / (R T_b)) in an isothermal one."""
+    if lapse != 0.0:
+        return p_base * math.exp(-(G_OVER_R / lapse) * math.log((t_base + lapse * dh) / t_base))
+    return p_base * math.exp(-G_OVER_R * dh / t_base)
+
+
+@jit
+def layer_tp(h_m, base_h, lapse, base_t, base_p):
+    """(T, p) at geopotential height h_m in a layered atmosphere (per-layer arrays)."""
+    i = layer_index(h_m, base_h)
+    dh = h_m - base_h[i]
+    return base_t[i] + lapse[i] * dh, pressure_in_layer(base_p[i], base_t[i], lapse[i], dh)
+
+
+@jit
+def saturation_pressure_pa(t_k):
+    """Saturation vapour pressure over water, Buck (1996), in Pa."""
+    t_c = t_k - T_ZERO_CELSIUS_K
+    return BUCK_E0_PA * math.exp((BUCK_A - t_c / BUCK_B_C) * t_c / (BUCK_C_C + t_c))
+
+
+@jit
+def air_state(z_msl_m, base_h, lapse, base_t, base_p, mixing_ratio, temperature_offset_k):
+    """(T, p, rho, a) at a geometric altitude: the layers' T and p; ``temperature_offset_k``
+    added to T after the pressure (it moves rho and a only); a vapour mixing ratio makes the
+    density moist, its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]."""
+    t, p = layer_tp(geopotential(z_msl_m), base_h, lapse, base_t, base_p)
+    t = t + temperature_offset_k
+    rho = p / (R_AIR * t)
+    if mixing_ratio != 0.0:
+        e = min(mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio), saturation_pressure_pa(t))
+        rho = rho - e * MOIST_K / t
+    return t, p, rho, math.sqrt(GAMMA_R * t)
+
+
+@jit
+def base_pressures(base_h, lapse, base_t, p_first):
+    """Pressure at every base by hydrostatic integration from p_first at the first base."""
+    out = np.empty(base_h.shape[0])
+    out[0] = p_first
+    for k in range(base_h.shape[0] - 1):
+        out[k + 1] = pressure_in_layer(out[k], base_t[k], lapse[k], base_h[k + 1] - base_h[k])
+    return out
+
+
+# -- the same model over arrays -----------------------------------------------------------------
 class Layers(NamedTuple):
     """Atmosphere layers in geopotential height; bases (L,) shared or (L, N) per flight."""
 
@@ -66,51 +126,60 @@ class Layers(NamedTuple):
         p = self.base_p_pa[:, idx] if np.ndim(self.base_p_pa) == 2 else self.base_p_pa
         return Layers(self.base_h_m, self.lapse_k_per_m, t, p)
 
+    def columns(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(base_t, base_p) as (N, L) arrays, one row per flight."""
+        size = self.base_h_m.shape[0]
+        t = np.broadcast_to(np.asarray(self.base_t_k, float).reshape(size, -1), (size, n)).T
+        p = np.broadcast_to(np.asarray(self.base_p_pa, float).reshape(size, -1), (size, n)).T
+        return np.ascontiguousarray(t), np.ascontiguousarray(p)
 
-def _layer_coefficients(lapse_k_per_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per layer: g0/(R L) for gradient layers (else 0) and g0/R for isothermal ones (else 0)."""
-    iso = lapse_k_per_m == 0.0
-    safe = np.where(iso, 1.0, lapse_k_per_m)
-    return np.where(iso, 0.0, _G_OVER_R / safe), np.where(iso, _G_OVER_R, 0.0)
+
+@jit
+def _state_many(z, col, base_h, lapse, base_t, base_p, mixing, offset, out):
+    for i in range(z.shape[0]):
+        c = col[i]
+        t, p, rho, a = air_state(z[i], base_h, lapse, base_t[c], base_p[c], mixing[i], offset[i])
+        out[0, i], out[1, i], out[2, i], out[3, i] = t, p, rho, a
 
 
-def _gather(base: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """base[idx] for (L,) bases; base[idx[..., j], j] for per-flight (L, N) bases."""
-    if base.ndim == 1:
-        return base[idx]
-    return base[idx, np.arange(base.shape[1])]
+@jit
+def _tp_many(h, col, base_h, lapse, base_t, base_p, out):
+    for i in range(h.shape[0]):
+        c = col[i]
+        out[0, i], out[1, i] = layer_tp(h[i], base_h, lapse, base_t[c], base_p[c])
+
+
+def _flights(layers: Layers, *values):
+    """Broadcast values against the layers' flights: (shape, flat values..., column per point,
+    (N, L) bases)."""
+    per_flight = [np.shape(b)[1] for b in (layers.base_t_k, layers.base_p_pa) if np.ndim(b) == 2]
+    n = per_flight[0] if per_flight else 1
+    arrays = [np.asarray(v, dtype=float) for v in values]
+    shape = np.broadcast_shapes(*(a.shape for a in arrays), (n,) if per_flight else ())
+    flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1) for a in arrays]
+    cols = np.broadcast_to(np.arange(n), shape) if per_flight else np.zeros(shape, np.int64)
+    base_t, base_p = layers.columns(n)
+    return shape, flat, np.ascontiguousarray(cols).reshape(-1).astype(np.int64), base_t, base_p
 
 
 def _evaluate(h_m, layers: Layers) -> tuple[np.ndarray, np.ndarray]:
-    """(T, p) at geopotential heights h_m: one searchsorted, a gather, the closed forms."""
-    base_h, lapse = layers.base_h_m, layers.lapse_k_per_m
-    k_grad, k_iso = _layer_coefficients(lapse)
-    per_flight = [b for b in (layers.base_t_k, layers.base_p_pa) if np.ndim(b) == 2]
-    if per_flight:
-        h_m = np.broadcast_to(h_m, np.broadcast_shapes(np.shape(h_m), per_flight[0].shape[1:]))
-    idx = np.clip(np.searchsorted(base_h, h_m, side="right") - 1, 0, base_h.size - 1)
-    base_t = _gather(np.asarray(layers.base_t_k), idx)
-    dh = h_m - base_h[idx]
-    t = base_t + lapse[idx] * dh
-    # gradient layer: p_b (T_b/T)^(g0/(R L)); isothermal: p_b exp(-g0 dH / (R T_b)) [US76 eqs. 33a, 33b]
-    exponent = k_grad[idx] * np.log(t / base_t) + k_iso[idx] * dh / base_t
-    p = _gather(np.asarray(layers.base_p_pa), idx) * np.exp(-exponent)
-    return t, p
+    """(T, p) at geopotential heights h_m (``layer_tp`` at every point)."""
+    shape, (h,), cols, base_t, base_p = _flights(layers, h_m)
+    out = np.empty((2, h.size))
+    _tp_many(h, cols, np.asarray(layers.base_h_m, float), np.asarray(layers.lapse_k_per_m, float),
+             base_t, base_p, out)
+    return out[0].reshape(shape), out[1].reshape(shape)
 
 
-def _base_pressures(base_h, lapse, base_t, p_first) -> np.ndarray:
-    """Pressure at every base by hydrostatic integration from p_first at the first base."""
-    k_grad, k_iso = _layer_coefficients(lapse[:-1])
-    dh = np.diff(base_h)
-    if np.ndim(base_t) == 2:
-        k_grad, k_iso, dh = k_grad[:, None], k_iso[:, None], dh[:, None]
-        lapse_top = lapse[:-1, None]
-    else:
-        lapse_top = lapse[:-1]
-    t_b = base_t[:-1]
-    drop = k_grad * np.log((t_b + lapse_top * dh) / t_b) + k_iso * dh / t_b
-    log_ratio = np.concatenate([np.zeros_like(drop[:1]), -np.cumsum(drop, axis=0)], axis=0)
-    return p_first * np.exp(log_ratio)
+def geopotential_height_m(z_m):
+    """Geopotential height H = r0 z / (r0 + z) of a geometric altitude z [US76 eq. 18]."""
+    return geopotential(np.asarray(z_m, dtype=float))
+
+
+def geometric_height_m(h_m):
+    """Geometric altitude z = r0 H / (r0 - H) of a geopotential height H (inverse of the above)."""
+    h_m = np.asarray(h_m, dtype=float)
+    return R0_M * h_m / (R0_M - h_m)
 
 
 def _base_temperatures(base_h, lapse, t_first) -> np.ndarray:
@@ -118,18 +187,21 @@ def _base_temperatures(base_h, lapse, t_first) -> np.ndarray:
     return t_first + np.concatenate([[0.0], np.cumsum(lapse[:-1] * np.diff(base_h))])
 
 
+def _base_pressures(base_h, lapse, base_t, p_first) -> np.ndarray:
+    """``base_pressures`` for shared (L,) or per-flight (L, N) base temperatures."""
+    base_t = np.asarray(base_t, float)
+    if base_t.ndim == 1:
+        return base_pressures(base_h, lapse, base_t, float(p_first))
+    p_first = np.broadcast_to(np.asarray(p_first, float), base_t.shape[1:])
+    return np.stack([base_pressures(base_h, lapse, np.ascontiguousarray(base_t[:, j]), float(p_first[j]))
+                     for j in range(base_t.shape[1])], axis=1)
+
+
 _STD_T_K = _base_temperatures(US76_BASE_H_M, US76_LAPSE_K_PER_M, T0_K)
 STANDARD_LAYERS = Layers(
-    US76_BASE_H_M,
-    US76_LAPSE_K_PER_M,
-    _STD_T_K,
+    US76_BASE_H_M, US76_LAPSE_K_PER_M, _STD_T_K,
     _base_pressures(US76_BASE_H_M, US76_LAPSE_K_PER_M, _STD_T_K, P0_PA),
 )
-
-
-def _state(t_k, p_pa):
-    """(T, p, rho, a) of dry air [US76 eqs. 42 and 50]."""
-    return t_k, p_pa, p_pa / (R_AIR * t_k), np.sqrt(GAMMA_AIR * R_AIR * t_k)
 
 
 def standard_atmosphere(altitude_m):
@@ -145,7 +217,7 @@ def standard_atmosphere(altitude_m):
             f"altitude {np.min(z):.6g} m is below -5 km, the bottom of the US Standard "
             "Atmosphere 1976 tables (geometric altitude above mean sea level)"
         )
-    return _state(*_evaluate(geopotential_height_m(z), STANDARD_LAYERS))
+    return layered_atmosphere(z, STANDARD_LAYERS)
 
 
 def site_layers(elevation_m, temperature_k=None, pressure_pa=None) -> Layers:
@@ -171,9 +243,10 @@ def site_layers(elevation_m, temperature_k=None, pressure_pa=None) -> Layers:
 
 
 def saturation_vapour_pressure_pa(temperature_k):
-    """Saturation vapour pressure over water, Buck (1996), in Pa."""
-    t_c = np.asarray(temperature_k, dtype=float) - T_ZERO_CELSIUS_K
-    return BUCK_E0_PA * np.exp((BUCK_A - t_c / BUCK_B_C) * t_c / (BUCK_C_C + t_c))
+    """``saturation_pressure_pa`` over arrays (Pa)."""
+    t = np.asarray(temperature_k, dtype=float)
+    out = np.array([saturation_pressure_pa(v) for v in t.reshape(-1)]).reshape(t.shape)
+    return out if out.ndim else float(out)
 
 
 def mixing_ratio_from_rh(temperature_k, pressure_pa, relative_humidity):
@@ -189,22 +262,17 @@ def moist_density_kgm3(pressure_pa, temperature_k, vapour_pressure_pa):
 
 
 def layered_atmosphere(altitude_msl_m, layers: Layers, mixing_ratio=0.0, temperature_offset_k=0.0):
-    """(T_K, p_Pa, rho_kgm3, a_mps) at geometric altitudes with shared or per-flight layers.
+    """(T_K, p_Pa, rho_kgm3, a_mps) at geometric altitudes with shared or per-flight layers
+    (``air_state`` at every point).
 
     Never raises: above the last base (84852 m', 86 km) the last layer continues isothermally.
-    ``mixing_ratio`` (kg/kg) makes the density moist, its vapour pressure capped at saturation;
-    ``temperature_offset_k`` is added to T after the pressure, so it moves rho and a only.
     """
-    t, p = _evaluate(geopotential_height_m(altitude_msl_m), layers)
-    if np.ndim(temperature_offset_k) or temperature_offset_k != 0.0:
-        t = t + temperature_offset_k
-    rho = p / (R_AIR * t)
-    if np.ndim(mixing_ratio) or mixing_ratio != 0.0:
-        e = np.minimum(
-            mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio), saturation_vapour_pressure_pa(t)
-        )
-        rho = rho - e * (1.0 / (R_AIR * t) - 1.0 / (R_VAPOUR * t))
-    return t, p, rho, np.sqrt(GAMMA_AIR * R_AIR * t)
+    shape, (z, w, dt), cols, base_t, base_p = _flights(layers, altitude_msl_m, mixing_ratio,
+                                                       temperature_offset_k)
+    out = np.empty((4, z.size))
+    _state_many(z, cols, np.asarray(layers.base_h_m, float), np.asarray(layers.lapse_k_per_m, float),
+                base_t, base_p, w, dt, out)
+    return tuple(out[k].reshape(shape) for k in range(4))
 
 
 def dynamic_viscosity_pa_s(temperature_k):

@@ -1,364 +1,242 @@
-"""Right-hand sides of the flight phases: ``rhs(t_s, y[8, N], ...) -> dydt[8, N]``.
+"""Right-hand sides of the flight phases, one flight at a time: rhs(t, y) -> dy/dt.
 
-State rows: east, north, up (m, from the rail foot), v_east, v_north, v_up (m/s), pitch θ (rad
-above the horizon in the vertical plane of the rail azimuth) and pitch rate q (rad/s).
+State y (12): position E, N, U (m from the rail foot), velocity (m/s), the body-axis unit
+vector b and the transverse angular rate ω (rad/s, ω ⊥ b: no roll). Under a canopy only the
+first six rows move. Every function here is a scalar ``@jit`` model; ``Flight`` values come in
+as a numpy record ``p`` (``vehicle.FLIGHT_DTYPE``), the step's knob values as ``kn``.
 
-* Body phases (rail, then free 3-DOF flight): thrust along the body axis, drag along the
-  relative wind, normal force perpendicular to it in the pitch plane, gravity; pitch moment
-  from the normal force times (x_cp − x_cg), aerodynamic pitch damping and jet damping. The
-  cross-plane component of the relative wind only produces drag (the vehicle drifts as a point
-  mass across the plane). On the rail the acceleration is projected on the rail axis and the
-  vehicle never slides back.
-* Canopy phase: a point mass under the deployed devices' Cd·A plus the body's drag.
-
-The step loop calls ``body`` and ``canopy`` with the flights' ``Prepared`` constants and the
-step's ``StepInputs`` (knobs, and everything that depends on time only, for each RKF45 stage);
-``body_rhs`` and ``canopy_rhs`` are the same equations for one time and a ``Knobs`` record.
+Body (rail and free flight, PHYSICS.md §1.1, §1.2, §1.5): thrust along b; drag along the
+relative wind v_r = v − w; the normal force q S CN_α (b − (b·û) û), û the unit relative wind (in
+the ``planar`` model its component in the rail's vertical plane), i.e. of size q S CN_α sin α
+perpendicular to û on the side b points to; the moment of that force about the CG,
+q S CN_α (x_cp − x_cg) (b × û), turns b toward û when the CP is aft; damping −(½ρVS Σ CN_αi
+(x_i − x_cg)² + ṁ (x_nozzle − x_cg)²) ω; I(t) the transverse inertia. On the rail: along the
+rail axis only, never sliding back, no rotation.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import numpy as np
 
-from srtfs.core import aero, atmosphere, propulsion
-from srtfs.core.constants import (
-    BUCK_A,
-    BUCK_B_C,
-    BUCK_C_C,
-    BUCK_E0_PA,
-    G0_MPS2,
-    GAMMA_AIR,
-    R0_M,
-    R_AIR,
-    R_VAPOUR,
-    T_ZERO_CELSIUS_K,
-)
-from srtfs.core.vehicle import FlightParams, Prepared, StepInputs, Vehicle
+from srtfs.core._jit import jit
+from srtfs.core.atmosphere import air_state
+from srtfs.core.gravity import gravity_at
+from srtfs.core.mass import about_cg, add_part
+from srtfs.core.propulsion import flow_table, solid_motor
+from srtfs.core.tables import bracket, interp_outside
+from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
 
-STATE_SIZE = 8
-E, N, U, VE, VN, VU, PITCH, QRATE = range(STATE_SIZE)
-CANOPY_ROWS = 6  # pitch and pitch rate do not move under canopy
-_MOIST_K = 1.0 / R_AIR - 1.0 / R_VAPOUR
-_GAMMA_R = GAMMA_AIR * R_AIR
-_G_OVER_R = G0_MPS2 / R_AIR  # K/m [US76]
-_LOG_E0 = float(np.log(BUCK_E0_PA))
+STATE_SIZE = 12
+E, N, U, VE, VN, VU, BX, BY, BZ, WX, WY, WZ = range(STATE_SIZE)
+CANOPY_ROWS = 6
 
+# the step's knob values (kn): configured value plus this step's noise
+K_THRUST, K_CD, K_CN, K_DENSITY, K_TEMPERATURE, K_WIND_SPEED, K_WIND_DIRECTION = range(7)
+K_WIND_EAST, K_WIND_NORTH = 7, 8  # the reference wind's components (from speed and direction)
+KNOBS = 9
+# derived outputs of a right-hand side (aux)
+A_MACH, A_QDYN, A_ALPHA, A_THRUST, A_MASS = range(5)
+AUX = 5
 
-@dataclass
-class Knobs:
-    """Per-step values of the noisy knobs (each (N,) or a scalar), and the gust at time t."""
-
-    thrust_scale: np.ndarray
-    cd_scale: np.ndarray
-    cn_scale: np.ndarray
-    density_scale: np.ndarray
-    temperature_offset_k: np.ndarray
-    wind_speed_mps: np.ndarray
-    wind_direction_deg: np.ndarray
-    gust: object = None  # callable t_s -> (N,) unit-variance gust series, or None
+SOLID, HYBRID = 0, 1
+PLANAR, FIVE_DOF = 0, 1
 
 
-# -- air --------------------------------------------------------------------------------------
-def _atmosphere(c: Prepared, s: StepInputs, alt_msl):
-    """(rho, a) at geometric altitudes MSL.
-
-    Each flight's own altitude picks its formula (never the other flights of the batch, so a
-    flight's numbers do not depend on the batch): below ``c.dry_limit`` the lowest layer's
-    closed form with unsaturated vapour; above it the same layer with the vapour capped at
-    saturation; above the layer the general model.
-    """
-    h = R0_M * alt_msl / (R0_M + alt_msl)  # geopotential height [US76 eq. 18]
-    fast = h < c.dry_limit
-    if fast.all():
-        t, ratio = _lowest_layer(c, h)
-        if s.temperature_offset:
-            t = t + s.temperature_offset_k
-        rho = ratio * s.rho_factor / t  # p / (R T) (1 - e/p (1 - R/R_v)), e = w p / (0.622 + w)
-        return rho, np.sqrt(_GAMMA_R * t)
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        t, ratio = _lowest_layer(c, h)
-        if s.temperature_offset:
-            t = t + s.temperature_offset_k
-        rho = ratio * s.rho_factor / t
-        if c.moist:  # vapour pressure capped at saturation (atmosphere.layered_atmosphere)
-            p = c.p_base0 * ratio
-            capped = (p / (R_AIR * t) - np.minimum(c.vapour_fraction * p, _saturation_pa(t)) * (_MOIST_K / t))
-            rho = np.where(fast, rho, capped * s.density_scale)
-        a = np.sqrt(_GAMMA_R * t)
-    high = ~(h < c.h_top0)
-    if high.any():
-        _, _, rho_g, a_g = atmosphere.layered_atmosphere(alt_msl, c.layers, c.mixing, s.temperature_offset_k)
-        rho, a = np.where(high, rho_g * s.density_scale, rho), np.where(high, a_g, a)
-    return rho, a
-
-
-def _lowest_layer(c: Prepared, h):
-    """(T, p / p_base) in the lowest layer at geopotential heights h [US76 eqs. 33a, 33b]."""
-    dh = h - c.h_base0 if c.h_base0 != 0.0 else h
-    t = c.t_base0 + c.lapse0 * dh
-    if c.lapse0 != 0.0:
-        return t, np.exp(np.log(t * c.inv_t_base0) * c.neg_k_grad0)
-    return t, np.exp(dh * c.neg_k_iso0)
-
-
-def _saturation_pa(t_k):
-    """Saturation vapour pressure over water, Buck (1996) (atmosphere.saturation_vapour_pressure_pa)."""
-    t_c = t_k - T_ZERO_CELSIUS_K
-    return np.exp((BUCK_A - t_c / BUCK_B_C) * t_c / (BUCK_C_C + t_c) + _LOG_E0)
-
-
-def unsaturated_below(c: Prepared, samples: int = 64, halvings: int = 40) -> np.ndarray:
-    """Per flight, a geopotential height (m) below which the lowest layer's air stays
-    unsaturated (w p / (0.622 + w) < e_s(T + offset)), or -inf where this cannot be shown.
-
-    With a lapse rate of at least 5 K/km the ratio of the vapour pressure to saturation rises
-    with height (e_s falls faster than p); this is checked on a grid, then the crossing is
-    bracketed by bisection and its lower end, less 1 m, returned.
-    """
-    n = c.n
-    if not c.moist or not c.lapse0 <= -0.005:
-        return np.full(n, np.inf if not c.moist else -np.inf)
-    top = min(c.h_top0, c.h_base0 + 20000.0)
-    offset = c.p.temperature_offset_k
-
-    @np.errstate(divide="ignore", invalid="ignore")
-    def excess(h):
-        t = c.t_base0 + c.lapse0 * (h - c.h_base0)
-        p = c.p_base0 * np.exp(np.log(t / c.t_base0) * c.neg_k_grad0)
-        return np.log(c.vapour_fraction * p / _saturation_pa(t + offset))  # log of e / e_s
-
-    grid = c.h_base0 - 1000.0 + (top - c.h_base0 + 1000.0) * np.linspace(0.0, 1.0, samples)[:, None]
-    f = excess(grid)
-    monotone = np.all(np.diff(f, axis=0) > 0.0, axis=0)
-    lo, hi = np.full(n, grid[0, 0]), np.full(n, top)
-    for _ in range(halvings):
-        mid = 0.5 * (lo + hi)
-        below = excess(mid) < 0.0
-        lo, hi = np.where(below, mid, lo), np.where(below, hi, mid)
-    out = np.where(f[-1] < 0.0, top, lo - 1.0)
-    out = np.where(monotone & (f[0] < 0.0), out, -np.inf)
-    return np.where(c.vapour_fraction == 0.0, np.inf, out)
-
-
-def _wind(c: Prepared, s: StepInputs, i: int, z):
-    """Mean wind at heights AGL z times the gust factor of stage i, into ``c.wind3`` (3, n):
-    east, north, 0."""
-    profile, w = c.veh.wind_profile, c.wind3
-    if profile == "table":
-        w[0:2] = c.veh.wind_lookup(z)
-        if s.gust is not None:
-            w[0:2] *= s.gust[i]
-        return w
-    if profile == "power_law":
-        if np.minimum.reduce(z) > 0.0:
-            f = np.exp(np.log(z * c.inv_zref) * c.wind_exponent)  # (z / z_ref)^exponent
-        else:  # the same formula where z > 0, calm at and below the ground
-            with np.errstate(invalid="ignore", divide="ignore"):
-                f = np.where(z > 0.0, np.exp(np.log(z * c.inv_zref) * c.wind_exponent), 0.0)
-    elif profile == "log_law":
-        f = np.log(np.where(z > c.z0, z, 2.0 * c.z0) / c.z0) * c.inv_log_ref
-        f = np.where(z > c.z0, f, 0.0)
+@jit
+def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, burning):
+    """(thrust N, mass kg, x_cg m, transverse inertia kg m², mass flow kg/s) at t."""
+    s_b = p.burn_time_scale
+    tau = t_s / s_b
+    m, mx, mxx = add_part(0.0, 0.0, 0.0, p.dry_mass_kg, p.dry_cg_m, p.dry_inertia_kgm2)
+    if kind == SOLID:
+        unit, left, flow = solid_motor(tau, s_b, motor[0], motor[1], motor[2], p.propellant_mass_kg,
+                                       total_impulse_ns)
+        grain_k = (3.0 * p.grain_radius_m**2 + p.grain_length_m**2) / 12.0  # solid cylinder
+        m, mx, mxx = add_part(m, mx, mxx, left, p.propellant_cg_m, left * grain_k)
     else:
-        f = None
-    if s.gust is not None:
-        f = s.gust[i] if f is None else f * s.gust[i]
-    if f is None:
-        w[0], w[1] = s.wind_e, s.wind_n
+        unit = interp_outside(tau, motor[0], motor[1], 0.0, 0.0) / s_b
+        ox_left, ox_flow = flow_table(tau, s_b, ox[0], ox[1], ox[2], p.oxidizer_mass_kg)
+        fu_left, fu_flow = flow_table(tau, s_b, fu[0], fu[1], fu[2], p.fuel_mass_kg)
+        m, mx, mxx = add_part(m, mx, mxx, ox_left, p.oxidizer_cg_m, 0.0)
+        m, mx, mxx = add_part(m, mx, mxx, fu_left, p.fuel_cg_m, 0.0)
+        flow = ox_flow + fu_flow
+    x_cg, inertia = about_cg(m, mx, mxx)
+    if not burning:  # a step that starts at burnout has no thrust (a curve's step cut-off)
+        unit, flow = 0.0, 0.0
+    return unit * thrust_scale, m, x_cg, inertia, flow
+
+
+@jit
+def _axis(x, xs):
+    """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket)."""
+    n = xs.shape[0]
+    if n == 1:
+        return 0, 0.0
+    xc = min(max(x, xs[0]), xs[n - 1])
+    i = min(bracket(xc, xs), n - 2)
+    return i, (xc - xs[i]) / (xs[i + 1] - xs[i])
+
+
+@jit
+def _at(table, i, wx, j, wy):
+    nx, ny = table.shape
+    i1 = i + 1 if nx > 1 else i
+    j1 = j + 1 if ny > 1 else j
+    low = (1.0 - wx) * table[i, j] + wx * table[i1, j]
+    high = (1.0 - wx) * table[i, j1] + wx * table[i1, j1]
+    return (1.0 - wy) * low + wy * high
+
+
+@jit
+def coefficients(aero, mach, alpha_deg, power_on):
+    """(CD, CN_alpha /rad, x_cp m, damping sums c0, c1, c2 or NaN) at Mach and |alpha|: the
+    tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M))."""
+    mach_axis, alpha_axis, cd_off, cd_on, cna_t, cp_t, damp = aero
+    i, wx = _axis(mach, mach_axis)
+    j, wy = _axis(abs(alpha_deg), alpha_axis)
+    cd = _at(cd_on if power_on else cd_off, i, wx, j, wy)
+    cna = _at(cna_t, i, wx, j, wy)
+    x_cp = _at(cp_t, i, wx, j, wy)
+    if damp.shape[1] == 0:
+        return cd, cna, x_cp, math.nan, math.nan, math.nan
+    i1 = i + 1 if damp.shape[1] > 1 else i
+    c0 = (1.0 - wx) * damp[0, i] + wx * damp[0, i1]
+    c1 = (1.0 - wx) * damp[1, i] + wx * damp[1, i1]
+    c2 = (1.0 - wx) * damp[2, i] + wx * damp[2, i1]
+    return cd, cna, x_cp, c0, c1, c2
+
+
+@jit
+def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
+    """Wind (east, north) at height z and time t: the mean profile (or table) times the gust
+    factor 1 + I x(t), I the local level's turbulence intensity (the flight's where none)."""
+    if profile == TABLE:
+        east, north, intensity = table_wind(z_agl_m, table)
+        if math.isnan(intensity):
+            intensity = p.turbulence_intensity
     else:
-        np.multiply(s.wind_e, f, out=w[0])
-        np.multiply(s.wind_n, f, out=w[1])
-    return w
+        f = profile_factor(profile, z_agl_m, p.wind_reference_height_m, p.wind_exponent, p.wind_roughness_m)
+        east, north, intensity = kn[K_WIND_EAST] * f, kn[K_WIND_NORTH] * f, p.turbulence_intensity
+    if p.gusts != 0.0 and intensity != 0.0:
+        factor = 1.0 + intensity * gust_at(t_s, gust_ring, gust_state, key)
+        east, north = east * factor, north * factor
+    return east, north
 
 
-def _air(c: Prepared, s: StepInputs, i: int, z):
-    """(rho, a, g, wind (3, n)) at heights z AGL for stage i."""
-    alt = c.elevation + z
-    rho, a = _atmosphere(c, s, alt)
-    g = c.g_surface + alt * (c.g_1 + alt * c.g_2)  # gravity.gravity_mps2 in Horner form
-    return rho, a, g, _wind(c, s, i, z)
+@jit
+def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav):
+    """(rho, speed of sound, gravity, wind east, wind north) at height z AGL."""
+    alt = p.site_elevation_m + z_agl_m
+    _, _, rho, a = air_state(alt, layers[0], layers[1], layers[2], layers[3], p.mixing_ratio,
+                             kn[K_TEMPERATURE])
+    g = gravity_at(grav[0], grav[1], alt)
+    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key)
+    return rho * kn[K_DENSITY], a, g, we, wn
 
 
-# -- right-hand sides -------------------------------------------------------------------------
-def _coefficients(c: Prepared, s: StepInputs, i: int, mach, sin_a, ct, st, cg, sg, on_rail):
-    """(cd, cn_alpha, x_cp, damping rows (c0, c1, c2) or None) at the flights' Mach (and alpha)."""
-    veh, burning = c.veh, s.burning[i]
-    if veh.coast_table is not None:
-        co = (veh.coast_table if burning is False else veh.burn_table)(mach)
-        cd, cna, x_cp = co[0], co[1], co[2]
-        if burning is not True and burning is not False:
-            cd = np.where(burning, cd, veh.coast_table(mach)[0])
-        damping = co[3:6] if veh.damping is not None else None
-    else:
-        cos_a = ct * cg + st * sg
-        if on_rail is not None:
-            cos_a = np.where(on_rail, 1.0, cos_a)
-        alpha_deg = np.degrees(np.abs(np.arctan2(sin_a, cos_a)))
-        look = lambda tab: aero.lookup(tab, veh.aero_mach, veh.aero_alpha_deg, mach, alpha_deg)  # noqa: E731
-        cd_off, cd_on, cna, x_cp = (look(t) for t in (veh.cd_power_off, veh.cd_power_on,
-                                                      veh.cn_alpha_per_rad, veh.cp_m))
-        cd = cd_off if burning is False else cd_on if burning is True else np.where(burning, cd_on, cd_off)
-        damping = np.array([np.interp(mach, veh.aero_mach, d) for d in veh.damping]) if veh.damping else None
-    return cd, cna * s.cn_scale, x_cp, damping
-
-
-def body(c: Prepared, s: StepInputs, i: int, y, out, aux: dict | None = None) -> None:
-    """Rail and free-flight 3-DOF of stage i: writes dydt (8, N) into ``out``."""
-    rho, a, g, w = _air(c, s, i, y[U])
-    v = y[VE:VU + 1]
-    rel = v - w  # air-relative velocity (3, n)
-    re, rn, ru = rel
-    sq = rel * rel
-    speed2 = sq[0] + sq[1] + sq[2]
-    airspeed = np.sqrt(speed2)
-    theta = y[PITCH]
-    ct, st = np.cos(theta), np.sin(theta)
-    v_down = re * c.sa + rn * c.ca  # in-plane downrange component
-    plane2 = v_down * v_down + ru * ru
-    still = plane2 == 0.0  # flight path angle gamma = arctan2(ru, v_down) = 0 there
-    inv_plane = 1.0 / np.sqrt(plane2 + still)
-    cg, sg = (v_down + still) * inv_plane, ru * inv_plane
-    sin_a = st * cg - ct * sg  # sin(theta - gamma)
-    on_rail = s.on_rail
-    if on_rail is not None:  # alpha = 0 on the rail
-        sin_a = np.where(on_rail, 0.0, sin_a)
+@jit
+def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail):
+    """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
+    layers, profile, table, gust_ring, gust_state = env
+    motor, ox, fu, kind, impulse, aero, tb = vehicle
+    rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
+    thrust, m, x_cg, inertia, flow = motor_state(t_s, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
+    speed2 = rx * rx + ry * ry + rz * rz
+    airspeed = math.sqrt(speed2)
+    bx, by, bz = y[BX], y[BY], y[BZ]
+    ux, uy, uz = rx, ry, rz  # the relative wind the angle of attack is taken from
+    if model == PLANAR:  # its component in the rail's vertical plane (normal (cos az, -sin az, 0))
+        nx, ny = math.cos(p.azimuth_rad), -math.sin(p.azimuth_rad)
+        across = ux * nx + uy * ny
+        ux, uy = ux - across * nx, uy - across * ny
+    u_norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+    cos_a = 1.0
+    if u_norm > 0.0 and not on_rail:
+        ux, uy, uz = ux / u_norm, uy / u_norm, uz / u_norm
+        cos_a = min(max(bx * ux + by * uy + bz * uz, -1.0), 1.0)
+    alpha_deg = math.degrees(math.acos(cos_a))
     mach = airspeed / a
-    q2 = rho * speed2  # twice the dynamic pressure
-    qs = q2 * c.half_area
-    cd, cna, x_cp, damping = _coefficients(c, s, i, mach, sin_a, ct, st, cg, sg, on_rail)
-    normal = qs * cna * sin_a
-    inv_m = s.inv_m[i]
-    drag = qs * cd * s.cd_inv_m[i] / np.maximum(airspeed, 1e-9)  # drag / (m V)
-    fn = normal * inv_m
-    thrust = s.thrust[i]
-    # thrust along the body axis; normal force along (-sin(gamma) h, cos(gamma)) in the plane
-    acc = np.multiply(rel, -drag, out=out[VE:VU + 1])
-    if thrust is None:
-        along = -fn * sg
-        acc[2] += fn * cg - g
+    qdyn = 0.5 * rho * speed2
+    qs = qdyn * p.ref_area_m2
+    cd, cna, x_cp, c0, c1, c2 = coefficients(aero, mach, alpha_deg, burning and t_s < tb)
+    cd *= kn[K_CD]
+    cna *= kn[K_CN]
+    inv_m = 1.0 / m
+    drag = qs * cd * inv_m / max(airspeed, 1e-9)  # drag / (m V)
+    ft = thrust * inv_m
+    ax = -drag * rx + ft * bx
+    ay = -drag * ry + ft * by
+    az = -drag * rz + ft * bz - g
+    if on_rail:  # along the rail axis only, never sliding back; no rotation
+        along = ax * rail[0] + ay * rail[1] + az * rail[2]
+        v_along = y[VE] * rail[0] + y[VN] * rail[1] + y[VU] * rail[2]
+        if v_along <= 0.0 and along < 0.0:
+            along = 0.0
+        ax, ay, az = along * rail[0], along * rail[1], along * rail[2]
+        for r in range(6, 12):
+            out[r] = 0.0
     else:
-        ft = thrust * inv_m
-        along = ft * ct - fn * sg
-        acc[2] += ft * st + fn * cg - g
-    acc[0] += along * c.sa
-    acc[1] += along * c.ca
-
-    arm = x_cp - s.x_cg[i]
-    if damping is not None:
-        terms = damping * s.damping_weights[i]
-        dsum = terms[2] + terms[1] + terms[0]  # c2 - 2 x_cg c1 + x_cg^2 c0
-    else:
-        dsum = cna * arm * arm
-    q = y[QRATE]
-    damp = c.half_area * rho * airspeed * dsum  # aerodynamic pitch damping, per unit q
-    if s.jet[i] is not None:
-        damp = damp + s.jet[i]  # jet damping mdot (x_nozzle - x_cg)^2
-    qdot = (normal * arm + damp * q) * s.neg_inv_inertia[i]
-
-    out[0:3] = v
-    if on_rail is not None:  # along the rail axis only, never sliding back; no rotation
-        rx, ry = ct * c.sa, ct * c.ca
-        ae, an, au = acc
-        along = ae * rx + an * ry + au * st
-        v_along = v[0] * rx + v[1] * ry + v[2] * st
-        along = np.where((v_along <= 0.0) & (along < 0.0), 0.0, along)
-        acc[0] = np.where(on_rail, along * rx, ae)
-        acc[1] = np.where(on_rail, along * ry, an)
-        acc[2] = np.where(on_rail, along * st, au)
-        q = np.where(on_rail, 0.0, q)
-        qdot = np.where(on_rail, 0.0, qdot)
-    out[PITCH], out[QRATE] = q, qdot
-    if aux is not None:
-        aux.update(mach=mach, dynamic_pressure_pa=0.5 * q2, theta=theta, sin_a=sin_a,
-                   cos_parts=(ct, st, cg, sg), on_rail=on_rail)
+        cos_u = bx * ux + by * uy + bz * uz
+        nf = qs * cna * inv_m  # normal force / m per unit of (b - (b.u) u)
+        if u_norm > 0.0:
+            ax += nf * (bx - cos_u * ux)
+            ay += nf * (by - cos_u * uy)
+            az += nf * (bz - cos_u * uz)
+        arm = x_cp - x_cg
+        if math.isnan(c0):
+            dsum = cna * arm * arm
+        else:
+            dsum = c2 - 2.0 * x_cg * c1 + x_cg * x_cg * c0
+        damp = 0.5 * rho * airspeed * p.ref_area_m2 * dsum + flow * (p.nozzle_x_m - x_cg) ** 2
+        moment = qs * cna * arm if u_norm > 0.0 else 0.0
+        wx, wy, wz = y[WX], y[WY], y[WZ]
+        inv_i = 1.0 / inertia
+        out[BX] = wy * bz - wz * by  # db/dt = ω × b
+        out[BY] = wz * bx - wx * bz
+        out[BZ] = wx * by - wy * bx
+        out[WX] = (moment * (by * uz - bz * uy) - damp * wx) * inv_i  # τ = M (b × û) − D ω
+        out[WY] = (moment * (bz * ux - bx * uz) - damp * wy) * inv_i
+        out[WZ] = (moment * (bx * uy - by * ux) - damp * wz) * inv_i
+    out[E], out[N], out[U] = y[VE], y[VN], y[VU]
+    out[VE], out[VN], out[VU] = ax, ay, az
+    aux[A_MACH], aux[A_QDYN], aux[A_ALPHA] = mach, qdyn, 0.0 if on_rail else alpha_deg
+    aux[A_THRUST], aux[A_MASS] = thrust, m
 
 
-def canopy(c: Prepared, s: StepInputs, i: int, y, out, aux: dict | None = None) -> None:
-    """Point mass under canopy with the full wind vector: writes rows 0..5 of dydt into ``out``."""
-    rho, a, g, w = _air(c, s, i, y[U])
-    v = y[VE:VU + 1]
-    rel = v - w
-    sq = rel * rel
-    speed2 = sq[0] + sq[1] + sq[2]
-    airspeed = np.sqrt(speed2)
+@jit
+def deployed_area(t_s, deploy_t, devices):
+    """Σ Cd·A (m²) of the open devices at t, each growing linearly over its inflation time;
+    ``deploy_t`` (D,) is +inf until a device is triggered; devices (D, 5) rows as ``DEVICE_*``."""
+    area = 0.0
+    for d in range(deploy_t.shape[0]):
+        since = t_s - deploy_t[d]
+        if not since >= 0.0:
+            continue
+        inflation = devices[d, 4]
+        area += devices[d, 0] * (min(since / inflation, 1.0) if inflation > 0.0 else 1.0)
+    return area
+
+
+@jit
+def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices):
+    """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
+    layers, profile, table, gust_ring, gust_state = env
+    motor, ox, fu, kind, impulse, aero, tb = vehicle
+    rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
+    thrust, m, _, _, _ = motor_state(t_s, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
+    speed2 = rx * rx + ry * ry + rz * rz
+    airspeed = math.sqrt(speed2)
     mach = airspeed / a
-    veh = c.veh
-    if veh.cd_off_table is not None:
-        cd_body = veh.cd_off_table(mach)[0]
-    else:
-        cd_body = aero.lookup(veh.cd_power_off, veh.aero_mach, veh.aero_alpha_deg, mach, 0.0 * mach)
-    cda = s.cd_area[i] + cd_body * s.cd_ref_area
-    k_drag = rho * cda * airspeed * s.half_inv_m[i]
-    acc = np.multiply(rel, -k_drag, out=out[VE:VU + 1])
-    acc[2] -= g
-    out[0:3] = v
-    if aux is not None:
-        aux.update(mach=mach, dynamic_pressure_pa=0.5 * rho * speed2)
+    cd_body = coefficients(aero, mach, 0.0, False)[0]
+    cda = deployed_area(t_s, deploy_t, devices) + cd_body * kn[K_CD] * p.ref_area_m2
+    k = rho * cda * airspeed * 0.5 / m
+    out[E], out[N], out[U] = y[VE], y[VN], y[VU]
+    out[VE], out[VN], out[VU] = -k * rx, -k * ry, -k * rz - g
+    aux[A_MACH], aux[A_QDYN], aux[A_ALPHA], aux[A_THRUST], aux[A_MASS] = mach, 0.5 * rho * speed2, 0.0, thrust, m
 
 
-# -- one-time forms (reference and tests) --------------------------------------------------------
-def _one_time(t_s, y, p: FlightParams, veh: Vehicle, k: Knobs, canopy_: bool, on_rail=None, deploy_t=None):
-    n = p.size
-    t = np.broadcast_to(np.asarray(t_s, dtype=float), (n,)).astype(float)
-    c = Prepared(p, veh)
-    knobs = {f: np.broadcast_to(np.asarray(getattr(k, f), dtype=float), (n,))
-             for f in ("thrust_scale", "cd_scale", "cn_scale", "density_scale",
-                       "temperature_offset_k", "wind_speed_mps", "wind_direction_deg")}
-    gust = None if k.gust is None else np.asarray(k.gust(t), dtype=float)[None, :]
-    s = StepInputs(c, t, np.zeros(n), knobs, 1, canopy_, gust=gust,
-                   on_rail=None if on_rail is None or not np.any(on_rail) else np.asarray(on_rail, bool),
-                   deploy_t=deploy_t, noisy=tuple(knobs))
-    out = np.zeros((STATE_SIZE, n))
-    aux = {}
-    (canopy if canopy_ else body)(c, s, 0, np.asarray(y, dtype=float), out, aux)
-    return out, aux, s
-
-
-def _aux_dict(out, aux, s: StepInputs, canopy_: bool, y) -> dict:
-    if canopy_:
-        pitch = np.degrees(np.arctan2(y[VU], np.hypot(y[VE], y[VN])))
-        alpha = np.zeros_like(aux["mach"])
-    else:
-        pitch, alpha = np.degrees(aux["theta"]), np.degrees(angle_of_attack(aux))
-    return {
-        "acceleration_mps2": np.sqrt(out[3] ** 2 + out[4] ** 2 + out[5] ** 2),
-        "mach": aux["mach"], "angle_of_attack_deg": alpha,
-        "dynamic_pressure_pa": aux["dynamic_pressure_pa"], "thrust_n": s.thrust_n(0),
-        "mass_kg": np.broadcast_to(s.mass[0], np.shape(aux["mach"])), "pitch_deg": pitch,
-    }
-
-
-def angle_of_attack(aux: dict, m=slice(None)):
-    """Angle of attack (rad) of the flights ``m`` from a body stage's ``aux`` (0 on the rail)."""
-    ct, st, cg, sg = (v[m] for v in aux["cos_parts"])
-    alpha = np.arctan2(aux["sin_a"][m], ct * cg + st * sg)
-    return alpha if aux["on_rail"] is None else np.where(aux["on_rail"][m], 0.0, alpha)
-
-
-def body_rhs(t_s, y, p: FlightParams, veh: Vehicle, k: Knobs, on_rail, aux: bool = False):
-    """Rail and free-flight 3-DOF: dydt (8, N); with ``aux`` also a dict of derived outputs."""
-    out, extra, s = _one_time(t_s, y, p, veh, k, False, on_rail=on_rail)
-    return (out, _aux_dict(out, extra, s, False, y)) if aux else out
-
-
-def canopy_rhs(t_s, y, p: FlightParams, veh: Vehicle, k: Knobs, deploy_time_s, aux: bool = False):
-    """Point mass under canopy with the full wind vector: dydt (8, N)."""
-    out, extra, s = _one_time(t_s, y, p, veh, k, True, deploy_t=np.asarray(deploy_time_s, float))
-    return (out, _aux_dict(out, extra, s, True, y)) if aux else out
-
-
-def mass_state(t_s, p: FlightParams, veh: Vehicle):
-    """(mass_kg, x_cg_m, pitch_inertia_kgm2, mass_flow_kgps) at t (propellant by delivered impulse)."""
-    s = StepInputs.motor_state(Prepared(p, veh), np.asarray(t_s, dtype=float))
-    return s[1], s[2], s[3], s[4]
-
-
-def deployed_cd_area(t_s, p: FlightParams, deploy_time_s):
-    """Sum of the deployed devices' Cd·A (m²), each growing linearly over its inflation time."""
-    return StepInputs.deployed_area(np.asarray(t_s, dtype=float), p.cd_area_m2, p.inflation_time_s,
-                                    np.asarray(deploy_time_s, dtype=float))
-
-
-__all__ = ["Knobs", "body", "canopy", "body_rhs", "canopy_rhs", "mass_state", "deployed_cd_area",
-           "propulsion"]
+__all__ = ["body", "canopy", "motor_state", "coefficients", "deployed_area", "np"]

@@ -1,32 +1,31 @@
-"""Fly a batch of flights: the phase table, the step loop, events and failures.
+"""Fly a batch of flights: pack the batch into the kernel's arrays, run it, unpack the results.
 
-Phases, in order, each with its right-hand side and its events:
-
-=========  ======================  =====================================================
-phase      rhs                     events (→ next phase)
-=========  ======================  =====================================================
-rail       dynamics.body           rail exit (→ ascent); stuck on the rail (failure)
-ascent     dynamics.body           burnout, apogee, first deployment (→ canopy), landing
-canopy     dynamics.canopy         apogee, further deployments, landing
-=========  ======================  =====================================================
-
-Every flight carries its own phase, clock and step. Steps end exactly on the output grid and
-on time events (burnout, timed deployments); state events (rail exit, apogee, altitude
-deployment, landing) are located inside the step on the cubic Hermite interpolant and the
-flight is moved back to the event, so the next phase starts where the event happened. Flights
-that have landed leave the arrays and cost nothing.
+Python's part is small: per-flight records (``vehicle.FLIGHT_DTYPE``), device and layer tables,
+the shared tables, the settings and the noise terms go in; per-flight events and status, the
+kept flights' trajectories and the streamed statistics come out. The kernel (``kernel``) flies
+blocks of flights in parallel; blocks are merged in flight order, so the result is the same
+whatever the thread count. See docs/architecture.md.
 """
 
 from __future__ import annotations
 
+import math
+import threading
 from dataclasses import dataclass
 
 import numpy as np
 
-from srtfs.core.phases import Batch, StageRunner
+from srtfs.core import _jit, kernel, rng
+from srtfs.core.phases import DEVICE_FIELDS, TRIGGER_CODES
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS, HistoryAccumulator
-from srtfs.core.sampling import GustSource, NoiseTerm, Recorder, StepNoise
-from srtfs.core.vehicle import FlightParams, Vehicle
+from srtfs.core.vehicle import DEVICE_ARRAYS, FLIGHT_DTYPE, SCALAR_FIELDS, FlightParams, Vehicle
+from srtfs.core.wind import PROFILE_CODES, wind_from
+
+MODELS = {"planar": 0, "5dof": 1}
+KNOB_CODES = {"thrust_scale": 0, "cd_scale": 1, "cn_scale": 2, "density_scale": 3,
+              "temperature_offset_k": 4, "wind_speed_mps": 5, "wind_direction_deg": 6}
+BLOCK = 256  # flights per parallel block (the unit of the in-order merge)
+FIRST_CAP = 1024  # output samples a block starts with (grown from the flights it has seen)
 
 
 @dataclass(frozen=True)
@@ -41,6 +40,20 @@ class Settings:
     rtol: float = 1e-7
     atol: float = 1e-6
     extrapolate: bool = False
+    model: str = "5dof"
+
+
+@dataclass(frozen=True)
+class NoiseTerm:
+    """Noise added to one knob at every step: gaussian/uniform each step, or a wiener walk."""
+
+    knob: str  # a key of KNOB_CODES
+    process: str  # gaussian | uniform | wiener
+    scale: float  # sigma (gaussian, wiener per sqrt(s)) or half width (uniform)
+
+    @property
+    def stream(self) -> int:
+        return rng.STREAM_NOISE * 0x10000 + rng.stream_id(self.knob) % 0x10000
 
 
 @dataclass
@@ -54,23 +67,162 @@ class FlownBatch:
     history: HistoryAccumulator
 
 
+def _flight_records(p: FlightParams, keys: np.ndarray, veh: Vehicle) -> np.ndarray:
+    n = p.size
+    fp = np.zeros(n, FLIGHT_DTYPE)
+    for name in SCALAR_FIELDS:
+        fp[name] = getattr(p, name)
+    fp["key"] = np.asarray(keys, np.uint64)
+    table_ti = veh.wind_table is not None and veh.wind_profile == "table" and len(veh.wind_table) > 3 \
+        and np.any(np.nan_to_num(np.asarray(veh.wind_table[3], float)) > 0.0)
+    fp["gusts"] = (p.turbulence_intensity > 0.0) | table_ti
+    return fp
+
+
+def _devices(p: FlightParams) -> np.ndarray:
+    cols = [np.asarray(getattr(p, name), float) for name in DEVICE_ARRAYS]
+    assert len(cols) == len(DEVICE_FIELDS)
+    return np.ascontiguousarray(np.stack(cols, axis=-1).transpose(1, 0, 2))  # (N, D, 5)
+
+
+def _layers(p: FlightParams) -> np.ndarray:
+    lay = p.layers
+    size = lay.base_h_m.shape[0]
+    base_t, base_p = lay.columns(p.size)
+    out = np.empty((p.size, 4, size))
+    out[:, 0], out[:, 1] = lay.base_h_m, lay.lapse_k_per_m
+    out[:, 2], out[:, 3] = base_t, base_p
+    return out
+
+
+def _wind_tables(veh: Vehicle) -> np.ndarray:
+    if veh.wind_table is None or veh.wind_profile != "table":
+        return np.zeros((1, 4, 1))
+    tab = np.asarray(veh.wind_table, float)
+    east, north = wind_from(np.ascontiguousarray(tab[1]), np.ascontiguousarray(tab[2]))
+    ti = tab[3] if tab.shape[0] > 3 else np.full(tab.shape[1], np.nan)
+    return np.ascontiguousarray(np.array([tab[0], east, north, ti])[None])
+
+
+def _flow(table) -> np.ndarray:
+    if table is None:
+        return np.zeros((3, 0))
+    return np.ascontiguousarray(np.array([np.asarray(a, float) for a in table]))
+
+
+def _shared(veh: Vehicle):
+    cum = np.asarray(veh.motor_cum_impulse_ns, float)
+    frac = cum / cum[-1] if cum[-1] > 0 else np.zeros_like(cum)
+    motor = np.ascontiguousarray(np.array([veh.motor_time_s, veh.motor_thrust_n, frac], float))
+    damp = np.zeros((3, 0)) if veh.damping is None else np.ascontiguousarray(
+        [np.broadcast_to(np.asarray(c, float), veh.aero_mach.shape) for c in veh.damping])
+    c = np.ascontiguousarray
+    aero = (c(veh.aero_mach, float), c(veh.aero_alpha_deg, float), c(veh.cd_power_off, float),
+            c(veh.cd_power_on, float), c(veh.cn_alpha_per_rad, float), c(veh.cp_m, float), damp)
+    return motor, _flow(veh.oxidizer_flow), _flow(veh.fuel_flow), aero
+
+
+def _settings(veh: Vehicle, s: Settings):
+    sf = np.zeros(kernel.SF_SIZE)
+    sf[kernel.F_DT], sf[kernel.F_DESCENT_DT], sf[kernel.F_OUTPUT_DT] = s.dt_s, s.descent_dt_s, s.output_dt_s
+    sf[kernel.F_MAX_TIME], sf[kernel.F_RTOL], sf[kernel.F_ATOL] = s.max_time_s, s.rtol, s.atol
+    sf[kernel.F_IMPULSE], sf[kernel.F_CURVE_END] = veh.total_impulse_ns, veh.burn_time_s
+    si = np.zeros(kernel.SI_SIZE, np.int64)
+    si[kernel.S_ADAPTIVE], si[kernel.S_EXTRAPOLATE] = int(s.adaptive), int(s.extrapolate)
+    si[kernel.S_MODEL] = MODELS[s.model]
+    si[kernel.S_PROFILE] = PROFILE_CODES[veh.wind_profile]
+    si[kernel.S_KIND] = 0 if veh.motor_kind == "solid" else 1
+    names = veh.device_names
+    d = len(names)
+    si[kernel.S_DROGUE] = names.index("drogue") if "drogue" in names else (0 if d else -1)
+    si[kernel.S_MAIN] = names.index("main") if "main" in names else (d - 1 if d > 1 else -1)
+    return sf, si
+
+
+def _noise(noise: tuple[NoiseTerm, ...]):
+    knob = np.array([KNOB_CODES[t.knob] for t in noise], np.int64)
+    process = np.array([kernel.PROCESS_CODES[t.process] for t in noise], np.int64)
+    scale = np.array([t.scale for t in noise], float)
+    word = np.array([rng.stream_word(t.stream) for t in noise], np.uint64)
+    return knob, process, scale, word
+
+
+def needs_compiling() -> bool:
+    """True when this machine has no compiled engine cached yet (the first run compiles it)."""
+    if _jit.DISABLED or kernel.fly_block.signatures:
+        return False
+    return not any(_jit.CACHE_DIR.rglob("kernel._fly_block*.nbi"))
+
+
 def fly(veh: Vehicle, params: FlightParams, settings: Settings, keys: np.ndarray,
         noise: tuple[NoiseTerm, ...] = (), kept: np.ndarray | None = None) -> FlownBatch:
     """Fly N flights (the columns of ``params``) from the rail to the ground."""
     n = params.size
     kept = np.arange(0) if kept is None else np.asarray(kept, np.int64)
-    gusts = GustSource(keys) if np.any(params.turbulence_intensity > 0.0) else None
-    batch = Batch.start(params, veh, keys)
-    recorder = Recorder(n, kept, settings.output_dt_s)
-    step_noise = StepNoise(tuple(noise), n)
-    runner = StageRunner(veh, params, settings, batch, recorder, step_noise, gusts)
-    runner.run(np.arange(n), canopy=False)
-    runner.run(np.flatnonzero(batch.stage == 1), canopy=True)
-    events = batch.finish_events()
-    traj, hist = recorder.trimmed()
-    trajectories = {v: traj[i] for i, v in enumerate(TRAJECTORY_VARS)}
-    assert set(events) == set(EVENT_NAMES)
-    return FlownBatch(batch.status.astype(np.int8), events, kept, trajectories, hist)
+    fp = _flight_records(params, keys, veh)
+    devices, layers = _devices(params), _layers(params)
+    triggers = np.array([TRIGGER_CODES[t] for t in veh.device_triggers], np.int64)
+    wind_tables, wind_index = _wind_tables(veh), np.zeros(n, np.int64)
+    motor, ox, fu, aero = _shared(veh)
+    sf, si = _settings(veh, settings)
+    noise_arrays = _noise(tuple(noise))
+    events = np.empty((n, len(EVENT_NAMES)))
+    status = np.empty(n, np.int8)
+    kept_row = np.full(n, -1, np.int64)
+    kept_row[kept] = np.arange(kept.size)
+    variables = len(TRAJECTORY_VARS)
+    traj = np.full((kept.size, variables, FIRST_CAP), np.nan, np.float32)
+    hist = HistoryAccumulator.empty(FIRST_CAP)
+    parallel = threading.current_thread() is threading.main_thread()
+    block_fn = kernel.fly_block if parallel else kernel.fly_block_serial
+    most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
+    cap = None
+    args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, sf, si,
+            *noise_arrays, events, status)
+
+    def run(start, stop, size):
+        samples = np.empty((stop - start, variables, size))
+        counts = np.empty(stop - start, np.int64)
+        block_fn(start, stop, *args, samples, counts)
+        return samples, counts
+
+    start = 0
+    while start < n:
+        if cap is None:  # the first flight alone, with room for max_time: it sizes the buffers
+            samples, counts = run(0, 1, most)
+            stop = 1
+        else:
+            stop = min(n, start + BLOCK)
+            samples, counts = run(start, stop, cap)
+        longest = int(counts.max())
+        cap = max(cap or 0, min(most, int(1.25 * longest) + 64))
+        if longest > hist.samples:
+            hist = hist.grown(max(longest, 2 * hist.samples))
+        if longest > traj.shape[2]:
+            grown = np.full(traj.shape[:2] + (max(longest, 2 * traj.shape[2]),), np.nan, np.float32)
+            grown[:, :, :traj.shape[2]] = traj
+            traj = grown
+        width = samples.shape[2]
+        lo = 0
+        for b in np.flatnonzero(counts > width).tolist() + [stop - start]:
+            if b > lo:  # the rows that fitted, then one that did not, flown again with room
+                _merge(samples[lo:b], counts[lo:b], kept_row[start + lo:start + b], traj, hist)
+            if b < stop - start:
+                again, again_counts = run(start + b, start + b + 1, int(counts[b]))
+                _merge(again, again_counts, kept_row[start + b:start + b + 1], traj, hist)
+            lo = b + 1
+        start = stop
+    used = int(hist.count.nonzero()[0].max()) + 1 if hist.count.any() else 0
+    history = HistoryAccumulator(hist.count[:used], hist.total[:, :used], hist.total_sq[:, :used],
+                                 hist.minimum[:, :used], hist.maximum[:, :used])
+    trajectories = {v: np.ascontiguousarray(traj[:, k, :used]) for k, v in enumerate(TRAJECTORY_VARS)}
+    return FlownBatch(status, {name: events[:, k].copy() for k, name in enumerate(EVENT_NAMES)}, kept,
+                      trajectories, history)
 
 
-__all__ = ["Settings", "FlownBatch", "fly"]
+def _merge(samples, counts, kept_row, traj, hist: HistoryAccumulator) -> None:
+    kernel.merge_history(samples, counts, samples.shape[1], kept_row, traj, hist.count, hist.total,
+                         hist.total_sq, hist.minimum, hist.maximum)
+
+
+__all__ = ["Settings", "NoiseTerm", "FlownBatch", "fly", "needs_compiling"]

@@ -10,6 +10,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from srtfs.core._jit import jit
+
 Part = tuple[np.ndarray | float, np.ndarray | float, np.ndarray | float]
 
 
@@ -57,3 +59,19 @@ def solid_grain(
     mass = np.asarray(propellant_mass_kg, dtype=float) * (1.0 - np.asarray(burned_fraction))
     mass, cg = (a.copy() for a in np.broadcast_arrays(mass, np.asarray(cg_m, dtype=float)))
     return mass, cg, cylinder_pitch_inertia(mass, radius_m, length_m)
+
+
+# -- the scalar model the kernel evaluates: moments about the nose tip ---------------------------------
+@jit
+def add_part(mass_kg, moment_kgm, second_kgm2, part_kg, part_cg_m, part_own_kgm2):
+    """(m, m x, I_tip) of a body plus a part: sums of mass, first and second moments about the
+    nose tip (the part's own inertia about its CG added to its point-mass term)."""
+    return (mass_kg + part_kg, moment_kgm + part_kg * part_cg_m,
+            second_kgm2 + part_own_kgm2 + part_kg * part_cg_m * part_cg_m)
+
+
+@jit
+def about_cg(mass_kg, moment_kgm, second_kgm2):
+    """(x_cg, pitch inertia about the CG) from the moments: the parallel-axis theorem."""
+    x_cg = moment_kgm / mass_kg
+    return x_cg, second_kgm2 - mass_kg * x_cg * x_cg

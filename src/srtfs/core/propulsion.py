@@ -12,6 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from srtfs.core._jit import jit
+from srtfs.core.tables import interp_array, interp_outside
+
 # NAR/Tripoli impulse classes: "A" spans (1.25, 2.5] N s, each next letter doubles.
 _CLASS_A_UPPER_NS = 2.5
 _LETTERS = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
@@ -75,7 +78,7 @@ def thrust_n(
     burn of the same total impulse.
     """
     tau = np.asarray(t_s, dtype=float) / burn_time_scale
-    f0 = np.interp(tau, time_s, thrust_n, left=0.0, right=0.0)
+    f0 = interp_array(tau, time_s, thrust_n, left=0.0, right=0.0)
     return thrust_scale * f0 / burn_time_scale
 
 
@@ -91,7 +94,7 @@ def burned_fraction(
     """
     tau = np.asarray(t_s, dtype=float) / burn_time_scale
     fraction = np.asarray(cum_impulse, dtype=float) / cum_impulse[-1]
-    return np.interp(tau, time_s, fraction, left=0.0, right=1.0)
+    return interp_array(tau, time_s, fraction, left=0.0, right=1.0)
 
 
 def mass_flow_kgps(
@@ -109,17 +112,41 @@ def mass_flow_kgps(
     """
     del thrust_scale  # accepted for a uniform call; see the docstring
     tau = np.asarray(t_s, dtype=float) / burn_time_scale
-    f0 = np.interp(tau, time_s, thrust_n, left=0.0, right=0.0)
+    f0 = interp_array(tau, time_s, thrust_n, left=0.0, right=0.0)
     return propellant_mass_kg * f0 / (burn_time_scale * cum_impulse[-1])
 
 
 def flow_at(t_s: np.ndarray, flow_time_s: np.ndarray, flow_kgps: np.ndarray) -> np.ndarray:
     """Mass flow of a table (hybrid oxidizer or fuel) at t [kg/s]; zero outside the table."""
-    return np.interp(t_s, flow_time_s, flow_kgps, left=0.0, right=0.0)
+    return interp_array(t_s, flow_time_s, flow_kgps, left=0.0, right=0.0)
 
 
 def consumed_mass_kg(t_s: np.ndarray, flow_time_s: np.ndarray, flow_kgps: np.ndarray) -> np.ndarray:
     """Mass consumed by t [kg]: trapezoid integral of the flow table, linear between samples,
     0 before the table and constant after its end."""
     cumulative = cumulative_impulse(flow_time_s, flow_kgps)  # same trapezoid integral
-    return np.interp(t_s, flow_time_s, cumulative, left=0.0, right=cumulative[-1])
+    return interp_array(t_s, flow_time_s, cumulative, left=0.0, right=cumulative[-1])
+
+
+# -- the scalar model the kernel evaluates ---------------------------------------------------------
+@jit
+def solid_motor(tau_s, burn_time_scale, time_s, thrust_n, impulse_fraction, propellant_kg, total_impulse_ns):
+    """(thrust per unit thrust_scale, propellant left, mass flow) of a solid motor at unscaled
+    time tau = t / s_b: F0(tau) / s_b; m_p (1 - f(tau)); m_p F0(tau) / (s_b I_total)."""
+    f0 = interp_outside(tau_s, time_s, thrust_n, 0.0, 0.0)
+    burned = interp_outside(tau_s, time_s, impulse_fraction, 0.0, 1.0)
+    flow = propellant_kg * f0 / (burn_time_scale * total_impulse_ns) if total_impulse_ns > 0.0 else 0.0
+    return f0 / burn_time_scale, propellant_kg * (1.0 - burned), flow
+
+
+@jit
+def flow_table(tau_s, burn_time_scale, time_s, flow_kgps, cumulative_kg, mass_kg):
+    """(mass left, mass flow) of a hybrid's oxidizer or fuel: the table's consumption scaled to
+    the loaded mass, its time stretched by s_b (empty table: nothing burns)."""
+    if time_s.shape[0] == 0:
+        return 0.0, 0.0
+    total = cumulative_kg[cumulative_kg.shape[0] - 1]
+    per = mass_kg / total if total > 0.0 else 0.0
+    used = interp_outside(tau_s, time_s, cumulative_kg, 0.0, total) * per
+    flow = interp_outside(tau_s, time_s, flow_kgps, 0.0, 0.0) * per / burn_time_scale
+    return max(mass_kg - used, 0.0), flow

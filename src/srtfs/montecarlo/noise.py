@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from srtfs.config import Config
-from srtfs.core.sampling import NoiseTerm
+from srtfs.core.engine import NoiseTerm
 
 KNOB_OF_PATH = {
     "motor.thrust_scale": "thrust_scale",

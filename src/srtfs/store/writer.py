@@ -102,6 +102,7 @@ class StoreWriter:
         cls, path, *, config_yaml: str, seed: int, flights: int, keep_trajectories: int,
         param_names: list[str], site: dict, output_dt_s: float, chunk_size: int,
         overwrite: bool = False, param_units: dict[str, str] | None = None,
+        attrs: dict | None = None,
     ) -> StoreWriter:
         """Write the skeleton of a new store (every flight 'not flown yet')."""
         path = pathlib.Path(path)
@@ -122,6 +123,7 @@ class StoreWriter:
                 param_units=param_units or {}, site=site, output_dt_s=output_dt_s,
                 chunk_size=chunk_size,
             )
+            f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
         except BaseException:
             f.close()
             raise

@@ -1,0 +1,121 @@
+"""The one place the flight engine meets numba: the compile decorator and its on-disk cache.
+
+Every model is an ``@jit`` scalar function (nopython, cached). Numba keys a cached function on
+its own source file only, so a change in a function it calls (another module) could leave a
+stale machine-code cache behind. The cache therefore lives in a folder named after a digest of
+every ``srtfs.core`` source file, numba's and numpy's versions: change any model and the engine
+compiles afresh; nothing stale is ever loaded.
+
+Where: ``$NUMBA_CACHE_DIR/srtfs-engine-<digest>`` when the user sets ``NUMBA_CACHE_DIR`` (read-only
+installs, clusters: point it at a writable shared folder), else
+``$XDG_CACHE_HOME/srtfs/engine-<digest>`` (default ``~/.cache/srtfs/…``), else a temporary folder.
+``NUMBA_DISABLE_JIT=1`` runs every function as plain Python (debugging; thousands of times
+slower).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+ENGINE_VERSION = "2"  # the kernel's generation; the store records it with the source digest
+
+
+class EngineUnavailable(ImportError):
+    """numba is missing or broken: the flight engine cannot be compiled."""
+
+
+def _digest() -> str:
+    h = hashlib.sha1()
+    here = Path(__file__).parent
+    for path in sorted(here.glob("*.py")):
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    try:
+        from importlib.metadata import version
+
+        h.update(version("numba").encode())
+        h.update(version("numpy").encode())
+    except Exception:  # pragma: no cover - metadata missing in an unusual install
+        pass
+    return h.hexdigest()[:12]
+
+
+SOURCE_DIGEST = _digest()
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / ".write-test"
+        probe.write_text("")
+        probe.unlink()
+        return True
+    except OSError:
+        return False
+
+
+def _cache_dir() -> Path:
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user and not Path(user).name.startswith("srtfs-engine-"):
+        candidates = [Path(user) / f"srtfs-engine-{SOURCE_DIGEST}"]
+    elif user:
+        candidates = [Path(user)]
+    else:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+        candidates = [base / "srtfs" / f"engine-{SOURCE_DIGEST}"]
+    candidates.append(Path(tempfile.gettempdir()) / f"srtfs-engine-{SOURCE_DIGEST}")
+    for folder in candidates:
+        if _writable(folder):
+            return folder
+    return candidates[-1]
+
+
+CACHE_DIR = _cache_dir()
+os.environ["NUMBA_CACHE_DIR"] = str(CACHE_DIR)
+
+try:
+    import numba
+    from numba import config as _numba_config
+except Exception as exc:  # ImportError, or a broken llvmlite
+    raise EngineUnavailable(
+        f"the flight engine needs numba ({type(exc).__name__}: {exc}); "
+        "install it with `pip install numba`"
+    ) from None
+
+_numba_config.CACHE_DIR = str(CACHE_DIR)  # numba may have been imported before us
+DISABLED = bool(_numba_config.DISABLE_JIT)
+prange = numba.prange
+
+
+def jit(fn=None, **options):
+    """``numba.njit(cache=True, error_model="numpy")``: nopython only; a division by zero gives
+    inf/NaN (flagged as a blow-up by the kernel) instead of raising inside a parallel loop."""
+    opts = {"cache": True, "error_model": "numpy", "nogil": True}
+    opts.update(options)
+    if fn is None:
+        return lambda f: numba.njit(**opts)(f)
+    return numba.njit(**opts)(fn)
+
+
+def engine_label() -> str:
+    """What the store records as its ``engine`` attribute."""
+    return f"srtfs-kernel {ENGINE_VERSION} (source {SOURCE_DIGEST}, numba {numba.__version__})"
+
+
+def set_threads(threads: int) -> int:
+    """Threads the parallel kernel may use (clamped to numba's pool); returns the number set."""
+    n = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
+    if not DISABLED:
+        numba.set_num_threads(n)
+    return n
+
+
+def arg(x):
+    """An API argument for a jitted function: a float for a scalar, else a float64 array."""
+    a = np.asarray(x, dtype=float)
+    return float(a) if a.ndim == 0 else a

@@ -1,0 +1,97 @@
+"""Piecewise-linear tables: the one interpolation every model uses (``np.interp`` semantics).
+
+``interp(x, xs, ys)`` is linear between knots, holds the end values outside (or ``left`` /
+``right`` when given), and at a repeated knot (a step in the table) takes the later value,
+exactly as ``numpy.interp``. ``bracket`` is the shared search: the last knot at or below x.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from srtfs.core._jit import jit
+
+
+@jit
+def bracket(x, xs):
+    """The last index j with xs[j] <= x (0 when x < xs[0]); binary search."""
+    lo, hi = 0, xs.shape[0] - 1
+    if not x >= xs[0]:
+        return 0
+    if x >= xs[hi]:
+        return hi
+    while hi - lo > 1:
+        mid = (lo + hi) >> 1
+        if xs[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@jit
+def interp(x, xs, ys):
+    """Linear interpolation of ys(xs) at x; the end values beyond the ends."""
+    n = xs.shape[0]
+    if n == 1 or not x > xs[0]:
+        return ys[0]
+    if x >= xs[n - 1]:
+        return ys[n - 1]
+    j = bracket(x, xs)
+    return ys[j] + (ys[j + 1] - ys[j]) * (x - xs[j]) / (xs[j + 1] - xs[j])
+
+
+@jit
+def interp_outside(x, xs, ys, left, right):
+    """``interp`` with ``left`` before the first knot and ``right`` after the last."""
+    if x < xs[0]:
+        return left
+    if x > xs[xs.shape[0] - 1]:
+        return right
+    return interp(x, xs, ys)
+
+
+@jit
+def bilinear(table, xs, ys, x, y):
+    """Bilinear interpolation of table (X, Y) at (x, y), clamped at the axis ends; Y = 1 or
+    X = 1 reduce to one axis."""
+    nx, ny = table.shape
+    if ny == 1:
+        return interp(x, xs, table[:, 0])
+    yc = min(max(y, ys[0]), ys[ny - 1])
+    j = min(bracket(yc, ys), ny - 2)
+    wy = (yc - ys[j]) / (ys[j + 1] - ys[j])
+    if nx == 1:
+        return (1.0 - wy) * table[0, j] + wy * table[0, j + 1]
+    xc = min(max(x, xs[0]), xs[nx - 1])
+    i = min(bracket(xc, xs), nx - 2)
+    wx = (xc - xs[i]) / (xs[i + 1] - xs[i])
+    low = (1.0 - wx) * table[i, j] + wx * table[i + 1, j]
+    high = (1.0 - wx) * table[i, j + 1] + wx * table[i + 1, j + 1]
+    return (1.0 - wy) * low + wy * high
+
+
+@jit
+def _interp_many(x, xs, ys, left, right, out):
+    for k in range(x.shape[0]):
+        if math.isnan(left):
+            out[k] = interp(x[k], xs, ys)
+        else:
+            out[k] = interp_outside(x[k], xs, ys, left, right)
+
+
+def interp_array(x, xs, ys, left=None, right=None):
+    """``interp`` (or ``interp_outside`` when ``left``/``right`` are given) over an array of x."""
+    x = np.asarray(x, dtype=float)
+    xs = np.ascontiguousarray(xs, dtype=float)
+    ys = np.ascontiguousarray(ys, dtype=float)
+    flat = np.ascontiguousarray(x).reshape(-1)
+    out = np.empty(flat.size)
+    lo = np.nan if left is None else float(left)
+    hi = ys[-1] if right is None else float(right)
+    if left is None and right is not None:
+        lo = ys[0]
+    _interp_many(flat, xs, ys, lo, hi, out)
+    return out.reshape(x.shape) if x.ndim else float(out[0])
