@@ -1,0 +1,209 @@
+"""OpenRocket design → srtfs config: ``import_ork(design, out_dir, ...) -> ImportResult``.
+
+Writes ``<name>.yaml``, its motor file (``motors/``), its drag table (``aero/``) and
+``IMPORT_NOTES.md`` listing every approximation; the config loads, checks and flies unchanged.
+Reading and weighing the design is :mod:`srtfs.formats.openrocket`; this layer sits just above
+``srtfs.config`` (it validates what it writes with ``load_config``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from srtfs.errors import InputError
+from srtfs.formats.openrocket import (
+    MassProperties,
+    Placed,
+    combine,
+    motor_mounts,
+    place,
+    read_ork,
+    stage_mass,
+)
+from srtfs.formats.openrocket.mass import Body, overrides
+from srtfs.importer import aero, conditions
+from srtfs.importer.motor import ImportedMotor, MotorNotFound, eng_text, resolve
+from srtfs.importer.notes import notes_markdown
+
+__all__ = ["DesignError", "ImportResult", "MotorNotFound", "import_ork"]
+
+
+class DesignError(InputError):
+    """The design cannot be imported (multi-stage, refused components, no motor, ...)."""
+
+
+@dataclass
+class ImportResult:
+    config_path: Path
+    notes_path: Path
+    files: list[Path]
+    config: object  # the loaded srtfs Config
+    notes: list[str]
+    stages: list[MassProperties]  # per stage, structure only (top stage first)
+    liftoff_mass_kg: float
+    liftoff_cg_m: float
+    openrocket: dict = field(default_factory=dict)  # the chosen simulation's summary figures
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_").lower() or "rocket"
+
+
+def _round(value):
+    if isinstance(value, float):
+        return float(f"{value:.7g}") if math.isfinite(value) else value
+    if isinstance(value, dict):
+        return {k: _round(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_round(v) for v in value]
+    return value
+
+
+def _active_stages(design, config_id: str | None, trees: list[Placed]) -> list[Placed]:
+    for el in design.rocket.element.findall("motorconfiguration"):
+        if el.get("configid") == config_id:
+            inactive = {int(s.get("number", -1)) for s in el.findall("stage")
+                        if (s.get("active") or "true").lower() == "false"}
+            return [t for i, t in enumerate(trees) if i not in inactive]
+    return trees
+
+
+def _default_config_id(design) -> str | None:
+    configs = design.rocket.element.findall("motorconfiguration")
+    chosen = next((c for c in configs if (c.get("default") or "") == "true"), None)
+    chosen = chosen if chosen is not None else (configs[0] if configs else None)
+    return chosen.get("configid") if chosen is not None else None
+
+
+def _casing(motor: ImportedMotor, nozzle_m: float) -> Body:
+    mass = max(motor.total_kg - motor.propellant_kg, 0.0)
+    r, length = motor.diameter_m / 2, motor.length_m
+    return Body(mass, nozzle_m - length / 2, mass * (3 * r * r + length * length) / 12)
+
+
+def _write_table(path: Path, mach, cd, source: str) -> None:
+    lines = [f"# CD against Mach ({source}); srtfs import", "mach,cd"]
+    lines += [f"{m:.4f},{c:.6f}" for m, c in zip(mach, cd)]
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+
+
+def import_ork(
+    design_path: str | Path,
+    out_dir: str | Path | None = None,
+    simulation: str | None = None,
+    motors_dir: str | Path | None = None,
+    drag_from_simulation: bool = False,
+) -> ImportResult:
+    """Import an OpenRocket design; see docs/import.md. Errors are ``InputError`` (exit 2)."""
+    from srtfs.config import load_config
+
+    design_path = Path(design_path)
+    design = read_ork(design_path)
+    if design.refused:
+        raise DesignError(f"{design_path}: cannot import {', '.join(design.refused)} "
+                           "(no such component in srtfs; remove it or model it by hand)")
+    notes: list[str] = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
+    sim = design.simulation(simulation)
+    config_id = sim.config_id if sim is not None else _default_config_id(design)
+    trees = place(design)
+    stage_props = [stage_mass(tree) for tree in trees]
+    flying = _active_stages(design, config_id, trees)
+    if len(flying) > 1:
+        raise DesignError(
+            f"{design_path}: a {len(flying)}-stage design; srtfs imports one-stage designs until "
+            "multi-stage configs (stages:) land"
+        )
+    tree = flying[0]
+    mounts = motor_mounts(tree, config_id)
+    if not mounts:
+        raise DesignError(f"{design_path}: no motor in the motor configuration "
+                           f"{config_id or '(none)'} of stage '{tree.part.name}'")
+    if len(mounts) > 1:
+        names = ", ".join(f"{m.designation} in '{m.mount}'" for m in mounts)
+        raise DesignError(f"{design_path}: several motor mounts burn together ({names}); "
+                           "srtfs flies one motor per stage")
+    mount = mounts[0]
+    motor = resolve(mount, sim, Path(motors_dir) if motors_dir is not None else None)
+    notes.append(f"motor {motor.manufacturer} {motor.designation}: {motor.source}; "
+                 f"propellant {motor.propellant_kg * 1e3:.4g} g, casing "
+                 f"{(motor.total_kg - motor.propellant_kg) * 1e3:.4g} g at mid-length")
+    if mount.count > 1:
+        notes.append(f"motor cluster of {mount.count}: one motor of {mount.count}x thrust and "
+                     "mass on the axis")
+    if mount.ignition_event not in ("automatic", "launch") or mount.ignition_delay_s:
+        notes.append(f"ignition '{mount.ignition_event}' + {mount.ignition_delay_s:g} s: "
+                     "srtfs ignites at launch")
+    notes += [f"override honoured: {o}" for o in overrides(tree)]
+
+    frame = aero.airframe(tree)
+    notes += frame.notes
+    structure = stage_props[trees.index(tree)]
+    dry = combine(structure.bodies + [_casing(motor, mount.nozzle_m)])
+    liftoff = combine(dry.bodies + [Body(motor.propellant_kg, mount.nozzle_m - motor.length_m / 2)])
+
+    out = Path(out_dir) if out_dir is not None else Path.cwd()
+    slug = _slug(design.name)
+    (out / "motors").mkdir(parents=True, exist_ok=True)
+    (out / "aero").mkdir(parents=True, exist_ok=True)
+    motor_name = _slug(motor.designation)
+    if motor.copy_from is not None:
+        motor_file = out / "motors" / motor.copy_from.name
+        motor_file.write_bytes(motor.copy_from.read_bytes())
+    else:
+        motor_file = out / "motors" / f"{motor_name}.eng"
+        motor_file.write_text(eng_text(motor, motor_name), encoding="utf-8")
+    cd_file = out / "aero" / f"{slug}_cd.csv"
+    table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
+    if drag_from_simulation and table is None:
+        raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "
+                           "Drag coefficient and Mach number series")
+    if table is not None:
+        notes.append(f"drag: OpenRocket's own CD against Mach from simulation '{sim.name}' "
+                     f"(ascent, Mach {table[0][0]:.2f} to {table[0][-1]:.2f}; held constant "
+                     "beyond); the same table power-on and power-off")
+        _write_table(cd_file, *table, f"OpenRocket simulation '{sim.name}'")
+    else:
+        mach, cd = aero.buildup_cd(frame, conditions_elevation(sim))
+        notes.append("drag: srtfs drag build-up from the geometry (friction with the surface "
+                     "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug and "
+                     "rail-button drag; the same table power-on and power-off, as OpenRocket")
+        _write_table(cd_file, mach, cd, "srtfs drag build-up of the imported geometry")
+    cfg = conditions.site_and_air(sim, notes)
+    burnout_s = motor.burn_time_s
+    cfg["name"] = slug
+    cfg["rocket"] = {
+        "diameter": frame.diameter_m, "length": frame.length_m,
+        "dry_mass": dry.mass_kg, "dry_cg": dry.cg_m, "dry_pitch_inertia": dry.pitch_inertia_kgm2,
+        "aerodynamics": {"barrowman": True, "cd_power_off": f"aero/{cd_file.name}",
+                         "cd_power_on": f"aero/{cd_file.name}"},
+        "geometry": frame.geometry(),
+    }
+    cfg["motor"] = {"thrust_curve": f"motors/{motor_file.name}", "position": mount.nozzle_m,
+                    "propellant_mass": motor.propellant_kg}
+    if motor.copy_from is not None:
+        cfg["motor"]["name"] = motor.designation
+    cfg["recovery"] = conditions.recovery([tree], mount, burnout_s, config_id, notes)
+    order = ["name", "site", "launch", "wind", "atmosphere", "rocket", "motor", "recovery"]
+    data = _round({k: cfg[k] for k in order})
+    config_path = out / f"{slug}.yaml"
+    header = (f"# Imported from {design_path.name} ({design.creator}) by `srtfs import`"
+              + (f", simulation '{sim.name}'" if sim else "") + ". See IMPORT_NOTES.md.\n")
+    config_path.write_text(header + yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    summary = dict(sim.summary) if sim is not None else {}
+    notes_path = out / "IMPORT_NOTES.md"
+    notes_path.write_text(
+        notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_path.name),
+        encoding="utf-8",
+    )
+    loaded = load_config(config_path)
+    return ImportResult(config_path, notes_path, [config_path, motor_file, cd_file, notes_path],
+                        loaded, notes, stage_props, liftoff.mass_kg, liftoff.cg_m, summary)
+
+
+def conditions_elevation(sim) -> float:
+    return sim.condition("launchaltitude", 0.0) if sim is not None else 0.0

@@ -1,0 +1,260 @@
+"""The airframe of an OpenRocket design for our Barrowman and drag build-up, and its drag files.
+
+Our geometry has one nose, one fin set and one boattail on a body of one diameter; whatever
+else the design holds is approximated and said in the notes. CD against Mach comes from our
+drag build-up (``srtfs.core.barrowman.drag_buildup``, with the design's surface finish) plus
+OpenRocket's launch-lug and rail-button pressure drag, or, with ``drag_from_simulation``, from a
+stored simulation's own ``Drag coefficient`` against ``Mach number``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from srtfs.core import barrowman as bm
+from srtfs.core.atmosphere import dynamic_viscosity_pa_s, standard_atmosphere
+from srtfs.formats.openrocket import Placed, Simulation, walk
+from srtfs.formats.openrocket.layout import fin_points, polygon_area_centroid, profile
+
+# OpenRocket ExternalComponent.Finish: roughness in metres.
+FINISH_ROUGHNESS_M = {
+    "rough": 500e-6, "roughunfinished": 250e-6, "unfinished": 150e-6, "normal": 60e-6,
+    "smooth": 20e-6, "optimum": 5e-6, "polished": 2e-6, "finishpolished": 0.5e-6, "mirror": 0.0,
+}
+# OpenRocket RailButtonCalc: CD of a button against the local Mach number.
+_BUTTON_MACH = [0.0, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1.0, 1.6, 2.0, 2.8, 100.0]
+_BUTTON_CD = [1.2, 1.22, 1.25, 1.3, 1.4, 1.5, 1.6, 2.1, 1.5, 1.45, 1.33, 1.33]
+DRAG_MACH = np.unique(np.concatenate([np.arange(0.0, 1.5, 0.02), np.arange(1.5, 3.0001, 0.1)]))
+MIN_MACH = 0.01
+_NOSE_SHAPES = {"conical": "conical", "ogive": "ogive", "ellipsoid": "elliptical",
+                "parabolic": "parabolic", "haack": "haack"}
+
+
+@dataclass
+class Airframe:
+    """The config's ``rocket`` geometry (SI) and what was approximated to get it."""
+
+    diameter_m: float
+    length_m: float
+    nose: dict
+    fins: dict | None
+    boattail: dict | None
+    roughness_m: float
+    lugs: list[Placed] = field(default_factory=list, repr=False)
+    buttons: list[Placed] = field(default_factory=list, repr=False)
+    notes: list[str] = field(default_factory=list)
+
+    def geometry(self) -> dict:
+        out = {"nose": dict(self.nose)}
+        if self.fins:
+            out["fins"] = dict(self.fins)
+        if self.boattail:
+            out["boattail"] = dict(self.boattail)
+        out["roughness"] = self.roughness_m
+        return out
+
+    def core(self) -> bm.Airframe:
+        d, nose = self.diameter_m, self.nose
+        core_nose = bm.Nose(nose["shape"], nose["length"], d, nose.get("shape_parameter"))
+        fins = None
+        if self.fins:
+            f = self.fins
+            fins = bm.Fins(f["count"], f["root_chord"], f["tip_chord"], f["span"], f["sweep"],
+                           f["position"], f["thickness"], d)
+        tail = None
+        if self.boattail:
+            b = self.boattail
+            tail = bm.Boattail(b["length"], d, b["aft_diameter"], b["position"])
+        return bm.Airframe(d, self.length_m, core_nose, fins, tail, self.roughness_m)
+
+
+def _nose(node: Placed, notes: list[str]) -> dict:
+    part = node.part
+    shape = (part.text("shape") or "conical").lower()
+    param = part.number("shapeparameter")
+    out = {"length": part.number("length")}
+    if shape == "haack":
+        out["shape"] = "von_karman" if param < 1e-6 else "haack"
+        if param >= 1e-6:
+            out["shape_parameter"] = param
+    elif shape == "parabolic":
+        out.update(shape="parabolic", shape_parameter=param)
+    elif shape == "ogive":
+        out["shape"] = "ogive"
+        if param < 1 - 1e-6:
+            notes.append(f"nose '{part.name}': secant ogive (parameter {param:g}) flown as a "
+                         "tangent ogive")
+    elif shape == "power":
+        # Power series r ~ x^n: the volume ratio 1/(2n+1) picks the nearest of our shapes.
+        ratio = 1 / (2 * param + 1) if param > 0 else 1.0
+        shapes = {"conical": 1 / 3, "parabolic": 8 / 15, "elliptical": 2 / 3}
+        out["shape"] = min(shapes, key=lambda s: abs(shapes[s] - ratio))
+        notes.append(f"nose '{part.name}': power series (n = {param:g}) flown as "
+                     f"{out['shape']} (closest volume, hence CP)")
+    else:
+        out["shape"] = _NOSE_SHAPES.get(shape, "conical")
+    if part.flag("isflipped"):
+        notes.append(f"nose '{part.name}' is flipped (a tail cone): its aerodynamics are not modelled")
+    return out
+
+
+def _fin_dict(node: Placed, body_radius_m: float, notes: list[str]) -> dict:
+    part = node.part
+    count = int(part.number("fincount", part.number("instancecount", 1)))
+    thickness = part.number("thickness")
+    if part.kind == "trapezoidfinset":
+        root, tip = part.number("rootchord"), part.number("tipchord")
+        sweep, span = part.number("sweeplength"), part.number("height")
+    else:
+        points = fin_points(part)
+        area, _, _ = polygon_area_centroid(points)
+        root = node.length_m
+        span = max(y for _, y in points)
+        tip = max(2 * area / span - root, 0.0) if span > 0 else 0.0
+        top = [x for x, y in points if y >= span - 1e-9]
+        sweep = min(top) if part.kind == "freeformfinset" else (root - tip) / 2
+        if part.kind == "ellipticalfinset":
+            sweep = (root - tip) / 2
+        notes.append(
+            f"fins '{part.name}': {part.kind.replace('finset', '')} fins approximated by a "
+            f"trapezoid of the same root chord, span and area (tip chord {tip:.4g} m, sweep "
+            f"{sweep:.4g} m)"
+        )
+    if abs(part.number("cant")) > 1e-9:
+        notes.append(f"fins '{part.name}': cant {part.number('cant'):g} deg ignored (no roll)")
+    if body_radius_m <= 0:
+        notes.append(f"fins '{part.name}': not on a body tube")
+    return {"count": count, "root_chord": root, "tip_chord": tip, "span": span,
+            "sweep": sweep, "position": node.x_m, "thickness": thickness}
+
+
+def _roughness(bodies: list[Placed], notes: list[str]) -> float:
+    finishes: dict[str, float] = {}
+    for node in bodies:
+        finish = (node.part.text("finish") or "normal").lower()
+        finishes[finish] = finishes.get(finish, 0.0) + node.length_m
+    if not finishes:
+        return FINISH_ROUGHNESS_M["normal"]
+    finish = max(finishes, key=finishes.get)
+    if len(finishes) > 1:
+        notes.append(f"surface finish: mixed ({', '.join(sorted(finishes))}); the longest, "
+                     f"'{finish}', is used for the whole body")
+    return FINISH_ROUGHNESS_M.get(finish, FINISH_ROUGHNESS_M["normal"])
+
+
+def airframe(tree: Placed) -> Airframe:
+    """Our geometry from a (single-stage) placed tree."""
+    notes: list[str] = []
+    nodes = list(walk(tree))
+    bodies = [n for n in nodes if n.kind in ("nosecone", "transition", "bodytube")]
+    radii = [max(profile(n.part).fore_m, profile(n.part).aft_m) for n in bodies]
+    diameter = 2 * max(radii)
+    length = sum(n.length_m for n in bodies)
+    noses = [n for n in bodies if n.kind == "nosecone"]
+    nose = _nose(noses[0], notes) if noses else {"shape": "conical", "length": 1e-3}
+    if noses and 2 * profile(noses[0].part).aft_m < diameter * (1 - 1e-6):
+        notes.append("nose base is narrower than the widest body: Barrowman uses the widest")
+    fin_nodes = [n for n in nodes if n.kind.endswith("finset")]
+    fins = None
+    if fin_nodes:
+        largest = max(fin_nodes, key=lambda n: polygon_area_centroid(fin_points(n.part))[0]
+                      * n.part.number("fincount", 1))
+        parent = largest.parent
+        radius = profile(parent.part).radius_m(largest.x_m - parent.x_m) if parent else 0.0
+        fins = _fin_dict(largest, radius, notes)
+        for other in fin_nodes:
+            if other is not largest:
+                notes.append(f"fins '{other.part.name}': a second fin set; only "
+                             f"'{largest.part.name}' is in the Barrowman geometry (its mass counts)")
+    boattail = None
+    for index, node in enumerate(bodies):
+        if node.kind != "transition":
+            continue
+        fore, aft = profile(node.part).fore_m, profile(node.part).aft_m
+        last = index == len(bodies) - 1
+        if last and aft < fore and boattail is None:
+            boattail = {"length": node.length_m, "aft_diameter": 2 * aft, "position": node.x_m}
+            if abs(2 * fore - diameter) > 1e-6:
+                notes.append(f"boattail '{node.part.name}': starts at {2 * fore:.4g} m, flown "
+                             f"from the body diameter {diameter:.4g} m")
+        else:
+            notes.append(f"transition '{node.part.name}' ({2 * fore:.4g} m to {2 * aft:.4g} m) "
+                         "is not in the Barrowman geometry (one diameter, one boattail)")
+    widths = {round(2 * r, 6) for n, r in zip(bodies, radii) if n.kind == "bodytube"}
+    if len(widths) > 1:
+        notes.append(f"body tubes of several diameters ({', '.join(f'{w:g}' for w in sorted(widths))}"
+                     f" m): Barrowman uses one body of {diameter:.4g} m")
+    lugs = [n for n in nodes if n.kind == "launchlug"]
+    buttons = [n for n in nodes if n.kind == "railbutton"]
+    return Airframe(diameter, length, nose, fins, boattail, _roughness(bodies, notes),
+                    lugs, buttons, notes)
+
+
+def _air(elevation_m: float) -> tuple[float, float]:
+    t, _, rho, a = (float(np.asarray(v).ravel()[0]) for v in standard_atmosphere(elevation_m))
+    return a, float(dynamic_viscosity_pa_s(t)) / rho
+
+
+def _extras_cd(frame: Airframe, mach: np.ndarray, a_mps: float, nu_m2ps: float) -> np.ndarray:
+    """OpenRocket's launch-lug and rail-button pressure drag on our reference area."""
+    ref = math.pi * frame.diameter_m**2 / 4
+    stagnation = 0.85 * bm.stagnation_pressure_ratio(mach)
+    base = bm.base_drag_coefficient(mach)
+    cd = np.zeros_like(mach)
+    for lug in frame.lugs:
+        r, t = lug.part.number("radius"), lug.part.number("thickness")
+        count = int(lug.part.number("instancecount", 1) or 1)
+        frontal = math.pi * (r**2 - max(r - t, 0.0) ** 2) * count
+        cd += 0.7 * (stagnation + base) * frontal / ref
+    for button in frame.buttons:
+        part = button.part
+        od, idia, height = part.number("outerdiameter"), part.number("innerdiameter"), part.number("height")
+        inner_h = max(height - part.number("flangeheight") - part.number("baseheight"), 0.0)
+        area = height * od - (od - idia) * inner_h
+        count = int(part.number("instancecount", 1) or 1)
+        x = max(button.x_m, 1e-3)
+        total = np.zeros_like(mach)
+        for i in range(count):
+            xi = x + i * part.number("instanceseparation")
+            rex = np.maximum(mach, MIN_MACH) * a_mps * xi / nu_m2ps
+            delta = 0.37 * xi / rex**0.2  # boundary-layer thickness
+            local = np.where(height > delta, (height - 0.5 * delta) / height, 0.5 * height / delta)
+            total += np.interp(mach * local, _BUTTON_MACH, _BUTTON_CD) * local**2
+        cd += total / count * stagnation * area * count / ref
+    return cd
+
+
+def buildup_cd(frame: Airframe, elevation_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """(Mach, CD) from our drag build-up plus lugs and buttons, at the site's air."""
+    a_mps, nu = _air(elevation_m)
+    mach = np.maximum(DRAG_MACH, MIN_MACH)
+    cd_off, _ = bm.drag_buildup(frame.core(), mach, speed_of_sound_mps=a_mps,
+                                kinematic_viscosity_m2ps=nu)
+    return DRAG_MACH, cd_off + _extras_cd(frame, mach, a_mps, nu)
+
+
+def simulation_cd(sim: Simulation) -> tuple[np.ndarray, np.ndarray] | None:
+    """(Mach, CD) of a stored simulation's ascent (before apogee), binned by Mach."""
+    series = sim.series
+    if not {"Mach number", "Drag coefficient", "Time"} <= set(series):
+        return None
+    t, mach, cd = series["Time"], series["Mach number"], series["Drag coefficient"]
+    apogee = next((time for time, kind in sim.events if kind == "apogee"), t[-1])
+    deploy = next((time for time, kind in sim.events if kind == "recoverydevicedeployment"), t[-1])
+    keep = (t <= min(apogee, deploy)) & np.isfinite(mach) & np.isfinite(cd) & (mach > 0)
+    if keep.sum() < 2:
+        return None
+    mach, cd = mach[keep], cd[keep]
+    edges = np.unique(np.round(mach, 2))
+    out_m, out_cd = [], []
+    for m in edges:
+        near = np.abs(np.round(mach, 2) - m) < 1e-9
+        out_m.append(float(m))
+        out_cd.append(float(np.mean(cd[near])))
+    mach_out, cd_out = np.array(out_m), np.array(out_cd)
+    if mach_out[0] > 0:
+        mach_out, cd_out = np.concatenate([[0.0], mach_out]), np.concatenate([[cd_out[0]], cd_out])
+    return mach_out, cd_out

@@ -1,0 +1,168 @@
+"""A stored simulation's launch conditions and the design's recovery devices, as config sections.
+
+OpenRocket writes the rod angle (from vertical) and direction in degrees, wind directions in
+radians (the direction the wind blows from, clockwise from north), altitudes in metres and the
+turbulence intensity as sigma/U. "Launch into wind" points the rod toward the wind.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+from srtfs.formats.openrocket import MountedMotor, Placed, Simulation, walk
+from srtfs.formats.openrocket.reader import Part
+
+STREAMER_MAX_CD = 0.4  # OpenRocket Streamer.MAX_COMPUTED_CD
+PARACHUTE_DEFAULT_CD = 0.8  # OpenRocket Parachute.DEFAULT_CD ("auto")
+
+
+def _deg(rad: float) -> float:
+    return math.degrees(rad) % 360.0
+
+
+def site_and_air(sim: Simulation | None, notes: list[str]) -> dict:
+    """``site``, ``launch``, ``wind`` and ``atmosphere`` sections."""
+    if sim is None:
+        notes.append("no stored simulation: site at 0 deg N 0 deg E, sea level, 1 m vertical "
+                     "rod, no wind, standard atmosphere (edit the config)")
+        return {"site": {"latitude": 0.0, "longitude": 0.0, "elevation": 0.0},
+                "launch": {"rail_length": 1.0, "elevation": 90.0, "azimuth": 0.0},
+                "wind": {"speed": 0.0, "profile": "constant"},
+                "atmosphere": {"model": "standard"}}
+    c = sim.condition
+    site = {"latitude": c("launchlatitude", 28.61), "longitude": c("launchlongitude", -80.6),
+            "elevation": c("launchaltitude", 0.0)}
+    wind = _wind(sim, site["elevation"], notes)
+    angle = c("launchrodangle", 0.0)
+    azimuth = c("launchroddirection", 90.0) % 360.0
+    into_wind = (sim.conditions.findtext("launchintowind") or "").strip().lower() == "true"
+    if into_wind:
+        azimuth = wind.pop("_from_deg")
+        if angle > 0:
+            notes.append(f"launch into wind: the rod leans {angle:g} deg toward the wind "
+                         f"(azimuth {azimuth:g} deg)")
+    wind.pop("_from_deg", None)
+    launch = {"rail_length": c("launchrodlength", 1.0), "elevation": 90.0 - angle,
+              "azimuth": azimuth}
+    notes.append(f"rail: OpenRocket's launch rod length {launch['rail_length']:g} m is taken as "
+                 "the guided travel (rail_length)")
+    atmosphere = {"model": "standard"}
+    atm = sim.conditions.find("atmosphere")
+    model = (atm.get("model", "isa") if atm is not None else "isa").lower()
+    if model != "isa" and atm is not None:
+        temp = atm.findtext("basetemperature")
+        press = atm.findtext("basepressure")
+        if temp:
+            site["temperature"] = float(temp)
+        if press:
+            site["pressure"] = float(press)
+        notes.append(f"atmosphere: OpenRocket's custom base temperature/pressure "
+                     f"({temp} K, {press} Pa) set at the pad; the US 1976 lapse rates apply")
+    return {"site": site, "launch": launch, "wind": wind, "atmosphere": atmosphere}
+
+
+def _wind(sim: Simulation, elevation_m: float, notes: list[str]) -> dict:
+    cond = sim.conditions
+    kind = (cond.findtext("windmodeltype") or "average").strip().lower()
+    if kind.startswith("multi"):
+        levels = cond.find("wind[@model='multilevel']")
+        rows = []
+        ref = (levels.get("altituderef", "msl") if levels is not None else "msl").lower()
+        for lvl in [] if levels is None else levels.findall("windlevel"):
+            height = float(lvl.get("altitude", "0")) - (elevation_m if ref == "msl" else 0.0)
+            rows.append((max(height, 0.0), float(lvl.get("speed", "0")),
+                         _deg(float(lvl.get("direction", "0"))),
+                         float(lvl.get("standarddeviation", "0"))))
+        rows.sort()
+        if rows:
+            table = [[h, s, d] for h, s, d, _ in rows]
+            dedup = [row for i, row in enumerate(table) if i == 0 or row[0] > table[i - 1][0]]
+            if len(dedup) == 1:
+                dedup.append([dedup[0][0] + 1000.0, dedup[0][1], dedup[0][2]])
+            speeds = [s for _, s, _, _ in rows if s > 0]
+            sigma = [sd / s for _, s, _, sd in rows if s > 0]
+            ti = min(sum(sigma) / len(sigma), 1.0) if speeds else 0.0
+            notes.append(f"wind: OpenRocket multi-level wind ({len(rows)} levels) as a table; "
+                         f"turbulence intensity {ti:.3g} (mean sigma/U of the levels)")
+            return {"profile": "table", "table": dedup, "turbulence_intensity": ti,
+                    "_from_deg": dedup[0][2]}
+    speed = sim.condition("windaverage", 0.0)
+    direction = _deg(sim.condition("winddirection", 0.0))
+    ti = min(sim.condition("windturbulence", 0.0), 1.0)
+    notes.append(f"wind: OpenRocket's average wind {speed:g} m/s from {direction:g} deg, "
+                 f"constant with height, turbulence intensity {ti:g}")
+    return {"speed": speed, "direction": direction, "profile": "constant",
+            "turbulence_intensity": ti, "_from_deg": direction}
+
+
+def _name(text: str, used: set[str]) -> str:
+    base = re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_-") or "device"
+    if not re.match(r"[A-Za-z_]", base):
+        base = f"d_{base}"
+    name, i = base[:40], 2
+    while name in used:
+        name, i = f"{base[:36]}_{i}", i + 1
+    used.add(name)
+    return name
+
+
+def _deployment(part: Part, config_id: str | None) -> tuple[str, float, float]:
+    """(event, altitude, delay), the motor configuration's own settings first."""
+    el = part.element
+    for dep in el.findall("deploymentconfiguration"):
+        if dep.get("configid") == config_id:
+            el = dep
+            break
+    event = (el.findtext("deployevent") or "ejection").strip().lower()
+    return event, float(el.findtext("deployaltitude") or 0.0), float(el.findtext("deploydelay") or 0.0)
+
+
+def _cd_area(part: Part, notes: list[str]) -> float:
+    cd_text = (part.text("cd") or "auto").lower()
+    if part.kind == "parachute":
+        area = math.pi * (part.number("diameter") / 2) ** 2
+        cd = PARACHUTE_DEFAULT_CD if cd_text.startswith("auto") else float(cd_text)
+        if cd_text.startswith("auto"):
+            notes.append(f"recovery '{part.name}': CD auto, taken as OpenRocket's {cd:g}")
+        return cd * area
+    length, width = part.number("striplength"), part.number("stripwidth")
+    if cd_text.startswith("auto"):
+        material = part.material()
+        density = material.density if material else 0.0
+        cd = min(0.034 * ((density + 0.025) / 0.105) * (length + 1) / length, STREAMER_MAX_CD)
+        notes.append(f"recovery '{part.name}': streamer CD {cd:.3g} from OpenRocket's estimate")
+    else:
+        cd = float(cd_text)
+    return cd * length * width
+
+
+def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
+             config_id: str | None, notes: list[str]) -> list[dict]:
+    """The config's ``recovery`` list (deploy: apogee, altitude, or time for ejection)."""
+    used: set[str] = set()
+    out = []
+    for tree in trees:
+        for node in walk(tree):
+            part = node.part
+            if part.kind not in ("parachute", "streamer"):
+                continue
+            event, altitude, delay = _deployment(part, config_id)
+            device = {"name": _name(part.name, used), "cd_area": _cd_area(part, notes)}
+            if event == "apogee":
+                device.update(deploy="apogee", delay=delay)
+            elif event == "altitude":
+                device.update(deploy="altitude", altitude=altitude, delay=delay)
+            elif event == "ejection" and motor is not None and motor.delay_s is not None:
+                eject = burnout_s + motor.delay_s
+                device.update(deploy="time", time=eject, delay=delay)
+                notes.append(f"recovery '{part.name}': deploys at the ejection charge, burnout "
+                             f"{burnout_s:.3g} s + delay {motor.delay_s:g} s = {eject:.3g} s "
+                             "after launch")
+            else:
+                why = "plugged motor (no ejection charge)" if event == "ejection" else f"event '{event}'"
+                notes.append(f"recovery '{part.name}' is left out: {why} never fires in a "
+                             "one-stage flight")
+                continue
+            out.append(device)
+    return out

@@ -1,0 +1,161 @@
+"""The motor of an imported design: from ``--motors DIR`` by designation, else rebuilt from a
+stored simulation's ``Thrust`` and ``Motor mass`` series.
+
+OpenRocket lowers a motor's mass in proportion to the impulse delivered, so the ``Motor mass``
+samples during the burn lie on m(t) = m0 - m_p I(t)/I_total: a least-squares line through them
+recovers the total and propellant masses more finely than the file's three significant figures.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from srtfs.errors import FormatError, InputError
+from srtfs.formats import MotorData, read_motor
+from srtfs.formats.openrocket import MountedMotor, Simulation
+
+
+class MotorNotFound(InputError):
+    """The design's motor is neither in --motors nor rebuildable from a stored simulation."""
+
+
+@dataclass
+class ImportedMotor:
+    designation: str
+    manufacturer: str
+    time_s: np.ndarray
+    thrust_n: np.ndarray  # the whole cluster
+    propellant_kg: float  # the whole cluster
+    total_kg: float  # the whole cluster at ignition
+    diameter_m: float
+    length_m: float
+    delays: str
+    source: str  # where it came from, for the notes
+    copy_from: Path | None = None  # a user's motor file to copy as is (single motor)
+
+    @property
+    def burn_time_s(self) -> float:
+        return float(self.time_s[-1])
+
+
+def _normal(text: str) -> str:
+    return re.sub(r"[^a-z0-9]", "", text.lower())
+
+
+def _same_maker(a: str, b: str) -> bool:
+    a, b = _normal(a), _normal(b)
+    return not a or not b or a.startswith(b[:4]) or b.startswith(a[:4])
+
+
+def find_in_folder(motor: MountedMotor, folder: Path) -> tuple[MotorData, Path] | None:
+    """The motor file in ``folder`` whose motor has ``motor``'s designation (.eng and .rse)."""
+    candidates = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".eng", ".rse"))
+    found = []
+    for path in candidates:
+        try:
+            data = read_motor(path, name=motor.designation)
+        except FormatError:
+            continue
+        if _same_maker(data.manufacturer, motor.manufacturer):
+            found.append((data, path))
+    exact = [f for f in found if _normal(f[0].designation) == _normal(motor.designation)]
+    return (exact or found or [None])[0]
+
+
+def from_file(motor: MountedMotor, data: MotorData, path: Path) -> ImportedMotor:
+    n = motor.count
+    prop = data.propellant_mass_kg
+    total = data.total_mass_kg
+    if prop is None or not prop > 0 or total is None or not total > 0:
+        raise FormatError(str(path), None, f"motor {data.designation}: the file gives no "
+                          "propellant and total mass, which the import needs")
+    return ImportedMotor(
+        designation=data.designation, manufacturer=data.manufacturer or motor.manufacturer,
+        time_s=np.asarray(data.time_s, float), thrust_n=np.asarray(data.thrust_n, float) * n,
+        propellant_kg=prop * n, total_kg=total * n,
+        diameter_m=_finite(data.diameter_m, motor.diameter_m),
+        length_m=_finite(data.length_m, motor.length_m),
+        delays=data.delays or "0", source=f"motor file {path.name}",
+        copy_from=path if n == 1 else None,
+    )
+
+
+def _finite(value: float, fallback: float) -> float:
+    return float(value) if value is not None and np.isfinite(value) and value > 0 else fallback
+
+
+def _fit_masses(t: np.ndarray, thrust: np.ndarray, motor_mass: np.ndarray, burnout_s: float):
+    """(total, propellant) from the Motor mass samples against delivered impulse fraction."""
+    impulse = np.concatenate([[0.0], np.cumsum(0.5 * (thrust[1:] + thrust[:-1]) * np.diff(t))])
+    fraction = impulse / impulse[-1] if impulse[-1] > 0 else impulse
+    burning = (t <= burnout_s) & np.isfinite(motor_mass)
+    if burning.sum() >= 3 and np.ptp(fraction[burning]) > 0.5:
+        a = np.stack([np.ones(burning.sum()), -fraction[burning]], axis=1)
+        (total, prop), *_ = np.linalg.lstsq(a, motor_mass[burning], rcond=None)
+        if total > 0 and 0 < prop < total:
+            return float(total), float(prop)
+    valid = motor_mass[np.isfinite(motor_mass)]
+    return float(valid[0]), float(valid[0] - valid[-1])
+
+
+def from_simulation(motor: MountedMotor, sim: Simulation) -> ImportedMotor | None:
+    """The motor rebuilt from a simulation's Thrust (and Motor mass) series, or None."""
+    series = sim.series
+    if "Thrust" not in series or "Time" not in series:
+        return None
+    t, thrust = series["Time"], np.nan_to_num(series["Thrust"])
+    positive = np.nonzero(thrust > 0)[0]
+    if positive.size == 0:
+        return None
+    burnout = next((time for time, kind in sim.events if kind == "burnout"), None)
+    end = positive[-1] + 1 if burnout is None else int(np.searchsorted(t, burnout, "right"))
+    end = max(end, positive[-1] + 1)
+    t_curve, f_curve = t[: end + 1].copy(), thrust[: end + 1].copy()
+    f_curve[-1] = 0.0
+    keep = np.concatenate([[True], np.diff(t_curve) > 0])
+    t_curve, f_curve = t_curve[keep], f_curve[keep]
+    if "Motor mass" in series:
+        total, prop = _fit_masses(t_curve, f_curve, series["Motor mass"][: t_curve.size],
+                                  float(t_curve[-1]))
+    else:
+        return None
+    delay = "P" if motor.delay_s is None else f"{motor.delay_s:g}"
+    return ImportedMotor(
+        designation=motor.designation, manufacturer=motor.manufacturer,
+        time_s=t_curve, thrust_n=f_curve, propellant_kg=prop, total_kg=total,
+        diameter_m=motor.diameter_m, length_m=motor.length_m, delays=delay,
+        source=f"rebuilt from simulation '{sim.name}' (Thrust and Motor mass series)",
+    )
+
+
+def resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) -> ImportedMotor:
+    """The motor from ``folder`` (by designation), else rebuilt from ``sim``; else exit 2."""
+    if folder is not None:
+        if not folder.is_dir():
+            raise InputError(f"--motors {folder}: not a folder")
+        hit = find_in_folder(motor, folder)
+        if hit is not None:
+            return from_file(motor, *hit)
+    rebuilt = from_simulation(motor, sim) if sim is not None else None
+    if rebuilt is not None:
+        return rebuilt
+    where = f"in {folder} (.eng, .rse)" if folder is not None else "(no --motors folder given)"
+    how = "no stored simulation" if sim is None else f"simulation '{sim.name}' has no Thrust series"
+    raise MotorNotFound(
+        f"motor {motor.manufacturer} {motor.designation} (mount '{motor.mount}') not found "
+        f"{where}, and {how} to rebuild it from; give --motors DIR with its .eng or .rse file"
+    )
+
+
+def eng_text(motor: ImportedMotor, name: str) -> str:
+    """The motor as a RASP .eng file (the whole cluster as one motor)."""
+    maker = re.sub(r"\s+", "_", motor.manufacturer.strip()) or "unknown"
+    header = (f"{name} {motor.diameter_m * 1e3:.1f} {motor.length_m * 1e3:.1f} {motor.delays} "
+              f"{motor.propellant_kg:.6f} {motor.total_kg:.6f} {maker}")
+    lines = [f"; {motor.manufacturer} {motor.designation}: {motor.source}", header]
+    lines += [f"{t:.4f} {f:.4f}" for t, f in zip(motor.time_s, motor.thrust_n)]
+    return "\n".join(lines) + "\n"
