@@ -170,8 +170,9 @@ def import_ork(
     else:
         mach, cd = aero.buildup_cd(frame, conditions_elevation(sim))
         notes.append("drag: srtfs drag build-up from the geometry (friction with the surface "
-                     "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug and "
-                     "rail-button drag; the same table power-on and power-off, as OpenRocket")
+                     "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug, "
+                     "rail-button and rounded/airfoil fin-edge drag; the same table power-on "
+                     "and power-off, as OpenRocket")
         _write_table(cd_file, mach, cd, "srtfs drag build-up of the imported geometry")
     cfg = conditions.site_and_air(sim, notes)
     burnout_s = motor.burn_time_s

@@ -46,6 +46,7 @@ class Airframe:
     lugs: list[Placed] = field(default_factory=list, repr=False)
     buttons: list[Placed] = field(default_factory=list, repr=False)
     notes: list[str] = field(default_factory=list)
+    fin_section: str = "square"  # OpenRocket cross-section of the fins in the geometry
 
     def geometry(self) -> dict:
         out = {"nose": dict(self.nose)}
@@ -165,6 +166,7 @@ def airframe(tree: Placed) -> Airframe:
         parent = largest.parent
         radius = profile(parent.part).radius_m(largest.x_m - parent.x_m) if parent else 0.0
         fins = _fin_dict(largest, radius, notes)
+        section = (largest.part.text("crosssection") or "square").lower()
         for other in fin_nodes:
             if other is not largest:
                 notes.append(f"fins '{other.part.name}': a second fin set; only "
@@ -189,8 +191,35 @@ def airframe(tree: Placed) -> Airframe:
                      f" m): Barrowman uses one body of {diameter:.4g} m")
     lugs = [n for n in nodes if n.kind == "launchlug"]
     buttons = [n for n in nodes if n.kind == "railbutton"]
-    return Airframe(diameter, length, nose, fins, boattail, _roughness(bodies, notes),
-                    lugs, buttons, notes)
+    frame = Airframe(diameter, length, nose, fins, boattail, _roughness(bodies, notes),
+                     lugs, buttons, notes)
+    if fins:
+        frame.fin_section = section
+    return frame
+
+
+def _fin_edge_correction(frame: Airframe, mach: np.ndarray, ref_m2: float) -> np.ndarray:
+    """OpenRocket's rounded/airfoil fin edges less the square edges of our build-up.
+
+    Round leading edge (1 - M^2)^-0.417 - 1 (M < 0.9), 1 - 1.785 (M - 0.9) (M < 1),
+    1.214 - 0.502/M^2 + 0.1095/M^4 beyond, times cos^2 of the leading-edge sweep; trailing
+    edge: half the base drag (rounded), none (airfoil). OpenRocket ``FinSetCalc``.
+    """
+    if not frame.fins or frame.fin_section == "square":
+        return np.zeros_like(mach)
+    f = frame.fins
+    cos2 = f["span"] ** 2 / (f["span"] ** 2 + f["sweep"] ** 2)
+    m = np.minimum(mach, 0.9 - 1e-9)
+    rounded = np.where(
+        mach < 0.9, (1 - m**2) ** -0.417 - 1,
+        np.where(mach < 1, 1 - 1.785 * (mach - 0.9),
+                 1.214 - 0.502 / np.maximum(mach, 1) ** 2 + 0.1095 / np.maximum(mach, 1) ** 4),
+    )
+    base = bm.base_drag_coefficient(mach)
+    trailing = base / 2 if frame.fin_section == "rounded" else 0.0
+    square = 0.85 * bm.stagnation_pressure_ratio(mach) * cos2 + base
+    area = f["count"] * f["span"] * f["thickness"] / ref_m2
+    return (rounded * cos2 + trailing - square) * area
 
 
 def _air(elevation_m: float) -> tuple[float, float]:
@@ -199,11 +228,11 @@ def _air(elevation_m: float) -> tuple[float, float]:
 
 
 def _extras_cd(frame: Airframe, mach: np.ndarray, a_mps: float, nu_m2ps: float) -> np.ndarray:
-    """OpenRocket's launch-lug and rail-button pressure drag on our reference area."""
+    """OpenRocket's launch-lug, rail-button and fin-edge pressure drag, on our reference area."""
     ref = math.pi * frame.diameter_m**2 / 4
     stagnation = 0.85 * bm.stagnation_pressure_ratio(mach)
     base = bm.base_drag_coefficient(mach)
-    cd = np.zeros_like(mach)
+    cd = _fin_edge_correction(frame, mach, ref)
     for lug in frame.lugs:
         r, t = lug.part.number("radius"), lug.part.number("thickness")
         count = int(lug.part.number("instancecount", 1) or 1)
