@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from srtfs._version import __version__
 
-__all__ = ["__version__", "load_config", "simulate", "run", "open_results", "standard_atmosphere", "cep"]
+__all__ = ["__version__", "load_config", "simulate", "run", "open_results", "standard_atmosphere", "cep", "import_ork"]
 
 
 def __getattr__(name: str):  # lazy: `import srtfs` stays cheap for the CLI and for workers
@@ -35,4 +35,8 @@ def __getattr__(name: str):  # lazy: `import srtfs` stays cheap for the CLI and 
         from srtfs.analysis.cep import cep
 
         return cep
+    if name == "import_ork":
+        from srtfs.importer import import_ork
+
+        return import_ork
     raise AttributeError(f"module 'srtfs' has no attribute {name!r}")

@@ -156,7 +156,8 @@ def import_ork(
         motor_file.write_bytes(motor.copy_from.read_bytes())
     else:
         motor_file = out / "motors" / f"{motor_name}.eng"
-        motor_file.write_text(eng_text(motor, motor_name), encoding="utf-8")
+        motor_file.write_text(eng_text(motor, re.sub(r"\s+", "-", motor.designation)),
+                              encoding="utf-8")
     cd_file = out / "aero" / f"{slug}_cd.csv"
     table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
     if drag_from_simulation and table is None:

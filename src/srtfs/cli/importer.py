@@ -1,0 +1,58 @@
+"""`srtfs import DESIGN.ork`: an OpenRocket design → a config, its motor and drag files, notes."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from srtfs.cli.app import app, out_console
+
+
+@app.command("import")
+def import_design(
+    design: Path = typer.Argument(
+        ..., metavar="DESIGN.ork", help="The OpenRocket design file.", show_default=False
+    ),
+    simulation: str = typer.Option(
+        None, "--simulation", help="Stored simulation whose conditions and motor configuration "
+        "to use (default: the first)."
+    ),
+    motors: Path = typer.Option(
+        None, "--motors", help="Folder of .eng/.rse files to find the motor in (by designation)."
+    ),
+    out: Path = typer.Option(
+        Path("."), "-o", "--output", help="Folder to write the config and its files into."
+    ),
+    drag_from_simulation: bool = typer.Option(
+        False, "--drag-from-simulation",
+        help="Take OpenRocket's own CD against Mach from the stored simulation instead of "
+        "the drag build-up.",
+    ),
+) -> None:
+    """Import an OpenRocket design: write a ready config, its motor and drag files and
+    IMPORT_NOTES.md listing every approximation; `srtfs check` and `srtfs run` take it as is.
+
+    The motor is looked for in --motors (by designation); otherwise it is rebuilt from the
+    stored simulation's Thrust series. Multi-stage designs are refused (exit 2) for now.
+
+    Example: srtfs import rocket.ork -o rocket/ && srtfs run rocket/rocket.yaml
+    """
+    from srtfs.importer import import_ork
+
+    result = import_ork(design, out, simulation=simulation, motors_dir=motors,
+                        drag_from_simulation=drag_from_simulation)
+    out_console.print(
+        f"wrote {', '.join(str(p) for p in result.files)}", markup=False
+    )
+    out_console.print(
+        f"liftoff mass {result.liftoff_mass_kg:.4g} kg, CG {result.liftoff_cg_m:.4g} m from the "
+        f"nose tip; {len(result.notes)} notes in {result.notes_path.name}", markup=False
+    )
+    if "maxaltitude" in result.openrocket:
+        out_console.print(f"OpenRocket's apogee: {result.openrocket['maxaltitude']:g} m",
+                          markup=False)
+    out_console.print(f"next: srtfs check {result.config_path}", markup=False)
+
+
+__all__ = ["import_design"]
