@@ -1,0 +1,98 @@
+"""`srtfs import` on OpenRocket's own example designs (../shared/data/openrocket), against the
+values OpenRocket stored in them: liftoff mass and CG (its ``Mass`` and ``CG location`` series
+at t = 0, three significant figures) and the apogee of its stored simulation (``maxaltitude``),
+flown with the same motor (rebuilt from the ``Thrust`` series) and conditions.
+Targets (issue #15): mass and CG within 1 %, apogee within 5 %, an import under 2 s."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+import srtfs
+from srtfs.cli import main
+from srtfs.formats.openrocket import motor_mounts, place, read_ork, stage_mass
+from srtfs.formats.openrocket.mass import Body, combine
+
+ONE_STAGE = ("A simple model rocket", "Chute release", "Dual parachute deployment")
+THREE_STAGE = "Three stage low power rocket"
+
+
+@pytest.fixture
+def examples(shared_data):
+    folder = shared_data / "openrocket"
+    if not folder.is_dir():
+        pytest.skip(f"OpenRocket example designs {folder} are absent")
+    return folder
+
+
+def _simulations(folder, name):
+    return [s.name for s in read_ork(folder / f"{name}.ork").simulations]
+
+
+@pytest.mark.parametrize("name", ONE_STAGE)
+def test_liftoff_mass_and_cg_match_openrocket(name, examples, tmp_path):
+    design = examples / f"{name}.ork"
+    for i, sim_name in enumerate(_simulations(examples, name)):
+        start = time.perf_counter()
+        result = srtfs.import_ork(design, tmp_path / str(i), simulation=sim_name)
+        assert time.perf_counter() - start < 2.0
+        sim = read_ork(design).simulation(sim_name)
+        np.testing.assert_allclose(result.liftoff_mass_kg, sim.series["Mass"][0], rtol=0.01,
+                                   err_msg=f"{name} / {sim_name}: liftoff mass")
+        np.testing.assert_allclose(result.liftoff_cg_m, sim.series["CG location"][0], rtol=0.01,
+                                   err_msg=f"{name} / {sim_name}: liftoff CG")
+
+
+def test_three_stage_design_per_stage_masses(examples):
+    """Multi-stage designs are refused for now, but their per-stage mass model is in place:
+    stages plus motors at t = 0 add up to OpenRocket's liftoff mass and CG."""
+    design = read_ork(examples / f"{THREE_STAGE}.ork")
+    trees = place(design)
+    assert len(trees) == 3
+    for sim in design.simulations:
+        bodies = [b for tree in trees for b in stage_mass(tree).bodies]
+        mounts = [m for tree in trees for m in motor_mounts(tree, sim.config_id)]
+        # OpenRocket's Motor mass series is the motors' sum; share it by rated length.
+        share = sim.series["Motor mass"][0] / sum(m.length_m for m in mounts)
+        bodies += [Body(share * m.length_m, m.nozzle_m - m.length_m / 2) for m in mounts]
+        total = combine(bodies)
+        np.testing.assert_allclose(total.mass_kg, sim.series["Mass"][0], rtol=0.01)
+        np.testing.assert_allclose(total.cg_m, sim.series["CG location"][0], rtol=0.01)
+
+
+def test_three_stage_design_exits_2(examples, tmp_path, capsys):
+    code = main(["import", str(examples / f"{THREE_STAGE}.ork"), "-o", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert "a 3-stage design" in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ONE_STAGE)
+def test_apogee_matches_openrocket(name, examples, tmp_path):
+    """One flight of the imported config (drag build-up, first stored simulation)."""
+    result = srtfs.import_ork(examples / f"{name}.ork", tmp_path)
+    flown = srtfs.simulate(result.config, flights=1, seed=1)
+    np.testing.assert_allclose(flown.events["apogee_agl_m"][0], result.openrocket["maxaltitude"],
+                               rtol=0.05)
+
+
+@pytest.mark.slow
+def test_drag_from_simulation(examples, tmp_path):
+    result = srtfs.import_ork(examples / "Chute release.ork", tmp_path, drag_from_simulation=True)
+    assert "OpenRocket's own CD" in result.notes_path.read_text()
+    flown = srtfs.simulate(result.config, flights=1, seed=1)
+    np.testing.assert_allclose(flown.events["apogee_agl_m"][0], result.openrocket["maxaltitude"],
+                               rtol=0.05)
+
+
+def test_check_runs_on_an_imported_example(examples, tmp_path, capsys):
+    result = srtfs.import_ork(examples / "Dual parachute deployment.ork", tmp_path)
+    assert main(["check", str(result.config_path), "--json"]) == 0
+    out = capsys.readouterr().out
+    assert '"liftoff_mass_kg"' in out
+    notes = result.notes_path.read_text()
+    assert "override honoured: Sustainer: mass overridden to 1.36078 kg" in notes
