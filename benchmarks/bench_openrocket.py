@@ -70,7 +70,7 @@ def main() -> dict:
                                             for r in rows if r["drag"] == "buildup"),
         "import under 2 s": max(r["import_s"] for r in rows),
     }
-    limits = dict(zip(targets, (TARGETS["mass"], TARGETS["cg"], TARGETS["apogee"], TARGETS["import_s"])))
+    limits = dict(zip(targets, (TARGETS["mass"], TARGETS["cg"], TARGETS["apogee"], TARGETS["import_s"]), strict=False))
     out = {"results": rows, "targets": {k: {"met": v <= limits[k], "margin": f"worst {v:.4g}"}
                                         for k, v in targets.items()}}
     (HERE / "results").mkdir(exist_ok=True)

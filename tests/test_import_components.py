@@ -163,3 +163,13 @@ def test_every_test_design_reads(name):
         pytest.skip("the non-OpenRocket file is tested for its error")
     design = read_ork(DATA / name)
     assert design.stages and design.name
+
+
+def test_auto_radius_is_resolved_from_the_neighbours():
+    """A saved 'auto' value may be stale: OpenRocket resolves it again from the next fixed
+    radius (the nose's 0.025 m here), and so does the importer."""
+    design = read_ork(DATA / "base.ork")
+    tube = next(p for p in design.stages[0].children if p.kind == "bodytube")
+    tube.element.find("radius").text = "auto 0.02"
+    body = next(n for n in walk(place(design)[0]) if n.part.name == "Body")
+    np.testing.assert_allclose(own_body(body).mass_kg, ring_kg(R, R - T_TUBE, 0.8, RHO), rtol=1e-12)

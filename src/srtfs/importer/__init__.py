@@ -88,7 +88,7 @@ def _casing(motor: ImportedMotor, nozzle_m: float) -> Body:
 
 def _write_table(path: Path, mach, cd, source: str) -> None:
     lines = [f"# CD against Mach ({source}); srtfs import", "mach,cd"]
-    lines += [f"{m:.4f},{c:.6f}" for m, c in zip(mach, cd)]
+    lines += [f"{m:.4f},{c:.6f}" for m, c in zip(mach, cd, strict=False)]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 

@@ -185,7 +185,7 @@ def airframe(tree: Placed) -> Airframe:
         else:
             notes.append(f"transition '{node.part.name}' ({2 * fore:.4g} m to {2 * aft:.4g} m) "
                          "is not in the Barrowman geometry (one diameter, one boattail)")
-    widths = {round(2 * r, 6) for n, r in zip(bodies, radii) if n.kind == "bodytube"}
+    widths = {round(2 * r, 6) for n, r in zip(bodies, radii, strict=False) if n.kind == "bodytube"}
     if len(widths) > 1:
         notes.append(f"body tubes of several diameters ({', '.join(f'{w:g}' for w in sorted(widths))}"
                      f" m): Barrowman uses one body of {diameter:.4g} m")

@@ -157,5 +157,5 @@ def eng_text(motor: ImportedMotor, name: str) -> str:
     header = (f"{name} {motor.diameter_m * 1e3:.1f} {motor.length_m * 1e3:.1f} {motor.delays} "
               f"{motor.propellant_kg:.6f} {motor.total_kg:.6f} {maker}")
     lines = [f"; {motor.manufacturer} {motor.designation}: {motor.source}", header]
-    lines += [f"{t:.4f} {f:.4f}" for t, f in zip(motor.time_s, motor.thrust_n)]
+    lines += [f"{t:.4f} {f:.4f}" for t, f in zip(motor.time_s, motor.thrust_n, strict=False)]
     return "\n".join(lines) + "\n"

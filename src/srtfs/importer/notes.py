@@ -24,7 +24,7 @@ def notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_
         "| stage | structure mass | CG from the nose tip | pitch inertia about its CG |",
         "|---|---|---|---|",
     ]
-    for tree_props, stage in zip(stage_props, design.stages):
+    for tree_props, stage in zip(stage_props, design.stages, strict=False):
         lines.append(f"| {stage.name} | {tree_props.mass_kg:.5g} kg | {tree_props.cg_m:.4g} m | "
                      f"{tree_props.pitch_inertia_kgm2:.4g} kg m² |")
     lines += [

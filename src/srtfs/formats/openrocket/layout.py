@@ -3,9 +3,10 @@
 Positions are metres from the nose tip, aft positive. Body components (nose cones,
 transitions, body tubes) follow one another inside each stage, stages follow one another;
 every other component is placed against its parent by its axial method (top, middle, bottom,
-absolute, after). Radii written as ``auto <value>`` take the value OpenRocket resolved when
-it saved the file; ring radii written as plain ``auto`` are resolved here (outer: the parent's
-inner radius; a centering ring's inner: the largest inner tube it overlaps). Facts from
+absolute, after). Automatic radii are resolved as OpenRocket does when it flies: a body
+component's from its neighbours (the value saved after ``auto`` can be stale), a ring's outer
+from its parent's inner radius, a centering ring's inner from the largest inner tube it
+overlaps. Facts from
 OpenRocket's ``RocketComponent``, ``AxialMethod``, ``Transition``, ``RingComponent`` sources.
 """
 
@@ -88,7 +89,54 @@ def place(design: Design) -> list[Placed]:
         stage_x = offset if method == "absolute" else x_m
         out.append(_place(stage, root, stage_x, index))
         x_m = stage_x + part_length_m(stage)
+    resolve_auto_radii([n.part for tree in out for n in tree.children if n.kind in BODY_KINDS])
     return out
+
+
+def _ends(part: Part) -> list[tuple[float, bool]]:
+    """[(fore radius, auto), (aft radius, auto)] as written."""
+    if part.kind == "bodytube":
+        end = part.auto_number("radius")
+        return [end, end]
+    if part.kind == "nosecone":
+        aft = part.auto_number("aftradius")
+        return [aft, (0.0, False)] if part.flag("isflipped") else [(0.0, False), aft]
+    return [part.auto_number("foreradius"), part.auto_number("aftradius")]
+
+
+def resolve_auto_radii(bodies: list[Part]) -> None:
+    """Resolve ``auto`` radii from the neighbours, as OpenRocket does when it flies.
+
+    An automatic end takes the facing end of the previous (fore) or next (aft) body
+    component, looking through automatic body tubes; a body tube tries its previous
+    neighbour first, then its next. Where nothing fixed is found, the value OpenRocket wrote
+    after ``auto`` stays (it may be stale in a saved file: OpenRocket resolves it again).
+    """
+    ends = [_ends(p) for p in bodies]
+
+    def search(i: int, step: int) -> float | None:
+        j = i + step
+        while 0 <= j < len(bodies):
+            value, auto = ends[j][1 if step < 0 else 0]
+            if not auto:
+                return value
+            if bodies[j].kind != "bodytube":
+                return None
+            j += step
+        return None
+
+    for i, part in enumerate(bodies):
+        (fore, fore_auto), (aft, aft_auto) = ends[i]
+        if part.kind == "bodytube" and fore_auto:
+            found = search(i, -1)
+            found = search(i, +1) if found is None else found
+            fore = aft = fore if found is None else found
+        else:
+            if fore_auto and (found := search(i, -1)) is not None:
+                fore = found
+            if aft_auto and (found := search(i, +1)) is not None:
+                aft = found
+        part.radii_m = (fore, aft)
 
 
 def walk(node: Placed):
@@ -107,6 +155,8 @@ def is_filled(part: Part) -> bool:
 
 def end_radii_m(part: Part) -> tuple[float, float]:
     """(fore, aft) outer radius of a nose cone, transition or body tube."""
+    if part.radii_m is not None:
+        return part.radii_m
     if part.kind == "bodytube":
         r = part.number("radius")
         return r, r
@@ -206,7 +256,7 @@ def inner_radius_at_m(node: Placed, local_x_m: float) -> float:
     """Inner radius of a radial parent (body component or tube) at ``local_x_m`` from its front."""
     part = node.part
     if part.kind == "bodytube":
-        r = part.number("radius")
+        r = end_radii_m(part)[0]
         return 0.0 if is_filled(part) else max(r - part.number("thickness"), 0.0)
     if part.kind in ("nosecone", "transition"):
         if is_filled(part):

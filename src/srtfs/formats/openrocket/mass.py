@@ -22,6 +22,7 @@ from srtfs.formats.openrocket.layout import (
     MIN_FEATURE_M,
     Placed,
     body_radius_at_m,
+    end_radii_m,
     fin_points,
     is_filled,
     polygon_area_centroid,
@@ -105,7 +106,7 @@ def _symmetric(node: Placed) -> Body:
         ri2 = ((r1i + r2i) / 2) ** 2
         masses = dv * density
         own = masses * ((ro2 + ri2) / 4 + dx**2 / 12)
-        bodies += [Body(float(m), node.x_m + float(p), float(i)) for m, p, i in zip(masses, xs, own)]
+        bodies += [Body(float(m), node.x_m + float(p), float(i)) for m, p, i in zip(masses, xs, own, strict=False)]
     for end in ("fore", "aft"):
         s_len = part.number(f"{end}shoulderlength")
         if s_len <= MIN_FEATURE_M:
@@ -230,7 +231,7 @@ def own_body(node: Placed) -> Body | None:
     if kind in ("nosecone", "transition"):
         return _symmetric(node)
     if kind == "bodytube":
-        r = node.part.number("radius")
+        r = end_radii_m(node.part)[0]
         inner = 0.0 if is_filled(node.part) else max(r - node.part.number("thickness"), 0.0)
         return _ring(r, inner, node.length_m, _density(node), node.x_m)
     if kind in ("trapezoidfinset", "ellipticalfinset", "freeformfinset"):

@@ -51,6 +51,7 @@ class Part:
     name: str
     element: ET.Element = field(repr=False)
     children: list[Part] = field(default_factory=list)
+    radii_m: tuple[float, float] | None = None  # (fore, aft) once auto radii are resolved
 
     def text(self, tag: str, default: str | None = None) -> str | None:
         value = self.element.findtext(tag)
