@@ -20,6 +20,7 @@ from srtfs.formats.openrocket.reader import BODY_KINDS, Design, Part
 CLIP_PRECISION_M = 1e-4  # OpenRocket Transition.CLIP_PRECISION
 MIN_FEATURE_M = 1e-3  # OpenRocket Transition.MINFEATURE: shorter shoulders are ignored
 CLIPPABLE = ("ellipsoid", "power", "haack")
+DEFAULT_RADIUS_M = 0.025  # OpenRocket SymmetricComponent.DEFAULT_RADIUS: an unresolvable auto
 
 
 @dataclass
@@ -136,6 +137,10 @@ def resolve_auto_radii(bodies: list[Part]) -> None:
                 fore = found
             if aft_auto and (found := search(i, +1)) is not None:
                 aft = found
+        if part.kind != "nosecone" or part.flag("isflipped"):
+            fore = fore if fore > 0 or not fore_auto else DEFAULT_RADIUS_M
+        if part.kind != "nosecone" or not part.flag("isflipped"):
+            aft = aft if aft > 0 or not aft_auto else DEFAULT_RADIUS_M
         part.radii_m = (fore, aft)
 
 
