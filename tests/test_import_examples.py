@@ -1,6 +1,6 @@
 """`srtfs import` on OpenRocket's own example designs (../shared/data/openrocket), against the
 values OpenRocket stored in them: liftoff mass and CG (its ``Mass`` and ``CG location`` series
-at t = 0, three significant figures) and the apogee of its stored simulation (``maxaltitude``),
+at t = 0, rounded to three decimals in the file) and the apogee of its stored simulation (``maxaltitude``),
 flown with the same motor (rebuilt from the ``Thrust`` series) and conditions.
 Targets (issue #15): mass and CG within 1 %, apogee within 5 %, an import under 2 s."""
 

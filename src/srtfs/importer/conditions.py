@@ -31,7 +31,7 @@ def site_and_air(sim: Simulation | None, notes: list[str]) -> dict:
                 "wind": {"speed": 0.0, "profile": "constant"},
                 "atmosphere": {"model": "standard"}}
     c = sim.condition
-    site = {"latitude": c("launchlatitude", 28.61), "longitude": c("launchlongitude", -80.6),
+    site = {"latitude": c("launchlatitude", 0.0), "longitude": c("launchlongitude", 0.0),
             "elevation": c("launchaltitude", 0.0)}
     wind = _wind(sim, site["elevation"], notes)
     angle = c("launchrodangle", 0.0)

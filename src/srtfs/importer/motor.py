@@ -3,7 +3,7 @@ stored simulation's ``Thrust`` and ``Motor mass`` series.
 
 OpenRocket lowers a motor's mass in proportion to the impulse delivered, so the ``Motor mass``
 samples during the burn lie on m(t) = m0 - m_p I(t)/I_total: a least-squares line through them
-recovers the total and propellant masses more finely than the file's three significant figures.
+recovers the total and propellant masses more finely than the file's rounding (three decimals).
 """
 
 from __future__ import annotations
