@@ -92,6 +92,79 @@ def _write_table(path: Path, mach, cd, source: str) -> None:
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
+def _flying_stage(design, design_path: Path, config_id: str | None):
+    """(placed trees, per-stage masses, the one stage that flies); exit 2 for several."""
+    trees = place(design)
+    stage_props = [stage_mass(tree) for tree in trees]
+    flying = _active_stages(design, config_id, trees)
+    if len(flying) > 1:
+        raise DesignError(
+            f"{design_path}: a {len(flying)}-stage design; srtfs imports one-stage designs until "
+            "multi-stage configs (stages:) land"
+        )
+    return trees, stage_props, flying[0]
+
+
+def _the_mount(tree: Placed, design_path: Path, config_id: str | None):
+    mounts = motor_mounts(tree, config_id)
+    if not mounts:
+        raise DesignError(f"{design_path}: no motor in the motor configuration "
+                          f"{config_id or '(none)'} of stage '{tree.part.name}'")
+    if len(mounts) > 1:
+        names = ", ".join(f"{m.designation} in '{m.mount}'" for m in mounts)
+        raise DesignError(f"{design_path}: several motor mounts burn together ({names}); "
+                          "srtfs flies one motor per stage")
+    return mounts[0]
+
+
+def _motor_notes(motor: ImportedMotor, mount, notes: list[str]) -> None:
+    notes.append(f"motor {motor.manufacturer} {motor.designation}: {motor.source}; "
+                 f"propellant {motor.propellant_kg * 1e3:.4g} g, casing "
+                 f"{(motor.total_kg - motor.propellant_kg) * 1e3:.4g} g at mid-length")
+    if mount.count > 1:
+        notes.append(f"motor cluster of {mount.count}: one motor of {mount.count}x thrust and "
+                     "mass on the axis")
+    if mount.ignition_event not in ("automatic", "launch") or mount.ignition_delay_s:
+        notes.append(f"ignition '{mount.ignition_event}' + {mount.ignition_delay_s:g} s: "
+                     "srtfs ignites at launch")
+
+
+def _write_motor(motor: ImportedMotor, out: Path) -> Path:
+    if motor.copy_from is not None:
+        path = out / "motors" / motor.copy_from.name
+        path.write_bytes(motor.copy_from.read_bytes())
+    else:
+        path = out / "motors" / f"{_slug(motor.designation)}.eng"
+        path.write_text(eng_text(motor, re.sub(r"\s+", "-", motor.designation)), encoding="utf-8")
+    return path
+
+
+def _write_drag(path: Path, frame, sim, drag_table, notes: list[str]) -> None:
+    if drag_table is not None:
+        notes.append(f"drag: OpenRocket's own CD against Mach from simulation '{sim.name}' "
+                     f"(ascent, Mach {drag_table[0][0]:.2f} to {drag_table[0][-1]:.2f}; held "
+                     "constant beyond); the same table power-on and power-off")
+        _write_table(path, *drag_table, f"OpenRocket simulation '{sim.name}'")
+        return
+    elevation = sim.condition("launchaltitude", 0.0) if sim is not None else 0.0
+    mach, cd = aero.buildup_cd(frame, elevation)
+    notes.append("drag: srtfs drag build-up from the geometry (friction with the surface "
+                 "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug, "
+                 "rail-button and rounded/airfoil fin-edge drag; the same table power-on "
+                 "and power-off, as OpenRocket")
+    _write_table(path, mach, cd, "srtfs drag build-up of the imported geometry")
+
+
+def _rocket_section(frame, dry: MassProperties, cd_name: str) -> dict:
+    return {
+        "diameter": frame.diameter_m, "length": frame.length_m,
+        "dry_mass": dry.mass_kg, "dry_cg": dry.cg_m, "dry_pitch_inertia": dry.pitch_inertia_kgm2,
+        "aerodynamics": {"barrowman": True, "cd_power_off": f"aero/{cd_name}",
+                         "cd_power_on": f"aero/{cd_name}"},
+        "geometry": frame.geometry(),
+    }
+
+
 def import_ork(
     design_path: str | Path,
     out_dir: str | Path | None = None,
@@ -106,40 +179,19 @@ def import_ork(
     design = read_ork(design_path)
     if design.refused:
         raise DesignError(f"{design_path}: cannot import {', '.join(design.refused)} "
-                           "(no such component in srtfs; remove it or model it by hand)")
-    notes: list[str] = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
+                          "(no such component in srtfs; remove it or model it by hand)")
+    notes = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
     sim = design.simulation(simulation)
     config_id = sim.config_id if sim is not None else _default_config_id(design)
-    trees = place(design)
-    stage_props = [stage_mass(tree) for tree in trees]
-    flying = _active_stages(design, config_id, trees)
-    if len(flying) > 1:
-        raise DesignError(
-            f"{design_path}: a {len(flying)}-stage design; srtfs imports one-stage designs until "
-            "multi-stage configs (stages:) land"
-        )
-    tree = flying[0]
-    mounts = motor_mounts(tree, config_id)
-    if not mounts:
-        raise DesignError(f"{design_path}: no motor in the motor configuration "
-                           f"{config_id or '(none)'} of stage '{tree.part.name}'")
-    if len(mounts) > 1:
-        names = ", ".join(f"{m.designation} in '{m.mount}'" for m in mounts)
-        raise DesignError(f"{design_path}: several motor mounts burn together ({names}); "
-                           "srtfs flies one motor per stage")
-    mount = mounts[0]
+    trees, stage_props, tree = _flying_stage(design, design_path, config_id)
+    mount = _the_mount(tree, design_path, config_id)
+    drag_table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
+    if drag_from_simulation and drag_table is None:
+        raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "
+                          "Drag coefficient and Mach number series")
     motor = resolve(mount, sim, Path(motors_dir) if motors_dir is not None else None)
-    notes.append(f"motor {motor.manufacturer} {motor.designation}: {motor.source}; "
-                 f"propellant {motor.propellant_kg * 1e3:.4g} g, casing "
-                 f"{(motor.total_kg - motor.propellant_kg) * 1e3:.4g} g at mid-length")
-    if mount.count > 1:
-        notes.append(f"motor cluster of {mount.count}: one motor of {mount.count}x thrust and "
-                     "mass on the axis")
-    if mount.ignition_event not in ("automatic", "launch") or mount.ignition_delay_s:
-        notes.append(f"ignition '{mount.ignition_event}' + {mount.ignition_delay_s:g} s: "
-                     "srtfs ignites at launch")
+    _motor_notes(motor, mount, notes)
     notes += [f"override honoured: {o}" for o in overrides(tree)]
-
     frame = aero.airframe(tree)
     notes += frame.notes
     structure = stage_props[trees.index(tree)]
@@ -148,64 +200,27 @@ def import_ork(
 
     out = Path(out_dir) if out_dir is not None else Path.cwd()
     slug = _slug(design.name)
-    (out / "motors").mkdir(parents=True, exist_ok=True)
-    (out / "aero").mkdir(parents=True, exist_ok=True)
-    motor_name = _slug(motor.designation)
-    if motor.copy_from is not None:
-        motor_file = out / "motors" / motor.copy_from.name
-        motor_file.write_bytes(motor.copy_from.read_bytes())
-    else:
-        motor_file = out / "motors" / f"{motor_name}.eng"
-        motor_file.write_text(eng_text(motor, re.sub(r"\s+", "-", motor.designation)),
-                              encoding="utf-8")
+    for folder in ("motors", "aero"):
+        (out / folder).mkdir(parents=True, exist_ok=True)
+    motor_file = _write_motor(motor, out)
     cd_file = out / "aero" / f"{slug}_cd.csv"
-    table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
-    if drag_from_simulation and table is None:
-        raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "
-                           "Drag coefficient and Mach number series")
-    if table is not None:
-        notes.append(f"drag: OpenRocket's own CD against Mach from simulation '{sim.name}' "
-                     f"(ascent, Mach {table[0][0]:.2f} to {table[0][-1]:.2f}; held constant "
-                     "beyond); the same table power-on and power-off")
-        _write_table(cd_file, *table, f"OpenRocket simulation '{sim.name}'")
-    else:
-        mach, cd = aero.buildup_cd(frame, conditions_elevation(sim))
-        notes.append("drag: srtfs drag build-up from the geometry (friction with the surface "
-                     "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug, "
-                     "rail-button and rounded/airfoil fin-edge drag; the same table power-on "
-                     "and power-off, as OpenRocket")
-        _write_table(cd_file, mach, cd, "srtfs drag build-up of the imported geometry")
-    cfg = conditions.site_and_air(sim, notes)
-    burnout_s = motor.burn_time_s
-    cfg["name"] = slug
-    cfg["rocket"] = {
-        "diameter": frame.diameter_m, "length": frame.length_m,
-        "dry_mass": dry.mass_kg, "dry_cg": dry.cg_m, "dry_pitch_inertia": dry.pitch_inertia_kgm2,
-        "aerodynamics": {"barrowman": True, "cd_power_off": f"aero/{cd_file.name}",
-                         "cd_power_on": f"aero/{cd_file.name}"},
-        "geometry": frame.geometry(),
-    }
-    cfg["motor"] = {"thrust_curve": f"motors/{motor_file.name}", "position": mount.nozzle_m,
-                    "propellant_mass": motor.propellant_kg}
+    _write_drag(cd_file, frame, sim, drag_table, notes)
+    cfg = {"name": slug, **conditions.site_and_air(sim, notes),
+           "rocket": _rocket_section(frame, dry, cd_file.name),
+           "motor": {"thrust_curve": f"motors/{motor_file.name}", "position": mount.nozzle_m,
+                     "propellant_mass": motor.propellant_kg}}
     if motor.copy_from is not None:
         cfg["motor"]["name"] = motor.designation
-    cfg["recovery"] = conditions.recovery([tree], mount, burnout_s, config_id, notes)
-    order = ["name", "site", "launch", "wind", "atmosphere", "rocket", "motor", "recovery"]
-    data = _round({k: cfg[k] for k in order})
+    cfg["recovery"] = conditions.recovery([tree], mount, motor.burn_time_s, config_id, notes)
     config_path = out / f"{slug}.yaml"
     header = (f"# Imported from {design_path.name} ({design.creator}) by `srtfs import`"
               + (f", simulation '{sim.name}'" if sim else "") + ". See IMPORT_NOTES.md.\n")
-    config_path.write_text(header + yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
-    summary = dict(sim.summary) if sim is not None else {}
+    config_path.write_text(header + yaml.safe_dump(_round(cfg), sort_keys=False), encoding="utf-8")
     notes_path = out / "IMPORT_NOTES.md"
     notes_path.write_text(
         notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_path.name),
         encoding="utf-8",
     )
-    loaded = load_config(config_path)
     return ImportResult(config_path, notes_path, [config_path, motor_file, cd_file, notes_path],
-                        loaded, notes, stage_props, liftoff.mass_kg, liftoff.cg_m, summary)
-
-
-def conditions_elevation(sim) -> float:
-    return sim.condition("launchaltitude", 0.0) if sim is not None else 0.0
+                        load_config(config_path), notes, stage_props, liftoff.mass_kg,
+                        liftoff.cg_m, dict(sim.summary) if sim is not None else {})

@@ -115,9 +115,9 @@ def _fin_dict(node: Placed, body_radius_m: float, notes: list[str]) -> dict:
         root = node.length_m
         span = max(y for _, y in points)
         tip = max(2 * area / span - root, 0.0) if span > 0 else 0.0
-        top = [x for x, y in points if y >= span - 1e-9]
-        sweep = min(top) if part.kind == "freeformfinset" else (root - tip) / 2
-        if part.kind == "ellipticalfinset":
+        if part.kind == "freeformfinset":  # to the leading point of the outermost edge
+            sweep = min(x for x, y in points if y >= span - 1e-9)
+        else:  # elliptical: symmetric about the mid-chord
             sweep = (root - tip) / 2
         notes.append(
             f"fins '{part.name}': {part.kind.replace('finset', '')} fins approximated by a "
