@@ -169,3 +169,16 @@ def test_unknown_simulation_name(tmp_path):
 def test_written_config_reloads_equal(tmp_path):
     result = srtfs.import_ork(DATA / "rings.ork", tmp_path, motors_dir=MOTORS)
     assert load_config(result.config_path) == result.config
+
+
+def test_gzip_design_and_old_style_file(tmp_path):
+    import gzip
+
+    packed = tmp_path / "packed.ork"
+    packed.write_bytes(gzip.compress((DATA / "base.ork").read_bytes()))
+    a = srtfs.import_ork(packed, tmp_path / "a", motors_dir=MOTORS)
+    b = srtfs.import_ork(DATA / "base.ork", tmp_path / "b", motors_dir=MOTORS)
+    assert a.liftoff_mass_kg == b.liftoff_mass_kg
+    old = srtfs.import_ork(DATA / "openrocket_15_style.ork", tmp_path / "c", motors_dir=MOTORS)
+    np.testing.assert_allclose(old.config.rocket.diameter, 0.05)  # 'auto' from the nose
+    assert "overridden to 0.5 kg for it and its subcomponents" in old.notes_path.read_text()

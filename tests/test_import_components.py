@@ -173,3 +173,22 @@ def test_auto_radius_is_resolved_from_the_neighbours():
     tube.element.find("radius").text = "auto 0.02"
     body = next(n for n in walk(place(design)[0]) if n.part.name == "Body")
     np.testing.assert_allclose(own_body(body).mass_kg, ring_kg(R, R - T_TUBE, 0.8, RHO), rtol=1e-12)
+
+
+def test_openrocket_15_style_file():
+    """<position> for <axialoffset>, a plain 'auto' radius, the single 'override
+    subcomponents' flag (the tube's 0.5 kg stands for it and everything inside), a motor
+    configuration without stage entries and a fin tab placed from the fin's front."""
+    design = read_ork(DATA / "openrocket_15_style.ork")
+    tree = place(design)[0]
+    nose = own_body(next(n for n in walk(tree) if n.kind == "nosecone"))
+    got = stage_mass(tree)
+    np.testing.assert_allclose(got.mass_kg, nose.mass_kg + 0.5, rtol=1e-12)
+    np.testing.assert_allclose(got.cg_m, (nose.mass_kg * nose.x_m + 0.5 * 0.6) / got.mass_kg,
+                               rtol=1e-12)
+    fins = own_body(next(n for n in walk(tree) if n.kind == "trapezoidfinset"))
+    panel, tab = 3 * 0.0045 * 0.003 * 500.0, 3 * 0.01 * 0.04 * 0.003 * 500.0
+    panel_x = 0.9 + (0.5 * 0.05 * 0.06 * 0.1 / 3 + 0.05 * 0.06 * 0.075) / 0.0045
+    np.testing.assert_allclose(fins.mass_kg, panel + tab, rtol=1e-12)
+    np.testing.assert_allclose(fins.x_m, (panel * panel_x + tab * (0.9 + 0.03 + 0.02)) / (panel + tab),
+                               rtol=1e-12)
