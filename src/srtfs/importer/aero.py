@@ -189,6 +189,10 @@ def airframe(tree: Placed) -> Airframe:
     if len(widths) > 1:
         notes.append(f"body tubes of several diameters ({', '.join(f'{w:g}' for w in sorted(widths))}"
                      f" m): Barrowman uses one body of {diameter:.4g} m")
+    for node in nodes:
+        if node.part.text("overridecd") is not None:
+            notes.append(f"'{node.part.name}': OpenRocket CD override {node.part.text('overridecd')} "
+                         "not in the drag build-up (--drag-from-simulation takes OpenRocket's CD)")
     lugs = [n for n in nodes if n.kind == "launchlug"]
     buttons = [n for n in nodes if n.kind == "railbutton"]
     frame = Airframe(diameter, length, nose, fins, boattail, _roughness(bodies, notes),
