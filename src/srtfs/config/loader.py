@@ -177,7 +177,7 @@ def _naming(key: str, source: str | None, read, *args) -> None:
 
 
 def attach_files(cfg: Config, source: str | None, previous: Config | None = None) -> Config:
-    """Read the motor, aerodynamics, sounding and flow files onto ``cfg`` (FormatError passes)."""
+    """Read the motor, aerodynamics, sounding, forecast, wind-level and flow files onto ``cfg``."""
     from srtfs.config.uncertainty import resolve_uncertainty
 
     _naming("motor.thrust_curve", source, _attach_motor, cfg, source, previous)
@@ -194,6 +194,9 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
                 atm._sounding_data = read_sounding(atm.sounding)
 
             _naming("atmosphere.sounding", source, read)
+    from srtfs.config.weather import attach_weather
+
+    attach_weather(cfg, source, previous)
     try:
         resolve_uncertainty(cfg, final=True)
     except ValueError as exc:

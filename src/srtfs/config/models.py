@@ -61,6 +61,7 @@ class Config(StrictModel):
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     _source_path: Path | None = PrivateAttr(default=None)
     _base_dir: Path | None = PrivateAttr(default=None)
+    _notes: list[str] = PrivateAttr(default_factory=list)
 
     @field_validator("name")
     @classmethod
@@ -98,6 +99,11 @@ class Config(StrictModel):
     def source_path(self) -> Path | None:
         """The config file this was loaded from (None for text loaded without a file)."""
         return self._source_path
+
+    @property
+    def notes(self) -> list[str]:
+        """Things the user should know about this config (keys read but unused), once each."""
+        return list(self._notes)
 
     @property
     def base_dir(self) -> Path | None:

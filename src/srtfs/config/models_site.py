@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import Field, PrivateAttr, model_validator
+from pydantic import (
+    BeforeValidator,
+    Field,
+    PrivateAttr,
+    ValidationInfo,
+    model_serializer,
+    model_validator,
+)
 
-from srtfs.config.models_base import FilePath, StrictModel
+from srtfs.config.models_base import FilePath, StrictModel, resolve_path
 from srtfs.config.units import (
     Angle,
     Dimensionless,
@@ -15,6 +22,9 @@ from srtfs.config.units import (
     Speed,
     Temperature,
     TemperatureDelta,
+    Unit,
+    UnitMismatch,
+    convert,
 )
 
 MIN_TEMPERATURE_K = 150.0  # below any surface or sounding temperature; a bare "30" is a degC slip
@@ -45,6 +55,46 @@ class Launch(StrictModel):
 
 
 WindRow = tuple[Length, Speed, Angle]
+_LEVEL_UNITS = (Unit("m", "a length", "1500 ft"), Unit("m/s", "a speed", "8 kt"),
+                Unit("deg", "an angle", "270 deg"), Unit("", "a pure number", "0.1"))
+
+
+def _level_rows(value: Any, info: ValidationInfo) -> str | list[list[float]]:
+    """A CSV path, or inline [[altitude, speed, direction_from, turbulence_intensity], ...]."""
+    if isinstance(value, str):
+        return resolve_path(value, info)
+    if not isinstance(value, list) or not value:
+        raise ValueError("expected a CSV path or a non-empty list "
+                         "[[altitude, speed, direction_from, turbulence_intensity], ...]")
+    rows = []
+    for i, row in enumerate(value, start=1):
+        if not isinstance(row, (list, tuple)) or len(row) not in (3, 4):
+            raise ValueError(f"row {i}: expected [altitude, speed, direction_from, "
+                             f"turbulence_intensity], got {row!r}")
+        try:
+            rows.append([convert(v, u) for v, u in zip(row, _LEVEL_UNITS, strict=False)])
+        except UnitMismatch as exc:
+            raise ValueError(f"row {i}: {exc}") from None
+    return rows
+
+
+class WindLevelsSpec(StrictModel):
+    """Multi-level wind: levels linear in altitude, constant beyond the ends (OpenRocket 24.12)."""
+
+    reference: Literal["agl", "msl"] = "agl"
+    table: Annotated[Any, BeforeValidator(_level_rows)]
+
+    @model_validator(mode="after")
+    def _rows(self) -> WindLevelsSpec:
+        if isinstance(self.table, list):
+            from srtfs.formats.winds import check_levels
+
+            alt = [r[0] for r in self.table]
+            ti = [r[3] if len(r) > 3 else 0.0 for r in self.table]
+            problem = check_levels(alt, [r[1] for r in self.table], ti)
+            if problem:
+                raise ValueError(f"table: row {problem[0] + 1}: {problem[1]}")
+        return self
 
 
 class Wind(StrictModel):
@@ -56,9 +106,32 @@ class Wind(StrictModel):
     roughness_length: Annotated[Length, Field(gt=0.0)] = 0.03
     turbulence_intensity: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.0
     table: list[WindRow] | None = None
+    levels: WindLevelsSpec | None = None
+    # set by the loader from `levels`: the resolved levels and the user's own profile keys
+    _levels_data: object = PrivateAttr(default=None)
+    _given: dict | None = PrivateAttr(default=None)
+
+    @model_serializer(mode="wrap")
+    def _as_written(self, handler):
+        """Dump the user's keys: the table the loader derives from `levels` is not shown."""
+        data = handler(self)
+        if self._given is not None and isinstance(data, dict):
+            for key, value in self._given.items():
+                if value is None:
+                    data.pop(key, None)
+                else:
+                    data[key] = value
+        return data
+
+    @property
+    def levels_data(self):
+        """``srtfs.config.weather.LevelsData`` of ``levels`` (heights AGL), or None."""
+        return self._levels_data
 
     @model_validator(mode="after")
     def _profile_inputs(self) -> Wind:
+        if self.levels is not None and (self.table is not None or self.profile == "table"):
+            raise ValueError("levels: give either levels or a table profile, not both")
         if self.profile == "table":
             if not self.table:
                 raise ValueError(
@@ -76,22 +149,70 @@ class Wind(StrictModel):
         return self
 
 
+def _utc_text(value: Any) -> str:
+    from srtfs.formats.forecast import format_time, utc_time
+
+    return format_time(utc_time(value))
+
+
+def _launch_time(value: Any) -> str | list[str]:
+    """One UTC time, or a [start, end] launch window, as 'YYYY-MM-DDTHH:MM:SSZ' text."""
+    if value is None:
+        return None
+    if isinstance(value, (list, tuple)):
+        if len(value) != 2:
+            raise ValueError(f"expected one UTC time or a window [start, end], got {value!r}")
+        start, end = _utc_text(value[0]), _utc_text(value[1])
+        if end <= start:
+            raise ValueError(f"the window's end {end} must come after its start {start}")
+        return [start, end]
+    return _utc_text(value)
+
+
 class Atmosphere(StrictModel):
-    model: Literal["standard", "sounding"] | None = None
+    model: Literal["standard", "sounding", "forecast"] | None = None
     sounding: FilePath | None = None
+    file: FilePath | None = None
+    time: Annotated[Any, BeforeValidator(_launch_time)] = None
+    member: Literal["all"] | Annotated[int, Field(ge=0)] = 0
     density_scale: Annotated[Dimensionless, Field(gt=0.0)] = 1.0
     temperature_offset: TemperatureDelta = 0.0
     _sounding_data: object = PrivateAttr(default=None)
+    _forecast_data: object = PrivateAttr(default=None)
 
     @model_validator(mode="after")
     def _model_inputs(self) -> Atmosphere:
         if self.model is None:
-            self.model = "sounding" if self.sounding else "standard"
+            self.model = "forecast" if self.file else ("sounding" if self.sounding else "standard")
+        if self.model == "sounding" and self.file and not self.sounding:
+            self.sounding, self.file = self.file, None  # `file:` is accepted for a sounding too
         if self.model == "sounding" and not self.sounding:
             raise ValueError("sounding: model 'sounding' needs sounding: <file>")
-        if self.model == "standard" and self.sounding:
-            raise ValueError("sounding: given but model is 'standard' (set model: sounding)")
+        if self.model != "sounding" and self.sounding:
+            raise ValueError(f"sounding: given but model is {self.model!r} (set model: sounding)")
+        if self.model == "forecast" and not self.file:
+            raise ValueError("file: model 'forecast' needs file: <Open-Meteo JSON or netCDF>")
+        if self.model != "forecast":
+            for key in ("file", "time"):
+                if getattr(self, key) is not None:
+                    raise ValueError(f"{key}: given but model is {self.model!r} (set model: forecast)")
+            if self.member != 0:
+                raise ValueError(f"member: given but model is {self.model!r} (set model: forecast)")
         return self
+
+    @property
+    def forecast_data(self):
+        """The ``srtfs.formats.Forecast`` read from ``file`` at load time (None otherwise)."""
+        return self._forecast_data
+
+    @property
+    def per_flight_weather(self) -> bool:
+        """True when each flight draws its launch time or ensemble member."""
+        if self.model != "forecast":
+            return False
+        fc = self._forecast_data
+        members = 1 if fc is None else len(fc.members)
+        return isinstance(self.time, list) or (self.member == "all" and members > 1)
 
     @property
     def sounding_data(self):

@@ -1,0 +1,143 @@
+"""Weather files named by a config, read at load time: wind levels and forecasts.
+
+``cfg.wind.levels_data`` (:class:`LevelsData`, heights above the pad) is resolved from
+``wind.levels``; today's engine flies it as an equivalent ``wind.table`` (the per-level
+turbulence intensity is for the per-flight kernel). ``cfg.atmosphere.forecast_data`` is the
+whole :class:`srtfs.formats.Forecast`; for one launch time and one member its profile is also
+``cfg.atmosphere.sounding_data``, which the engine flies like a sounding. Notes for the user
+(keys that are read but unused) go to ``cfg.notes``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from srtfs.errors import ConfigError, FormatError
+
+
+@dataclass(frozen=True, eq=False)
+class LevelsData:
+    """Multi-level wind, heights above the pad (MSL levels less the site elevation)."""
+
+    height_agl_m: np.ndarray  # (P,) strictly increasing
+    speed_mps: np.ndarray  # (P,)
+    direction_deg: np.ndarray  # (P,) where the wind blows from, clockwise from north
+    turbulence_intensity: np.ndarray  # (P,) sigma/U at each level
+    source: str
+
+
+def _naming(key: str, source: str | None, read):
+    try:
+        return read()
+    except FormatError as exc:
+        where = f"{key} in {source}" if source else key
+        raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
+
+
+def _levels(cfg, source: str | None) -> LevelsData:
+    spec, wind = cfg.wind.levels, cfg.wind
+    if isinstance(spec.table, str):
+        from srtfs.formats.winds import read_wind_levels
+
+        lv = _naming("wind.levels.table", source, lambda: read_wind_levels(spec.table))
+        rows = np.column_stack([lv.altitude_m, lv.speed_mps, lv.direction_deg,
+                                lv.turbulence_intensity])
+        where = spec.table
+    else:
+        rows = np.array([[*r[:3], r[3] if len(r) > 3 else wind.turbulence_intensity]
+                         for r in spec.table], dtype=float)
+        where = f"{source or '<config>'}: wind.levels.table"
+    offset = cfg.site.elevation if spec.reference == "msl" else 0.0
+    arrays = [rows[:, 0] - offset, rows[:, 1], rows[:, 2] % 360.0, rows[:, 3]]
+    for a in arrays:
+        a.setflags(write=False)
+    return LevelsData(*arrays, source=where)
+
+
+def attach_levels(cfg, source: str | None) -> None:
+    """Resolve ``wind.levels`` and let today's engine fly it as a table profile."""
+    wind = cfg.wind
+    if wind.levels is None:
+        return
+    data = _levels(cfg, source)
+    wind._levels_data = data
+    wind._given = {"profile": wind.profile, "table": None,
+                   "turbulence_intensity": wind.turbulence_intensity}
+    wind.profile = "table"
+    wind.table = [tuple(float(x) for x in row) for row in
+                  zip(data.height_agl_m, data.speed_mps, data.direction_deg, strict=True)]
+    ti = data.turbulence_intensity
+    wind.turbulence_intensity = float(np.max(ti))
+    if np.ptp(ti) > 0:
+        cfg._notes.append(
+            "wind.levels: the intensity of each level is for the per-flight engine; until it "
+            f"lands, gusts use one intensity at all heights, the largest level's ({np.max(ti):g})"
+        )
+
+
+def _check_time(fc, text: str, file: str, source: str | None) -> None:
+    if not fc.covers(text):
+        raise ConfigError(source, "atmosphere.time", f"{text} is outside {file}, whose hours run "
+                          f"from {fc.time_range_text()}")
+
+
+def attach_forecast(cfg, source: str | None, previous=None) -> None:
+    """Read ``atmosphere.file``; check times and member; the single-profile sounding."""
+    atm = cfg.atmosphere
+    if atm.model != "forecast":
+        return
+    prev = previous.atmosphere if previous is not None else None
+    if prev is not None and prev.file == atm.file and prev.forecast_data is not None \
+            and (previous.site.latitude, previous.site.longitude) == (cfg.site.latitude,
+                                                                      cfg.site.longitude):
+        fc = prev.forecast_data
+    else:
+        from srtfs.formats.forecast import read_forecast
+
+        fc = _naming("atmosphere.file", source, lambda: read_forecast(
+            atm.file, cfg.site.latitude, cfg.site.longitude))
+    atm._forecast_data = fc
+    if atm.time is None:
+        if fc.times.size != 1:
+            raise ConfigError(source, "atmosphere.time", f"required: {atm.file} has hours from "
+                              f"{fc.time_range_text()} (give one UTC time or [start, end])")
+        from srtfs.formats.forecast import format_time
+
+        atm.time = format_time(fc.times[0])
+    for text in atm.time if isinstance(atm.time, list) else [atm.time]:
+        _check_time(fc, text, atm.file, source)
+    if atm.member != "all" and int(atm.member) not in set(fc.members.tolist()):
+        raise ConfigError(source, "atmosphere.member", f"{atm.file} has members "
+                          f"{int(fc.members[0])}..{int(fc.members[-1])}, not {atm.member}")
+    if not atm.per_flight_weather:
+        member = 0 if atm.member == "all" else int(atm.member)
+        atm._sounding_data = _naming("atmosphere.file", source,
+                                     lambda: fc.profile(atm.time, member))
+
+
+def weather_notes(cfg) -> None:
+    """Say once which wind keys a sounding or forecast leaves unused."""
+    wind, atm = cfg.wind, cfg.atmosphere
+    if atm.model not in ("sounding", "forecast"):
+        return
+    fields = type(wind).model_fields
+    given = {k for k in ("speed", "direction", "profile", "reference_height", "exponent")
+             if getattr(wind, k) != fields[k].default}
+    file = atm.sounding or atm.file
+    if wind.levels is not None:
+        given.add("levels")
+    if given:
+        cfg._notes.append(
+            f"wind: {', '.join(f'wind.{k}' for k in sorted(given))} unused: the winds come from "
+            f"{file}; wind.turbulence_intensity still applies"
+        )
+
+
+def attach_weather(cfg, source: str | None, previous=None) -> None:
+    """Everything weather for the loader (FormatError and ConfigError pass to the caller)."""
+    cfg._notes = []
+    weather_notes(cfg)
+    attach_levels(cfg, source)
+    attach_forecast(cfg, source, previous)

@@ -1,0 +1,144 @@
+"""ERA5 / GFS pressure-level netCDF → :class:`Forecast` at a site (needs ``srtfs[weather]``).
+
+Variables by ERA5 short name (``u``, ``v``, ``t``, ``z`` geopotential in m²/s² or ``gh``
+geopotential height in gpm, ``r`` relative humidity in %), or GFS/NCSS long names; dimensions
+``time``/``valid_time``, ``pressure_level``/``level``/``isobaric*``, ``latitude``/``lat``,
+``longitude``/``lon`` and an optional ensemble ``number``. The grid is interpolated bilinearly
+to the site (the nearest point where the grid has a single row or column); a site outside the
+grid is an error.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from srtfs.core import atmosphere
+from srtfs.core.constants import G0_MPS2
+from srtfs.errors import FormatError
+from srtfs.formats.forecast import Forecast
+
+_VARS = {
+    "u": ("u", "u-component_of_wind_isobaric", "ugrd", "UGRD", "eastward_wind"),
+    "v": ("v", "v-component_of_wind_isobaric", "vgrd", "VGRD", "northward_wind"),
+    "t": ("t", "Temperature_isobaric", "tmp", "TMP", "air_temperature"),
+    "z": ("z", "geopotential"),
+    "gh": ("gh", "Geopotential_height_isobaric", "hgt", "HGT", "geopotential_height"),
+    "r": ("r", "Relative_humidity_isobaric", "rh", "RH", "relative_humidity"),
+}
+_TIME = ("valid_time", "time", "time1", "time2")
+_LEVEL = ("pressure_level", "level", "isobaric", "isobaric1", "isobaric2", "plev", "lev")
+_LAT = ("latitude", "lat")
+_LON = ("longitude", "lon")
+
+
+def _first(names, candidates):
+    return next((c for c in candidates if c in names), None)
+
+
+def _open(path: Path):
+    try:
+        import xarray as xr
+    except ImportError:
+        raise FormatError(str(path), None, "reading a netCDF forecast needs the optional extra: "
+                          "pip install 'srtfs[weather]'") from None
+    try:
+        return xr.open_dataset(path)
+    except Exception as exc:  # xarray raises many types for an unreadable file
+        raise FormatError(str(path), None, f"cannot read the netCDF file ({exc})") from None
+
+
+def _axis_weights(path, coord: np.ndarray, value: float, what: str):
+    """(indices, weights) along one axis for linear interpolation at ``value``."""
+    order = np.argsort(coord)
+    c = coord[order]
+    step = float(np.min(np.diff(c))) if c.size > 1 else 0.0
+    tol = step / 2.0 if c.size > 1 else 0.25
+    if not c[0] - tol <= value <= c[-1] + tol:
+        raise FormatError(str(path), None, f"the site's {what} {value:g} deg is outside the "
+                          f"grid, which covers {c[0]:g} to {c[-1]:g} deg")
+    if c.size == 1 or value <= c[0] or value >= c[-1]:
+        k = int(np.argmin(np.abs(c - value)))
+        return [int(order[k])], [1.0]
+    k = int(np.searchsorted(c, value) - 1)
+    w = (value - c[k]) / (c[k + 1] - c[k])
+    return [int(order[k]), int(order[k + 1])], [1.0 - w, w]
+
+
+def read_netcdf_forecast(path: str | Path, latitude_deg: float, longitude_deg: float) -> Forecast:
+    """The pressure-level forecast of a netCDF grid at the site (bilinear in lat/lon)."""
+    path = Path(path)
+    ds = _open(path)
+    try:
+        return _read(path, ds, float(latitude_deg), float(longitude_deg))
+    finally:
+        ds.close()
+
+
+def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
+    for name in (*_TIME, *_LEVEL):  # a single time or level saved as a scalar coordinate
+        if name in ds.coords and ds[name].ndim == 0:
+            ds = ds.expand_dims(name)
+    names = set(ds.variables)
+    var = {key: _first(names, cands) for key, cands in _VARS.items()}
+    missing = [k for k in ("u", "v", "t") if var[k] is None]
+    if var["z"] is None and var["gh"] is None:
+        missing.append("z (geopotential) or gh (geopotential height)")
+    if missing:
+        raise FormatError(str(path), None, f"lacks the variable(s) {', '.join(missing)}")
+    ref = ds[var["t"]]
+    dims = set(ref.dims)
+    isobaric = sorted(d for d in dims if d.startswith("isobaric"))
+    tdim, ldim = _first(dims, _TIME), _first(dims, (*_LEVEL, *isobaric))
+    latdim, londim = _first(dims, _LAT), _first(dims, _LON)
+    for what, dim in (("time", tdim), ("pressure level", ldim), ("latitude", latdim),
+                      ("longitude", londim)):
+        if dim is None:
+            raise FormatError(str(path), None, f"variable {var['t']} has no {what} dimension "
+                              f"(dimensions: {', '.join(ref.dims)})")
+    lats = np.asarray(ds[latdim].values, float)
+    lons = np.asarray(ds[londim].values, float)
+    site_lon = lon % 360.0 if lons.max() > 180.0 else ((lon + 180.0) % 360.0) - 180.0
+    li, lw = _axis_weights(path, lats, lat, "latitude")
+    oi, ow = _axis_weights(path, lons, site_lon, "longitude")
+    member_dim = "number" if "number" in dims else None
+    order = [tdim, *([member_dim] if member_dim else []), ldim, latdim, londim]
+
+    def field(key: str) -> np.ndarray:
+        da = ds[var[key]]
+        extra = [d for d in da.dims if d not in order]
+        da = da.isel({d: 0 for d in extra}).transpose(*order)
+        block = np.asarray(da.isel({latdim: li, londim: oi}).values, float)
+        if member_dim is None:
+            block = block[:, None]
+        return np.einsum("tmlab,a,b->tml", block, np.array(lw), np.array(ow))
+
+    u, v, t = field("u"), field("v"), field("t")
+    if var["z"] is not None:
+        h_geo = field("z") / G0_MPS2  # geopotential (m^2/s^2) → geopotential height
+    else:
+        h_geo = field("gh")
+    rh = field("r") * 0.01 if var["r"] is not None else np.full(t.shape, np.nan)
+    levels = np.asarray(ds[ldim].values, float)
+    units = str(ds[ldim].attrs.get("units", "")).strip()
+    level_pa = levels if units == "Pa" or (not units and levels.max() > 2000.0) else levels * 100.0
+    times = np.asarray(ds[tdim].values).astype("datetime64[s]")
+    sort_t = np.argsort(times)
+    sort_l = np.argsort(-level_pa)  # bottom (highest pressure) first
+    members = np.arange(ds.sizes[member_dim] if member_dim else 1)  # file order, 0 = control
+
+    def arrange(a):
+        return np.ascontiguousarray(a[sort_t][:, :, sort_l])
+
+    shape = t.shape
+    pressure = np.broadcast_to(level_pa[sort_l], shape).copy()
+    if not np.any(np.isfinite(t)):
+        raise FormatError(str(path), None, "has no temperature value at the site")
+    return Forecast(
+        times=times[sort_t], members=members, height_m=atmosphere.geometric_height_m(arrange(h_geo)),
+        pressure_pa=pressure, temperature_k=arrange(t), relative_humidity=arrange(rh),
+        wind_east_mps=arrange(u), wind_north_mps=arrange(v), source=str(path),
+        latitude_deg=lat, longitude_deg=lon if math.isfinite(lon) else math.nan,
+    )

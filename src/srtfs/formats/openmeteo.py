@@ -1,0 +1,177 @@
+"""Open-Meteo JSON responses (forecast API and ensemble API) → :class:`Forecast`.
+
+Pressure-level variables ``wind_speed_<P>hPa``, ``wind_direction_<P>hPa``,
+``geopotential_height_<P>hPa``, ``temperature_<P>hPa`` and optionally
+``relative_humidity_<P>hPa``, each with a ``_memberNN`` suffix in an ensemble response (the
+control member has none); surface values ``surface_pressure``, ``temperature_2m``,
+``relative_humidity_2m``, ``wind_speed_10m``, ``wind_direction_10m`` where present. Units are
+read from ``hourly_units``. Geopotential heights become geometric heights, z = r0 H/(r0 − H).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+from pathlib import Path
+
+import numpy as np
+
+from srtfs.core import atmosphere
+from srtfs.errors import FormatError
+from srtfs.formats.forecast import Forecast, Surface
+from srtfs.formats.tables import KNOT_MPS, read_text
+
+_LEVEL_VAR = re.compile(
+    r"^(temperature|relative_humidity|wind_?speed|wind_?direction|geopotential_height)"
+    r"_(\d+(?:\.\d+)?)hPa(?:_member(\d+))?$"
+)
+_SURFACE_VAR = re.compile(
+    r"^(surface_pressure|temperature_2m|relative_humidity_2m|wind_?speed_10m|wind_?direction_10m)"
+    r"(?:_member(\d+))?$"
+)
+REQUIRED = ("wind_speed", "wind_direction", "geopotential_height", "temperature")
+# Open-Meteo's unit labels (``hourly_units``) → (scale, offset) to SI.
+_SPEED = {"km/h": (1 / 3.6, 0.0), "m/s": (1.0, 0.0), "kn": (KNOT_MPS, 0.0),
+          "kt": (KNOT_MPS, 0.0), "mp/h": (0.44704, 0.0), "mph": (0.44704, 0.0)}
+_TEMPERATURE = {"°C": (1.0, 273.15), "°F": (5 / 9, 273.15 - 32 * 5 / 9), "K": (1.0, 0.0)}
+_UNITS = {
+    "wind_speed": _SPEED,
+    "temperature": _TEMPERATURE,
+    "wind_direction": {"°": (1.0, 0.0), "deg": (1.0, 0.0)},
+    "geopotential_height": {"m": (1.0, 0.0), "gpm": (1.0, 0.0), "ft": (0.3048, 0.0)},
+    "relative_humidity": {"%": (0.01, 0.0)},
+    "surface_pressure": {"hPa": (100.0, 0.0), "Pa": (1.0, 0.0), "kPa": (1000.0, 0.0)},
+}
+_DEFAULT_UNIT = {"wind_speed": "km/h", "temperature": "°C", "wind_direction": "°",
+                 "geopotential_height": "m", "relative_humidity": "%", "surface_pressure": "hPa"}
+_SURFACE_KIND = {"surface_pressure": "surface_pressure", "temperature_2m": "temperature",
+                 "relative_humidity_2m": "relative_humidity", "wind_speed_10m": "wind_speed",
+                 "wind_direction_10m": "wind_direction"}
+
+
+def _kind(name: str) -> str:
+    return name.replace("windspeed", "wind_speed").replace("winddirection", "wind_direction")
+
+
+def _response(path: Path) -> dict:
+    try:
+        data = json.loads(read_text(path))
+    except json.JSONDecodeError as exc:
+        raise FormatError(str(path), exc.lineno, f"not valid JSON ({exc.msg})") from None
+    if isinstance(data, list):
+        if len(data) != 1:
+            raise FormatError(str(path), None, f"holds {len(data)} locations; download one "
+                              "location per file")
+        data = data[0]
+    if not isinstance(data, dict):
+        raise FormatError(str(path), None, "not an Open-Meteo response (expected a JSON object)")
+    if data.get("error"):
+        raise FormatError(str(path), None, f"is an Open-Meteo error: {data.get('reason', '?')}")
+    if not isinstance(data.get("hourly"), dict) or "time" not in data["hourly"]:
+        raise FormatError(str(path), None, "not an Open-Meteo response: no 'hourly' with 'time'")
+    return data
+
+
+def _times(path: Path, data: dict) -> np.ndarray:
+    raw = data["hourly"]["time"]
+    units = data.get("hourly_units", {}).get("time", "iso8601")
+    try:
+        if units == "unixtime" or (raw and isinstance(raw[0], (int, float))):
+            times = np.array(raw, dtype="int64").astype("datetime64[s]")
+        else:
+            times = np.array(raw, dtype="datetime64[s]")
+    except (ValueError, TypeError):
+        raise FormatError(str(path), None, "hourly.time: expected ISO 8601 times") from None
+    # iso8601 times are local to the requested timezone; utc_offset_seconds brings them to UTC
+    if units != "unixtime":
+        times = times - np.timedelta64(int(data.get("utc_offset_seconds", 0) or 0), "s")
+    if times.size == 0:
+        raise FormatError(str(path), None, "hourly.time is empty")
+    if np.any(np.diff(times.astype("int64")) <= 0):
+        raise FormatError(str(path), None, "hourly.time must increase")
+    return times
+
+
+def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
+    raw = data["hourly"][name]
+    if not isinstance(raw, list) or len(raw) != n:
+        got = len(raw) if isinstance(raw, list) else type(raw).__name__
+        raise FormatError(str(path), None, f"hourly.{name} has {got} values, hourly.time has {n}")
+    unit = data.get("hourly_units", {}).get(name, _DEFAULT_UNIT[kind])
+    if unit not in _UNITS[kind]:
+        raise FormatError(str(path), None, f"hourly_units.{name}: unknown unit '{unit}' "
+                          f"(expected one of {', '.join(_UNITS[kind])})")
+    scale, offset = _UNITS[kind][unit]
+    try:
+        return np.array(raw, dtype=float) * scale + offset
+    except (TypeError, ValueError):
+        raise FormatError(str(path), None, f"hourly.{name}: expected numbers") from None
+
+
+def _wind(speed, direction):
+    rad = np.radians(direction)
+    return -speed * np.sin(rad), -speed * np.cos(rad)
+
+
+def read_open_meteo(path: str | Path) -> Forecast:
+    """A forecast-API or ensemble-API response saved as JSON (one location, one model)."""
+    path = Path(path)
+    data = _response(path)
+    times = _times(path, data)
+    n = times.size
+    found: dict[tuple[str, float, int], str] = {}
+    surface: dict[tuple[str, int], str] = {}
+    for name in data["hourly"]:
+        match = _LEVEL_VAR.match(name)
+        if match:
+            found[(_kind(match.group(1)), float(match.group(2)), int(match.group(3) or 0))] = name
+            continue
+        match = _SURFACE_VAR.match(name)
+        if match:
+            surface[(_SURFACE_KIND[_kind(match.group(1))], int(match.group(2) or 0))] = name
+    if not found:
+        raise FormatError(str(path), None, "has no pressure-level variables (e.g. "
+                          "temperature_850hPa); request them in 'hourly=', one model per file")
+    levels = sorted({lev for _, lev, _ in found}, reverse=True)  # hPa, bottom first
+    members = sorted({m for _, _, m in found})
+    shape = (n, len(members), len(levels))
+    arrays = {kind: np.full(shape, np.nan) for kind in (*REQUIRED, "relative_humidity")}
+    for mi, member in enumerate(members):
+        suffix = f"_member{member:02d}" if member else ""
+        for li, level in enumerate(levels):
+            for kind in (*REQUIRED, "relative_humidity"):
+                name = found.get((kind, level, member))
+                if name is None:
+                    if kind in REQUIRED:
+                        label = f"{level:g}hPa{suffix}"
+                        raise FormatError(str(path), None, f"lacks the variable {kind}_{label} "
+                                          f"(every level and member needs {', '.join(REQUIRED)})")
+                    continue
+                arrays[kind][:, mi, li] = _values(path, data, name, kind, n)
+    height = atmosphere.geometric_height_m(arrays["geopotential_height"])
+    east, north = _wind(arrays["wind_speed"], arrays["wind_direction"])
+    pressure = np.broadcast_to(np.array(levels) * 100.0, shape).copy()
+    return Forecast(
+        times=times, members=np.array(members, dtype=int), height_m=height, pressure_pa=pressure,
+        temperature_k=arrays["temperature"], relative_humidity=arrays["relative_humidity"],
+        wind_east_mps=east, wind_north_mps=north, source=str(path),
+        latitude_deg=float(data.get("latitude", math.nan)),
+        longitude_deg=float(data.get("longitude", math.nan)),
+        surface=_surface(path, data, surface, members, n),
+    )
+
+
+def _surface(path, data, names, members, n) -> Surface | None:
+    elevation = data.get("elevation")
+    if not names or not isinstance(elevation, (int, float)) or not math.isfinite(elevation):
+        return None
+    out = {}
+    for key in _SURFACE_KIND.values():
+        out[key] = np.full((n, len(members)), np.nan)
+    for (kind, member), name in names.items():
+        if member in members:
+            out[kind][:, members.index(member)] = _values(path, data, name, kind, n)
+    east, north = _wind(out["wind_speed"], out["wind_direction"])
+    return Surface(float(elevation), out["surface_pressure"], out["temperature"],
+                   out["relative_humidity"], east, north)
