@@ -27,7 +27,9 @@ from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo.chunk import ChunkTask
+from srtfs.montecarlo.dispersions import WEATHER_UNITS, weather_paths
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
+from srtfs.montecarlo.weather import check_engine_support
 from srtfs.store import StoreWriter, open_results
 
 # Flights per chunk: the step loop costs a fixed ~0.5 ms of numpy overhead per step whatever the
@@ -123,12 +125,15 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool):
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
+    check_engine_support(cfg)
     chunk_size = int(cfg.simulation.chunk_size or auto_chunk_size(flights))
     names = sorted(cfg.uncertainty.dispersions)
+    units = {name: quantity_unit(name) or "1" for name in names}
+    units.update({name: WEATHER_UNITS[name] for name in weather_paths(cfg)})  # launch.time, member
     return StoreWriter.create(
         out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
-        keep_trajectories=_keep(cfg, flights), param_names=names,
-        param_units={name: quantity_unit(name) or "1" for name in names},
+        keep_trajectories=_keep(cfg, flights), param_names=names + weather_paths(cfg),
+        param_units=units,
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
         overwrite=overwrite,
     )

@@ -92,7 +92,8 @@ def check(
     from srtfs.analysis.rocket import rocket_summary
     from srtfs.config import load_config
 
-    summary = rocket_summary(load_config(config))
+    cfg = load_config(config)
+    summary = rocket_summary(cfg)
     if json_out:
         typer.echo(json.dumps(_plain(summary), indent=2, allow_nan=False))
     else:
@@ -104,3 +105,5 @@ def check(
         out_console.print(table)
     for warning in summary["warnings"]:
         err_console.print(f"warning: {warning}", style="yellow", markup=False)
+    for note in cfg.notes:
+        err_console.print(f"note: {note}", markup=False)

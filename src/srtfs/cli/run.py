@@ -115,6 +115,9 @@ def run(
         if config is None:
             raise InputError("missing CONFIG: srtfs run CONFIG [-o OUT.h5]")
         cfg = load_config(config)
+        if not quiet:
+            for note in cfg.notes:
+                err_console.print(f"note: {note}", markup=False)
         out = out or Path(f"{cfg.name}.h5")
         total, start_done = flights or cfg.simulation.flights, 0
     t0 = time.perf_counter()

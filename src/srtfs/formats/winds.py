@@ -77,7 +77,7 @@ def _split_header(cell: str) -> tuple[str, str]:
     if match:
         return match.group(1).strip().lower().replace(" ", "_"), match.group(2)
     low = cell.lower().replace(" ", "_")
-    for quantity, names in _NAMES.items():
+    for names in _NAMES.values():
         for name in sorted(names, key=len, reverse=True):
             if low == name:
                 return name, ""

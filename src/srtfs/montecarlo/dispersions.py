@@ -44,9 +44,49 @@ def draw(dist, nominal: float, u: np.ndarray) -> np.ndarray:
     return np.where(u < cut, left, right)
 
 
+# Per-flight weather draws, stored in /params like dispersed keys (SPEC §7).
+MEMBER_PATH = "atmosphere.member"  # float index of the ensemble member (0 = control)
+TIME_PATH = "launch.time"  # s since 1970-01-01T00:00Z (UTC)
+WEATHER_UNITS = {MEMBER_PATH: "1", TIME_PATH: "s"}
+
+
+def weather_paths(cfg: Config) -> list[str]:
+    """The /params names :func:`weather_draws` gives for this config (may be empty)."""
+    atm = cfg.atmosphere
+    if not atm.per_flight_weather:
+        return []
+    return [MEMBER_PATH, TIME_PATH]
+
+
+def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-flight ``atmosphere.member`` and ``launch.time`` for a launch window or
+    ``member: all``, each from the flight's own stream (uniform over the members in file
+    order, uniform in time over the window, whole seconds); {} for a single profile."""
+    if not weather_paths(cfg):
+        return {}
+    from srtfs.formats.forecast import utc_time
+
+    atm, fc = cfg.atmosphere, cfg.atmosphere.forecast_data
+    n = np.asarray(keys).size
+    if atm.member == "all":
+        u = _uniforms(keys, MEMBER_PATH)
+        count = fc.members.size
+        member = fc.members[np.minimum((u * count).astype(np.int64), count - 1)].astype(float)
+    else:
+        member = np.full(n, float(atm.member))
+    if isinstance(atm.time, list):
+        start, end = (float(utc_time(t).astype("int64")) for t in atm.time)
+        time_s = np.floor(start + (end - start) * _uniforms(keys, TIME_PATH))
+    else:
+        time_s = np.full(n, float(utc_time(atm.time).astype("int64")))
+    return {MEMBER_PATH: member, TIME_PATH: time_s}
+
+
 def sample(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
-    """{dotted path: (N,) values} for every dispersed key of the config, for flights ``keys``."""
+    """{dotted path: (N,) values} for every dispersed key of the config, for flights ``keys``,
+    plus the per-flight weather draws (:func:`weather_draws`) where the config asks for them."""
     out = {}
     for path, dist in sorted(cfg.uncertainty.dispersions.items()):
         out[path] = draw(dist, get_path(cfg, path), _uniforms(keys, path))
+    out.update(weather_draws(cfg, keys))
     return out

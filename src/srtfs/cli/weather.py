@@ -1,0 +1,81 @@
+"""`srtfs weather FILE`: the wind and temperature profile of a sounding or forecast file."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import typer
+
+from srtfs.cli.app import app, out_console
+from srtfs.errors import InputError
+
+
+def _site(text: str | None) -> tuple[float | None, float | None]:
+    if text is None:
+        return None, None
+    try:
+        lat, lon = (float(x) for x in text.split(","))
+    except ValueError:
+        raise InputError(f"--at: expected LAT,LON in degrees (e.g. 32.99,-106.97), got {text!r}") from None
+    return lat, lon
+
+
+def _from_config(path: pathlib.Path):
+    """(file, time, member, lat, lon) of a config's atmosphere section."""
+    from srtfs.config import load_config
+
+    cfg = load_config(path)
+    atm = cfg.atmosphere
+    file = atm.file or atm.sounding
+    if file is None:
+        raise InputError(f"{path}: the config flies the standard atmosphere (no weather file)")
+    time = atm.time[0] if isinstance(atm.time, list) else atm.time
+    member = 0 if atm.member == "all" else int(atm.member)
+    return pathlib.Path(file), time, member, cfg.site.latitude, cfg.site.longitude
+
+
+@app.command()
+def weather(
+    file: pathlib.Path = typer.Argument(..., metavar="FILE", show_default=False,
+                                        help="A sounding (UWyo text, CSV), a forecast (Open-Meteo "
+                                             "JSON, ERA5/GFS netCDF) or a config naming one."),
+    time: str | None = typer.Option(None, "--time", metavar="T",
+                                    help="UTC time for a forecast, e.g. 2026-06-20T14:00Z "
+                                         "(default: the config's, else the file's first hour)."),
+    member: int | None = typer.Option(None, "--member", metavar="N",
+                                      help="Ensemble member shown in full (0 = control)."),
+    at: str | None = typer.Option(None, "--at", metavar="LAT,LON",
+                                  help="Site for a gridded netCDF forecast (a config gives its own)."),
+    out: pathlib.Path | None = typer.Option(None, "-o", "--output", metavar="PNG",
+                                            help="Write the figure: speed, direction, temperature, hodograph."),
+    as_json: bool = typer.Option(False, "--json", help="Print only one JSON object."),
+) -> None:
+    """The wind and temperature profile a sounding or forecast file gives, ensemble spread included.
+
+    Example: srtfs weather forecast.json --time 2026-06-20T14:00Z -o forecast.png
+    """
+    from srtfs.analysis.weather import weather_report
+
+    lat, lon = _site(at)
+    config_time, config_member = None, 0
+    if file.suffix.lower() in (".yaml", ".yml"):
+        file, config_time, config_member, lat0, lon0 = _from_config(file)
+        lat, lon = (lat0, lon0) if lat is None else (lat, lon)
+    try:
+        report = weather_report(file, time or config_time,
+                                config_member if member is None else member, lat, lon)
+    except ValueError as exc:  # a time that does not parse
+        raise InputError(f"--time: {exc}") from None
+    if out is not None:
+        from srtfs.render.weather import weather_figure
+
+        weather_figure(report, out)
+    if as_json:
+        typer.echo(json.dumps(report, indent=2, allow_nan=False))
+        return
+    from srtfs.render.weather import weather_table
+
+    out_console.print(weather_table(report))
+    if out is not None:
+        out_console.print(f"wrote {out}")
