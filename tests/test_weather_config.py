@@ -1,0 +1,174 @@
+"""Weather in the config: wind levels, forecasts, per-flight draws, `srtfs weather`."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+import srtfs
+import weatherkit as wk
+from srtfs.cli import main
+from srtfs.config import load_config_text
+from srtfs.core import rng
+from srtfs.errors import ConfigError
+from srtfs.montecarlo import dispersions
+from srtfs.montecarlo.weather import flight_profiles, pack_profiles, profiles_for_flights
+
+TINY = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+WINDOW = ["2026-06-20T01:00Z", "2026-06-20T04:00Z"]
+
+
+def _tiny(**sections) -> dict:
+    data = yaml.safe_load(TINY.read_text(encoding="utf-8"))
+    data.pop("uncertainty")
+    data.update(sections)
+    return data
+
+
+def _load(tmp_path, data) -> srtfs.config.Config:
+    path = tmp_path / "cfg.yaml"
+    path.write_text(yaml.safe_dump(data), encoding="utf-8")
+    return srtfs.load_config(path)
+
+
+def _forecast_cfg(tmp_path, name="om.json", time="2026-06-20T02:30Z", member=0, **kw):
+    wk.write_json(tmp_path / name, wk.open_meteo(wk.hours(), **kw))
+    atm = {"model": "forecast", "file": name, "time": time, "member": member}
+    return _load(tmp_path, _tiny(atmosphere=atm))
+
+
+def _apogee_landing(cfg):
+    res = srtfs.simulate(cfg, flights=1, seed=1, workers=1)
+    ev = res.events
+    return np.array([ev["apogee_agl_m"][0], ev["landing_east_m"][0], ev["landing_north_m"][0]])
+
+
+def test_forecast_flies_like_constant_wind(tmp_path):
+    """A forecast with US 1976 temperatures and a constant 6 m/s wind from 90 deg flies like
+    tiny.yaml's constant-wind, standard-atmosphere config."""
+    reference = _apogee_landing(_load(tmp_path, _tiny()))
+    cfg = _forecast_cfg(tmp_path, surface_elevation=1500.0, speed_mps=6.0, direction_deg=90.0)
+    assert cfg.atmosphere.sounding_data is not None and not cfg.atmosphere.per_flight_weather
+    assert any("wind.speed" in note for note in cfg.notes)  # the wind section stays, unused
+    flown = _apogee_landing(cfg)
+    assert reference[1] < -50.0  # drifted west, downwind of an east wind
+    np.testing.assert_allclose(flown, reference, rtol=1e-6, atol=1e-3)
+
+
+def test_wind_levels_fly_like_constant_wind(tmp_path):
+    reference = _apogee_landing(_load(tmp_path, _tiny()))
+    levels = {"reference": "msl", "table": [["1500 m", "6 m/s", "90 deg", 0.0],
+                                            ["3000 m", "6 m/s", "90 deg", 0.0]]}
+    cfg = _load(tmp_path, _tiny(wind={"levels": levels}))
+    np.testing.assert_allclose(cfg.wind.levels_data.height_agl_m, [0.0, 1500.0])
+    np.testing.assert_allclose(_apogee_landing(cfg), reference, rtol=1e-9, atol=1e-6)
+    # the resolved config shows the user's levels, not the derived table, and loads back equal
+    text = cfg.resolved_yaml()
+    assert "levels" in text and "table: [" not in text
+    assert load_config_text(text, tmp_path) == cfg
+
+
+def test_wind_levels_csv_in_config(tmp_path):
+    (tmp_path / "winds.csv").write_text(
+        "altitude_ft,speed_kt,direction_deg,turbulence_intensity\n0,10,270,0.1\n1000,20,280,0.2\n",
+        encoding="utf-8")
+    cfg = _load(tmp_path, _tiny(wind={"levels": {"table": "winds.csv"}}))
+    lv = cfg.wind.levels_data
+    np.testing.assert_allclose(lv.height_agl_m, [0.0, 304.8])
+    np.testing.assert_allclose(lv.speed_mps, [10 * 1852 / 3600, 20 * 1852 / 3600])
+    np.testing.assert_allclose(lv.turbulence_intensity, [0.1, 0.2])
+    assert cfg.wind.profile == "table" and cfg.wind.turbulence_intensity == 0.2
+    assert any("largest level's" in note for note in cfg.notes)
+
+
+@pytest.mark.parametrize(("wind", "words"), [
+    ({"levels": {"table": [[0, 1, 2, 0], [0, 1, 2, 0]]}}, "strictly increase"),
+    ({"levels": {"table": [[0, "3 kg", 2, 0]]}}, "expected a speed"),
+    ({"levels": {"table": [[0, 1, 2, 0]]}, "profile": "table", "table": [[0, 1, 2]]}, "not both"),
+])
+def test_wind_levels_errors(tmp_path, wind, words):
+    with pytest.raises(ConfigError, match=words):
+        _load(tmp_path, _tiny(wind=wind))
+
+
+def test_times_outside_the_file_refused(tmp_path):
+    with pytest.raises(ConfigError) as err:
+        _forecast_cfg(tmp_path, time="2026-06-21T12:00Z")
+    text = str(err.value)
+    assert "atmosphere.time" in text and "om.json" in text
+    assert "2026-06-20T00:00:00Z to 2026-06-20T05:00:00Z" in text
+    with pytest.raises(ConfigError, match="outside"):
+        _forecast_cfg(tmp_path, time=["2026-06-20T03:00Z", "2026-06-20T09:00Z"])
+    with pytest.raises(ConfigError, match="members 0..0, not 3"):
+        _forecast_cfg(tmp_path, member=3)
+    data = _tiny(atmosphere={"model": "forecast", "file": "om.json", "time": "2026-06-21T12:00Z"})
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(data), encoding="utf-8")
+    assert main(["check", str(tmp_path / "bad.yaml")]) == 2
+
+
+def test_member_drawn_per_flight_at_the_right_rate(tmp_path):
+    cfg = _forecast_cfg(tmp_path, "ens.json", time=WINDOW, member="all", members=range(5))
+    assert cfg.atmosphere.per_flight_weather and cfg.atmosphere.sounding_data is None
+    n = 20000
+    keys = rng.flight_keys(3, np.arange(n))
+    draws = dispersions.weather_draws(cfg, keys)
+    counts = np.bincount(draws["atmosphere.member"].astype(int), minlength=5)
+    # binomial(n, 1/5): mean 4000, sigma 56.6; 5 sigma bounds
+    sigma = np.sqrt(n * 0.2 * 0.8)
+    assert np.all(np.abs(counts - n * 0.2) < 5 * sigma), counts
+    start, end = (float(np.datetime64(t[:-1], "s").astype("int64")) for t in WINDOW)
+    t = draws["launch.time"]
+    assert t.min() >= start and t.max() <= end
+    assert abs(np.mean(t) - (start + end) / 2) < 5 * (end - start) / np.sqrt(12 * n)
+    # a flight's draw does not depend on the batch it is drawn in
+    alone = dispersions.weather_draws(cfg, keys[1234:1235])
+    assert alone["atmosphere.member"][0] == draws["atmosphere.member"][1234]
+    assert alone["launch.time"][0] == draws["launch.time"][1234]
+    assert set(dispersions.sample(cfg, keys[:3])) == {"atmosphere.member", "launch.time"}
+
+
+def test_profiles_for_flights(tmp_path):
+    cfg = _forecast_cfg(tmp_path, "ens.json", time="2026-06-20T02:00Z", member="all",
+                        members=range(3), member_speed=lambda m: 2.0 + m, speed_unit="m/s")
+    keys = rng.flight_keys(1, np.arange(50))
+    values = dispersions.sample(cfg, keys)
+    profiles = profiles_for_flights(cfg, values)
+    assert len(profiles) == 50
+    for p, m in zip(profiles, values["atmosphere.member"], strict=True):
+        np.testing.assert_allclose(p.wind_speed_mps, 2.0 + m)
+    fw = flight_profiles(cfg, values)
+    assert len(fw.profiles) == 3 and fw.index.shape == (50,)
+    packed = pack_profiles(fw.profiles)
+    assert packed.height_m.shape == (3, int(packed.levels.max()))
+    np.testing.assert_allclose(np.hypot(packed.wind_east_mps, packed.wind_north_mps)[:, 0],
+                               2.0 + fw.member)
+
+
+def test_per_flight_run_refused_until_the_engine_supports_it(tmp_path):
+    cfg = _forecast_cfg(tmp_path, "ens.json", time=WINDOW, member="all", members=range(3))
+    with pytest.raises(ConfigError, match="needs the per-flight profile support of the new engine"):
+        srtfs.run(cfg, tmp_path / "out.h5", flights=2, workers=1)
+
+
+def test_weather_command(tmp_path, capsys):
+    wk.write_json(tmp_path / "ens.json", wk.open_meteo(wk.hours(), members=range(4),
+                                                        member_speed=lambda m: 2.0 + m))
+    png = tmp_path / "ens.png"
+    assert main(["weather", str(tmp_path / "ens.json"), "--time", "2026-06-20T01:30Z",
+                 "-o", str(png), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["kind"] == "ensemble" and report["members"] == 4
+    np.testing.assert_allclose(report["spread"]["speed_min_mps"], 2.0, rtol=1e-6)
+    np.testing.assert_allclose(report["spread"]["speed_max_mps"], 5.0, rtol=1e-6)
+    assert png.stat().st_size > 10000
+    assert main(["weather", str(tmp_path / "ens.json"), "--time", "2026-07-01T00:00Z"]) == 2
+    assert "ens.json" in capsys.readouterr().err
+    sounding = tmp_path / "s.csv"
+    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+                        "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")
+    assert main(["weather", str(sounding)]) == 0
+    assert "sounding" in capsys.readouterr().out

@@ -1,0 +1,193 @@
+"""Forecast and wind-level readers on files written in their real structure (tests/weatherkit.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import weatherkit as wk
+from srtfs.core import atmosphere
+from srtfs.errors import FormatError
+from srtfs.formats import read_forecast, read_wind_levels
+from srtfs.formats.forecast import BLEND_DEPTH_M, dewpoint_from_rh_k, utc_time
+
+R0_M = 6356766.0  # US 1976 effective Earth radius (PHYSICS.md §3)
+KNOT = 1852.0 / 3600.0
+
+
+def _om(tmp_path, name="om.json", **kw):
+    return read_forecast(wk.write_json(tmp_path / name, wk.open_meteo(wk.hours(), **kw)))
+
+
+@pytest.mark.parametrize(("speed_unit", "temp_unit"),
+                         [("km/h", "°C"), ("m/s", "°F"), ("kn", "°C"), ("mp/h", "°F")])
+def test_open_meteo_units(tmp_path, speed_unit, temp_unit):
+    fc = _om(tmp_path, speed_mps=7.5, direction_deg=250.0, speed_unit=speed_unit,
+             temp_unit=temp_unit)
+    s = fc.profile("2026-06-20T03:00Z", extend=False)
+    np.testing.assert_allclose(s.wind_speed_mps, 7.5, rtol=1e-6)
+    np.testing.assert_allclose(s.wind_direction_deg, 250.0, atol=1e-9)
+    # the wind from 250 deg blows toward the east-north-east: u > 0, v > 0
+    assert fc.wind_east_mps[0, 0, 0] > 0 and fc.wind_north_mps[0, 0, 0] > 0
+    np.testing.assert_allclose(s.temperature_k, atmosphere.standard_atmosphere(s.height_m)[0],
+                               atol=1e-4)
+    np.testing.assert_allclose(s.pressure_pa[:3], [100000.0, 92500.0, 85000.0])
+
+
+def test_geopotential_to_geometric(tmp_path):
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["geopotential_height_500hPa"] = [5500.0] * 6
+    fc = read_forecast(wk.write_json(tmp_path / "om.json", data))
+    level = list(wk.LEVELS_HPA).index(500)
+    np.testing.assert_allclose(fc.height_m[0, 0, level], R0_M * 5500.0 / (R0_M - 5500.0))
+    assert fc.height_m[0, 0, level] - 5500.0 == pytest.approx(4.76, abs=0.01)
+
+
+def test_times_local_and_unix(tmp_path):
+    data = wk.open_meteo(wk.hours())
+    data["utc_offset_seconds"] = -6 * 3600  # America/Denver in summer: local = UTC - 6 h
+    fc = read_forecast(wk.write_json(tmp_path / "local.json", data))
+    assert fc.times[0] == np.datetime64("2026-06-20T06:00", "s")
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["time"] = [1781913600 + 3600 * i for i in range(6)]
+    data["hourly_units"]["time"] = "unixtime"
+    fc = read_forecast(wk.write_json(tmp_path / "unix.json", data))
+    assert fc.times[1] == np.datetime64(1781913600 + 3600, "s")
+
+
+def test_interpolation_in_time(tmp_path):
+    data = wk.open_meteo(wk.hours(n=2), speed_unit="m/s")
+    for p in wk.LEVELS_HPA:
+        data["hourly"][f"wind_speed_{p}hPa"] = [2.0, 6.0]
+        data["hourly"][f"temperature_{p}hPa"] = [10.0, 14.0]
+    fc = read_forecast(wk.write_json(tmp_path / "om.json", data))
+    s = fc.profile("2026-06-20T00:15Z", extend=False)
+    np.testing.assert_allclose(s.wind_speed_mps, 3.0)
+    np.testing.assert_allclose(s.temperature_k, 11.0 + 273.15)
+    assert utc_time("2026-06-20T02:15+02:00") == np.datetime64("2026-06-20T00:15", "s")
+
+
+def test_humidity_to_dewpoint(tmp_path):
+    # PHYSICS.md §3 worked example: 30 degC, RH 80 % -> e = 3396.10 Pa = e_s(dew point)
+    dew = dewpoint_from_rh_k(303.15, 0.8)
+    assert atmosphere.saturation_vapour_pressure_pa(dew) == pytest.approx(3396.10, abs=0.01)
+    fc = _om(tmp_path, rh=0.5)
+    s = fc.profile("2026-06-20T00:00Z", extend=False)
+    ratio = atmosphere.saturation_vapour_pressure_pa(s.dewpoint_k) / \
+        atmosphere.saturation_vapour_pressure_pa(s.temperature_k)
+    np.testing.assert_allclose(ratio, 0.5, rtol=1e-9)
+    assert np.isnan(_om(tmp_path, "dry.json").profile("2026-06-20T00:00Z").dewpoint_k).all()
+
+
+def test_surface_level_replaces_levels_below_ground(tmp_path):
+    fc = _om(tmp_path, surface_elevation=1500.0)
+    s = fc.profile("2026-06-20T00:00Z", extend=False)
+    assert s.height_m[0] == 1500.0 and np.all(s.height_m[1:] > 1500.0)
+    assert s.height_m.size == len(wk.LEVELS_HPA) - 2  # 1000 and 925 hPa lie below 1500 m
+    np.testing.assert_allclose(s.pressure_pa[0], atmosphere.standard_atmosphere(1500.0)[1])
+
+
+def test_standard_atmosphere_above_the_top(tmp_path):
+    fc = _om(tmp_path, temp_offset_k=5.0)
+    s = fc.profile("2026-06-20T00:00Z")
+    top = fc.height_m[0, 0, -1]
+    above = s.height_m > top + BLEND_DEPTH_M
+    assert s.height_m[-1] == pytest.approx(86000.0, abs=1.0)
+    # past the blend the temperature is US 1976's; pressure continues hydrostatically
+    np.testing.assert_allclose(s.temperature_k[above],
+                               atmosphere.standard_atmosphere(s.height_m[above])[0], atol=1e-9)
+    at_top = np.flatnonzero(s.height_m == top)[0]
+    t_next = s.temperature_k[at_top + 1] - atmosphere.standard_atmosphere(s.height_m[at_top + 1])[0]
+    assert 0.0 < t_next < 5.0  # the +5 K departure fades
+    assert np.all(np.diff(s.pressure_pa) < 0)
+    np.testing.assert_allclose(s.wind_speed_mps[above], s.wind_speed_mps[at_top])
+
+
+def test_ensemble_members(tmp_path):
+    fc = _om(tmp_path, "ens.json", members=range(4), member_speed=lambda m: 2.0 + m,
+             speed_unit="m/s")
+    assert fc.members.tolist() == [0, 1, 2, 3]
+    assert fc.height_m.shape == (6, 4, len(wk.LEVELS_HPA))
+    np.testing.assert_allclose(fc.profile("2026-06-20T01:00Z", 3).wind_speed_mps, 5.0)
+    np.testing.assert_allclose(fc.profile("2026-06-20T01:00Z", 0).wind_speed_mps, 2.0)
+    with pytest.raises(FormatError, match="no member 7"):
+        fc.profile("2026-06-20T01:00Z", 7)
+
+
+def test_bad_open_meteo_files(tmp_path):
+    data = wk.open_meteo(wk.hours(), members=range(3), drop=("temperature_500hPa_member02",))
+    with pytest.raises(FormatError, match="lacks the variable temperature_500hPa_member02"):
+        read_forecast(wk.write_json(tmp_path / "missing.json", data))
+    data = wk.open_meteo(wk.hours(), members=range(3))
+    data["hourly"]["wind_speed_850hPa_member01"] = [1.0] * 4
+    with pytest.raises(FormatError, match="wind_speed_850hPa_member01 has 4 values"):
+        read_forecast(wk.write_json(tmp_path / "short.json", data))
+    fc = _om(tmp_path)
+    with pytest.raises(FormatError) as err:
+        fc.profile("2026-06-21T00:00Z")
+    assert "om.json" in str(err.value) and "2026-06-20T00:00:00Z to 2026-06-20T05:00:00Z" in str(err.value)
+    with pytest.raises(FormatError, match="no pressure-level variables"):
+        read_forecast(wk.write_json(tmp_path / "none.json", {"hourly": {"time": ["2026-06-20T00:00"]}}))
+    (tmp_path / "bad.json").write_text("{nope", encoding="utf-8")
+    with pytest.raises(FormatError, match="not valid JSON"):
+        read_forecast(tmp_path / "bad.json")
+
+
+def test_era5_netcdf_bilinear(tmp_path):
+    pytest.importorskip("xarray")
+    times = np.array(wk.hours(), dtype="datetime64[m]")
+    path = wk.write_era5(tmp_path / "era5.nc", times)
+    fc = read_forecast(path, 40.2, -105.2)
+    # u grows by 1 m/s per degree of longitude: 5 + 0.8 at -105.2; v = -2 everywhere
+    np.testing.assert_allclose(fc.wind_east_mps, 5.8, rtol=1e-9)
+    np.testing.assert_allclose(fc.wind_north_mps, -2.0)
+    np.testing.assert_allclose(fc.relative_humidity, 0.5)
+    np.testing.assert_allclose(fc.pressure_pa[0, 0, :2], [100000.0, 92500.0])
+    h500 = wk.us76_level(500)[0]
+    np.testing.assert_allclose(fc.height_m[0, 0, list(wk.LEVELS_HPA).index(500)],
+                               R0_M * h500 / (R0_M - h500), rtol=1e-9)
+    # longitudes given 0..360 pick the same point
+    np.testing.assert_allclose(read_forecast(path, 40.2, 254.8).wind_east_mps, 5.8, rtol=1e-9)
+    s = fc.profile("2026-06-20T02:00Z", extend=False)
+    np.testing.assert_allclose(s.wind_direction_deg,
+                               np.degrees(np.arctan2(-5.8, 2.0)) % 360.0, atol=1e-9)
+
+
+def test_era5_netcdf_errors_and_members(tmp_path):
+    pytest.importorskip("xarray")
+    times = np.array(wk.hours(), dtype="datetime64[m]")
+    path = wk.write_era5(tmp_path / "era5.nc", times)
+    with pytest.raises(FormatError, match="outside the grid, which covers 39.5 to 41"):
+        read_forecast(path, 45.0, -105.0)
+    with pytest.raises(FormatError, match="lacks the variable.*z \\(geopotential\\)"):
+        read_forecast(wk.write_era5(tmp_path / "noz.nc", times, drop=("z",)), 40.0, -105.0)
+    ens = read_forecast(wk.write_era5(tmp_path / "ens.nc", times, members=3), 40.0, -105.0)
+    assert ens.members.tolist() == [0, 1, 2]
+    np.testing.assert_allclose(ens.wind_east_mps[0, :, 0], [6.0, 6.5, 7.0])
+
+
+def test_wind_levels_csv_units(tmp_path):
+    path = tmp_path / "winds.csv"
+    path.write_text("altitude_ft, speed_kt, direction_deg, turbulence_intensity\n"
+                    "0, 10, 270, 0.1\n1000, 20, 280, 0.05\n", encoding="utf-8")
+    lv = read_wind_levels(path)
+    np.testing.assert_allclose(lv.altitude_m, [0.0, 304.8])
+    np.testing.assert_allclose(lv.speed_mps, [10 * KNOT, 20 * KNOT])
+    np.testing.assert_allclose(lv.turbulence_intensity, [0.1, 0.05])
+    path.write_text("altitude (m), speed [km/h], direction, turbulence_intensity_%\n"
+                    "100, 36, 90, 10\n", encoding="utf-8")
+    lv = read_wind_levels(path)
+    np.testing.assert_allclose([lv.speed_mps[0], lv.turbulence_intensity[0]], [10.0, 0.1])
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("altitude_ft,speed_kg,direction_deg,turbulence_intensity\n0,1,2,0\n", "not a unit of speed"),
+    ("altitude_m,speed_mps,direction_deg\n0,1,2\n", "lacks turbulence_intensity"),
+    ("altitude_m,speed_mps,direction_deg,ti\n0,1,2,0\n0,1,2,0\n", "strictly increase"),
+    ("altitude_m,speed_mps,direction_deg,ti\n0,1,2,1.5\n", "in [0, 1]"),
+])
+def test_wind_levels_csv_errors(tmp_path, text, words):
+    path = tmp_path / "w.csv"
+    path.write_text(text, encoding="utf-8")
+    with pytest.raises(FormatError, match=words.replace("[", "\\[").replace("]", "\\]")):
+        read_wind_levels(path)
