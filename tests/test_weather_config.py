@@ -172,3 +172,16 @@ def test_weather_command(tmp_path, capsys):
                         "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")
     assert main(["weather", str(sounding)]) == 0
     assert "sounding" in capsys.readouterr().out
+
+
+def test_model_inferred_from_the_file(tmp_path):
+    wk.write_json(tmp_path / "om.json", wk.open_meteo(wk.hours()))
+    cfg = _load(tmp_path, _tiny(atmosphere={"file": "om.json", "time": "2026-06-20T01:00Z"}))
+    assert cfg.atmosphere.model == "forecast"
+    (tmp_path / "s.csv").write_text(
+        "height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+        "1400,86000,20,3,270\n3000,70000,10,8,280\n", encoding="utf-8")
+    cfg = _load(tmp_path, _tiny(atmosphere={"file": "s.csv"}))
+    assert cfg.atmosphere.model == "sounding" and cfg.atmosphere.sounding.endswith("s.csv")
+    with pytest.raises(ConfigError, match="member: given but model is 'standard'"):
+        _load(tmp_path, _tiny(atmosphere={"member": "all"}))

@@ -169,6 +169,9 @@ def _launch_time(value: Any) -> str | list[str]:
     return _utc_text(value)
 
 
+_FORECAST_SUFFIXES = (".json", ".nc", ".nc4", ".netcdf", ".cdf")
+
+
 class Atmosphere(StrictModel):
     model: Literal["standard", "sounding", "forecast"] | None = None
     sounding: FilePath | None = None
@@ -182,8 +185,10 @@ class Atmosphere(StrictModel):
 
     @model_validator(mode="after")
     def _model_inputs(self) -> Atmosphere:
-        if self.model is None:
-            self.model = "forecast" if self.file else ("sounding" if self.sounding else "standard")
+        if self.model is None:  # a `file:` that is not JSON or netCDF is a sounding
+            forecast = self.file and self.file.lower().endswith(_FORECAST_SUFFIXES)
+            self.model = ("forecast" if forecast else "sounding") if self.file else (
+                "sounding" if self.sounding else "standard")
         if self.model == "sounding" and self.file and not self.sounding:
             self.sounding, self.file = self.file, None  # `file:` is accepted for a sounding too
         if self.model == "sounding" and not self.sounding:
