@@ -61,7 +61,8 @@ def weather_paths(cfg: Config) -> list[str]:
 def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     """Per-flight ``atmosphere.member`` and ``launch.time`` for a launch window or
     ``member: all``, each from the flight's own stream (uniform over the members in file
-    order, uniform in time over the window, whole seconds); {} for a single profile."""
+    order; uniform over the window's whole minutes, so flights share profiles); {} for a
+    single profile."""
     if not weather_paths(cfg):
         return {}
     from srtfs.formats.forecast import utc_time
@@ -76,7 +77,9 @@ def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
         member = np.full(n, float(atm.member))
     if isinstance(atm.time, list):
         start, end = (float(utc_time(t).astype("int64")) for t in atm.time)
-        time_s = np.floor(start + (end - start) * _uniforms(keys, TIME_PATH))
+        minutes = np.floor((end - start) / 60.0) + 1.0  # whole minutes, both ends included
+        time_s = start + 60.0 * np.minimum(np.floor(_uniforms(keys, TIME_PATH) * minutes),
+                                           minutes - 1.0)
     else:
         time_s = np.full(n, float(utc_time(atm.time).astype("int64")))
     return {MEMBER_PATH: member, TIME_PATH: time_s}
