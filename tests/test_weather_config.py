@@ -185,3 +185,14 @@ def test_model_inferred_from_the_file(tmp_path):
     assert cfg.atmosphere.model == "sounding" and cfg.atmosphere.sounding.endswith("s.csv")
     with pytest.raises(ConfigError, match="member: given but model is 'standard'"):
         _load(tmp_path, _tiny(atmosphere={"member": "all"}))
+
+
+def test_weather_command_netcdf_site(tmp_path, capsys):
+    pytest.importorskip("xarray")
+    path = wk.write_era5(tmp_path / "era5.nc", np.array(wk.hours(), dtype="datetime64[m]"))
+    assert main(["weather", str(path), "--at", "40.0,-105.0", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["levels"][0]["pressure_pa"] == 100000.0
+    assert main(["weather", str(path), "--at", "45.0,-105.0"]) == 2
+    err = capsys.readouterr().err
+    assert "era5.nc" in err and "outside the grid" in err
+    assert main(["weather", str(tmp_path)]) == 2  # a folder, not a file

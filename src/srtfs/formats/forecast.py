@@ -256,10 +256,21 @@ def is_forecast_file(path: str | Path) -> bool:
     if p.suffix.lower() in (".json", ".nc", ".nc4", ".netcdf", ".cdf"):
         return True
     try:
-        head = p.read_bytes()[:8]
-    except OSError:
+        head = _head(p)
+    except FormatError:
         return False
     return head.startswith((b"CDF", b"\x89HDF")) or head.lstrip()[:1] in (b"{", b"[")
+
+
+def _head(p: Path) -> bytes:
+    """The first bytes of a file (its signature); FormatError when it cannot be opened."""
+    if not p.exists():
+        raise FormatError(str(p), None, "no such file")
+    try:
+        with p.open("rb") as f:
+            return f.read(16)
+    except OSError as exc:
+        raise FormatError(str(p), None, f"cannot read the file: {exc.strerror or exc}") from None
 
 
 def read_forecast(path: str | Path, latitude_deg: float | None = None,
@@ -269,9 +280,7 @@ def read_forecast(path: str | Path, latitude_deg: float | None = None,
     The netCDF grid is interpolated to (latitude_deg, longitude_deg), which it then needs.
     """
     p = Path(path)
-    if not p.exists():
-        raise FormatError(str(p), None, "no such file")
-    head = p.read_bytes()[:8]
+    head = _head(p)
     if head.startswith((b"CDF", b"\x89HDF")) or p.suffix.lower() in (".nc", ".nc4", ".netcdf"):
         from srtfs.formats.forecast_netcdf import read_netcdf_forecast
 
