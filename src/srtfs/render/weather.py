@@ -71,8 +71,10 @@ def weather_figure(report: dict, path) -> pathlib.Path:
             ax_h.plot(e, n, color="#9ecae1", lw=0.6)
         ax_s.fill_betweenx(h, spread["speed_min_mps"], spread["speed_max_mps"], color="#deebf7",
                            label="members min–max", lw=0)
-    ax_s.plot(speed, h, color="#08306b", lw=1.6, label=f"member {report.get('member') or 0}")
+    label = f"member {report.get('member') or 0}" if spread else "wind"
+    ax_s.plot(speed, h, color="#08306b", lw=1.6, label=label)
     ax_s.set(xlabel="wind speed [m/s]", ylabel="height MSL [km]", title="speed")
+    ax_s.set_xlim(left=0.0)
     ax_s.legend(loc="best", fontsize=8)
     ax_d.plot(direction, h, "o-", color="#08306b", ms=3, lw=1)
     ax_d.set(xlabel="direction from [°]", xlim=(0, 360), xticks=range(0, 361, 90), title="direction")
