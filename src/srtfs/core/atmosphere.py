@@ -45,7 +45,7 @@ MOIST_K = 1.0 / R_AIR - 1.0 / R_VAPOUR
 
 
 # -- the scalar model (what the kernel calls) ---------------------------------------------------
-@jit
+@jit(inline="always")
 def geopotential(z_m):
     """Geopotential height H = r0 z / (r0 + z) of a geometric altitude z [US76 eq. 18]."""
     return R0_M * z_m / (R0_M + z_m)
@@ -61,7 +61,7 @@ def layer_index(h_m, base_h):
     return i
 
 
-@jit
+@jit(inline="always")
 def pressure_in_layer(p_base, t_base, lapse, dh):
     """Hydrostatic pressure dh above a layer base [US76 eqs. 33a, 33b]:
     p_b (T_b / T)^(g0 / (R L)) in a gradient layer, p_b exp(-g0 dh / (R T_b)) in an isothermal one."""
@@ -78,7 +78,7 @@ def layer_tp(h_m, base_h, lapse, base_t, base_p):
     return base_t[i] + lapse[i] * dh, pressure_in_layer(base_p[i], base_t[i], lapse[i], dh)
 
 
-@jit
+@jit(inline="always")
 def saturation_pressure_pa(t_k):
     """Saturation vapour pressure over water, Buck (1996), in Pa."""
     t_c = t_k - T_ZERO_CELSIUS_K

@@ -44,7 +44,7 @@ SOLID, HYBRID = 0, 1
 PLANAR, FIVE_DOF = 0, 1
 
 
-@jit
+@jit(inline="always")
 def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, burning):
     """(thrust N, mass kg, x_cg m, transverse inertia kg m², mass flow kg/s) at t."""
     s_b = p.burn_time_scale
@@ -89,7 +89,7 @@ def _at(table, i, wx, j, wy):
     return (1.0 - wy) * low + wy * high
 
 
-@jit
+@jit(inline="always")
 def coefficients(aero, mach, alpha_deg, power_on):
     """(CD, CN_alpha /rad, x_cp m, damping sums c0, c1, c2 or NaN) at Mach and |alpha|: the
     tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M))."""
@@ -108,7 +108,7 @@ def coefficients(aero, mach, alpha_deg, power_on):
     return cd, cna, x_cp, c0, c1, c2
 
 
-@jit
+@jit(inline="always")
 def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
     """Wind (east, north) at height z and time t: the mean profile (or table) times the gust
     factor 1 + I x(t), I the local level's turbulence intensity (the flight's where none)."""
@@ -125,7 +125,7 @@ def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
     return east, north
 
 
-@jit
+@jit(inline="always")
 def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav):
     """(rho, speed of sound, gravity, wind east, wind north) at height z AGL."""
     alt = p.site_elevation_m + z_agl_m
@@ -136,7 +136,7 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
     return rho * kn[K_DENSITY], a, g, we, wn
 
 
-@jit
+@jit(inline="always")
 def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail):
     """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
     layers, profile, table, gust_ring, gust_state = env
@@ -220,7 +220,7 @@ def deployed_area(t_s, deploy_t, devices):
     return area
 
 
-@jit
+@jit(inline="always")
 def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices):
     """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
     layers, profile, table, gust_ring, gust_state = env

@@ -33,7 +33,7 @@ def stages_needed(adaptive: bool, extrapolate: bool) -> int:
     return 6 if adaptive or extrapolate else 5
 
 
-@jit
+@jit(inline="always")
 def stage_state(y, k, i, h, rows, out):
     """out = y + h Σ_j A[i, j] k[j] over the first ``rows`` rows: the state of stage i."""
     for r in range(rows):
@@ -43,7 +43,7 @@ def stage_state(y, k, i, h, rows, out):
         out[r] = y[r] + h * acc
 
 
-@jit
+@jit(inline="always")
 def solution(y, k, h, rows, extrapolate, out, err):
     """The step's solution into ``out`` (4th order, or the 5th with ``extrapolate``) and, when
     ``err`` has rows, the error estimate y5 − y4 (needs the 6th stage)."""
@@ -63,7 +63,7 @@ def solution(y, k, h, rows, extrapolate, out, err):
             out[r] = y[r] + h * s4
 
 
-@jit
+@jit(inline="always")
 def hermite(y0, f0, y1, f1, h, s):
     """Cubic Hermite interpolant on a step at fraction s ∈ [0, 1] (scalars or arrays)."""
     s2 = s * s
@@ -72,7 +72,7 @@ def hermite(y0, f0, y1, f1, h, s):
             + (-2.0 * s3 + 3.0 * s2) * y1 + (s3 - s2) * h * f1)
 
 
-@jit
+@jit(inline="always")
 def hermite_root(g0, d0, g1, d1, h):
     """Fraction s ∈ [0, 1] where the cubic Hermite of g (values g0, g1, slopes d0, d1 per unit
     time, step h) changes sign, by bisection (g0 and g1 of opposite signs, or g1 = 0): 50
@@ -89,7 +89,7 @@ def hermite_root(g0, d0, g1, d1, h):
     return hi
 
 
-@jit
+@jit(inline="always")
 def error_norm_1d(err, y0, y1, rows, size, rtol, atol):
     """RMS over ``size`` rows of err / (atol + rtol max(|y0|, |y1|)) (rows past ``rows`` have
     none): accept the step where ≤ 1 [Hairer, Nørsett & Wanner, eq. II.4.11]."""
@@ -100,7 +100,7 @@ def error_norm_1d(err, y0, y1, rows, size, rtol, atol):
     return math.sqrt(total / size)
 
 
-@jit
+@jit(inline="always")
 def adapt_factor(norm):
     """Step growth from the error norm: 0.9 norm^(-1/5), clipped to [0.2, 5]."""
     factor = 0.9 * (norm if norm > 0.0 else 1e-10) ** (-1.0 / 5.0)

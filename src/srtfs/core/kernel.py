@@ -107,7 +107,7 @@ P_GAUSSIAN, P_UNIFORM, P_WIENER = range(3)
 PROCESS_CODES = {"gaussian": P_GAUSSIAN, "uniform": P_UNIFORM, "wiener": P_WIENER}
 
 
-@jit
+@jit(inline="always")
 def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev):
     if phase == CANOPY:
         canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev)
@@ -115,14 +115,14 @@ def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rai
         body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail)
 
 
-@jit
+@jit(inline="always")
 def _base_knobs(p, kn):
     kn[K_THRUST], kn[K_CD], kn[K_CN] = p.thrust_scale, p.cd_scale, p.cn_scale
     kn[K_DENSITY], kn[K_TEMPERATURE] = p.density_scale, p.temperature_offset_k
     kn[K_WIND_SPEED], kn[K_WIND_DIRECTION] = p.wind_speed_mps, p.wind_direction_deg
 
 
-@jit
+@jit(inline="always")
 def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
     """This step's knob values: the flight's values plus each noise term's draw for step
     ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ)."""
@@ -137,7 +137,7 @@ def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
     kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
 
 
-@jit
+@jit(inline="always")
 def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, triggers):
     """The earliest pending time event after t: max_time, burnout, timed deployments, and the
     openings of devices already triggered (an altitude trigger opens its delay later)."""
@@ -159,7 +159,7 @@ def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, t
     return te
 
 
-@jit
+@jit(inline="always")
 def _canopy_step(drag_rate, dt, descent_dt):
     """descent_dt where the drag time constant allows it (k h ≤ 1), else dt, halved until stable;
     right after an opening (rate unknown, inf) dt. Every level divides the output grid."""
@@ -188,11 +188,37 @@ def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
     s[8, j], s[9, j], s[10, j], s[11, j] = aux[A_ALPHA], aux[A_QDYN], aux[A_THRUST], aux[A_MASS]
 
 
-@jit
+@jit(inline="always")
 def _diverged(y, rows):
     for r in range(rows):
         if not abs(y[r]) <= DIVERGED:  # NaN fails the comparison too
             return True
+    return False
+
+
+END = 6  # the row of k holding f(t + h, y1)
+
+
+@jit(inline="always")
+def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, triggers, t, h, apogee_t):
+    """Whether this step may hold an event whose location needs f(t + h, y1): a state event
+    (rail exit, apogee, landing, an altitude deployment) or a time event inside the step."""
+    if phase == RAIL:
+        return y1[E] * rail[0] + y1[N] * rail[1] + y1[U] * rail[2] >= rail_length_m
+    apo = not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
+    if apo or (y1[U] <= 0.0 and y[U] > 0.0):
+        return True
+    for d in range(deploy_t.shape[0]):
+        if not math.isinf(deploy_t[d]):
+            continue
+        trig = triggers[d]
+        if trig == TRIG_ALTITUDE:
+            if (apogee_done or apo) and y1[U] <= dev[d, DEV_ALTITUDE]:
+                return True
+        else:
+            when = dev[d, DEV_TIME] + dev[d, DEV_DELAY] if trig == TRIG_TIME else apogee_t + dev[d, DEV_DELAY]
+            if when < t + h - 1e-12:
+                return True
     return False
 
 
@@ -224,9 +250,9 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
     kn = np.empty(KNOBS)
     y = np.zeros(STATE_SIZE)
     y[BX:BZ + 1] = rail
-    y1, yi, f1 = np.empty(STATE_SIZE), np.empty(STATE_SIZE), np.empty(STATE_SIZE)
+    y1, yi = np.empty(STATE_SIZE), np.empty(STATE_SIZE)
     err = np.empty(STATE_SIZE if adaptive else 0)
-    k = np.empty((6, STATE_SIZE))
+    k = np.zeros((END + 1, STATE_SIZE))  # rows: the six stages, then the step's end
     aux, aux1 = np.empty(AUX), np.empty(AUX)
     deploy_t = np.full(dev.shape[0], math.inf)
     s_dep = np.empty(dev.shape[0])
@@ -255,34 +281,61 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
         burning = t < tb - TIME_TOL_S
         _base_knobs(p, kn)
         _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word)
-        # -- the first stage, the maxima and the output grid -------------------------------------
-        _rhs(phase, t, y, k[0], aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev)
-        if phase != CANOPY:  # maxima of boost and coast: a canopy's opening shock is not modelled
-            peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)
-            peak_a2 = max(peak_a2, k[0, VE] ** 2 + k[0, VN] ** 2 + k[0, VU] ** 2)
-            peak_mach, peak_q = max(peak_mach, aux[A_MACH]), max(peak_q, aux[A_QDYN])
-        pos = t / output_dt
-        j = int(round(pos))
-        if abs(pos - j) < 1e-6 and j > last_j:
-            for jj in range(last_j + 1, j + 1):  # (no gap in practice: steps end on the grid)
-                _record(samples, b, jj, cap, y, k[0], aux, phase, downrange)
-            last_j = j
-        if phase == CANOPY:  # drag rate |a + g| / |v| sets the next step under canopy
-            ax, ay, az = k[0, VE], k[0, VN], k[0, VU] + 9.80665
-            v2 = max(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2, 1.0)
-            drag_rate = math.sqrt((ax * ax + ay * ay + az * az) / v2)
-        # -- the remaining stages and the solution --------------------------------------------------
-        for s in range(1, stages):
-            stage_state(y, k, s, h, rows, yi)
-            _rhs(phase, t + C[s] * h, yi, k[s], aux1, p, kn, env, vehicle, model, burning, grav, rail,
-                 deploy_t, dev)
-        y1[:] = y
-        solution(y, k, h, rows, extrapolate, y1, err)
-        if adaptive:
-            norm = error_norm_1d(err, y, y1, rows, STATE_SIZE, sf[F_RTOL], sf[F_ATOL])
-            h_adapt = h * adapt_factor(norm)
-            if not (norm <= 1.0 or h < 1e-6):
-                continue  # rejected: the same counter, walk and time again with a smaller step
+        # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
+        # stage 0 at (t, y); stages 1..S-1 at (t + c_i h, y_i); then, only when an event must be
+        # located, row END at the step's end (t + h, y1) for the Hermite interpolant.
+        s = 0
+        need_end = False
+        rejected = False
+        while True:
+            if s == 0:
+                ts = t
+                yi[:] = y
+            elif s < stages:
+                ts = t + C[s] * h
+                stage_state(y, k, s, h, rows, yi)
+            else:
+                ts = t + h
+                yi[:] = y1
+            _rhs(phase, ts, yi, k[s], aux if s == 0 else aux1, p, kn, env, vehicle, model, burning, grav,
+                 rail, deploy_t, dev)
+            if s == 0:
+                if phase != CANOPY:  # maxima of boost and coast: a canopy's opening shock is not modelled
+                    peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)
+                    peak_a2 = max(peak_a2, k[0, VE] ** 2 + k[0, VN] ** 2 + k[0, VU] ** 2)
+                    peak_mach, peak_q = max(peak_mach, aux[A_MACH]), max(peak_q, aux[A_QDYN])
+                pos = t / output_dt
+                j = int(round(pos))
+                if abs(pos - j) < 1e-6 and j > last_j:
+                    for jj in range(last_j + 1, j + 1):  # (no gap in practice: steps end on the grid)
+                        _record(samples, b, jj, cap, y, k[0], aux, phase, downrange)
+                    last_j = j
+                if phase == CANOPY:  # drag rate |a + g| / |v| sets the next step under canopy
+                    ax, ay, az = k[0, VE], k[0, VN], k[0, VU] + 9.80665
+                    v2 = max(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2, 1.0)
+                    drag_rate = math.sqrt((ax * ax + ay * ay + az * az) / v2)
+            if s == stages - 1:
+                y1[:] = y
+                solution(y, k, h, rows, extrapolate, y1, err)
+                if adaptive:
+                    norm = error_norm_1d(err, y, y1, rows, STATE_SIZE, sf[F_RTOL], sf[F_ATOL])
+                    h_adapt = h * adapt_factor(norm)
+                    if not (norm <= 1.0 or h < 1e-6):
+                        rejected = True  # the same counter, walk and time again, a smaller step
+                        break
+                if _diverged(y1, rows):
+                    break
+                need_end = _needs_end(phase, y, y1, rail, p.rail_length_m, apogee_done, deploy_t, dev,
+                                      triggers, t, h, ev[I_APO_T])
+                if not need_end:
+                    break
+                s = END
+            elif s == END:
+                break
+            else:
+                s += 1
+        if rejected:
+            continue
         counter += np.uint64(1)
         walk[:] = walk_next
         t_new = t + h
@@ -290,29 +343,20 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
         if _diverged(y1, rows):
             code, phase = ST_NAN, DONE
             break
-        have_f1 = False
+        f1 = k[END]
         s_rail = s_apo = s_land = math.inf
         free = phase != RAIL
         rail_c = False
         if phase == RAIL:
             along1 = y1[E] * rail[0] + y1[N] * rail[1] + y1[U] * rail[2]
             if along1 >= p.rail_length_m:
-                _rhs(phase, t_new, y1, f1, aux1, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev)
-                have_f1, rail_c = True, True
+                rail_c = True
                 g0 = p.rail_length_m - (y[E] * rail[0] + y[N] * rail[1] + y[U] * rail[2])
                 d0 = -(k[0, E] * rail[0] + k[0, N] * rail[1] + k[0, U] * rail[2])
                 d1 = -(f1[E] * rail[0] + f1[N] * rail[1] + f1[U] * rail[2])
                 s_rail = hermite_root(g0, d0, p.rail_length_m - along1, d1, h)
         apo_c = free and not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
         land_c = free and y1[U] <= 0.0 and y[U] > 0.0
-        alt_any = False
-        for d in range(dev.shape[0]):
-            if triggers[d] == TRIG_ALTITUDE and math.isinf(deploy_t[d]) and free and \
-                    (apogee_done or apo_c) and y1[U] <= dev[d, DEV_ALTITUDE]:
-                alt_any = True
-        if (apo_c or land_c or alt_any) and not have_f1:
-            _rhs(phase, t_new, y1, f1, aux1, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev)
-            have_f1 = True
         apo_z = apo_e = apo_n = math.nan
         if apo_c:
             s_apo = hermite_root(y[VU], k[0, VU], y1[VU], f1[VU], h)
@@ -345,8 +389,6 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
         for d in range(dev.shape[0]):
             s_sw = min(s_sw, s_dep[d])
         if s_sw < 1.0:  # back to the earliest switching event, on the step's Hermite
-            if not have_f1:
-                _rhs(phase, t_new, y1, f1, aux1, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev)
             for r in range(rows):
                 y1[r] = hermite(y[r], k[0, r], y1[r], f1[r], h, s_sw)
             t_new = t + s_sw * h

@@ -62,7 +62,7 @@ def solid_grain(
 
 
 # -- the scalar model the kernel evaluates: moments about the nose tip ---------------------------------
-@jit
+@jit(inline="always")
 def add_part(mass_kg, moment_kgm, second_kgm2, part_kg, part_cg_m, part_own_kgm2):
     """(m, m x, I_tip) of a body plus a part: sums of mass, first and second moments about the
     nose tip (the part's own inertia about its CG added to its point-mass term)."""
@@ -70,7 +70,7 @@ def add_part(mass_kg, moment_kgm, second_kgm2, part_kg, part_cg_m, part_own_kgm2
             second_kgm2 + part_own_kgm2 + part_kg * part_cg_m * part_cg_m)
 
 
-@jit
+@jit(inline="always")
 def about_cg(mass_kg, moment_kgm, second_kgm2):
     """(x_cg, pitch inertia about the CG) from the moments: the parallel-axis theorem."""
     x_cg = moment_kgm / mass_kg

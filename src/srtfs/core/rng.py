@@ -55,7 +55,7 @@ def stream_word(stream: int) -> np.uint64:
     return np.uint64((int(stream) * STREAM_MULT) & 0xFFFFFFFFFFFFFFFF)
 
 
-@jit
+@jit(inline="always")
 def mix64(z):
     """SplitMix64's finaliser (uint64 in, uint64 out; arithmetic wraps modulo 2^64)."""
     z = (z ^ (z >> S30)) * M1
@@ -63,14 +63,14 @@ def mix64(z):
     return z ^ (z >> S31)
 
 
-@jit
+@jit(inline="always")
 def random_word(key, stream_word_, counter):
     """A uniform 64-bit word for (key, stream, counter): all three uint64."""
     z = mix64(key + GOLDEN * (counter + ONE))
     return mix64(z ^ stream_word_)
 
 
-@jit
+@jit(inline="always")
 def uniform(key, stream_word_, counter):
     """A uniform number in the open interval (0, 1) with 53 random bits."""
     return (float(random_word(key, stream_word_, counter) >> S11) + 0.5) * INV_2_53
@@ -88,7 +88,7 @@ _D = (7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e00, 3.7544
 _SQRT_2PI = math.sqrt(2.0 * math.pi)
 
 
-@jit
+@jit(inline="always")
 def ndtri(p):
     """Inverse of the standard normal CDF at p in (0, 1) (±inf at the ends, NaN outside)."""
     if not (p > 0.0 and p < 1.0):
@@ -120,7 +120,7 @@ def ndtri(p):
     return x - u / (1.0 + 0.5 * x * u)
 
 
-@jit
+@jit(inline="always")
 def normal(key, stream_word_, counter):
     """A standard normal number: ``ndtri`` of ``uniform``."""
     return ndtri(uniform(key, stream_word_, counter))

@@ -44,14 +44,14 @@ _A1, _A2 = (float(c) for c in kasdin_coefficients()[1:])
 
 
 # -- the scalar model -----------------------------------------------------------------------------
-@jit
+@jit(inline="always")
 def wind_from(speed_mps, direction_from_deg):
     """(east, north) of a wind blowing FROM direction_from_deg (270 deg -> east = +speed)."""
     rad = np.radians(direction_from_deg)
     return -speed_mps * np.sin(rad), -speed_mps * np.cos(rad)
 
 
-@jit
+@jit(inline="always")
 def power_law_factor(height_agl_m, reference_height_m, exponent):
     """(z / z_ref)^exponent; 0 at or below the ground."""
     if height_agl_m > 0.0:
@@ -59,7 +59,7 @@ def power_law_factor(height_agl_m, reference_height_m, exponent):
     return 0.0
 
 
-@jit
+@jit(inline="always")
 def log_law_factor(height_agl_m, reference_height_m, roughness_length_m):
     """ln(z / z0) / ln(z_ref / z0) (the log law through U_ref at z_ref); 0 at or below z0."""
     if height_agl_m > roughness_length_m:
@@ -67,7 +67,7 @@ def log_law_factor(height_agl_m, reference_height_m, roughness_length_m):
     return 0.0
 
 
-@jit
+@jit(inline="always")
 def profile_factor(profile, height_agl_m, reference_height_m, exponent, roughness_length_m):
     """U(z) / U_ref of an analytic profile (constant, power law, log law)."""
     if profile == POWER_LAW:
@@ -85,7 +85,7 @@ def table_wind(height_m, table):
     return interp(height_m, h, table[1]), interp(height_m, h, table[2]), interp(height_m, h, table[3])
 
 
-@jit
+@jit(inline="always")
 def pink_step(white, previous1, previous2):
     """One output of Kasdin's 2-pole filter: x_n = w_n - a_1 x_(n-1) - a_2 x_(n-2)."""
     return white - _A1 * previous1 - _A2 * previous2
