@@ -5,6 +5,11 @@ run interrupted by Ctrl-C or a dead worker leaves a readable store with every fi
 ``resume=True`` flies only the missing chunks, with the stored config, seed and chunk layout,
 and ends with the store an uninterrupted run gives. Ctrl-C while a chunk is being written
 waits for that write to end, so a chunk is stored whole or not at all.
+
+Two variants (docs/sensitivity.md): ``until`` (an ``srtfs.analysis.convergence.Until``) flies
+rounds of chunks of at most 1,000 flights and stops once every named statistic's interval is
+narrow enough, ``flights`` being the cap; a config with ``uncertainty.design: sobol`` flies a
+Saltelli design (``montecarlo/design.py``) instead of independent random draws.
 """
 
 from __future__ import annotations
@@ -19,6 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+import json
+
 import numpy as np
 
 from srtfs import geo
@@ -26,6 +33,7 @@ from srtfs.config import Config, load_config_text, quantity_unit
 from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
+from srtfs.montecarlo import design
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
 from srtfs.store import StoreWriter, open_results
@@ -35,6 +43,7 @@ from srtfs.store import StoreWriter, open_results
 # more chunks keep two workers busy; 5,000 flights keep a chunk's memory and its save small.
 MAX_CHUNK = 5000
 MIN_CHUNK = 250
+UNTIL_CHUNK = 1000  # while converging, chunks hold at most this many flights (SPEC §7)
 
 
 def auto_chunk_size(flights: int) -> int:
@@ -50,6 +59,7 @@ class Progress:
     total: int
     elapsed_s: float
     failed: int
+    convergence: dict | None = None  # a --until run: the last check (Until.check)
 
 
 def _site(cfg: Config) -> dict:
@@ -117,26 +127,77 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     return writer, cfg
 
 
-def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool):
+def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None):
     if cfg is None:
         raise RunError("run needs a config (or resume=True)")
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
+    sobol = cfg.uncertainty.design == "sobol"
+    if sobol and until is not None:
+        raise InputError("--until flies independent random flights; it cannot be used with "
+                         "uncertainty.design: sobol")
+    if sobol:
+        inputs = design.inputs(cfg)
+        base = design.base_samples(flights, len(inputs))
+        flights = base * (len(inputs) + 2)
     chunk_size = int(cfg.simulation.chunk_size or auto_chunk_size(flights))
+    keep = _keep(cfg, flights)
+    if until is not None:
+        chunk_size = min(chunk_size, UNTIL_CHUNK)
+    if sobol:
+        chunk_size, keep = min(chunk_size, base), min(keep, base)
     names = sorted(cfg.uncertainty.dispersions)
-    return StoreWriter.create(
+    writer = StoreWriter.create(
         out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
-        keep_trajectories=_keep(cfg, flights), param_names=names,
+        keep_trajectories=keep, param_names=names,
         param_units={name: quantity_unit(name) or "1" for name in names},
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
-        overwrite=overwrite,
+        overwrite=overwrite, resizable=until is not None,
     )
+    if sobol:
+        writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))
+        writer.write_dataset("design/unit_rows", design.unit_design(len(inputs), base, seed), "1")
+    else:
+        writer.set_attrs(design="random")
+    if until is not None:
+        writer.set_attrs(until=json.dumps(until.specs), until_level=until.level, until_cap=flights)
+    return writer
+
+
+def _design_tasks(cfg: Config, writer, keep: int, only: np.ndarray | None):
+    """The chunks of a Sobol design and, per chunk, the shift from its keys' flights to its rows."""
+    names = json.loads(writer.attrs["design_inputs"])
+    base, size = int(writer.attrs["design_base_samples"]), writer.chunk_size
+    unit = writer.read("design/unit_rows")
+    tasks, shifts = [], {}
+    for block in design.blocks(base, names):
+        for start in range(block.start, block.stop, size):
+            stop = min(block.stop, start + size)
+            if only is not None and not np.any((only >= start) & (only < stop)):
+                continue
+            key0 = block.key_start + (start - block.start)
+            chunk = len(shifts)
+            shifts[chunk] = start - key0
+            rows = design.values(cfg, names, unit[start:stop])
+            task_cfg = design.with_rows(cfg, rows)
+            tasks.append(ChunkTask(task_cfg, writer.seed, chunk, key0, key0 + stop - start,
+                                   keep if key0 == start else 0))
+    return tasks, shifts
+
+
+def _shifted(chunk: ChunkResult, shifts: dict) -> ChunkResult:
+    """A design chunk flown with another block's keys, placed at its own rows."""
+    shift = shifts.get(chunk.chunk, 0) if shifts else 0
+    if shift:
+        chunk.flights = chunk.flights + shift
+    return chunk
 
 
 def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
         workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-        overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None) -> Path:
+        overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
+        until=None) -> Path:
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
     workers = default_workers() if workers is None else max(1, int(workers))
@@ -144,36 +205,97 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         writer, cfg = _open_resumed(out, flights, seed)
         only = writer.missing_flights()
     else:
-        writer, only = _open_new(cfg, out, flights, seed, overwrite), None
+        writer, only = _open_new(cfg, out, flights, seed, overwrite, until), None
     flights, seed, chunk_size = writer.flights, writer.seed, writer.chunk_size
     site = _site(cfg)
-    tasks = _tasks(cfg, seed, flights, chunk_size, _keep(cfg, flights), only)
-    done = flights - sum(t.stop - t.start for t in tasks)
-    failed, t0 = 0, time.perf_counter()
+    keep = writer.keep_trajectories
+    shifts = {}
+    if writer.attrs.get("design") == "sobol":
+        tasks, shifts = _design_tasks(cfg, writer, keep, only)
+    else:
+        tasks = _tasks(cfg, seed, flights, chunk_size, keep, only)
+    state = {"done": flights - sum(t.stop - t.start for t in tasks), "failed": 0,
+             "t0": time.perf_counter(), "check": None}
     complete = False
-    chunks = execute(tasks, workers, scheduler)
+
+    def fly(batch):
+        chunks = execute(batch, workers, scheduler)
+        try:
+            for chunk in chunks:
+                with _signals_deferred():
+                    writer.write_chunk(_with_geodetic(_shifted(chunk, shifts), site))
+                state["done"] += chunk.flights.size
+                state["failed"] += int(np.sum(chunk.status > 0))
+                if on_progress:
+                    on_progress(Progress(state["done"], flights, time.perf_counter() - state["t0"],
+                                         state["failed"], state["check"]))
+        finally:
+            if hasattr(chunks, "close"):
+                with _signals_deferred():
+                    chunks.close()
+
     try:
-        for chunk in chunks:
-            with _signals_deferred():
-                writer.write_chunk(_with_geodetic(chunk, site))
-            done += chunk.flights.size
-            failed += int(np.sum(chunk.status > 0))
-            if on_progress:
-                on_progress(Progress(done, flights, time.perf_counter() - t0, failed))
+        if until is None:
+            fly(tasks)
+        else:
+            _fly_until(writer, until, tasks, workers, fly, state, on_progress)
         complete = True
     except (KeyboardInterrupt, WorkerLost) as exc:
         why = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
         raise RunError(
-            f"{why}: {writer.done_flights} of {flights} flights are saved in {out}; "
+            f"{why}: {writer.done_flights} of {writer.flights} flights are saved in {out}; "
             f"`srtfs run CONFIG -o {out} --resume` flies the rest"
         ) from None
     finally:
         with _signals_deferred():
-            if hasattr(chunks, "close"):
-                chunks.close()
             writer.finalize(complete=complete)
             writer.close()
     return out
+
+
+def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> None:
+    """Rounds of ``workers`` chunks (in flight order) until every criterion is met or the
+    tasks run out; then /convergence records the last check and why the run stopped."""
+    history = {"flights": [], "half_width": []}
+    stored = writer.attrs.get("convergence_rounds")
+    if stored:  # a resumed run keeps the rounds already checked
+        history = json.loads(stored)
+
+    def check():
+        events, status = writer.flown_events()
+        verdict = until.check(events, status)
+        missing = np.flatnonzero(status < 0)
+        if missing.size and np.any(status[missing[0]:] >= 0):  # holes left by an interruption
+            verdict["met"] = False
+        state["check"] = verdict
+        history["flights"].append(verdict["flights"])
+        history["half_width"].append([r["half_width"] for r in verdict["statistics"]])
+        writer.set_attrs(convergence_rounds=json.dumps(history))
+        return verdict
+
+    tasks = sorted(tasks, key=lambda t: t.start)
+    verdict = check() if state["done"] else None
+    while tasks and not (verdict and verdict["met"]):
+        batch, tasks = tasks[:workers], tasks[workers:]
+        fly(batch)
+        verdict = check()
+        if on_progress:
+            on_progress(Progress(state["done"], writer.flights, time.perf_counter() - state["t0"],
+                                 state["failed"], verdict))
+    flown = verdict["flights"] if verdict else 0
+    if verdict and verdict["met"]:
+        reason = f"converged: every interval within its tolerance after {flown} flights"
+    else:
+        reason = f"reached the cap of {writer.flights} flights before every interval was within its tolerance"
+    with _signals_deferred():
+        if flown < writer.flights:
+            writer.truncate(flown)
+        writer.write_convergence(
+            verdict["statistics"] if verdict else [], history,
+            {"reason": reason, "converged": bool(verdict and verdict["met"]),
+             "flights": flown, "cap": int(writer.attrs.get("until_cap", writer.flights)),
+             "level": until.level, "until": json.dumps(until.specs), "units": "1"},
+        )
 
 
 def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):

@@ -159,3 +159,8 @@ NOISE_TARGETS = (
 class Uncertainty(StrictModel):
     dispersions: dict[str, Dispersion] = {}
     noise: dict[str, Noise] = {}
+    # random: each flight draws its own values; sobol: a Saltelli design over the dispersions
+    # (montecarlo/design.py), for variance-based sensitivity indices (docs/sensitivity.md)
+    design: Literal["random", "sobol"] = "random"
+    # a chunk's rows of a Sobol design ({dotted path: (n,) values}), set by the runner per task
+    _design_values: object = PrivateAttr(default=None)

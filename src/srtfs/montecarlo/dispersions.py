@@ -2,7 +2,8 @@
 
 Flight *i* draws uniform u from its key (``srtfs.core.rng``) on a sub-stream named after the
 dotted path, so its values never depend on the batch, the chunking, the worker count, or on
-which other keys are dispersed.
+which other keys are dispersed. A chunk of a Sobol design (``montecarlo/design.py``) carries
+its rows on the config instead, and its flights fly those.
 """
 
 from __future__ import annotations
@@ -46,6 +47,9 @@ def draw(dist, nominal: float, u: np.ndarray) -> np.ndarray:
 
 def sample(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     """{dotted path: (N,) values} for every dispersed key of the config, for flights ``keys``."""
+    rows = cfg.uncertainty._design_values
+    if rows is not None:  # a Sobol design's rows for this chunk, in flight order
+        return {path: np.asarray(rows[path], float)[: np.size(keys)] for path in sorted(rows)}
     out = {}
     for path, dist in sorted(cfg.uncertainty.dispersions.items()):
         out[path] = draw(dist, get_path(cfg, path), _uniforms(keys, path))

@@ -62,21 +62,31 @@ def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
         )
 
 
-def create_events(f: h5py.File, flights: int) -> None:
+def _growable(flights: int, resizable: bool) -> dict:
+    """Storage options of a per-flight dataset: fixed size, or (a --until run) shrinkable."""
+    if not resizable:
+        return {}
+    return {"maxshape": (None,), "chunks": (max(1, min(flights, 4096)),)}
+
+
+def create_events(f: h5py.File, flights: int, resizable: bool = False) -> None:
     """/events/<name> (N,) float64 NaN, and /events/status int8 -1 with its code table."""
     group = f.create_group("events")
+    extra = _growable(flights, resizable)
     for name, units in EVENT_UNITS.items():
-        ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan)
+        ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan, **extra)
         ds.attrs["units"] = units
     status = group.create_dataset(
-        "status", shape=(flights,), dtype="i1", fillvalue=STATUS_NOT_FLOWN
+        "status", shape=(flights,), dtype="i1", fillvalue=STATUS_NOT_FLOWN, **extra
     )
     status.attrs["units"] = STATUS_UNITS
     status.attrs["status_codes"] = json.dumps({str(k): v for k, v in STATUS_CODES.items()})
 
 
-def create_param(group: h5py.Group, name: str, flights: int, units: str = "") -> h5py.Dataset:
-    ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan)
+def create_param(group: h5py.Group, name: str, flights: int, units: str = "",
+                 resizable: bool = False) -> h5py.Dataset:
+    ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan,
+                              **_growable(flights, resizable))
     ds.attrs["units"] = units
     return ds
 

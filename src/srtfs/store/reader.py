@@ -96,6 +96,12 @@ class Results:
             var: {stat: sub[stat][()] for stat in HISTORY_STATS if stat in sub}
             for var, sub in f["history"].items()
         }
+        self.convergence = _convergence(f["convergence"]) if "convergence" in f else None
+
+    @property
+    def design(self) -> str:
+        """How the flights' values were drawn: ``random`` or ``sobol`` (montecarlo/design.py)."""
+        return str(self.attrs.get("design", "random"))
 
     # -- attributes ----------------------------------------------------------------------
     config_yaml = property(lambda self: str(self.attrs.get("config_yaml", "")))
@@ -149,6 +155,22 @@ class Results:
     def __repr__(self) -> str:
         state = "complete" if self.complete else f"{int(self.flown.sum())} flown"
         return f"<Results {self.path}: {self.flights} flights, {state}>"
+
+
+def _convergence(group) -> dict:
+    """/convergence of a ``--until`` run as plain data (docs/store.md)."""
+    names = [plain(v) for v in group["statistic"][()]]
+    rows = []
+    for i, name in enumerate(names):
+        row = {"statistic": name, "units": plain(group["value"].attrs["units"][i])}
+        for key in ("value", "lower", "upper", "half_width", "tolerance"):
+            row[key] = float(group[key][i])
+        row["met"] = bool(group["met"][i])
+        rows.append(row)
+    rounds = group["rounds"]
+    return {**{k: plain(v) for k, v in group.attrs.items()}, "statistics": rows,
+            "rounds": {"flights": rounds["flights"][()].tolist(),
+                       "half_width": rounds["half_width"][()].tolist()}}
 
 
 def open_results(path) -> Results:

@@ -21,6 +21,7 @@ from srtfs.store.layout import (
     create_param,
     create_trajectories,
     open_file,
+    plain,
     store_error,
 )
 
@@ -66,7 +67,7 @@ def _sort(index) -> tuple[np.ndarray, np.ndarray]:
 
 def _skeleton(
     f: h5py.File, *, config_yaml, seed, flights, rows, param_names, param_units, site,
-    output_dt_s, chunk_size,
+    output_dt_s, chunk_size, resizable=False,
 ) -> None:
     """Root attributes and every group of a new store, all flights 'not flown yet'."""
     f.attrs.update({
@@ -80,10 +81,10 @@ def _skeleton(
         "site_longitude_deg": float(site["longitude_deg"]),
         "site_elevation_m": float(site["elevation_m"]),
     })
-    create_events(f, flights)
+    create_events(f, flights, resizable)
     params = f.create_group("params")
     for name in param_names:
-        create_param(params, name, flights, param_units.get(name, ""))
+        create_param(params, name, flights, param_units.get(name, ""), resizable)
     create_trajectories(f, rows)
     create_history(f)
     accumulators.create(f)
@@ -102,8 +103,12 @@ class StoreWriter:
         cls, path, *, config_yaml: str, seed: int, flights: int, keep_trajectories: int,
         param_names: list[str], site: dict, output_dt_s: float, chunk_size: int,
         overwrite: bool = False, param_units: dict[str, str] | None = None,
+        resizable: bool = False,
     ) -> StoreWriter:
-        """Write the skeleton of a new store (every flight 'not flown yet')."""
+        """Write the skeleton of a new store (every flight 'not flown yet').
+
+        ``resizable``: per-flight datasets that ``truncate`` can shorten (a ``--until`` run).
+        """
         path = pathlib.Path(path)
         if path.exists() and not overwrite:
             raise StoreError(f"{path} exists; use --overwrite or --resume")
@@ -120,7 +125,7 @@ class StoreWriter:
                 f, config_yaml=config_yaml, seed=seed, flights=int(flights),
                 rows=max(0, min(int(keep_trajectories), int(flights))), param_names=param_names,
                 param_units=param_units or {}, site=site, output_dt_s=output_dt_s,
-                chunk_size=chunk_size,
+                chunk_size=chunk_size, resizable=resizable,
             )
         except BaseException:
             f.close()
@@ -233,6 +238,70 @@ class StoreWriter:
                 group[stat].resize((samples,))
                 group[stat][:] = values if stat == "count" else values[v]
         f.attrs["complete"] = bool(complete)
+        f.flush()
+
+    # -- design, convergence, truncation (docs/store.md) -----------------------------------
+    @property
+    def attrs(self) -> dict:
+        return {key: plain(value) for key, value in self._file.attrs.items()}
+
+    def set_attrs(self, **attrs) -> None:
+        self._file.attrs.update(attrs)
+        self._file.flush()
+
+    def write_dataset(self, name: str, data, units: str) -> None:
+        """A dataset (replaced if it exists) with its ``units`` attribute, e.g. design/unit_rows."""
+        if name in self._file:
+            del self._file[name]
+        ds = self._file.create_dataset(name, data=data)
+        ds.attrs["units"] = units
+        self._file.flush()
+
+    def read(self, name: str) -> np.ndarray:
+        return self._file[name][()]
+
+    def flown_events(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
+        """(events, status) of every stored flight (status -1 where not flown yet)."""
+        group = self._file["events"]
+        events = {name: group[name][()] for name in group if name != "status"}
+        return events, group["status"][()]
+
+    def write_convergence(self, rows: list[dict], history: dict, attrs: dict) -> None:
+        """/convergence: one row per statistic (value, interval, tolerance, met), the widths
+        after every round, and why the run stopped (attrs)."""
+        f = self._file
+        if "convergence" in f:
+            del f["convergence"]
+        group = f.create_group("convergence")
+        group.attrs.update(attrs)
+        units = [r["units"] for r in rows]
+        group.create_dataset("statistic", data=np.array([r["statistic"] for r in rows], dtype="S"))
+        group["statistic"].attrs["units"] = ""
+        for key in ("value", "lower", "upper", "half_width", "tolerance"):
+            group.create_dataset(key, data=np.array([r[key] for r in rows], float))
+            group[key].attrs["units"] = units
+        group.create_dataset("met", data=np.array([r["met"] for r in rows], bool))
+        group["met"].attrs["units"] = ""
+        hist = group.create_group("rounds")
+        hist.create_dataset("flights", data=np.asarray(history["flights"], np.int64))
+        hist["flights"].attrs["units"] = "1"
+        widths = np.asarray(history["half_width"], float).reshape(-1, len(rows))
+        hist.create_dataset("half_width", data=widths)
+        hist["half_width"].attrs["units"] = units
+        f.flush()
+
+    def truncate(self, flights: int) -> None:
+        """Keep the first ``flights`` flights (a converged ``--until`` run stops early)."""
+        f = self._file
+        flights = int(flights)
+        for group in ("events", "params"):
+            for ds in f[group].values():
+                ds.resize((flights,))
+        rows = min(self.keep_trajectories, flights)
+        for var in TRAJECTORY_VARS:
+            ds = f["trajectories"][var]
+            ds.resize((rows, ds.shape[1]))
+        f.attrs.update({"flights": flights, "keep_trajectories": rows})
         f.flush()
 
     # -- closing -------------------------------------------------------------------------

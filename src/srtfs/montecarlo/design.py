@@ -1,0 +1,109 @@
+"""A Sobol (Saltelli) design over the dispersions: which values each flight flies, and with
+which random-stream key, so that variance-based sensitivity indices can be estimated.
+
+The design has D columns: one per dispersed key (sorted), plus one column ``noise`` when the
+flights have per-step noise or turbulence. SALib's ``sample.sobol`` (scrambled Sobol'
+sequence, Saltelli 2010, no second-order rows) gives N·(D+2) rows in unit uniforms; each
+dispersion maps its column through its inverse CDF (``dispersions.draw``).
+
+The store holds the rows in blocks of N flights: block 0 is the matrix A, blocks 1..D are
+AB_i (A with column i taken from B), block D+1 is B. Flight ``k·N + j`` is row ``j`` of
+block ``k``; ``store_order`` turns that into SALib's interleaved order.
+
+The ``noise`` column is not a number: it is which random stream a flight flies with. The
+engine draws all of a flight's per-step noise and its gust series from one key (the key of
+a flight index), so A rows and B rows use their own keys, every AB_i (i a dispersion) uses
+A's key of the same row, and AB_noise uses B's. The per-step noise terms and the turbulence
+therefore count as one input together (``noise``): one key drives them all.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass
+
+import numpy as np
+
+from srtfs.config import Config, get_path
+from srtfs.errors import ConfigError
+from srtfs.montecarlo.dispersions import draw
+
+NOISE_INPUT = "noise"
+U_EPS = 1e-12  # Sobol points may touch 0; inverse CDFs need the open interval
+
+
+def has_noise(cfg: Config) -> bool:
+    """Whether a flight has random inputs besides its dispersions (per-step noise, gusts)."""
+    ti = cfg.wind.turbulence_intensity or 0.0
+    return bool(cfg.uncertainty.noise) or ti > 0.0 or "wind.turbulence_intensity" in cfg.uncertainty.dispersions
+
+
+def inputs(cfg: Config) -> list[str]:
+    """The design's columns: the dispersed keys (sorted), then ``noise`` where there is any."""
+    names = sorted(cfg.uncertainty.dispersions)
+    if not names:
+        where = str(cfg.source_path) if cfg.source_path else None
+        raise ConfigError(where, "uncertainty.design",
+                          "'sobol' needs at least one entry under uncertainty.dispersions (nothing is dispersed)")
+    return names + ([NOISE_INPUT] if has_noise(cfg) else [])
+
+
+def base_samples(flights: int, columns: int) -> int:
+    """N for at least ``flights`` flights: flights are rounded up to N·(D+2)."""
+    return max(2, math.ceil(int(flights) / (columns + 2)))
+
+
+def unit_design(columns: int, n: int, seed: int) -> np.ndarray:
+    """(N·(D+2), D) unit uniforms in block order (A, AB_1..AB_D, B), from SALib."""
+    from SALib.sample import sobol as sobol_sample
+
+    problem = {"num_vars": columns, "names": [f"x{i}" for i in range(columns)],
+               "bounds": [[0.0, 1.0]] * columns}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # N need not be a power of 2 (SALib warns)
+        rows = sobol_sample.sample(problem, n, calc_second_order=False, scramble=True,
+                                   seed=int(seed) % 2**32)
+    rows = np.clip(rows, U_EPS, 1.0 - U_EPS)
+    # SALib's order is interleaved (row j·(D+2)+k); the store's is by block (k·N + j)
+    return rows.reshape(n, columns + 2, columns).transpose(1, 0, 2).reshape(-1, columns)
+
+
+def store_order(values: np.ndarray, n: int, columns: int) -> np.ndarray:
+    """Per-flight values in store (block) order → SALib's interleaved order."""
+    return np.asarray(values).reshape(columns + 2, n).T.reshape(-1)
+
+
+@dataclass(frozen=True)
+class Block:
+    """Rows [start, stop) of the store, flown with the keys of flights [key_start, ...)."""
+
+    start: int
+    stop: int
+    key_start: int
+
+
+def blocks(n: int, names: list[str]) -> list[Block]:
+    """The D+2 blocks with the flight index each one's random-stream keys come from."""
+    d = len(names)
+    b_start = (d + 1) * n
+    out = [Block(0, n, 0)]
+    for i, name in enumerate(names, start=1):
+        out.append(Block(i * n, (i + 1) * n, b_start if name == NOISE_INPUT else 0))
+    out.append(Block(b_start, b_start + n, b_start))
+    return out
+
+
+def values(cfg: Config, names: list[str], unit_rows: np.ndarray) -> dict[str, np.ndarray]:
+    """{dotted path: (n,) values} of design rows (n, D) through each dispersion's inverse CDF."""
+    disp = cfg.uncertainty.dispersions
+    return {path: draw(disp[path], get_path(cfg, path), unit_rows[:, i])
+            for i, path in enumerate(names) if path != NOISE_INPUT}
+
+
+def with_rows(cfg: Config, rows: dict[str, np.ndarray]) -> Config:
+    """A copy of the config whose flights fly ``rows`` instead of their random draws."""
+    unc = cfg.uncertainty.model_copy()
+    unc._design_values = rows
+    out = cfg.model_copy(update={"uncertainty": unc})
+    return out
