@@ -15,6 +15,7 @@ Saltelli design (``montecarlo/design.py``) instead of independent random draws.
 from __future__ import annotations
 
 import contextlib
+import json
 import math
 import signal
 import tempfile
@@ -23,8 +24,6 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-
-import json
 
 import numpy as np
 

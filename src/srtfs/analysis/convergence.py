@@ -140,13 +140,3 @@ class Until:
                          "tolerance": tol, "met": met})
         return {"met": all(r["met"] for r in rows), "flights": int(np.sum(status >= 0)),
                 "statistics": rows}
-
-
-def widths_text(rows: list[dict]) -> str:
-    """``apogee_agl_m.mean ±1.2/0.9 m, cep90 ±14/10 m``: current half-width / tolerance."""
-    parts = []
-    for r in rows:
-        unit = "" if r["units"] in ("1", "") else f" {r['units']}"
-        mark = "✓" if r["met"] else ""
-        parts.append(f"{r['statistic']} ±{r['half_width']:.3g}/{r['tolerance']:.3g}{unit}{mark}")
-    return ", ".join(parts)

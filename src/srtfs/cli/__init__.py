@@ -15,7 +15,7 @@ def _register() -> None:
     # Importing a command module registers its commands on ``app``.
     import importlib
 
-    for name in ("run", "check", "results", "plan", "project"):
+    for name in ("run", "check", "results", "sensitivity", "plan", "project"):
         try:
             importlib.import_module(f"srtfs.cli.{name}")
         except ModuleNotFoundError as exc:  # a command group not built yet

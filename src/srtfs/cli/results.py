@@ -93,6 +93,15 @@ def parse_length_m(text: str, option: str) -> float:
     return value_m
 
 
+def _ci_level(ci: float | None) -> float | None:
+    """``--ci 95`` → 0.95 (None without --ci); InputError outside 50..100 %."""
+    if ci is None:
+        return None
+    from srtfs.analysis.intervals import check_level
+
+    return check_level(ci)
+
+
 def _require_success(res, path) -> None:
     from srtfs.analysis.stats import failure_breakdown
 
@@ -127,18 +136,33 @@ def stats(
                                        help="Also the envelope over time of VAR, e.g. altitude_agl_m."),
     plot: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                              help="With --history: write the envelope figure."),
+    ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
+                                    help="Also confidence intervals at LEVEL % (e.g. 95) on the mean, σ and percentiles."),
 ) -> None:
     """Apogee and event statistics over the successful flights of a results store.
 
-    Example: srtfs stats example.h5 --history altitude_agl_m
+    Example: srtfs stats example.h5 --history altitude_agl_m --ci 95
     """
-    from srtfs.analysis.stats import event_statistics, failure_breakdown, history_envelope
+    from srtfs.analysis.stats import (
+        event_statistics,
+        event_values,
+        failure_breakdown,
+        history_envelope,
+    )
 
     if plot is not None and history is None:
         fail("--plot needs --history VAR (the variable to plot)")
+    level = _ci_level(ci)
     res = _open(results)
     _require_success(res, results)
     out = event_statistics(res)
+    if level is not None:
+        from srtfs.analysis.intervals import event_intervals
+
+        ok = np.asarray(res.status) == 0
+        values = event_values(res)
+        for name, entry in out["events"].items():
+            entry["ci"] = event_intervals(np.asarray(values[name], float)[ok], level)
     envelope = history_envelope(res, history) if history else None
     if plot is not None:
         from srtfs.core.records import TRAJECTORY_UNITS
@@ -153,6 +177,10 @@ def stats(
     from srtfs.render.tables import history_table, stats_table
 
     out_console.print(stats_table(out, failure_breakdown(res)))
+    if level is not None:
+        from srtfs.render.sensitivity import stats_ci_table
+
+        out_console.print(stats_ci_table(out))
     if envelope is not None:
         out_console.print(history_table(envelope, history))
     if plot is not None:
@@ -167,16 +195,26 @@ def cep(
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the landing zone as KML."),
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
+    ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
+                                    help="Also confidence intervals at LEVEL % (e.g. 95) on each CEP radius."),
 ) -> None:
     """Landing CEP about the mean landing point and the 1/2/3-σ dispersion ellipses.
 
-    Example: srtfs cep example.h5 --levels 50,90,99 --kml example.kml
+    Example: srtfs cep example.h5 --levels 50,90,99 --kml example.kml --ci 95
     """
     from srtfs.analysis.cep import landing_zone
 
     chosen = parse_levels(levels)
+    level = _ci_level(ci)
     res = _open(results)
     zone = landing_zone(res, chosen)
+    if level is not None:
+        from srtfs.analysis.cep import successful_landings
+        from srtfs.analysis.intervals import cep_intervals
+
+        east, north, _ = successful_landings(res)
+        zone["cep_ci_m"] = cep_intervals(east, north, chosen, level)
+        zone["ci_level"] = level
     if kml is not None:
         _write_kml(res, zone, kml, results.stem)
     if as_json:
@@ -185,6 +223,10 @@ def cep(
     from srtfs.render.tables import cep_table
 
     out_console.print(cep_table(zone))
+    if level is not None:
+        from srtfs.render.sensitivity import cep_ci_table
+
+        out_console.print(cep_ci_table(zone))
     if kml is not None:
         out_console.print(f"wrote {kml}")
 
@@ -215,10 +257,12 @@ def plot(
     output: pathlib.Path = typer.Option(..., "-o", "--output", metavar="DIR",
                                         help="Folder for the PNG files (created).",
                                         show_default=False),
+    with_sensitivity: bool = typer.Option(False, "--sensitivity",
+                                          help="Also the tornado chart of srtfs sensitivity (sensitivity.png)."),
 ) -> None:
     """PNG figures: altitude, speed and acceleration envelopes, landing scatter, apogee histogram.
 
-    Example: srtfs plot example.h5 -o example_plots
+    Example: srtfs plot example.h5 -o example_plots --sensitivity
     """
     from srtfs.analysis.cep import landing_zone, successful_landings
     from srtfs.analysis.stats import history_envelope
@@ -238,6 +282,11 @@ def plot(
     ok = np.asarray(res.status) == 0
     apogee_m = np.asarray(res.events["apogee_agl_m"], float)[ok]
     written.append(plots.apogee_histogram(apogee_m, output / "apogee_histogram.png"))
+    if with_sensitivity:
+        from srtfs.analysis.sensitivity import ranked, sensitivity
+        from srtfs.render.sensitivity import tornado
+
+        written.append(tornado(sensitivity(res), ranked, output / "sensitivity.png"))
     for path in written:
         out_console.print(f"wrote {path}")
 

@@ -37,9 +37,9 @@ class _Display:
             self.bar = Progress(
                 TextColumn("flying"), BarColumn(), MofNCompleteColumn(),
                 TextColumn("{task.fields[rate]} flights/s"), TextColumn("ETA"), TimeRemainingColumn(),
-                console=err_console, transient=True,
+                TextColumn("{task.fields[widths]}"), console=err_console, transient=True,
             )
-            self.task = self.bar.add_task("run", total=total, completed=start_done, rate="-")
+            self.task = self.bar.add_task("run", total=total, completed=start_done, rate="-", widths="")
             self.bar.start()
 
     def _line_due(self, done: int) -> bool:
@@ -51,12 +51,19 @@ class _Display:
 
     def __call__(self, p) -> None:
         rate = (p.done - self.start_done) / p.elapsed_s if p.elapsed_s > 0 else 0.0
+        check = getattr(p, "convergence", None)
+        widths = ""
+        if check:
+            from srtfs.render.sensitivity import widths_text
+
+            widths = "until " + widths_text(check)
         if self.bar is not None:
-            self.bar.update(self.task, completed=p.done, rate=f"{rate:,.0f}")
-        elif not self.quiet and self._line_due(p.done):
+            self.bar.update(self.task, completed=p.done, rate=f"{rate:,.0f}", widths=widths)
+        elif not self.quiet and (self._line_due(p.done) or check):
             self.last_line, self.last_done = time.monotonic(), p.done
             eta = (p.total - p.done) / rate if rate > 0 else float("nan")
             line = f"{p.done}/{p.total} flights, {rate:,.1f} flights/s, ETA {eta:,.0f} s, {p.failed} failed"
+            line += f"; {widths}" if widths else ""
             print(line, file=sys.stderr, flush=True)  # one write: safe against a Ctrl-C mid-line
 
     def close(self) -> None:
@@ -93,16 +100,23 @@ def run(
     resume: bool = typer.Option(False, "--resume", help="Complete an interrupted store: fly only its missing flights."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing store."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no summary."),
+    until: list[str] = typer.Option(None, "--until", metavar="STAT:TOL",
+                                    help="Fly chunks until the 95 % interval half-width of STAT is within TOL "
+                                         "(repeatable; e.g. apogee_agl_m.mean:0.5%, cep90:5%, apogee_agl_m.p99:10 m); "
+                                         "--flights is the cap."),
 ) -> None:
     """Fly a Monte Carlo batch and write the HDF5 store.
 
     Example: srtfs run configs/example.yaml -o example.h5 --flights 2000 --seed 7
+
+    Example: srtfs run configs/example.yaml --until apogee_agl_m.mean:0.5% --until cep90:5% --flights 50000
     """
     from srtfs.config import load_config
     from srtfs.errors import InputError
     from srtfs.runner import run as run_batch
     from srtfs.store import StoreWriter
 
+    criteria = _until(until) if until else None
     if resume:
         if out is None:
             if config is None:
@@ -110,6 +124,15 @@ def run(
             out = Path(f"{load_config(config).name}.h5")
         with StoreWriter.resume(out) as w:
             total, start_done = w.flights, w.done_flights
+            stored = w.attrs.get("until")
+        if stored:  # an interrupted --until run goes on converging on its own criteria
+            import json
+
+            if criteria is not None and criteria.specs != json.loads(stored):
+                raise InputError(f"{out}: --resume keeps the stored --until {' '.join(json.loads(stored))}")
+            criteria = _until(json.loads(stored))
+        elif criteria is not None:
+            raise InputError(f"{out}: this run was not started with --until; resume it without")
         cfg = None
     else:
         if config is None:
@@ -117,16 +140,37 @@ def run(
         cfg = load_config(config)
         out = out or Path(f"{cfg.name}.h5")
         total, start_done = flights or cfg.simulation.flights, 0
+        if cfg.uncertainty.design == "sobol":
+            total = _sobol_flights(cfg, total, quiet)
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
         try:
             path = run_batch(cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
-                             resume=resume, overwrite=overwrite, on_progress=display)
+                             resume=resume, overwrite=overwrite, on_progress=display, until=criteria)
         finally:
             display.close()
     if not quiet:
         _summary(path, time.perf_counter() - t0)
+
+
+def _sobol_flights(cfg, asked: int, quiet: bool) -> int:
+    """A Sobol design flies N·(D+2) flights: say when that rounds the asked number up."""
+    from srtfs.montecarlo import design
+
+    inputs = design.inputs(cfg)
+    n = design.base_samples(asked, len(inputs))
+    total = n * (len(inputs) + 2)
+    if total != asked and not quiet:
+        err_console.print(f"note: a Sobol design over {len(inputs)} inputs flies N·(D+2) = "
+                          f"{n}·{len(inputs) + 2} = {total} flights (asked {asked})", markup=False)
+    return total
+
+
+def _until(specs):
+    from srtfs.analysis.convergence import Until
+
+    return Until(list(specs))
 
 
 def _summary(path: Path, elapsed_s: float) -> None:
@@ -139,3 +183,7 @@ def _summary(path: Path, elapsed_s: float) -> None:
     stats = event_statistics(res)
     zone = landing_zone(res, (50, 90)) if res.ok.any() else None
     out_console.print(run_summary_line(path, stats, zone, elapsed_s), markup=False)
+    if res.convergence:
+        from srtfs.render.sensitivity import convergence_line
+
+        out_console.print(convergence_line(res.convergence), markup=False)

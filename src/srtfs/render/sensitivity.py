@@ -1,0 +1,134 @@
+"""rich tables and the tornado chart of sensitivity and confidence intervals: formatting only."""
+
+from __future__ import annotations
+
+import pathlib
+
+from rich.console import Group
+from rich.text import Text
+
+from srtfs.render.tables import _label, _table, _with_unit, fmt
+
+BAR_WIDTH = 20  # characters of the share bar in the table
+
+
+def _bar(value) -> str:
+    if value is None or not value == value:
+        return ""
+    n = int(round(max(0.0, min(1.0, value)) * BAR_WIDTH))
+    return "█" * n
+
+
+def _pm(value, pair) -> str:
+    """``0.602 ±0.213``: an index and its interval's half-width (SALib's are symmetric)."""
+    if value is None or not pair:
+        return "—"
+    return f"{fmt(value, 3)} ±{fmt((pair[1] - pair[0]) / 2.0, 3)}"
+
+
+def sensitivity_tables(out: dict, ranked) -> Group:
+    """One table per target: inputs ranked by share (SRC² or Sobol indices with intervals)."""
+    sobol = out["design"] == "sobol"
+    parts: list = [Text(f"{out['flights']} flights, {out['design']} design"
+                        + (f" (N = {out['base_samples']} base samples)" if sobol else ""))]
+    for target, entry in out["targets"].items():
+        label, unit = _label(target)
+        r2 = entry["r2"]
+        title = f"{_with_unit(label, unit)}: linear fit R² = {fmt(r2, 3)}"
+        if entry["low_r2"]:
+            title += " (low: the linear shares are not to be trusted)"
+        table = _table(title)
+        table.add_column("input", no_wrap=True)
+        table.add_column("SRC", justify="right")
+        table.add_column("share", justify="right")
+        if sobol:
+            for col in ("S first", "S total"):
+                table.add_column(f"{col} ±{100 * out['level']:g} %", justify="right", no_wrap=True)
+        table.add_column("", no_wrap=True)
+        for name, e in ranked(entry):
+            row = [name, fmt(e["src"], 3), fmt(e["share"], 3)]
+            if sobol:
+                row += [_pm(e["sobol_first"], e.get("sobol_first_ci")),
+                        _pm(e["sobol_total"], e.get("sobol_total_ci"))]
+            row.append(_bar(e["sobol_total"] if sobol else e["share"]))
+            table.add_row(*row)
+        parts.append(table)
+    for note in out.get("notes", []):
+        parts.append(Text(f"note: {note}", style="yellow"))
+    return Group(*parts)
+
+
+def stats_ci_table(stats: dict) -> Group:
+    """Each event's mean, σ and percentiles with their confidence intervals."""
+    level = next((s["ci"]["level"] for s in stats["events"].values() if "ci" in s), 0.95)
+    table = _table(f"{100 * level:g} % confidence intervals (low–high) over the successful flights")
+    table.add_column("event", no_wrap=True)
+    for col in ("mean", "std", "2.5 %", "50 %", "97.5 %"):
+        table.add_column(col, justify="right", no_wrap=True)
+    for name, s in stats["events"].items():
+        label, unit = _label(name)
+        digits = 3 if unit == "" else 1
+        ci = s.get("ci", {})
+
+        def cell(key, ci=ci, digits=digits):
+            lo, hi = ci.get(key, (None, None))
+            return f"{fmt(lo, digits)}–{fmt(hi, digits)}"
+        table.add_row(Text(_with_unit(label, unit)), *(cell(k) for k in ("mean", "std", "p2_5", "p50", "p97_5")))
+    return Group(table)
+
+
+def cep_ci_table(zone: dict) -> Group:
+    level = zone.get("ci_level", 0.95)
+    table = _table(f"CEP radii with {100 * level:g} % confidence intervals (order statistics)")
+    for col in ("level", "radius (m)", "interval (m)"):
+        table.add_column(col, justify="right")
+    for key, r in zone["cep_m"].items():
+        lo, hi = zone["cep_ci_m"].get(key, (None, None))
+        table.add_row(f"CEP{key}", fmt(r), f"{fmt(lo)}–{fmt(hi)}")
+    return Group(table)
+
+
+def widths_text(check: dict) -> str:
+    """``apogee_agl_m.mean ±1.2/0.9 m, cep90 ±14/10 m``: current half-width / tolerance."""
+    parts = []
+    for r in check["statistics"]:
+        unit = "" if r["units"] in ("1", "") else f" {r['units']}"
+        mark = " ok" if r["met"] else ""
+        parts.append(f"{r['statistic']} ±{r['half_width']:.3g}/{r['tolerance']:.3g}{unit}{mark}")
+    return ", ".join(parts)
+
+
+def convergence_line(conv: dict) -> str:
+    return f"{conv['reason']} ({widths_text(conv)})"
+
+
+def tornado(out: dict, ranked, path) -> pathlib.Path:
+    """A tornado chart: per target, the inputs' shares as horizontal bars, largest on top."""
+    from srtfs.render.plots import _save, plt
+
+    targets = list(out["targets"].items())
+    sobol = out["design"] == "sobol"
+    rows = max(len(e["inputs"]) for _, e in targets) if targets else 1
+    fig, axes = plt.subplots(len(targets), 1, figsize=(7.5, 1.2 + 0.45 * rows * len(targets)),
+                             squeeze=False)
+    for ax, (target, entry) in zip(axes[:, 0], targets, strict=True):
+        items = ranked(entry)[::-1]
+        names = [n for n, _ in items]
+        if sobol:
+            first = [e["sobol_first"] or 0.0 for _, e in items]
+            total = [e["sobol_total"] or 0.0 for _, e in items]
+            err = [[(e["sobol_total"] or 0) - e["sobol_total_ci"][0] if e.get("sobol_total_ci") else 0
+                    for _, e in items], [e["sobol_total_ci"][1] - (e["sobol_total"] or 0)
+                    if e.get("sobol_total_ci") else 0 for _, e in items]]
+            ax.barh(names, total, color="#9ecae1", label="total", xerr=err, capsize=2)
+            ax.barh(names, first, color="#08519c", height=0.5, label="first order")
+            ax.legend(loc="lower right", fontsize=7)
+        else:
+            src = [e["src"] or 0.0 for _, e in items]
+            ax.barh(names, src, color=["#08519c" if v >= 0 else "#cb181d" for v in src])
+            ax.axvline(0.0, color="black", lw=0.8)
+        label, unit = _label(target)
+        ax.set_title(f"{_with_unit(label, unit)} (R² = {fmt(entry['r2'], 2)})", fontsize=9, loc="left")
+        ax.tick_params(labelsize=8)
+    axes[-1, 0].set_xlabel("Sobol index" if sobol else "standardised regression coefficient (SRC)")
+    return _save(fig, path)
