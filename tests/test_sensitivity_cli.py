@@ -1,0 +1,178 @@
+"""`srtfs sensitivity`, `stats --ci`, `cep --ci` and the Sobol design on small real stores."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import pathlib
+import time
+
+import numpy as np
+import pytest
+import yaml
+
+import srtfs
+from srtfs.analysis.sensitivity import DEFAULT_TARGETS, sensitivity
+from srtfs.cli import main
+from srtfs.config import load_config_text
+from srtfs.core.records import EVENT_NAMES, ChunkResult, HistoryAccumulator
+from srtfs.errors import ConfigError
+from srtfs.runner import run
+from srtfs.store import StoreWriter
+
+TINY = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+
+
+def tiny(design="random", **changes):
+    data = yaml.safe_load(TINY.read_text())
+    data["uncertainty"]["design"] = design
+    data["wind"]["turbulence_intensity"] = 0.1
+    for key, value in changes.items():
+        data[key] = value
+    return load_config_text(yaml.safe_dump(data), base_dir=TINY.parent, source_name=str(TINY))
+
+
+def cli(*args):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main([str(a) for a in args])
+    return rc, out.getvalue(), err.getvalue()
+
+
+@pytest.fixture(scope="module")
+def stores(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("sens")
+    sobol = run(tiny("sobol"), folder / "sobol.h5", flights=700, workers=1)
+    random = run(tiny(), folder / "random.h5", flights=400, workers=1)
+    return srtfs.open_results(sobol), srtfs.open_results(random)
+
+
+def test_sobol_store_records_its_design(stores):
+    res, _ = stores
+    names = json.loads(res.attrs["design_inputs"])
+    assert names == ["motor.thrust_scale", "rocket.dry_mass", "wind.direction", "noise"]
+    n = res.attrs["design_base_samples"]
+    assert n == 117 and res.flights == n * (len(names) + 2) >= 700  # rounded up
+    dm = res.params["rocket.dry_mass"]
+    np.testing.assert_array_equal(dm[n:2 * n], dm[:n])  # AB_thrust keeps A's dry mass
+    np.testing.assert_array_equal(dm[2 * n:3 * n], dm[-n:])  # AB_dry_mass takes B's
+    assert np.all(res.status == 0)
+
+
+def test_sobol_indices_of_a_real_store(stores):
+    res, _ = stores
+    out = sensitivity(res, ["apogee_agl_m", "landing_distance_m"])
+    apogee = out["targets"]["apogee_agl_m"]["inputs"]
+    # apogee: thrust and mass matter, wind direction and gusts hardly
+    assert apogee["motor.thrust_scale"]["sobol_total"] > 0.3
+    assert apogee["rocket.dry_mass"]["sobol_total"] > 0.15
+    assert apogee["wind.direction"]["sobol_total"] < 0.05
+    assert apogee["noise"]["sobol_total"] < 0.02 and apogee["noise"]["src"] is None
+    for e in apogee.values():
+        lo, hi = e["sobol_total_ci"]
+        assert lo <= e["sobol_total"] <= hi
+    total = sum(e["sobol_first"] for e in apogee.values())
+    assert 0.8 < total < 1.2  # nearly additive: first-order indices add up to about 1
+
+
+def test_regression_shares_of_a_random_store(stores):
+    _, res = stores
+    out = sensitivity(res)
+    assert list(out["targets"]) == list(DEFAULT_TARGETS)
+    apogee = out["targets"]["apogee_agl_m"]
+    assert apogee["r2"] > 0.95 and not apogee["low_r2"]
+    shares = {k: v["share"] for k, v in apogee["inputs"].items() if v["share"] is not None}
+    assert max(shares, key=shares.get) == "motor.thrust_scale"
+    assert sum(shares.values()) == pytest.approx(apogee["r2"], abs=0.05)
+    assert apogee["inputs"]["noise"] == {"src": None, "share": None, "sobol_first": None,
+                                         "sobol_total": None}
+    assert any("residual" in note for note in out["notes"])
+
+
+def test_sensitivity_json_and_table(stores, tmp_path):
+    res, _ = stores
+    rc, out, err = cli("sensitivity", res.path, "--target", "apogee_agl_m", "--json",
+                       "--plot", tmp_path / "t.png")
+    assert rc == 0, err
+    data = json.loads(out)
+    entry = data["targets"]["apogee_agl_m"]
+    assert set(entry["inputs"]["rocket.dry_mass"]) >= {"src", "share", "sobol_first", "sobol_total"}
+    assert (tmp_path / "t.png").stat().st_size > 1000
+    rc, out, _ = cli("sensitivity", res.path, "--target", "max_mach")
+    assert rc == 0 and "S total" in out and "motor.thrust_scale" in out
+
+
+def test_plot_sensitivity_writes_the_tornado(stores, tmp_path):
+    _, res = stores
+    rc, out, err = cli("plot", res.path, "-o", tmp_path / "p", "--sensitivity")
+    assert rc == 0, err
+    assert (tmp_path / "p" / "sensitivity.png").is_file()
+
+
+def test_stats_and_cep_ci_json(stores):
+    _, res = stores
+    rc, out, err = cli("stats", res.path, "--json", "--ci", "95")
+    assert rc == 0, err
+    apogee = json.loads(out)["events"]["apogee_agl_m"]
+    ci = apogee["ci"]
+    assert ci["level"] == 0.95 and set(ci) == {"level", "mean", "std", "p2_5", "p50", "p97_5"}
+    for key in ("mean", "std", "p2_5", "p50", "p97_5"):
+        assert ci[key][0] <= apogee[key] <= ci[key][1]
+    rc, out, err = cli("cep", res.path, "--json", "--ci", "95", "--levels", "50,90")
+    assert rc == 0, err
+    zone = json.loads(out)
+    assert set(zone["cep_ci_m"]) == {"50", "90"}
+    for key, (lo, hi) in zone["cep_ci_m"].items():
+        assert lo <= zone["cep_m"][key] <= hi
+    rc, out, _ = cli("stats", res.path, "--ci", "95")
+    assert rc == 0 and "confidence intervals" in out
+
+
+@pytest.mark.parametrize("args, word", [
+    (["sensitivity", "{r}", "--target", "apogee"], "--target apogee: not an event"),
+    (["stats", "{r}", "--ci", "120"], "--ci"),
+])
+def test_bad_input_exits_2_naming_it(stores, args, word):
+    _, res = stores
+    rc, _, err = cli(*[a.format(r=res.path) for a in args])
+    assert rc == 2 and word in err
+
+
+def test_sobol_with_nothing_dispersed_is_a_config_error(tmp_path):
+    cfg = tiny("sobol", uncertainty={"design": "sobol"})
+    with pytest.raises(ConfigError, match="uncertainty.design"):
+        run(cfg, tmp_path / "x.h5", flights=10, workers=1)
+    path = tmp_path / "c.yaml"
+    data = yaml.safe_load(TINY.read_text())
+    data["uncertainty"] = {"design": "sobol"}
+    path.write_text(yaml.safe_dump(data))
+    rc, _, err = cli("run", path, "-o", tmp_path / "y.h5")
+    assert rc == 2 and "nothing is dispersed" in err
+
+
+def _synthetic_store(path, flights: int, inputs: int):
+    """A store of ``flights`` made-up flights (fast): linear events of the params."""
+    rng = np.random.default_rng(0)
+    names = [f"rocket.dry_mass{i}" for i in range(inputs)]
+    w = StoreWriter.create(path, config_yaml="name: synthetic\n", seed=0, flights=flights,
+                           keep_trajectories=0, param_names=names, site={
+                               "latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
+                           output_dt_s=0.1, chunk_size=flights)
+    params = {k: rng.normal(size=flights) for k in names}
+    x = np.column_stack(list(params.values()))
+    events = {k: x @ rng.normal(size=inputs) + rng.normal(size=flights) for k in EVENT_NAMES}
+    w.write_chunk(ChunkResult(0, np.arange(flights), np.zeros(flights, np.int8), events, params,
+                              0.1, np.zeros(0, np.int64), {}, HistoryAccumulator.empty(0)))
+    w.finalize(complete=True)
+    w.close()
+    return path
+
+
+def test_sensitivity_of_10000_flights_is_quick(tmp_path):
+    path = _synthetic_store(tmp_path / "big.h5", 10_000, 10)
+    t0 = time.perf_counter()
+    rc, _, err = cli("sensitivity", path, "--json")
+    elapsed_s = time.perf_counter() - t0
+    assert rc == 0, err
+    assert elapsed_s < 5.0
