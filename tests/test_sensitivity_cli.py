@@ -176,3 +176,26 @@ def test_sensitivity_of_10000_flights_is_quick(tmp_path):
     elapsed_s = time.perf_counter() - t0
     assert rc == 0, err
     assert elapsed_s < 5.0
+
+
+def test_interrupted_sobol_run_resumes_to_the_same_store(tmp_path, stores):
+    from srtfs.errors import RunError
+
+    res, _ = stores
+    cfg = tiny("sobol")
+    path = tmp_path / "s.h5"
+    seen = []
+
+    def stop(progress):
+        seen.append(progress.done)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(RunError):
+        run(cfg, path, flights=700, workers=1, on_progress=stop)
+    assert 0 < srtfs.open_results(path).flown.sum() < res.flights
+    run(None, path, resume=True, workers=1)
+    again = srtfs.open_results(path)
+    for name, values in res.params.items():
+        np.testing.assert_array_equal(again.params[name], values)
+    np.testing.assert_array_equal(again.events["apogee_agl_m"], res.events["apogee_agl_m"])

@@ -170,13 +170,14 @@ def _design_tasks(cfg: Config, writer, keep: int, only: np.ndarray | None):
     base, size = int(writer.attrs["design_base_samples"]), writer.chunk_size
     unit = writer.read("design/unit_rows")
     tasks, shifts = [], {}
+    chunk = -1
     for block in design.blocks(base, names):
         for start in range(block.start, block.stop, size):
+            chunk += 1  # numbered over the whole design, so a resume keeps the numbers
             stop = min(block.stop, start + size)
             if only is not None and not np.any((only >= start) & (only < stop)):
                 continue
             key0 = block.key_start + (start - block.start)
-            chunk = len(shifts)
             shifts[chunk] = start - key0
             rows = design.values(cfg, names, unit[start:stop])
             task_cfg = design.with_rows(cfg, rows)
