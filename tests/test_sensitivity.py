@@ -66,16 +66,16 @@ def test_ishigami_indices_inside_their_intervals():
 
 
 def test_ishigami_intervals_cover_at_the_nominal_rate():
-    trials, hits, checks = 40, 0, 0
+    trials = 40
+    hits = np.zeros((3, 2), int)  # (input, first/total): independent trials for each index
     for seed in range(trials):
         got = _indices(ishigami, 3, 512, seed=100 + seed)
         for i in range(3):
             s1, c1, st, ct = got[f"x{i}"]
-            hits += int(abs(s1 - ISHIGAMI_S1[i]) <= c1) + int(abs(st - ISHIGAMI_ST[i]) <= ct)
-            checks += 2
-    # 240 interval checks (not all independent); a 95 % interval covers ~228 of them
-    lo = sps.binom.ppf(0.0005, checks, 0.95) - 6
-    assert lo <= hits <= checks
+            hits[i] += [abs(s1 - ISHIGAMI_S1[i]) <= c1, abs(st - ISHIGAMI_ST[i]) <= ct]
+    # each index: a 95 % interval covers at least this often with probability 1 - 0.001/6
+    lo = sps.binom.ppf(0.001 / 6, trials, 0.95)
+    assert np.all(hits >= lo), hits
 
 
 def test_src_of_a_linear_model_with_noise():

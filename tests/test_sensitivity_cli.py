@@ -199,3 +199,16 @@ def test_interrupted_sobol_run_resumes_to_the_same_store(tmp_path, stores):
     for name, values in res.params.items():
         np.testing.assert_array_equal(again.params[name], values)
     np.testing.assert_array_equal(again.events["apogee_agl_m"], res.events["apogee_agl_m"])
+
+
+def test_low_r2_is_flagged(tmp_path):
+    path = _synthetic_store(tmp_path / "nl.h5", 2000, 2)
+    import h5py
+
+    with h5py.File(path, "r+") as f:  # a target the inputs explain only through a square
+        x = f["params/rocket.dry_mass0"][()]
+        f["events/max_mach"][...] = x**2
+    out = sensitivity(srtfs.open_results(path), ["max_mach"])
+    entry = out["targets"]["max_mach"]
+    assert entry["r2"] < 0.1 and entry["low_r2"]
+    assert any("not to be trusted" in n for n in out["notes"])

@@ -147,7 +147,7 @@ def _notes(out: dict, noisy: bool, sobol: bool) -> list[str]:
     low = [t for t, e in out["targets"].items() if e["low_r2"]]
     if low:
         notes.append(f"R² below {LOW_R2:g} for {', '.join(low)}: the response is not linear in the "
-                     "inputs (or unattributed noise is large); do not trust the linear shares there"
+                     "inputs (or unattributed noise is large); the linear shares are not to be trusted there"
                      + ("" if sobol else "; fly uncertainty.design: sobol for variance-based indices"))
     if noisy and not sobol:
         notes.append("per-step noise and turbulence have no per-flight value: regression cannot "
