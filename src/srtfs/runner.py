@@ -164,36 +164,6 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     return writer
 
 
-def _design_tasks(cfg: Config, writer, keep: int, only: np.ndarray | None):
-    """The chunks of a Sobol design and, per chunk, the shift from its keys' flights to its rows."""
-    names = json.loads(writer.attrs["design_inputs"])
-    base, size = int(writer.attrs["design_base_samples"]), writer.chunk_size
-    unit = writer.read("design/unit_rows")
-    tasks, shifts = [], {}
-    chunk = -1
-    for block in design.blocks(base, names):
-        for start in range(block.start, block.stop, size):
-            chunk += 1  # numbered over the whole design, so a resume keeps the numbers
-            stop = min(block.stop, start + size)
-            if only is not None and not np.any((only >= start) & (only < stop)):
-                continue
-            key0 = block.key_start + (start - block.start)
-            shifts[chunk] = start - key0
-            rows = design.values(cfg, names, unit[start:stop])
-            task_cfg = design.with_rows(cfg, rows)
-            tasks.append(ChunkTask(task_cfg, writer.seed, chunk, key0, key0 + stop - start,
-                                   keep if key0 == start else 0))
-    return tasks, shifts
-
-
-def _shifted(chunk: ChunkResult, shifts: dict) -> ChunkResult:
-    """A design chunk flown with another block's keys, placed at its own rows."""
-    shift = shifts.get(chunk.chunk, 0) if shifts else 0
-    if shift:
-        chunk.flights = chunk.flights + shift
-    return chunk
-
-
 def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
         workers: int | None = None, scheduler: str | None = None, resume: bool = False,
         overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
@@ -211,7 +181,8 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
     keep = writer.keep_trajectories
     shifts = {}
     if writer.attrs.get("design") == "sobol":
-        tasks, shifts = _design_tasks(cfg, writer, keep, only)
+        tasks, shifts = design.tasks(cfg, seed, json.loads(writer.attrs["design_inputs"]),
+                                     writer.read("design/unit_rows"), chunk_size, keep, only)
     else:
         tasks = _tasks(cfg, seed, flights, chunk_size, keep, only)
     state = {"done": flights - sum(t.stop - t.start for t in tasks), "failed": 0,
@@ -223,7 +194,7 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         try:
             for chunk in chunks:
                 with _signals_deferred():
-                    writer.write_chunk(_with_geodetic(_shifted(chunk, shifts), site))
+                    writer.write_chunk(_with_geodetic(design.placed(chunk, shifts), site))
                 state["done"] += chunk.flights.size
                 state["failed"] += int(np.sum(chunk.status > 0))
                 if on_progress:

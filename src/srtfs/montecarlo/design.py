@@ -26,7 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from srtfs.config import Config, get_path
+from srtfs.core.records import ChunkResult
 from srtfs.errors import ConfigError
+from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.dispersions import draw
 
 NOISE_INPUT = "noise"
@@ -107,3 +109,33 @@ def with_rows(cfg: Config, rows: dict[str, np.ndarray]) -> Config:
     unc._design_values = rows
     out = cfg.model_copy(update={"uncertainty": unc})
     return out
+
+
+def tasks(cfg: Config, seed: int, names: list[str], unit_rows: np.ndarray, chunk_size: int,
+          keep: int, only: np.ndarray | None = None) -> tuple[list[ChunkTask], dict[int, int]]:
+    """The chunks of a design (cut inside blocks) and, per chunk number, the shift from the
+    flights whose keys it flies with to the rows it fills. ``only``: flights still missing."""
+    n = unit_rows.shape[0] // (len(names) + 2)
+    out, shifts = [], {}
+    chunk = -1
+    for block in blocks(n, names):
+        for start in range(block.start, block.stop, chunk_size):
+            chunk += 1  # numbered over the whole design, so a resume keeps the numbers
+            stop = min(block.stop, start + chunk_size)
+            if only is not None and not np.any((only >= start) & (only < stop)):
+                continue
+            key0 = block.key_start + (start - block.start)
+            shifts[chunk] = start - key0
+            task_cfg = with_rows(cfg, values(cfg, names, unit_rows[start:stop]))
+            # trajectories only where the keys' flights are the rows' own (block A)
+            out.append(ChunkTask(task_cfg, seed, chunk, key0, key0 + stop - start,
+                                 keep if key0 == start else 0))
+    return out, shifts
+
+
+def placed(chunk: ChunkResult, shifts: dict[int, int]) -> ChunkResult:
+    """A chunk flown with another block's keys, moved to the rows it fills."""
+    shift = shifts.get(chunk.chunk, 0) if shifts else 0
+    if shift:
+        chunk.flights = chunk.flights + shift
+    return chunk
