@@ -26,7 +26,7 @@ ROCKET = ("rocket.diameter", "rocket.dry_mass", "rocket.dry_cg", "rocket.dry_pit
           "rocket.aerodynamics.cd")
 MOTOR = ("motor.position", "motor.propellant_mass", "motor.propellant_cg", "motor.diameter",
          "motor.length", "motor.oxidizer.mass", "motor.oxidizer.cg", "motor.fuel.mass", "motor.fuel.cg")
-DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time")
+DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time")  # dispersible per flight
 
 
 def per_flight_paths(cfg: Config) -> list[str]:
@@ -177,7 +177,7 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
         turbulence_intensity=v("wind.turbulence_intensity", 0.0),
         cd_area_m2=dev("cd_area", 0.0), deploy_delay_s=dev("delay", 0.0),
         deploy_altitude_m=dev("altitude", np.nan), deploy_time_s=dev("time", np.inf),
-        inflation_time_s=dev("inflation_time", 0.0),
+        inflation_time_s=dev("inflation_time", 0.0), device_failed=dev("failed", 0.0),
     )
 
 

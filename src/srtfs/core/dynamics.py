@@ -209,7 +209,8 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
 @jit
 def deployed_area(t_s, deploy_t, devices):
     """Σ Cd·A (m²) of the open devices at t, each growing linearly over its inflation time;
-    ``deploy_t`` (D,) is +inf until a device is triggered; devices (D, 5) rows as ``DEVICE_*``."""
+    ``deploy_t`` (D,) is +inf until a device is triggered (NaN: it failed); devices (D, 6) rows as
+    ``phases.DEVICE_FIELDS``."""
     area = 0.0
     for d in range(deploy_t.shape[0]):
         since = t_s - deploy_t[d]

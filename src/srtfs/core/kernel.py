@@ -68,6 +68,7 @@ from srtfs.core.phases import (
     CANOPY,
     DEV_ALTITUDE,
     DEV_DELAY,
+    DEV_FAILED,
     DEV_TIME,
     DIVERGED,
     DONE,
@@ -254,7 +255,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
     err = np.empty(STATE_SIZE if adaptive else 0)
     k = np.zeros((END + 1, STATE_SIZE))  # rows: the six stages, then the step's end
     aux, aux1 = np.empty(AUX), np.empty(AUX)
-    deploy_t = np.full(dev.shape[0], math.inf)
+    deploy_t = np.full(dev.shape[0], math.inf)  # +inf: not triggered yet; NaN: a failed device
+    for d in range(dev.shape[0]):
+        if dev[d, DEV_FAILED] != 0.0:
+            deploy_t[d] = math.nan
     s_dep = np.empty(dev.shape[0])
     phase = RAIL
     t = 0.0

@@ -49,8 +49,8 @@ TRIGGERS = ("apogee", "altitude", "time")
 TRIGGER_CODES = {name: k for k, name in enumerate(TRIGGERS)}
 TRIG_APOGEE, TRIG_ALTITUDE, TRIG_TIME = range(3)
 # columns of a flight's device table (D, 5)
-DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time")
-DEV_AREA, DEV_DELAY, DEV_ALTITUDE, DEV_TIME, DEV_INFLATION = range(5)
+DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time", "failed")
+DEV_AREA, DEV_DELAY, DEV_ALTITUDE, DEV_TIME, DEV_INFLATION, DEV_FAILED = range(6)
 
 DIVERGED = 1e7  # |position| (m), |velocity| (m/s) or |rate| beyond this is a numerical blow-up
 TIME_TOL_S = 1e-9

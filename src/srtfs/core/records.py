@@ -128,6 +128,17 @@ class HistoryAccumulator:
 
 
 @dataclass
+class BodyResult:
+    """A separated body of a multi-stage flight (a booster): its own events and trajectories,
+    for the same flights (and kept rows) as the chunk it belongs to."""
+
+    name: str
+    status: np.ndarray  # (n,) int8, the codes of STATUS_CODES
+    events: dict[str, np.ndarray]  # EVENT_NAMES -> (n,) float64 (NaN where it did not happen)
+    trajectories: dict[str, np.ndarray]  # TRAJECTORY_VARS -> (k, T_b) float32, NaN after landing
+
+
+@dataclass
 class ChunkResult:
     """One chunk of flights, flown: everything the store appends for it."""
 
@@ -140,6 +151,8 @@ class ChunkResult:
     kept_rows: np.ndarray  # (k,) int64 flight indices (< keep_trajectories) with histories here
     trajectories: dict[str, np.ndarray]  # TRAJECTORY_VARS -> (k, T_c) float32, NaN after landing
     history: HistoryAccumulator = field(default_factory=lambda: HistoryAccumulator.empty(0))
+    # separated bodies by name (multi-stage flights; the top stage is the chunk's own fields)
+    bodies: dict[str, BodyResult] = field(default_factory=dict)
 
     @property
     def samples(self) -> int:

@@ -88,6 +88,7 @@ class FlightParams:
     deploy_altitude_m: np.ndarray  # (D, N)
     deploy_time_s: np.ndarray  # (D, N)
     inflation_time_s: np.ndarray  # (D, N)
+    device_failed: np.ndarray  # (D, N) 1 where the device fails (never opens), else 0
 
     @property
     def size(self) -> int:
@@ -105,7 +106,8 @@ class FlightParams:
         return replace(self, **values)
 
 
-DEVICE_ARRAYS = ("cd_area_m2", "deploy_delay_s", "deploy_altitude_m", "deploy_time_s", "inflation_time_s")
+DEVICE_ARRAYS = ("cd_area_m2", "deploy_delay_s", "deploy_altitude_m", "deploy_time_s", "inflation_time_s",
+                 "device_failed")
 SCALAR_FIELDS = tuple(f.name for f in fields(FlightParams) if f.name not in DEVICE_ARRAYS + ("layers",))
 # The kernel's per-flight record: every scalar field, the flight's key and whether it has gusts.
 FLIGHT_DTYPE = np.dtype([(name, np.float64) for name in SCALAR_FIELDS]
@@ -116,7 +118,8 @@ def broadcast_params(n: int, **values) -> FlightParams:
     """Build ``FlightParams`` from scalars or arrays, broadcasting every per-flight field to (N,)."""
     out = {}
     for f in fields(FlightParams):
-        v = values[f.name]
+        v = values[f.name] if f.name != "device_failed" else values.get(f.name, np.zeros_like(
+            np.asarray(values["cd_area_m2"], dtype=float)))
         if isinstance(v, Layers):
             out[f.name] = v
         elif f.name in DEVICE_ARRAYS:
