@@ -81,8 +81,11 @@ def test_wind_levels_csv_in_config(tmp_path):
     np.testing.assert_allclose(lv.height_agl_m, [0.0, 304.8])
     np.testing.assert_allclose(lv.speed_mps, [10 * 1852 / 3600, 20 * 1852 / 3600])
     np.testing.assert_allclose(lv.turbulence_intensity, [0.1, 0.2])
-    assert cfg.wind.profile == "table" and cfg.wind.turbulence_intensity == 0.2
-    assert any("largest level's" in note for note in cfg.notes)
+    assert cfg.wind.profile == "table"
+    from srtfs.flight import build_vehicle  # the kernel flies each level's own intensity
+
+    np.testing.assert_allclose(build_vehicle(cfg).wind_table[3], [0.1, 0.2])
+    assert not any("largest level's" in note for note in cfg.notes)
 
 
 @pytest.mark.parametrize(("wind", "words"), [
@@ -148,10 +151,32 @@ def test_profiles_for_flights(tmp_path):
                                2.0 + fw.member)
 
 
-def test_per_flight_run_refused_until_the_engine_supports_it(tmp_path):
+def test_each_flight_flies_its_own_member(tmp_path):
+    """member: all: flight i of the ensemble run flies exactly as flight i of a run fixed to the
+    member it drew (same seed, same keys: the same gusts), and a faster member drifts further."""
+    kw = dict(members=range(3), member_speed=lambda m: 2.0 + 3.0 * m, speed_unit="m/s")
+    cfg = _forecast_cfg(tmp_path, "ens.json", time="2026-06-20T02:00Z", member="all", **kw)
+    res = srtfs.simulate(cfg, flights=12, seed=4, workers=1)
+    drawn = res.params["atmosphere.member"].astype(int)
+    assert len(set(drawn)) > 1 and np.all(res.status == 0)
+    for m in sorted(set(drawn)):
+        fixed = srtfs.simulate(_forecast_cfg(tmp_path, "ens.json", time="2026-06-20T02:00Z", member=int(m),
+                                             **kw), flights=12, seed=4, workers=1)
+        same = drawn == m
+        for name in ("apogee_agl_m", "landing_east_m", "landing_north_m"):
+            np.testing.assert_allclose(res.events[name][same], fixed.events[name][same], rtol=1e-12,
+                                       atol=1e-9, err_msg=name)
+    drift = np.hypot(res.events["landing_east_m"], res.events["landing_north_m"])
+    means = [drift[drawn == m].mean() for m in sorted(set(drawn))]
+    assert np.all(np.diff(means) > 0.0)
+
+
+def test_a_launch_window_flies_per_flight_times(tmp_path):
     cfg = _forecast_cfg(tmp_path, "ens.json", time=WINDOW, member="all", members=range(3))
-    with pytest.raises(ConfigError, match="needs the per-flight profile support of the new engine"):
-        srtfs.run(cfg, tmp_path / "out.h5", flights=2, workers=1)
+    res = srtfs.simulate(cfg, flights=6, seed=2, workers=1)
+    assert np.all(res.status == 0)
+    start, end = (float(np.datetime64(t[:-1], "s").astype("int64")) for t in WINDOW)
+    assert np.all((res.params["launch.time"] >= start) & (res.params["launch.time"] <= end))
 
 
 def test_weather_command(tmp_path, capsys):

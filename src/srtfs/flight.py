@@ -62,18 +62,45 @@ def _cum(table):
     return t, q, propulsion.cumulative_impulse(t, q)
 
 
-def build_vehicle(cfg: Config) -> Vehicle:
-    """The tables shared by every flight of the config."""
+def _profiles(cfg: Config, profiles):
+    """(soundings, per-flight index) a batch flies: the given per-flight profiles, else the
+    config's one sounding (or forecast profile) for every flight, else None."""
+    if profiles is not None:
+        return profiles
+    snd = cfg.atmosphere.sounding_data
+    return None if snd is None else ([snd], None)
+
+
+def _profile_wind(snd, elevation_m: float) -> np.ndarray:
+    """A sounding's winds as a (4, P) table above the pad: height, speed, direction, intensity
+    (NaN: the wind section's turbulence intensity applies)."""
+    z = np.asarray(snd.height_m, float) - elevation_m
+    table = np.array([z, snd.wind_speed_mps, snd.wind_direction_deg, np.full(z.size, np.nan)])
+    return table[:, z >= 0.0] if np.sum(z >= 0.0) >= 2 else table
+
+
+def _padded(tables: list[np.ndarray]) -> np.ndarray:
+    """(K, R, P) from tables (R, P_k): each padded past its end by repeating its last column."""
+    width = max(t.shape[1] for t in tables)
+    return np.array([np.concatenate([t, np.repeat(t[:, -1:], width - t.shape[1], axis=1)], axis=1)
+                     for t in tables])
+
+
+def build_vehicle(cfg: Config, profiles=None) -> Vehicle:
+    """The tables shared by every flight of the config (``profiles``: (soundings, per-flight
+    index) when the flights fly their own weather profiles)."""
     motor, tables = cfg.motor.data, cfg.rocket.aerodynamics.tables
     t = np.asarray(motor.time_s, float)
     f = np.asarray(motor.thrust_n, float)
-    wind_profile, wind_table = cfg.wind.profile, None
-    snd = cfg.atmosphere.sounding_data
-    if snd is not None:
+    wind_profile, wind_table, wind_tables = cfg.wind.profile, None, None
+    chosen = _profiles(cfg, profiles)
+    levels = cfg.wind.levels_data
+    if chosen is not None:
         wind_profile = "table"
-        z = np.asarray(snd.height_m) - cfg.site.elevation
-        wind_table = np.array([z, snd.wind_speed_mps, snd.wind_direction_deg])
-        wind_table = wind_table[:, z >= 0.0] if np.sum(z >= 0.0) >= 2 else wind_table
+        wind_tables = _padded([_profile_wind(s, cfg.site.elevation) for s in chosen[0]])
+    elif levels is not None:  # multi-level wind: each level its own turbulence intensity
+        wind_table = np.array([levels.height_agl_m, levels.speed_mps, levels.direction_deg,
+                               levels.turbulence_intensity], float)
     elif cfg.wind.table:
         wind_table = np.asarray(cfg.wind.table, float).T
     kind = cfg.motor.type
@@ -85,7 +112,7 @@ def build_vehicle(cfg: Config) -> Vehicle:
         aero_alpha_deg=np.asarray(tables.alpha_deg, float),
         cd_power_off=np.asarray(tables.cd_power_off, float), cd_power_on=np.asarray(tables.cd_power_on, float),
         cn_alpha_per_rad=np.asarray(tables.cn_alpha_per_rad, float), cp_m=np.asarray(tables.cp_m, float),
-        damping=tables.damping, wind_profile=wind_profile, wind_table=wind_table,
+        damping=tables.damping, wind_profile=wind_profile, wind_table=wind_table, wind_tables=wind_tables,
         device_names=tuple(d.name for d in cfg.recovery), device_triggers=tuple(d.deploy for d in cfg.recovery),
         oxidizer_flow=ox, fuel_flow=fu,
     )
@@ -98,16 +125,38 @@ def _nominal(cfg: Config, path: str):
         return None
 
 
-def _sounding_layers(cfg: Config):
-    snd = cfg.atmosphere.sounding_data
+def _sounding_layers(snd) -> np.ndarray:
+    """A sounding's layers (4, L): geopotential base heights, lapse rates, base T and p."""
     h = atmosphere.geopotential_height_m(np.asarray(snd.height_m, float))
     t = np.asarray(snd.temperature_k, float)
     lapse = np.append(np.diff(t) / np.diff(h), 0.0)
-    return atmosphere.Layers(h, lapse, t, np.asarray(snd.pressure_pa, float))
+    return np.array([h, lapse, t, np.asarray(snd.pressure_pa, float)])
 
 
-def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = None) -> FlightParams:
-    """Per-flight parameters: ``values[path]`` (N,) where given, the config's value elsewhere."""
+def _profile_atmosphere(soundings, index, elevation_m):
+    """Per-flight layers and the site's T, p and relative humidity from each flight's profile."""
+    tables = [_sounding_layers(s) for s in soundings]
+    width = max(t.shape[1] for t in tables)
+    packed = np.array([np.concatenate([t, np.tile(np.array([[np.inf], [0.0], [t[2, -1]], [t[3, -1]]]),
+                                                  width - t.shape[1])], axis=1) for t in tables])
+    site = []
+    for snd, tab in zip(soundings, tables, strict=True):
+        lay = atmosphere.Layers(*tab)
+        t_site, p_site, _, _ = atmosphere.layered_atmosphere(np.mean(elevation_m), lay)
+        dew = np.interp(np.mean(elevation_m), snd.height_m, snd.dewpoint_k)
+        rh = 0.0 if not np.isfinite(dew) else atmosphere.saturation_vapour_pressure_pa(dew) / \
+            atmosphere.saturation_vapour_pressure_pa(t_site)
+        site.append((float(t_site), float(p_site), float(rh)))
+    site = np.array(site)[index]
+    rows = packed[index]  # (N, 4, L)
+    layers = atmosphere.Layers(rows[:, 0].T, rows[:, 1].T, rows[:, 2].T, rows[:, 3].T)
+    return layers, site[:, 0], site[:, 1], site[:, 2]
+
+
+def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = None,
+                 profiles=None) -> FlightParams:
+    """Per-flight parameters: ``values[path]`` (N,) where given, the config's value elsewhere
+    (``profiles``: (soundings, per-flight index) when the flights fly their own weather)."""
     values = values or {}
 
     def v(path, default=None):
@@ -117,13 +166,13 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
         return default if nominal is None else nominal
 
     elev = v("site.elevation", 0.0)
-    if cfg.atmosphere.sounding_data is not None:
-        layers = _sounding_layers(cfg)
-        t_site, p_site, _, _ = atmosphere.layered_atmosphere(elev, layers)
-        snd = cfg.atmosphere.sounding_data
-        dew = np.interp(elev, snd.height_m, snd.dewpoint_k)
-        rh = 0.0 if not np.all(np.isfinite(dew)) else atmosphere.saturation_vapour_pressure_pa(dew) / \
-            atmosphere.saturation_vapour_pressure_pa(t_site)
+    chosen = _profiles(cfg, profiles)
+    wind_index = 0.0
+    if chosen is not None:
+        soundings, index = chosen
+        index = np.zeros(n, np.int64) if index is None else np.asarray(index, np.int64)
+        layers, t_site, p_site, rh = _profile_atmosphere(soundings, index, elev)
+        wind_index = index.astype(float)
     else:
         layers = atmosphere.site_layers(elev, v("site.temperature"), v("site.pressure"))
         t_site, p_site, _, _ = atmosphere.layered_atmosphere(elev, layers)
@@ -178,6 +227,7 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
         cd_area_m2=dev("cd_area", 0.0), deploy_delay_s=dev("delay", 0.0),
         deploy_altitude_m=dev("altitude", np.nan), deploy_time_s=dev("time", np.inf),
         inflation_time_s=dev("inflation_time", 0.0), device_failed=dev("failed", 0.0),
+        wind_table_index=wind_index,
     )
 
 

@@ -37,7 +37,6 @@ from srtfs.montecarlo import design
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.dispersions import WEATHER_UNITS, weather_paths
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
-from srtfs.montecarlo.weather import check_engine_support
 from srtfs.store import StoreWriter, open_results
 
 # Flights per chunk: a chunk is the unit of saving and resuming; its flights run in parallel
@@ -135,7 +134,6 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
-    check_engine_support(cfg)
     sobol = cfg.uncertainty.design == "sobol"
     if sobol and until is not None:
         raise InputError("--until flies independent random flights; it cannot be used with "

@@ -68,13 +68,7 @@ def attach_levels(cfg, source: str | None) -> None:
     wind.profile = "table"
     wind.table = [tuple(float(x) for x in row) for row in
                   zip(data.height_agl_m, data.speed_mps, data.direction_deg, strict=True)]
-    ti = data.turbulence_intensity
-    wind.turbulence_intensity = float(np.max(ti))
-    if np.ptp(ti) > 0:
-        cfg._notes.append(
-            "wind.levels: the intensity of each level is for the per-flight engine; until it "
-            f"lands, gusts use one intensity at all heights, the largest level's ({np.max(ti):g})"
-        )
+    # the kernel flies each level's own intensity (flight.build_vehicle: a 4-row wind table)
 
 
 def _check_time(fc, text: str, file: str, source: str | None) -> None:

@@ -74,7 +74,7 @@ def _flight_records(p: FlightParams, keys: np.ndarray, veh: Vehicle) -> np.ndarr
         fp[name] = getattr(p, name)
     fp["key"] = np.asarray(keys, np.uint64)
     table_ti = veh.wind_table is not None and veh.wind_profile == "table" and len(veh.wind_table) > 3 \
-        and np.any(np.nan_to_num(np.asarray(veh.wind_table[3], float)) > 0.0)
+        and bool(np.any(np.nan_to_num(np.asarray(veh.wind_table[3], float)) > 0.0))
     fp["gusts"] = (p.turbulence_intensity > 0.0) | table_ti
     return fp
 
@@ -86,22 +86,30 @@ def _devices(p: FlightParams) -> np.ndarray:
 
 
 def _layers(p: FlightParams) -> np.ndarray:
+    """(N, 4, L) per-flight layers: base heights, lapse rates, base T and p (shared (L,) rows or
+    per-flight (L, N) ones)."""
     lay = p.layers
-    size = lay.base_h_m.shape[0]
-    base_t, base_p = lay.columns(p.size)
+    size = np.shape(lay.base_h_m)[0]
     out = np.empty((p.size, 4, size))
-    out[:, 0], out[:, 1] = lay.base_h_m, lay.lapse_k_per_m
-    out[:, 2], out[:, 3] = base_t, base_p
+    for k, rows in enumerate(lay):
+        rows = np.asarray(rows, float)
+        out[:, k] = rows.T if rows.ndim == 2 else rows
     return out
 
 
 def _wind_tables(veh: Vehicle) -> np.ndarray:
-    if veh.wind_table is None or veh.wind_profile != "table":
+    """(K, 4, P) tables of height, wind east, wind north and turbulence intensity (NaN: the
+    flight's own)."""
+    if veh.wind_profile != "table" or (veh.wind_table is None and veh.wind_tables is None):
         return np.zeros((1, 4, 1))
-    tab = np.asarray(veh.wind_table, float)
-    east, north = wind_from(np.ascontiguousarray(tab[1]), np.ascontiguousarray(tab[2]))
-    ti = tab[3] if tab.shape[0] > 3 else np.full(tab.shape[1], np.nan)
-    return np.ascontiguousarray(np.array([tab[0], east, north, ti])[None])
+    tabs = [veh.wind_table] if veh.wind_tables is None else list(veh.wind_tables)
+    out = []
+    for tab in tabs:
+        tab = np.asarray(tab, float)
+        east, north = wind_from(np.ascontiguousarray(tab[1]), np.ascontiguousarray(tab[2]))
+        ti = tab[3] if tab.shape[0] > 3 else np.full(tab.shape[1], np.nan)
+        out.append([tab[0], east, north, ti])
+    return np.ascontiguousarray(np.array(out, float))
 
 
 def _flow(table) -> np.ndarray:
@@ -162,7 +170,8 @@ def fly(veh: Vehicle, params: FlightParams, settings: Settings, keys: np.ndarray
     fp = _flight_records(params, keys, veh)
     devices, layers = _devices(params), _layers(params)
     triggers = np.array([TRIGGER_CODES[t] for t in veh.device_triggers], np.int64)
-    wind_tables, wind_index = _wind_tables(veh), np.zeros(n, np.int64)
+    wind_tables = _wind_tables(veh)
+    wind_index = np.asarray(params.wind_table_index, float).astype(np.int64)
     motor, ox, fu, aero = _shared(veh)
     sf, si = _settings(veh, settings)
     noise_arrays = _noise(tuple(noise))

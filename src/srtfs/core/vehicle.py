@@ -37,6 +37,8 @@ class Vehicle:
     # hybrid: mass-flow tables (time_s, kg/s) and their cumulative integrals (kg)
     oxidizer_flow: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     fuel_flow: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    # per-flight weather: K tables (K, 4, P) as ``wind_table``; flight i flies wind_table_index[i]
+    wind_tables: np.ndarray | None = None
 
     @property
     def burn_time_s(self) -> float:
@@ -89,6 +91,7 @@ class FlightParams:
     deploy_time_s: np.ndarray  # (D, N)
     inflation_time_s: np.ndarray  # (D, N)
     device_failed: np.ndarray  # (D, N) 1 where the device fails (never opens), else 0
+    wind_table_index: np.ndarray  # (N,) which of Vehicle.wind_tables a flight flies (0: the only one)
 
     @property
     def size(self) -> int:
@@ -114,12 +117,19 @@ FLIGHT_DTYPE = np.dtype([(name, np.float64) for name in SCALAR_FIELDS]
                         + [("gusts", np.float64), ("key", np.uint64)])
 
 
+_DEFAULTS = {  # fields a caller may leave out
+    "device_failed": lambda values: np.zeros_like(np.asarray(values["cd_area_m2"], dtype=float)),
+    "wind_table_index": lambda values: 0.0,
+}
+
+
 def broadcast_params(n: int, **values) -> FlightParams:
     """Build ``FlightParams`` from scalars or arrays, broadcasting every per-flight field to (N,)."""
     out = {}
     for f in fields(FlightParams):
-        v = values[f.name] if f.name != "device_failed" else values.get(f.name, np.zeros_like(
-            np.asarray(values["cd_area_m2"], dtype=float)))
+        v = values.get(f.name, _DEFAULTS.get(f.name, lambda values: None)(values))
+        if v is None:
+            raise KeyError(f.name)
         if isinstance(v, Layers):
             out[f.name] = v
         elif f.name in DEVICE_ARRAYS:

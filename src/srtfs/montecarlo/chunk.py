@@ -10,7 +10,7 @@ from srtfs.config import Config
 from srtfs.core import engine, rng
 from srtfs.core.records import ChunkResult
 from srtfs.flight import build_params, build_settings, build_vehicle, check_dispersible
-from srtfs.montecarlo import dispersions
+from srtfs.montecarlo import dispersions, weather
 from srtfs.montecarlo.noise import noise_terms
 
 
@@ -36,9 +36,14 @@ def fly_chunk(task: ChunkTask) -> ChunkResult:
     check_dispersible(cfg, cfg.uncertainty.dispersions)
     keys = rng.flight_keys(task.seed, flights)
     values = dispersions.sample(cfg, keys)
-    params = build_params(cfg, flights.size, values)
+    profiles = None
+    if cfg.atmosphere.per_flight_weather:  # each flight its own launch time and ensemble member
+        fw = weather.flight_profiles(cfg, values, flights.size)
+        profiles = (fw.profiles, fw.index)
+    params = build_params(cfg, flights.size, values, profiles)
     kept = np.flatnonzero(flights < task.keep_trajectories)
-    flown = engine.fly(build_vehicle(cfg), params, build_settings(cfg), keys, noise_terms(cfg), kept)
+    flown = engine.fly(build_vehicle(cfg, profiles), params, build_settings(cfg), keys, noise_terms(cfg),
+                       kept)
     return ChunkResult(
         chunk=task.chunk, flights=flights, status=flown.status, events=flown.events,
         params={k: np.asarray(v, float) for k, v in values.items()},

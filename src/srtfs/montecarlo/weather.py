@@ -101,16 +101,3 @@ def pack_profiles(profiles: list[Sounding]) -> PackedProfiles:
         temperature_k=stack(lambda p: p.temperature_k), dewpoint_k=stack(lambda p: p.dewpoint_k),
         wind_east_mps=east, wind_north_mps=north,
     )
-
-
-def check_engine_support(cfg: Config) -> None:
-    """Refuse (exit 2) a per-flight weather run until the engine flies per-flight profiles."""
-    if cfg.atmosphere.per_flight_weather:
-        from srtfs.errors import ConfigError
-
-        what = "a launch window" if isinstance(cfg.atmosphere.time, list) else "member: all"
-        raise ConfigError(
-            str(cfg.source_path) if cfg.source_path else None, "atmosphere",
-            f"{what} needs the per-flight profile support of the new engine; for now fly one "
-            "time and one member (atmosphere.time: T, atmosphere.member: N)",
-        )
