@@ -25,7 +25,7 @@ from srtfs.core.atmosphere import air_state
 from srtfs.core.gravity import gravity_at
 from srtfs.core.mass import about_cg, add_part
 from srtfs.core.propulsion import flow_table, solid_motor
-from srtfs.core.tables import bracket, interp_outside
+from srtfs.core.tables import bracket_near, interp_outside
 from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
 
 STATE_SIZE = 12
@@ -69,13 +69,14 @@ def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, bur
 
 
 @jit
-def _axis(x, xs):
-    """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket)."""
+def _axis(x, xs, hint):
+    """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket,
+    searched from the index ``hint`` found last time)."""
     n = xs.shape[0]
     if n == 1:
         return 0, 0.0
     xc = min(max(x, xs[0]), xs[n - 1])
-    i = min(bracket(xc, xs), n - 2)
+    i = min(bracket_near(xc, xs, hint), n - 2)
     return i, (xc - xs[i]) / (xs[i + 1] - xs[i])
 
 
@@ -90,12 +91,23 @@ def _at(table, i, wx, j, wy):
 
 
 @jit(inline="always")
-def coefficients(aero, mach, alpha_deg, power_on):
+def drag_coefficient(aero, mach, hints):
+    """Power-off CD at Mach and zero angle of attack (a body under canopy)."""
+    mach_axis, cd_off = aero[0], aero[2]
+    i, wx = _axis(mach, mach_axis, hints[0])
+    hints[0] = i
+    return _at(cd_off, i, wx, 0, 0.0)
+
+
+@jit(inline="always")
+def coefficients(aero, mach, alpha_deg, power_on, hints):
     """(CD, CN_alpha /rad, x_cp m, damping sums c0, c1, c2 or NaN) at Mach and |alpha|: the
-    tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M))."""
+    tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M));
+    ``hints`` holds the flight's last Mach and alpha brackets."""
     mach_axis, alpha_axis, cd_off, cd_on, cna_t, cp_t, damp = aero
-    i, wx = _axis(mach, mach_axis)
-    j, wy = _axis(abs(alpha_deg), alpha_axis)
+    i, wx = _axis(mach, mach_axis, hints[0])
+    j, wy = _axis(abs(alpha_deg), alpha_axis, hints[1])
+    hints[0], hints[1] = i, j
     cd = _at(cd_on if power_on else cd_off, i, wx, j, wy)
     cna = _at(cna_t, i, wx, j, wy)
     x_cp = _at(cp_t, i, wx, j, wy)
@@ -137,7 +149,7 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
 
 
 @jit(inline="always")
-def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail):
+def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux):
     """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
     layers, profile, table, gust_ring, gust_state = env
     motor, ox, fu, kind, impulse, aero, tb = vehicle
@@ -157,11 +169,12 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
     if u_norm > 0.0 and not on_rail:
         ux, uy, uz = ux / u_norm, uy / u_norm, uz / u_norm
         cos_a = min(max(bx * ux + by * uy + bz * uz, -1.0), 1.0)
-    alpha_deg = math.degrees(math.acos(cos_a))
+    # the angle itself only where a table has an alpha axis or the output grid asks for it
+    alpha_deg = math.degrees(math.acos(cos_a)) if want_aux or aero[1].shape[0] > 1 else 0.0
     mach = airspeed / a
     qdyn = 0.5 * rho * speed2
     qs = qdyn * p.ref_area_m2
-    cd, cna, x_cp, c0, c1, c2 = coefficients(aero, mach, alpha_deg, burning and t_s < tb)
+    cd, cna, x_cp, c0, c1, c2 = coefficients(aero, mach, alpha_deg, burning and t_s < tb, hints)
     cd *= kn[K_CD]
     cna *= kn[K_CN]
     inv_m = 1.0 / m
@@ -222,7 +235,7 @@ def deployed_area(t_s, deploy_t, devices):
 
 
 @jit(inline="always")
-def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices):
+def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices, hints):
     """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
     layers, profile, table, gust_ring, gust_state = env
     motor, ox, fu, kind, impulse, aero, tb = vehicle
@@ -232,7 +245,7 @@ def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devic
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)
     mach = airspeed / a
-    cd_body = coefficients(aero, mach, 0.0, False)[0]
+    cd_body = drag_coefficient(aero, mach, hints)
     cda = deployed_area(t_s, deploy_t, devices) + cd_body * kn[K_CD] * p.ref_area_m2
     k = rho * cda * airspeed * 0.5 / m
     out[E], out[N], out[U] = y[VE], y[VN], y[VU]

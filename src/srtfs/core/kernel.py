@@ -109,11 +109,12 @@ PROCESS_CODES = {"gaussian": P_GAUSSIAN, "uniform": P_UNIFORM, "wiener": P_WIENE
 
 
 @jit(inline="always")
-def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev):
+def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev, hints,
+         want_aux):
     if phase == CANOPY:
-        canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev)
+        canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev, hints)
     else:
-        body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail)
+        body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux)
 
 
 @jit(inline="always")
@@ -255,6 +256,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
     err = np.empty(STATE_SIZE if adaptive else 0)
     k = np.zeros((END + 1, STATE_SIZE))  # rows: the six stages, then the step's end
     aux, aux1 = np.empty(AUX), np.empty(AUX)
+    hints = np.zeros(2, np.int64)  # the last Mach and alpha brackets (table searches start there)
     deploy_t = np.full(dev.shape[0], math.inf)  # +inf: not triggered yet; NaN: a failed device
     for d in range(dev.shape[0]):
         if dev[d, DEV_FAILED] != 0.0:
@@ -302,7 +304,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
                 ts = t + h
                 yi[:] = y1
             _rhs(phase, ts, yi, k[s], aux if s == 0 else aux1, p, kn, env, vehicle, model, burning, grav,
-                 rail, deploy_t, dev)
+                 rail, deploy_t, dev, hints, s == 0)
             if s == 0:
                 if phase != CANOPY:  # maxima of boost and coast: a canopy's opening shock is not modelled
                     peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)

@@ -31,6 +31,23 @@ def bracket(x, xs):
     return lo
 
 
+@jit(inline="always")
+def bracket_near(x, xs, j):
+    """``bracket`` started from a previous answer j: a few steps when x moves slowly (Mach along
+    a flight), the same result as the binary search."""
+    n = xs.shape[0]
+    if not x >= xs[0]:
+        return 0
+    if x >= xs[n - 1]:
+        return n - 1
+    j = min(max(j, 0), n - 2)
+    while x >= xs[j + 1]:
+        j += 1
+    while xs[j] > x:
+        j -= 1
+    return j
+
+
 @jit
 def interp(x, xs, ys):
     """Linear interpolation of ys(xs) at x; the end values beyond the ends."""
