@@ -56,6 +56,11 @@ def run_app(argv: list[str]) -> int:
     except KeyboardInterrupt:
         err_console.print("error: interrupted", markup=False)
         return 130
+    except ImportError as exc:
+        if debug or type(exc).__name__ != "EngineUnavailable":
+            raise
+        err_console.print(f"error: {exc}", markup=False)  # numba missing or broken: one line
+        return 1
     except Exception as exc:  # noqa: BLE001 - the last line of defence for the user
         if debug:
             raise

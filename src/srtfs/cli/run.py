@@ -145,6 +145,8 @@ def run(
         total, start_done = flights or cfg.simulation.flights, 0
         if cfg.uncertainty.design == "sobol":
             total = _sobol_flights(cfg, total, quiet)
+    if not quiet:
+        _compile_notice()
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
@@ -155,6 +157,15 @@ def run(
             display.close()
     if not quiet:
         _summary(path, time.perf_counter() - t0)
+
+
+def _compile_notice() -> None:
+    """Say so when this run compiles the flight engine (the first run on a machine, or after an
+    upgrade); later runs load it from the cache (docs/performance.md)."""
+    from srtfs.core import engine
+
+    if engine.needs_compiling():
+        err_console.print("compiling the flight engine (first run only; about a minute)", markup=False)
 
 
 def _sobol_flights(cfg, asked: int, quiet: bool) -> int:

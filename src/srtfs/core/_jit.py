@@ -8,7 +8,8 @@ compiles afresh; nothing stale is ever loaded.
 
 Where: ``$NUMBA_CACHE_DIR/srtfs-engine-<digest>`` when the user sets ``NUMBA_CACHE_DIR`` (read-only
 installs, clusters: point it at a writable shared folder), else
-``$XDG_CACHE_HOME/srtfs/engine-<digest>`` (default ``~/.cache/srtfs/…``), else a temporary folder.
+``$XDG_CACHE_HOME/srtfs/srtfs-engine-<digest>`` (default ``~/.cache/srtfs/…``), else a temporary
+folder. The variable is then set to that folder, so processes this one starts use it too.
 ``NUMBA_DISABLE_JIT=1`` runs every function as plain Python (debugging; thousands of times
 slower).
 """
@@ -60,14 +61,15 @@ def _writable(folder: Path) -> bool:
 
 
 def _cache_dir() -> Path:
+    name = f"srtfs-engine-{SOURCE_DIGEST}"
     user = os.environ.get("NUMBA_CACHE_DIR")
-    if user and not Path(user).name.startswith("srtfs-engine-"):
-        candidates = [Path(user) / f"srtfs-engine-{SOURCE_DIGEST}"]
+    if user and Path(user).name.startswith("srtfs-engine-"):  # set by a parent srtfs process
+        candidates = [Path(user).with_name(name)]
     elif user:
-        candidates = [Path(user)]
+        candidates = [Path(user) / name]
     else:
         base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
-        candidates = [base / "srtfs" / f"engine-{SOURCE_DIGEST}"]
+        candidates = [base / "srtfs" / name]
     candidates.append(Path(tempfile.gettempdir()) / f"srtfs-engine-{SOURCE_DIGEST}")
     for folder in candidates:
         if _writable(folder):

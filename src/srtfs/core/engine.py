@@ -76,7 +76,7 @@ def _flight_records(p: FlightParams, keys: np.ndarray, veh: Vehicle) -> np.ndarr
     table_ti = veh.wind_table is not None and veh.wind_profile == "table" and len(veh.wind_table) > 3 \
         and bool(np.any(np.nan_to_num(np.asarray(veh.wind_table[3], float)) > 0.0))
     fp["gusts"] = (p.turbulence_intensity > 0.0) | table_ti
-    return fp
+    return fp.view(np.recarray) if _jit.DISABLED else fp  # plain Python reads fields as attributes
 
 
 def _devices(p: FlightParams) -> np.ndarray:
