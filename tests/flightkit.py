@@ -87,3 +87,33 @@ def hermite_at(t_grid, value, slope, t):
     h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
     h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
     return h00 * value[j] + h10 * h * slope[j] + h01 * value[j + 1] + h11 * h * slope[j + 1]
+
+
+# -- a two-stage stack: booster, sustainer and the separated booster as three configurations ----
+BOOSTER_N, BOOSTER_S, BOOSTER_DRY_KG, BOOSTER_PROP_KG = 2000.0, 2.0, 10.0, 2.0
+SUSTAINER_N, SUSTAINER_S, SUSTAINER_DRY_KG, SUSTAINER_PROP_KG = 800.0, 3.0, 8.0, 1.5
+# 2.001 s burn (with its 1 ms cut-off) + 0.999 s: the sustainer ignites at 3.5 s, so its thrust
+# curve's knots fall on step ends, as the booster's do (a knot inside a step costs accuracy)
+SEPARATION_DELAY_S, IGNITION_DELAY_S = 0.999, 0.5
+
+
+def two_stage(n=1, settings=None, seed=1, body="sustainer", cd=0.0, **over):
+    """A vertical two-stage flight (drag-free by default): configuration 0 the stack (the
+    booster's motor burning, the sustainer's unburnt propellant carried as dry mass), 1 the
+    sustainer (its motor ignites IGNITION_DELAY_S after separation), 2 the separated booster (a
+    point mass); separation SEPARATION_DELAY_S after the booster's burnout."""
+    from srtfs.core.phases import SEP_BURNOUT
+
+    booster = vehicle(thrust=step_thrust(BOOSTER_N, BOOSTER_S), cd=cd)
+    sustainer = vehicle(thrust=step_thrust(SUSTAINER_N, SUSTAINER_S), cd=cd)
+    base = dict(elevation_rad=np.pi / 2, **over)
+    stack = params(n, dry_mass_kg=BOOSTER_DRY_KG + SUSTAINER_DRY_KG + SUSTAINER_PROP_KG,
+                   propellant_mass_kg=BOOSTER_PROP_KG, config_index=0.0, separation_trigger=float(SEP_BURNOUT),
+                   separation_delay_s=SEPARATION_DELAY_S, **base)
+    upper = params(n, dry_mass_kg=SUSTAINER_DRY_KG, propellant_mass_kg=SUSTAINER_PROP_KG, config_index=1.0,
+                   ignition_delay_s=IGNITION_DELAY_S, **base)
+    lower = params(n, dry_mass_kg=BOOSTER_DRY_KG, propellant_mass_kg=BOOSTER_PROP_KG, config_index=2.0,
+                   point_mass=1.0, **base)
+    segments = [stack, upper if body == "sustainer" else lower]
+    return fly([booster, sustainer, booster], segments, settings or Settings(), flight_keys(seed, np.arange(n)),
+               (), np.arange(n))

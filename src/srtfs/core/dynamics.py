@@ -46,7 +46,8 @@ PLANAR, FIVE_DOF = 0, 1
 
 @jit(inline="always")
 def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, burning):
-    """(thrust N, mass kg, x_cg m, transverse inertia kg m², mass flow kg/s) at t."""
+    """(thrust N, mass kg, x_cg m, transverse inertia kg m², mass flow kg/s) at t after the
+    motor's ignition (before it: -inf or negative, a full unburnt motor)."""
     s_b = p.burn_time_scale
     tau = t_s / s_b
     m, mx, mxx = add_part(0.0, 0.0, 0.0, p.dry_mass_kg, p.dry_cg_m, p.dry_inertia_kgm2)
@@ -152,9 +153,9 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
 def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux):
     """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
     layers, profile, table, gust_ring, gust_state = env
-    motor, ox, fu, kind, impulse, aero, tb = vehicle
+    motor, ox, fu, kind, impulse, aero, tb, t_ign = vehicle
     rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
-    thrust, m, x_cg, inertia, flow = motor_state(t_s, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    thrust, m, x_cg, inertia, flow = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
     rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)
@@ -238,9 +239,9 @@ def deployed_area(t_s, deploy_t, devices):
 def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices, hints):
     """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
     layers, profile, table, gust_ring, gust_state = env
-    motor, ox, fu, kind, impulse, aero, tb = vehicle
+    motor, ox, fu, kind, impulse, aero, tb, t_ign = vehicle
     rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
-    thrust, m, _, _, _ = motor_state(t_s, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    thrust, m, _, _, _ = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
     rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srtfs.core import _jit, kernel, rng
+from srtfs.core import _jit, kernel, rng, steps
 from srtfs.core.phases import DEVICE_FIELDS, TRIGGER_CODES
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS, HistoryAccumulator
 from srtfs.core.vehicle import DEVICE_ARRAYS, FLIGHT_DTYPE, SCALAR_FIELDS, FlightParams, Vehicle
@@ -67,15 +67,18 @@ class FlownBatch:
     history: HistoryAccumulator
 
 
-def _flight_records(p: FlightParams, keys: np.ndarray, veh: Vehicle) -> np.ndarray:
-    n = p.size
-    fp = np.zeros(n, FLIGHT_DTYPE)
-    for name in SCALAR_FIELDS:
-        fp[name] = getattr(p, name)
-    fp["key"] = np.asarray(keys, np.uint64)
+def _flight_records(segments: list[FlightParams], keys: np.ndarray, veh: Vehicle) -> np.ndarray:
+    """(N, S) records: flight i's segment s (a one-stage flight has one)."""
+    n = segments[0].size
+    fp = np.zeros((n, len(segments)), FLIGHT_DTYPE)
     table_ti = veh.wind_table is not None and veh.wind_profile == "table" and len(veh.wind_table) > 3 \
         and bool(np.any(np.nan_to_num(np.asarray(veh.wind_table[3], float)) > 0.0))
-    fp["gusts"] = (p.turbulence_intensity > 0.0) | table_ti
+    for s, p in enumerate(segments):
+        for name in SCALAR_FIELDS:
+            fp[name][:, s] = getattr(p, name)
+        fp["key"][:, s] = np.asarray(keys, np.uint64)
+        fp["gusts"][:, s] = (p.turbulence_intensity > 0.0) | table_ti
+    fp["n_segments"] = len(segments)
     return fp.view(np.recarray) if _jit.DISABLED else fp  # plain Python reads fields as attributes
 
 
@@ -115,32 +118,72 @@ def _wind_tables(veh: Vehicle) -> np.ndarray:
 def _flow(table) -> np.ndarray:
     if table is None:
         return np.zeros((3, 0))
-    return np.ascontiguousarray(np.array([np.asarray(a, float) for a in table]))
+    return np.array([np.asarray(a, float) for a in table])
 
 
-def _shared(veh: Vehicle):
-    cum = np.asarray(veh.motor_cum_impulse_ns, float)
-    frac = cum / cum[-1] if cum[-1] > 0 else np.zeros_like(cum)
-    motor = np.ascontiguousarray(np.array([veh.motor_time_s, veh.motor_thrust_n, frac], float))
-    damp = np.zeros((3, 0)) if veh.damping is None else np.ascontiguousarray(
-        [np.broadcast_to(np.asarray(c, float), veh.aero_mach.shape) for c in veh.damping])
+def _pad_axis(axis: np.ndarray, size: int) -> np.ndarray:
+    """An increasing axis continued past its end by repeating its last knot (the value holds)."""
+    return np.concatenate([axis, np.full(size - axis.size, axis[-1])]) if axis.size else np.zeros(size)
+
+
+def _pad_rows(table: np.ndarray, size: int, axis: int) -> np.ndarray:
+    """A table continued along ``axis`` by repeating its last entry."""
+    table = np.asarray(table, float)
+    if table.shape[axis] == size:
+        return table
+    if table.shape[axis] == 0:
+        shape = list(table.shape)
+        shape[axis] = size
+        return np.zeros(shape)
+    last = np.take(table, [-1], axis=axis)
+    return np.concatenate([table, np.repeat(last, size - table.shape[axis], axis=axis)], axis=axis)
+
+
+def _configurations(vehicles: list[Vehicle]):
+    """The tables of every vehicle configuration, stacked on a leading axis (C, ...), each padded
+    to the longest by repeating its ends; and their (total impulse, curve end, motor kind)."""
+    motors, oxs, fus, aeros, config_f = [], [], [], [], []
+    for veh in vehicles:
+        cum = np.asarray(veh.motor_cum_impulse_ns, float)
+        frac = cum / cum[-1] if cum[-1] > 0 else np.zeros_like(cum)
+        motors.append(np.array([veh.motor_time_s, veh.motor_thrust_n, frac], float))
+        oxs.append(_flow(veh.oxidizer_flow))
+        fus.append(_flow(veh.fuel_flow))
+        damp = np.zeros((3, 0)) if veh.damping is None else np.array(
+            [np.broadcast_to(np.asarray(c, float), veh.aero_mach.shape) for c in veh.damping])
+        aeros.append((np.asarray(veh.aero_mach, float), np.asarray(veh.aero_alpha_deg, float),
+                      np.asarray(veh.cd_power_off, float), np.asarray(veh.cd_power_on, float),
+                      np.asarray(veh.cn_alpha_per_rad, float), np.asarray(veh.cp_m, float), damp))
+        config_f.append((veh.total_impulse_ns, veh.burn_time_s, 0.0 if veh.motor_kind == "solid" else 1.0))
     c = np.ascontiguousarray
-    aero = (c(veh.aero_mach, float), c(veh.aero_alpha_deg, float), c(veh.cd_power_off, float),
-            c(veh.cd_power_on, float), c(veh.cn_alpha_per_rad, float), c(veh.cp_m, float), damp)
-    return motor, _flow(veh.oxidizer_flow), _flow(veh.fuel_flow), aero
+    width = max(m.shape[1] for m in motors)
+    motor = c([np.array([_pad_axis(m[0], width), _pad_rows(m[1], width, 0), _pad_rows(m[2], width, 0)])
+               for m in motors])
+    flows = []
+    for tabs in (oxs, fus):
+        size = max(t.shape[1] for t in tabs)
+        flows.append(c([_pad_rows(t, size, 1) for t in tabs]))
+    n_mach = max(a[0].size for a in aeros)
+    n_alpha = max(a[1].size for a in aeros)
+    n_damp = n_mach if any(a[6].shape[1] for a in aeros) else 0
+    packed = (
+        c([_pad_axis(a[0], n_mach) for a in aeros]), c([_pad_axis(a[1], n_alpha) for a in aeros]),
+        *(c([_pad_rows(_pad_rows(a[k], n_mach, 0), n_alpha, 1) for a in aeros]) for k in range(2, 6)),
+        c([_pad_rows(a[6] if a[6].shape[1] else np.zeros((3, 0)), n_damp, 1) if n_damp else np.zeros((3, 0))
+           for a in aeros]),
+    )
+    return motor, flows[0], flows[1], packed, np.array(config_f, float)
 
 
 def _settings(veh: Vehicle, s: Settings):
     sf = np.zeros(kernel.SF_SIZE)
     sf[kernel.F_DT], sf[kernel.F_DESCENT_DT], sf[kernel.F_OUTPUT_DT] = s.dt_s, s.descent_dt_s, s.output_dt_s
     sf[kernel.F_MAX_TIME], sf[kernel.F_RTOL], sf[kernel.F_ATOL] = s.max_time_s, s.rtol, s.atol
-    sf[kernel.F_IMPULSE], sf[kernel.F_CURVE_END] = veh.total_impulse_ns, veh.burn_time_s
     si = np.zeros(kernel.SI_SIZE, np.int64)
     si[kernel.S_ADAPTIVE], si[kernel.S_EXTRAPOLATE] = int(s.adaptive), int(s.extrapolate)
     si[kernel.S_MODEL] = MODELS[s.model]
     si[kernel.S_PROFILE] = PROFILE_CODES[veh.wind_profile]
-    si[kernel.S_KIND] = 0 if veh.motor_kind == "solid" else 1
-    names = veh.device_names
+    names = veh.device_names  # the body's (the last segment's configuration)
     d = len(names)
     si[kernel.S_DROGUE] = names.index("drogue") if "drogue" in names else (0 if d else -1)
     si[kernel.S_MAIN] = names.index("main") if "main" in names else (d - 1 if d > 1 else -1)
@@ -149,7 +192,7 @@ def _settings(veh: Vehicle, s: Settings):
 
 def _noise(noise: tuple[NoiseTerm, ...]):
     knob = np.array([KNOB_CODES[t.knob] for t in noise], np.int64)
-    process = np.array([kernel.PROCESS_CODES[t.process] for t in noise], np.int64)
+    process = np.array([steps.PROCESS_CODES[t.process] for t in noise], np.int64)
     scale = np.array([t.scale for t in noise], float)
     word = np.array([rng.stream_word(t.stream) for t in noise], np.uint64)
     return knob, process, scale, word
@@ -162,18 +205,26 @@ def needs_compiling() -> bool:
     return not any(_jit.CACHE_DIR.rglob("kernel._fly_block*.nbi"))
 
 
-def fly(veh: Vehicle, params: FlightParams, settings: Settings, keys: np.ndarray,
-        noise: tuple[NoiseTerm, ...] = (), kept: np.ndarray | None = None) -> FlownBatch:
-    """Fly N flights (the columns of ``params``) from the rail to the ground."""
-    n = params.size
+def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams], settings: Settings,
+        keys: np.ndarray, noise: tuple[NoiseTerm, ...] = (), kept: np.ndarray | None = None) -> FlownBatch:
+    """Fly N flights (the columns of ``params``) from the rail to the ground.
+
+    A multi-stage path gives a list of segments (``params``: the stack first, then the body the
+    path follows after each separation, each segment's ``config_index`` naming its entry of the
+    list of vehicle configurations ``veh``); the last segment's body deploys its recovery.
+    """
+    vehicles = list(veh) if isinstance(veh, list | tuple) else [veh]
+    segments = list(params) if isinstance(params, list | tuple) else [params]
+    body_params, body = segments[-1], vehicles[int(np.asarray(segments[-1].config_index).flat[0])]
+    n = segments[0].size
     kept = np.arange(0) if kept is None else np.asarray(kept, np.int64)
-    fp = _flight_records(params, keys, veh)
-    devices, layers = _devices(params), _layers(params)
-    triggers = np.array([TRIGGER_CODES[t] for t in veh.device_triggers], np.int64)
-    wind_tables = _wind_tables(veh)
-    wind_index = np.asarray(params.wind_table_index, float).astype(np.int64)
-    motor, ox, fu, aero = _shared(veh)
-    sf, si = _settings(veh, settings)
+    fp = _flight_records(segments, keys, vehicles[0])
+    devices, layers = _devices(body_params), _layers(segments[0])
+    triggers = np.array([TRIGGER_CODES[t] for t in body.device_triggers], np.int64)
+    wind_tables = _wind_tables(vehicles[0])
+    wind_index = np.asarray(segments[0].wind_table_index, float).astype(np.int64)
+    motor, ox, fu, aero, config_f = _configurations(vehicles)
+    sf, si = _settings(body, settings)
     noise_arrays = _noise(tuple(noise))
     events = np.empty((n, len(EVENT_NAMES)))
     status = np.empty(n, np.int8)
@@ -186,7 +237,7 @@ def fly(veh: Vehicle, params: FlightParams, settings: Settings, keys: np.ndarray
     block_fn = kernel.fly_block if parallel else kernel.fly_block_serial
     most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
     cap = None
-    args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, sf, si,
+    args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, config_f, sf, si,
             *noise_arrays, events, status)
 
     def run(start, stop, size):

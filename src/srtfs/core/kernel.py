@@ -20,27 +20,14 @@ import math
 
 import numpy as np
 
-from srtfs.core import rng
 from srtfs.core._jit import jit, prange
 from srtfs.core.dynamics import (
-    A_ALPHA,
     A_MACH,
-    A_MASS,
     A_QDYN,
-    A_THRUST,
     AUX,
     BX,
     BZ,
     CANOPY_ROWS,
-    K_CD,
-    K_CN,
-    K_DENSITY,
-    K_TEMPERATURE,
-    K_THRUST,
-    K_WIND_DIRECTION,
-    K_WIND_EAST,
-    K_WIND_NORTH,
-    K_WIND_SPEED,
     KNOBS,
     STATE_SIZE,
     VE,
@@ -50,8 +37,6 @@ from srtfs.core.dynamics import (
     E,
     N,
     U,
-    body,
-    canopy,
 )
 from srtfs.core.gravity import gravity_coefficients
 from srtfs.core.integrate import (
@@ -70,9 +55,9 @@ from srtfs.core.phases import (
     DEV_DELAY,
     DEV_FAILED,
     DEV_TIME,
-    DIVERGED,
     DONE,
     RAIL,
+    SEP_ALTITUDE,
     ST_NAN,
     ST_NO_APOGEE,
     ST_OK,
@@ -84,7 +69,20 @@ from srtfs.core.phases import (
     TRIG_TIME,
 )
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
-from srtfs.core.wind import GUST_RING, gust_start, wind_from
+from srtfs.core.steps import (
+    _base_knobs,
+    _canopy_step,
+    _diverged,
+    _inhibited,
+    _needs_end,
+    _next_time_event,
+    _noise,
+    _record,
+    _rhs,
+    _segment,
+    _sep_time,
+)
+from srtfs.core.wind import GUST_RING, gust_start
 
 _EV = {name: k for k, name in enumerate(EVENT_NAMES)}
 I_RAIL_T, I_RAIL_V = _EV["rail_exit_time_s"], _EV["rail_exit_speed_mps"]
@@ -94,149 +92,42 @@ I_APO_T, I_APO_Z, I_APO_E, I_APO_N = (_EV[k] for k in ("apogee_time_s", "apogee_
 I_MAX_V, I_MAX_M, I_MAX_A, I_MAX_Q = (_EV[k] for k in ("max_speed_mps", "max_mach", "max_acceleration_mps2",
                                                        "max_dynamic_pressure_pa"))
 I_DROGUE, I_MAIN = _EV["drogue_time_s"], _EV["main_time_s"]
+I_SEPARATION, I_IGNITION = _EV["separation_time_s"], _EV["ignition_time_s"]
 I_LAND_T, I_LAND_E, I_LAND_N, I_LAND_V = (_EV[k] for k in ("landing_time_s", "landing_east_m",
                                                            "landing_north_m", "landing_speed_mps"))
 VARIABLES = len(TRAJECTORY_VARS)
 
 # settings: floats (sf) and integers (si)
-F_DT, F_DESCENT_DT, F_OUTPUT_DT, F_MAX_TIME, F_RTOL, F_ATOL, F_IMPULSE, F_CURVE_END = range(8)
-SF_SIZE = 8
-S_ADAPTIVE, S_EXTRAPOLATE, S_MODEL, S_PROFILE, S_KIND, S_DROGUE, S_MAIN = range(7)
-SI_SIZE = 7
-# noise processes
-P_GAUSSIAN, P_UNIFORM, P_WIENER = range(3)
-PROCESS_CODES = {"gaussian": P_GAUSSIAN, "uniform": P_UNIFORM, "wiener": P_WIENER}
-
-
-@jit(inline="always")
-def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev, hints,
-         want_aux):
-    if phase == CANOPY:
-        canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev, hints)
-    else:
-        body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux)
-
-
-@jit(inline="always")
-def _base_knobs(p, kn):
-    kn[K_THRUST], kn[K_CD], kn[K_CN] = p.thrust_scale, p.cd_scale, p.cn_scale
-    kn[K_DENSITY], kn[K_TEMPERATURE] = p.density_scale, p.temperature_offset_k
-    kn[K_WIND_SPEED], kn[K_WIND_DIRECTION] = p.wind_speed_mps, p.wind_direction_deg
-
-
-@jit(inline="always")
-def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
-    """This step's knob values: the flight's values plus each noise term's draw for step
-    ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ)."""
-    for k in range(knob.shape[0]):
-        if process[k] == P_UNIFORM:
-            kn[knob[k]] += scale[k] * (2.0 * rng.uniform(key, word[k], counter) - 1.0)
-        elif process[k] == P_GAUSSIAN:
-            kn[knob[k]] += scale[k] * rng.normal(key, word[k], counter)
-        else:
-            kn[knob[k]] += walk[k]
-            walk_next[k] = walk[k] + scale[k] * math.sqrt(h) * rng.normal(key, word[k], counter)
-    kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
-
-
-@jit(inline="always")
-def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, triggers):
-    """The earliest pending time event after t: max_time, burnout, timed deployments, and the
-    openings of devices already triggered (an altitude trigger opens its delay later)."""
-    te = max_time
-    if not burnout_done and tb > t_s + TIME_TOL_S:
-        te = min(te, tb)
-    for d in range(deploy_t.shape[0]):
-        if math.isinf(deploy_t[d]):
-            trig = triggers[d]
-            when = math.inf
-            if trig == TRIG_TIME:
-                when = dev[d, DEV_TIME] + dev[d, DEV_DELAY]
-            elif trig == TRIG_APOGEE and not math.isnan(apogee_t):
-                when = apogee_t + dev[d, DEV_DELAY]
-            if when > t_s + TIME_TOL_S:
-                te = min(te, when)
-        elif deploy_t[d] > t_s + TIME_TOL_S:
-            te = min(te, deploy_t[d])
-    return te
-
-
-@jit(inline="always")
-def _canopy_step(drag_rate, dt, descent_dt):
-    """descent_dt where the drag time constant allows it (k h ≤ 1), else dt, halved until stable;
-    right after an opening (rate unknown, inf) dt. Every level divides the output grid."""
-    h = descent_dt if drag_rate * descent_dt <= 1.0 else dt
-    if not math.isinf(drag_rate) and drag_rate * dt > 1.0:
-        h = dt * 2.0 ** -math.ceil(math.log2(drag_rate * dt))
-    return h
-
-
-@jit
-def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
-    """The output-grid values of one sample (TRAJECTORY_VARS order) into samples[b, :, j]."""
-    if j >= cap:
-        return
-    vx, vy, vz = y[VE], y[VN], y[VU]
-    s = samples[b]
-    s[0, j], s[1, j], s[2, j] = y[E], y[N], y[U]
-    s[3, j] = math.sqrt(vx * vx + vy * vy + vz * vz)
-    s[4, j] = vz
-    s[5, j] = math.sqrt(k0[VE] ** 2 + k0[VN] ** 2 + k0[VU] ** 2)
-    s[6, j] = aux[A_MACH]
-    if phase == CANOPY:
-        s[7, j] = math.degrees(math.atan2(vz, math.hypot(vx, vy)))
-    else:  # the body axis above the downrange horizontal, in the rail's vertical plane
-        s[7, j] = math.degrees(math.atan2(y[BZ], y[BX] * downrange[0] + y[BX + 1] * downrange[1]))
-    s[8, j], s[9, j], s[10, j], s[11, j] = aux[A_ALPHA], aux[A_QDYN], aux[A_THRUST], aux[A_MASS]
-
-
-@jit(inline="always")
-def _diverged(y, rows):
-    for r in range(rows):
-        if not abs(y[r]) <= DIVERGED:  # NaN fails the comparison too
-            return True
-    return False
+F_DT, F_DESCENT_DT, F_OUTPUT_DT, F_MAX_TIME, F_RTOL, F_ATOL = range(6)
+SF_SIZE = 6
+C_IMPULSE, C_CURVE_END, C_KIND = range(3)  # per vehicle configuration (config_f)
+S_ADAPTIVE, S_EXTRAPOLATE, S_MODEL, S_PROFILE, S_DROGUE, S_MAIN = range(6)
+SI_SIZE = 6
 
 
 END = 6  # the row of k holding f(t + h, y1)
 
 
-@jit(inline="always")
-def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, triggers, t, h, apogee_t):
-    """Whether this step may hold an event whose location needs f(t + h, y1): a state event
-    (rail exit, apogee, landing, an altitude deployment) or a time event inside the step."""
-    if phase == RAIL:
-        return y1[E] * rail[0] + y1[N] * rail[1] + y1[U] * rail[2] >= rail_length_m
-    apo = not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
-    if apo or (y1[U] <= 0.0 and y[U] > 0.0):
-        return True
-    for d in range(deploy_t.shape[0]):
-        if not math.isinf(deploy_t[d]):
-            continue
-        trig = triggers[d]
-        if trig == TRIG_ALTITUDE:
-            if (apogee_done or apo) and y1[U] <= dev[d, DEV_ALTITUDE]:
-                return True
-        else:
-            when = dev[d, DEV_TIME] + dev[d, DEV_DELAY] if trig == TRIG_TIME else apogee_t + dev[d, DEV_DELAY]
-            if when < t + h - 1e-12:
-                return True
-    return False
-
-
 @jit
-def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, sf, si,
-            noise_knob, noise_process, noise_scale, noise_word, events, status, samples):
-    """Fly flight i (block row b) to the ground; returns its output-grid sample count."""
-    p = fp[i]
+def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f,
+            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, samples):
+    """Fly flight path i (block row b) to the ground: segment after segment (the stack, then
+    the body this path follows after each separation); returns its output-grid sample count."""
+    seg = 0
+    p = fp[i, 0]
+    n_seg = int(p.n_segments)
     dev = devices[i]
+    n_dev = dev.shape[0] if n_seg == 1 else 0  # only the last segment's body deploys recovery
     ev = events[i]
     ev[:] = math.nan
     cap = samples.shape[2]
     dt, descent_dt, output_dt, max_time = sf[F_DT], sf[F_DESCENT_DT], sf[F_OUTPUT_DT], sf[F_MAX_TIME]
     adaptive, extrapolate, model = si[S_ADAPTIVE] != 0, si[S_EXTRAPOLATE] != 0, si[S_MODEL]
     stages = 6 if adaptive or extrapolate else 5
-    tb = sf[F_CURVE_END] * p.burn_time_scale
+    vehicle = _segment(p, 0.0, 0.0, motors, oxs, fus, aeros, config_f, si)
+    tb, t_ign, t_other = vehicle[6], 0.0, math.nan
+    pending_ignition = False  # an upper stage's motor waits for its ignition (inhibits checked then)
+    ign_code = 0
     ce, se = math.cos(p.elevation_rad), math.sin(p.elevation_rad)
     rail = np.array([ce * math.sin(p.azimuth_rad), ce * math.cos(p.azimuth_rad), se])
     downrange = np.array([math.sin(p.azimuth_rad), math.cos(p.azimuth_rad)])
@@ -246,7 +137,6 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
     if p.gusts != 0.0:
         gust_start(ring, gstate, p.key)
     env = (layers[i], si[S_PROFILE], wind_tables[wind_index[i]], ring, gstate)
-    vehicle = (motor, ox, fu, si[S_KIND], sf[F_IMPULSE], aero, tb)
     n_terms = noise_knob.shape[0]
     walk, walk_next = np.zeros(n_terms), np.zeros(n_terms)
     kn = np.empty(KNOBS)
@@ -281,10 +171,12 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
             h = (math.floor(t / h_nom + 1e-7) + 1.0) * h_nom - t
         grid_next = (math.floor(t / output_dt + 1e-9) + 1.0) * output_dt  # steps end on the grid
         h = min(h, grid_next - t)
-        te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers)
+        t_other = t_ign if pending_ignition else _sep_time(p, tb) if seg < n_seg - 1 else math.nan
+        te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
+                              t_other)
         if te - t > TIME_TOL_S:
             h = min(h, te - t)
-        burning = t < tb - TIME_TOL_S
+        burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
         _base_knobs(p, kn)
         _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word)
         # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
@@ -331,8 +223,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
                         break
                 if _diverged(y1, rows):
                     break
+                sep_alt = p.separation_altitude_m if seg < n_seg - 1 and \
+                    p.separation_trigger == SEP_ALTITUDE else math.inf
                 need_end = _needs_end(phase, y, y1, rail, p.rail_length_m, apogee_done, deploy_t, dev,
-                                      triggers, t, h, ev[I_APO_T])
+                                      triggers, t, h, ev[I_APO_T], n_dev, sep_alt)
                 if not need_end:
                     break
                 s = END
@@ -372,9 +266,18 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
         if land_c:
             s_land = hermite_root(y[U], k[0, U], y1[U], f1[U], h)
         t_apogee = t + s_apo * h if apo_c else ev[I_APO_T]
+        s_sep = math.inf  # a separation ending this segment: at a time, or at an altitude climbing
+        if seg < n_seg - 1:
+            when = _sep_time(p, tb)
+            if not math.isnan(when):
+                if when <= t + h + 1e-12:
+                    s_sep = min(max((when - t) / h, 0.0), 1.0) if h > 0.0 else 0.0
+            elif p.separation_trigger == SEP_ALTITUDE and y[U] < p.separation_altitude_m <= y1[U]:
+                alt = p.separation_altitude_m
+                s_sep = hermite_root(y[U] - alt, k[0, U], y1[U] - alt, f1[U], h)
         for d in range(dev.shape[0]):
             s_dep[d] = math.inf
-            if not math.isinf(deploy_t[d]):
+            if d >= n_dev or not math.isinf(deploy_t[d]):
                 continue
             trig = triggers[d]
             if trig == TRIG_ALTITUDE:
@@ -391,7 +294,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
                     t_apogee + dev[d, DEV_DELAY] if trig == TRIG_APOGEE else math.nan
                 if when <= t + h + 1e-12:
                     s_dep[d] = min(max((when - t) / h, 0.0), 1.0) if h > 0.0 else 0.0
-        s_sw = min(s_rail, s_land)
+        s_sw = min(min(s_rail, s_land), s_sep)
         for d in range(dev.shape[0]):
             s_sw = min(s_sw, s_dep[d])
         if s_sw < 1.0:  # back to the earliest switching event, on the step's Hermite
@@ -410,18 +313,49 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
             ev[I_APO_Z], ev[I_APO_E], ev[I_APO_N] = apo_z, apo_e, apo_n
         if phase != CANOPY and not burnout_done and t_new >= tb - TIME_TOL_S:
             burnout_done = True
-            ev[I_BURNOUT] = tb
+            ev[I_BURNOUT] = tb  # (the last motor's burnout on a multi-stage path)
         for d in range(dev.shape[0]):
             if s_dep[d] < math.inf and s_dep[d] <= s_sw + 1e-12:
                 deploy_t[d] = t_new + (dev[d, DEV_DELAY] if triggers[d] == TRIG_ALTITUDE else 0.0)
                 drag_rate = math.inf
                 if phase != CANOPY:
                     phase = CANOPY
+        if pending_ignition and t_new >= t_ign - TIME_TOL_S:  # the upper stage's ignition, if allowed
+            pending_ignition = False
+            ign_code = _inhibited(p, y1)
+            if ign_code != 0:
+                vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5], -math.inf,
+                           math.inf)
+                tb, burnout_done = -math.inf, True
+            else:
+                ev[I_IGNITION] = t_ign
+        if s_sep < math.inf and s_sep <= s_sw + 1e-12:  # into the next segment's body
+            if math.isnan(ev[I_SEPARATION]):
+                ev[I_SEPARATION] = t_new
+            seg += 1
+            p = fp[i, seg]
+            n_dev = dev.shape[0] if seg == n_seg - 1 else 0
+            vehicle = _segment(p, t_new, t_ign, motors, oxs, fus, aeros, config_f, si)
+            tb, t_ign = vehicle[6], vehicle[7]
+            burnout_done = tb <= t_new
+            pending_ignition = p.point_mass == 0.0
+            if pending_ignition and t_ign <= t_new + TIME_TOL_S:  # no delay: its inhibits now
+                pending_ignition = False
+                ign_code = _inhibited(p, y1)
+                if ign_code != 0:
+                    vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5],
+                               -math.inf, math.inf)
+                    tb, burnout_done = -math.inf, True
+                else:
+                    ev[I_IGNITION] = t_ign
+            if p.point_mass != 0.0 and phase != CANOPY:  # a separated body tumbles: a point mass
+                phase = CANOPY
+                drag_rate = math.inf
         landed = land_c and s_land <= s_sw
         if landed:
             ev[I_LAND_T], ev[I_LAND_E], ev[I_LAND_N] = t_new, y1[E], y1[N]
             ev[I_LAND_V] = math.sqrt(y1[VE] ** 2 + y1[VN] ** 2 + y1[VU] ** 2)
-            code = ST_OK if apogee_done else ST_NO_APOGEE
+            code = (ign_code if ign_code != 0 else ST_OK) if apogee_done else ST_NO_APOGEE
             phase = DONE
         elif t_new >= max_time - TIME_TOL_S:
             code = ST_TIMEOUT if apogee_done else ST_NO_APOGEE
@@ -447,12 +381,13 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motor,
     return last_j + 1
 
 
-def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero,
-               sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, samples, counts):
+def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
+               config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, samples,
+               counts):
     for b in prange(stop - start):
-        counts[b] = fly_one(start + b, b, fp, devices, triggers, layers, wind_tables, wind_index, motor, ox,
-                            fu, aero, sf, si, noise_knob, noise_process, noise_scale, noise_word, events,
-                            status, samples)
+        counts[b] = fly_one(start + b, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
+                            fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word,
+                            events, status, samples)
 
 
 fly_block = jit(_fly_block, parallel=True)  # local runs: threads over the block's flights

@@ -52,5 +52,13 @@ TRIG_APOGEE, TRIG_ALTITUDE, TRIG_TIME = range(3)
 DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time", "failed")
 DEV_AREA, DEV_DELAY, DEV_ALTITUDE, DEV_TIME, DEV_INFLATION, DEV_FAILED = range(6)
 
+# separation triggers (a segment's end) and their codes
+SEPARATION_TRIGGERS = ("burnout", "time", "altitude")
+SEP_NONE, SEP_BURNOUT, SEP_TIME, SEP_ALTITUDE = -1, 0, 1, 2
+ST_INHIBIT_TILT = _code("upper stage not ignited: tilt beyond ignition.max_tilt")
+ST_INHIBIT_SPEED = _code("upper stage not ignited: speed below ignition.min_speed")
+ST_INHIBIT_ALTITUDE = _code("upper stage not ignited: altitude below ignition.min_altitude")
+ST_IGNITION_FAILED = _code("upper stage ignition failed")
+
 DIVERGED = 1e7  # |position| (m), |velocity| (m/s) or |rate| beyond this is a numerical blow-up
 TIME_TOL_S = 1e-9

@@ -22,6 +22,8 @@ EVENT_UNITS: dict[str, str] = {
     "max_mach": "1",
     "max_acceleration_mps2": "m/s^2",
     "max_dynamic_pressure_pa": "Pa",
+    "separation_time_s": "s",
+    "ignition_time_s": "s",
     "drogue_time_s": "s",
     "main_time_s": "s",
     "landing_time_s": "s",
@@ -60,6 +62,10 @@ STATUS_CODES: dict[int, str] = {
     2: "never left the rail",
     3: "never reached apogee",
     4: "exceeded max_time before landing",
+    5: "upper stage not ignited: tilt beyond ignition.max_tilt",
+    6: "upper stage not ignited: speed below ignition.min_speed",
+    7: "upper stage not ignited: altitude below ignition.min_altitude",
+    8: "upper stage ignition failed",
 }
 
 

@@ -92,6 +92,21 @@ class FlightParams:
     inflation_time_s: np.ndarray  # (D, N)
     device_failed: np.ndarray  # (D, N) 1 where the device fails (never opens), else 0
     wind_table_index: np.ndarray  # (N,) which of Vehicle.wind_tables a flight flies (0: the only one)
+    # a segment of a multi-stage path (defaults: a one-stage flight): the vehicle configuration
+    # it flies, how it ends (separation), how its motor starts (ignition) and whether it is a
+    # separated body flown as a point mass (a tumbling booster)
+    config_index: np.ndarray
+    separation_trigger: np.ndarray  # phases.SEP_* code (-1: none)
+    separation_delay_s: np.ndarray
+    separation_time_s: np.ndarray
+    separation_altitude_m: np.ndarray
+    ignition_delay_s: np.ndarray  # after the separation that starts the segment
+    ignition_time_s: np.ndarray  # NaN: use the delay
+    ignition_max_tilt_rad: np.ndarray
+    ignition_min_speed_mps: np.ndarray
+    ignition_min_altitude_m: np.ndarray
+    ignition_failed: np.ndarray  # 1: the drawn outcome is a failed ignition
+    point_mass: np.ndarray
 
     @property
     def size(self) -> int:
@@ -114,12 +129,24 @@ DEVICE_ARRAYS = ("cd_area_m2", "deploy_delay_s", "deploy_altitude_m", "deploy_ti
 SCALAR_FIELDS = tuple(f.name for f in fields(FlightParams) if f.name not in DEVICE_ARRAYS + ("layers",))
 # The kernel's per-flight record: every scalar field, the flight's key and whether it has gusts.
 FLIGHT_DTYPE = np.dtype([(name, np.float64) for name in SCALAR_FIELDS]
-                        + [("gusts", np.float64), ("key", np.uint64)])
+                        + [("gusts", np.float64), ("n_segments", np.float64), ("key", np.uint64)])
 
 
 _DEFAULTS = {  # fields a caller may leave out
     "device_failed": lambda values: np.zeros_like(np.asarray(values["cd_area_m2"], dtype=float)),
     "wind_table_index": lambda values: 0.0,
+    "config_index": lambda values: 0.0,
+    "separation_trigger": lambda values: -1.0,
+    "separation_delay_s": lambda values: 0.0,
+    "separation_time_s": lambda values: np.nan,
+    "separation_altitude_m": lambda values: np.nan,
+    "ignition_delay_s": lambda values: 0.0,
+    "ignition_time_s": lambda values: np.nan,
+    "ignition_max_tilt_rad": lambda values: np.pi,
+    "ignition_min_speed_mps": lambda values: 0.0,
+    "ignition_min_altitude_m": lambda values: -np.inf,
+    "ignition_failed": lambda values: 0.0,
+    "point_mass": lambda values: 0.0,
 }
 
 

@@ -1,0 +1,222 @@
+"""The pieces of a kernel step, each a small ``@jit`` function of one flight: the right-hand side
+of the flight's phase, the step's knob values (noise), the next time event, the canopy step
+size, the output-grid record, the blow-up test, which events need the step's end derivative,
+and the segments of a multi-stage path (what the vehicle is after a separation; whether an
+upper stage may ignite). ``kernel.fly_one`` strings them together.
+"""
+
+from __future__ import annotations
+
+import math
+
+from srtfs.core import rng
+from srtfs.core._jit import jit
+from srtfs.core.dynamics import (
+    A_ALPHA,
+    A_MACH,
+    A_MASS,
+    A_QDYN,
+    A_THRUST,
+    BX,
+    BZ,
+    K_CD,
+    K_CN,
+    K_DENSITY,
+    K_TEMPERATURE,
+    K_THRUST,
+    K_WIND_DIRECTION,
+    K_WIND_EAST,
+    K_WIND_NORTH,
+    K_WIND_SPEED,
+    VE,
+    VN,
+    VU,
+    E,
+    N,
+    U,
+    body,
+    canopy,
+)
+from srtfs.core.phases import (
+    CANOPY,
+    DEV_ALTITUDE,
+    DEV_DELAY,
+    DEV_TIME,
+    DIVERGED,
+    RAIL,
+    SEP_BURNOUT,
+    SEP_TIME,
+    ST_IGNITION_FAILED,
+    ST_INHIBIT_ALTITUDE,
+    ST_INHIBIT_SPEED,
+    ST_INHIBIT_TILT,
+    TIME_TOL_S,
+    TRIG_ALTITUDE,
+    TRIG_APOGEE,
+    TRIG_TIME,
+)
+from srtfs.core.wind import wind_from
+
+# noise processes
+P_GAUSSIAN, P_UNIFORM, P_WIENER = range(3)
+PROCESS_CODES = {"gaussian": P_GAUSSIAN, "uniform": P_UNIFORM, "wiener": P_WIENER}
+
+
+@jit(inline="always")
+def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev, hints,
+         want_aux):
+    if phase == CANOPY:
+        canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev, hints)
+    else:
+        body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux)
+
+
+@jit(inline="always")
+def _base_knobs(p, kn):
+    kn[K_THRUST], kn[K_CD], kn[K_CN] = p.thrust_scale, p.cd_scale, p.cn_scale
+    kn[K_DENSITY], kn[K_TEMPERATURE] = p.density_scale, p.temperature_offset_k
+    kn[K_WIND_SPEED], kn[K_WIND_DIRECTION] = p.wind_speed_mps, p.wind_direction_deg
+
+
+@jit(inline="always")
+def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
+    """This step's knob values: the flight's values plus each noise term's draw for step
+    ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ)."""
+    for k in range(knob.shape[0]):
+        if process[k] == P_UNIFORM:
+            kn[knob[k]] += scale[k] * (2.0 * rng.uniform(key, word[k], counter) - 1.0)
+        elif process[k] == P_GAUSSIAN:
+            kn[knob[k]] += scale[k] * rng.normal(key, word[k], counter)
+        else:
+            kn[knob[k]] += walk[k]
+            walk_next[k] = walk[k] + scale[k] * math.sqrt(h) * rng.normal(key, word[k], counter)
+    kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
+
+
+@jit(inline="always")
+def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, triggers, n_dev, t_other):
+    """The earliest pending time event after t: max_time, burnout, a timed separation or an
+    ignition (``t_other``), timed deployments, and the openings of devices already triggered
+    (an altitude trigger opens its delay later)."""
+    te = max_time
+    if not burnout_done and tb > t_s + TIME_TOL_S:
+        te = min(te, tb)
+    if t_other > t_s + TIME_TOL_S:
+        te = min(te, t_other)
+    for d in range(n_dev):
+        if math.isinf(deploy_t[d]):
+            trig = triggers[d]
+            when = math.inf
+            if trig == TRIG_TIME:
+                when = dev[d, DEV_TIME] + dev[d, DEV_DELAY]
+            elif trig == TRIG_APOGEE and not math.isnan(apogee_t):
+                when = apogee_t + dev[d, DEV_DELAY]
+            if when > t_s + TIME_TOL_S:
+                te = min(te, when)
+        elif deploy_t[d] > t_s + TIME_TOL_S:
+            te = min(te, deploy_t[d])
+    return te
+
+
+@jit(inline="always")
+def _canopy_step(drag_rate, dt, descent_dt):
+    """descent_dt where the drag time constant allows it (k h ≤ 1), else dt, halved until stable;
+    right after an opening (rate unknown, inf) dt. Every level divides the output grid."""
+    h = descent_dt if drag_rate * descent_dt <= 1.0 else dt
+    if not math.isinf(drag_rate) and drag_rate * dt > 1.0:
+        h = dt * 2.0 ** -math.ceil(math.log2(drag_rate * dt))
+    return h
+
+
+@jit
+def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
+    """The output-grid values of one sample (TRAJECTORY_VARS order) into samples[b, :, j]."""
+    if j >= cap:
+        return
+    vx, vy, vz = y[VE], y[VN], y[VU]
+    s = samples[b]
+    s[0, j], s[1, j], s[2, j] = y[E], y[N], y[U]
+    s[3, j] = math.sqrt(vx * vx + vy * vy + vz * vz)
+    s[4, j] = vz
+    s[5, j] = math.sqrt(k0[VE] ** 2 + k0[VN] ** 2 + k0[VU] ** 2)
+    s[6, j] = aux[A_MACH]
+    if phase == CANOPY:
+        s[7, j] = math.degrees(math.atan2(vz, math.hypot(vx, vy)))
+    else:  # the body axis above the downrange horizontal, in the rail's vertical plane
+        s[7, j] = math.degrees(math.atan2(y[BZ], y[BX] * downrange[0] + y[BX + 1] * downrange[1]))
+    s[8, j], s[9, j], s[10, j], s[11, j] = aux[A_ALPHA], aux[A_QDYN], aux[A_THRUST], aux[A_MASS]
+
+
+@jit(inline="always")
+def _diverged(y, rows):
+    for r in range(rows):
+        if not abs(y[r]) <= DIVERGED:  # NaN fails the comparison too
+            return True
+    return False
+
+
+@jit(inline="always")
+def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, triggers, t, h, apogee_t,
+               n_dev, sep_altitude):
+    """Whether this step may hold an event whose location needs f(t + h, y1): a state event
+    (rail exit, apogee, landing, an altitude separation or deployment) or a time event inside
+    the step."""
+    if phase == RAIL:
+        return y1[E] * rail[0] + y1[N] * rail[1] + y1[U] * rail[2] >= rail_length_m
+    apo = not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
+    if apo or (y1[U] <= 0.0 and y[U] > 0.0) or (y[U] < sep_altitude and y1[U] >= sep_altitude):
+        return True
+    for d in range(n_dev):
+        if not math.isinf(deploy_t[d]):
+            continue
+        trig = triggers[d]
+        if trig == TRIG_ALTITUDE:
+            if (apogee_done or apo) and y1[U] <= dev[d, DEV_ALTITUDE]:
+                return True
+        else:
+            when = dev[d, DEV_TIME] + dev[d, DEV_DELAY] if trig == TRIG_TIME else apogee_t + dev[d, DEV_DELAY]
+            if when < t + h - 1e-12:
+                return True
+    return False
+
+
+@jit
+def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
+    """The vehicle of a flight's segment entered at t (a stack, or a body after separation):
+    its configuration's tables and its motor's ignition time (a separated body that tumbles
+    keeps the motor it had; an upper stage ignites its delay after separation, or at its time)."""
+    c = int(p.config_index)
+    if p.point_mass != 0.0 or t_s == 0.0:
+        t_ign = t_ign_before
+    else:
+        t_ign = p.ignition_time_s if not math.isnan(p.ignition_time_s) else t_s + p.ignition_delay_s
+    aero = (aeros[0][c], aeros[1][c], aeros[2][c], aeros[3][c], aeros[4][c], aeros[5][c], aeros[6][c])
+    tb = t_ign + config_f[c, 1] * p.burn_time_scale
+    return (motors[c], oxs[c], fus[c], int(config_f[c, 2]), config_f[c, 0], aero, tb, t_ign)
+
+
+@jit(inline="always")
+def _sep_time(p, tb):
+    """The time of a timed separation ending the segment (burnout + delay, or a time); NaN when
+    it separates at an altitude or not at all."""
+    trig = p.separation_trigger
+    if trig == SEP_BURNOUT:
+        return tb + p.separation_delay_s
+    if trig == SEP_TIME:
+        return p.separation_time_s
+    return math.nan
+
+
+@jit(inline="always")
+def _inhibited(p, y):
+    """The status code of an ignition its inhibits forbid (tilt from vertical, speed, altitude)
+    or that fails, else 0."""
+    if p.ignition_failed != 0.0:
+        return ST_IGNITION_FAILED
+    if math.acos(min(max(y[BZ], -1.0), 1.0)) > p.ignition_max_tilt_rad:
+        return ST_INHIBIT_TILT
+    if math.sqrt(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2) < p.ignition_min_speed_mps:
+        return ST_INHIBIT_SPEED
+    if y[U] < p.ignition_min_altitude_m:
+        return ST_INHIBIT_ALTITUDE
+    return 0

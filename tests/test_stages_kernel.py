@@ -1,0 +1,111 @@
+"""A two-stage flight in the kernel: the stack, the separation, the sustainer's ignition after
+its delay, and the separated booster, against an independent integration (scipy's DOP853,
+rtol 1e-12) of Newton's law for a point mass of varying mass, m dv/dt = F(t) − m g(z), and
+against single-body flights started from the separation state (PHYSICS.md §1.6)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import flightkit as fk
+from srtfs.core import gravity
+
+LAT_DEG, SITE_M = 32.99, 1400.0  # flightkit's site
+VACUUM = dict(density_scale=1e-12)
+
+
+def g_of(z_m):
+    return gravity.gravity_mps2(LAT_DEG, SITE_M + z_m)
+
+
+def reference():
+    """Events of both bodies: booster burn (linear propellant use over its impulse), coast to
+    separation, then the sustainer (ignition after the delay) and the spent booster apart."""
+    opts = dict(method="DOP853", rtol=1e-12, atol=1e-12)
+    cut = 1e-3  # flightkit.step_thrust's linear cut-off
+
+    def burning(thrust, seconds, dry, prop, t0):
+        total = thrust * (seconds + cut / 2.0)
+
+        def f(t, y):
+            u = t - t0
+            if u <= seconds:
+                imp, force = thrust * u, thrust
+            else:
+                w = u - seconds
+                imp, force = thrust * (seconds + w - w * w / (2.0 * cut)), thrust * (1.0 - w / cut)
+            return [y[1], force / (dry + prop * (1.0 - imp / total)) - g_of(y[0])]
+        return f
+
+    def coast(t, y):
+        return [y[1], -g_of(y[0])]
+
+    apogee = lambda t, y: y[1]  # noqa: E731
+    apogee.terminal = True
+    stack_dry = fk.BOOSTER_DRY_KG + fk.SUSTAINER_DRY_KG + fk.SUSTAINER_PROP_KG
+    b_end = fk.BOOSTER_S + cut
+    s1 = solve_ivp(burning(fk.BOOSTER_N, fk.BOOSTER_S, stack_dry, fk.BOOSTER_PROP_KG, 0.0), (0.0, b_end),
+                   [0.0, 0.0], **opts)
+    t_sep = b_end + fk.SEPARATION_DELAY_S
+    s2 = solve_ivp(coast, (b_end, t_sep), s1.y[:, -1], **opts)
+    sep = s2.y[:, -1]
+    t_ign = t_sep + fk.IGNITION_DELAY_S
+    s3 = solve_ivp(coast, (t_sep, t_ign), sep, **opts)
+    s_end = t_ign + fk.SUSTAINER_S + cut
+    s4 = solve_ivp(burning(fk.SUSTAINER_N, fk.SUSTAINER_S, fk.SUSTAINER_DRY_KG, fk.SUSTAINER_PROP_KG, t_ign),
+                   (t_ign, s_end), s3.y[:, -1], **opts)
+    s5 = solve_ivp(coast, (s_end, 500.0), s4.y[:, -1], events=apogee, **opts)
+    b5 = solve_ivp(coast, (t_sep, 500.0), sep, events=apogee, **opts)
+    return dict(t_sep=t_sep, z_sep=sep[0], v_sep=sep[1], t_ign=t_ign,
+                sustainer=(s5.t_events[0][0], s5.y_events[0][0][0]), booster=(b5.t_events[0][0], b5.y_events[0][0][0]))
+
+
+@pytest.fixture(scope="module")
+def ref():
+    return reference()
+
+
+@pytest.mark.parametrize("body", ["sustainer", "booster"])
+def test_drag_free_two_stage_matches_independent_integration(ref, body):
+    res = fk.two_stage(body=body, **VACUUM)
+    ev = res.events
+    assert res.status[0] == 0
+    np.testing.assert_allclose(ev["separation_time_s"][0], ref["t_sep"], rtol=0, atol=1e-9)
+    t_apo, z_apo = ref[body]
+    np.testing.assert_allclose(ev["apogee_time_s"][0], t_apo, rtol=0, atol=5e-4)
+    np.testing.assert_allclose(ev["apogee_agl_m"][0], z_apo, rtol=0, atol=5e-3)
+    if body == "sustainer":
+        np.testing.assert_allclose(ev["ignition_time_s"][0], ref["t_ign"], rtol=0, atol=1e-9)
+    else:
+        assert np.isnan(ev["ignition_time_s"][0])
+
+
+def test_the_stack_is_the_same_for_both_bodies(ref):
+    # the bodies share the flight up to the separation (velocity continuous, the masses split)
+    up, low = fk.two_stage(body="sustainer", **VACUUM), fk.two_stage(body="booster", **VACUUM)
+    samples = min(up.trajectories["altitude_agl_m"].shape[1], low.trajectories["altitude_agl_m"].shape[1])
+    t = np.arange(samples) * 0.1
+    before = t < ref["t_sep"] - 1e-9
+    for var in ("altitude_agl_m", "vertical_speed_mps", "mass_kg"):
+        np.testing.assert_array_equal(up.trajectories[var][0, :samples][before],
+                                      low.trajectories[var][0, :samples][before])
+    mass_up, mass_low = up.trajectories["mass_kg"][0, :samples], low.trajectories["mass_kg"][0, :samples]
+    after = np.flatnonzero(t > ref["t_sep"] + 1e-9)[0]
+    np.testing.assert_allclose(mass_up[after], fk.SUSTAINER_DRY_KG + fk.SUSTAINER_PROP_KG, rtol=1e-6)
+    np.testing.assert_allclose(mass_low[after], fk.BOOSTER_DRY_KG, rtol=1e-6)
+    stack = fk.BOOSTER_DRY_KG + fk.SUSTAINER_DRY_KG + fk.SUSTAINER_PROP_KG  # its propellant burnt
+    np.testing.assert_allclose(mass_up[before][-1], stack, rtol=1e-6)
+    np.testing.assert_allclose(mass_up[after] + mass_low[after], stack, rtol=1e-6)  # the split
+
+
+def test_inhibited_ignition_keeps_the_sustainer_unlit(ref):
+    res = fk.two_stage(ignition_min_speed_mps=1e4, **VACUUM)
+    assert res.status[0] == 6  # "upper stage not ignited: speed below ignition.min_speed"
+    assert np.isnan(res.events["ignition_time_s"][0])
+    # it coasts from the separation like the spent booster's ballistic arc
+    t_apo, _ = ref["booster"]
+    np.testing.assert_allclose(res.events["apogee_time_s"][0], t_apo, rtol=0, atol=5e-4)
+    failed = fk.two_stage(ignition_failed=1.0, **VACUUM)
+    assert failed.status[0] == 8 and np.isnan(failed.events["ignition_time_s"][0])
