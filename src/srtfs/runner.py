@@ -69,13 +69,14 @@ def _site(cfg: Config) -> dict:
 
 
 def _with_geodetic(chunk: ChunkResult, site: dict) -> ChunkResult:
-    ev = chunk.events
-    ok = np.isfinite(ev["landing_east_m"])
-    if ok.any():
-        lat, lon = geo.enu_to_geodetic(site["latitude_deg"], site["longitude_deg"],
-                                       ev["landing_east_m"][ok], ev["landing_north_m"][ok])
-        ev["landing_latitude_deg"][ok] = np.ravel(lat)
-        ev["landing_longitude_deg"][ok] = np.ravel(lon)
+    """Landing latitude and longitude of every body from its east/north offsets (pyproj)."""
+    for ev in [chunk.events] + [body.events for body in chunk.bodies.values()]:
+        ok = np.isfinite(ev["landing_east_m"])
+        if ok.any():
+            lat, lon = geo.enu_to_geodetic(site["latitude_deg"], site["longitude_deg"],
+                                           ev["landing_east_m"][ok], ev["landing_north_m"][ok])
+            ev["landing_latitude_deg"][ok] = np.ravel(lat)
+            ev["landing_longitude_deg"][ok] = np.ravel(lon)
     return chunk
 
 

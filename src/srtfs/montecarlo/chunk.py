@@ -8,10 +8,11 @@ import numpy as np
 
 from srtfs.config import Config
 from srtfs.core import engine, rng
-from srtfs.core.records import ChunkResult
-from srtfs.flight import build_params, build_settings, build_vehicle, check_dispersible
+from srtfs.core.records import BodyResult, ChunkResult
+from srtfs.flight import build_settings, check_dispersible
 from srtfs.montecarlo import dispersions, weather
 from srtfs.montecarlo.noise import noise_terms
+from srtfs.stacks import body_paths
 
 
 @dataclass(frozen=True)
@@ -40,13 +41,16 @@ def fly_chunk(task: ChunkTask) -> ChunkResult:
     if cfg.atmosphere.per_flight_weather:  # each flight its own launch time and ensemble member
         fw = weather.flight_profiles(cfg, values, flights.size)
         profiles = (fw.profiles, fw.index)
-    params = build_params(cfg, flights.size, values, profiles)
     kept = np.flatnonzero(flights < task.keep_trajectories)
-    flown = engine.fly(build_vehicle(cfg, profiles), params, build_settings(cfg), keys, noise_terms(cfg),
-                       kept)
+    settings, noise = build_settings(cfg), noise_terms(cfg)
+    paths = body_paths(cfg, flights.size, values, profiles)  # the top stage first
+    flown = [engine.fly(path.vehicles, path.segments, settings, keys, noise, kept) for path in paths]
+    top = flown[0]
+    bodies = {path.name: BodyResult(path.name, f.status, f.events, f.trajectories)
+              for path, f in zip(paths[1:], flown[1:], strict=True)}
     return ChunkResult(
-        chunk=task.chunk, flights=flights, status=flown.status, events=flown.events,
+        chunk=task.chunk, flights=flights, status=top.status, events=top.events,
         params={k: np.asarray(v, float) for k, v in values.items()},
         output_dt_s=cfg.simulation.output_dt, kept_rows=flights[kept],
-        trajectories=flown.trajectories, history=flown.history,
+        trajectories=top.trajectories, history=top.history, bodies=bodies,
     )
