@@ -35,7 +35,12 @@ from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design
 from srtfs.montecarlo.chunk import ChunkTask
-from srtfs.montecarlo.dispersions import WEATHER_UNITS, weather_paths
+from srtfs.montecarlo.dispersions import (
+    FAILED_UNITS,
+    WEATHER_UNITS,
+    failure_paths,
+    weather_paths,
+)
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
 from srtfs.montecarlo.weather import check_engine_support
 from srtfs.store import StoreWriter, open_results
@@ -153,13 +158,15 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     names = sorted(cfg.uncertainty.dispersions)
     units = {name: quantity_unit(name) or "1" for name in names}
     units.update({name: WEATHER_UNITS[name] for name in weather_paths(cfg)})  # launch.time, member
+    units.update({name: FAILED_UNITS for name in failure_paths(cfg)})  # recovery.<name>.failed
     writer = StoreWriter.create(
         out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
-        keep_trajectories=keep, param_names=names + weather_paths(cfg),
+        keep_trajectories=keep, param_names=names + weather_paths(cfg) + failure_paths(cfg),
         param_units=units,
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
         overwrite=overwrite, resizable=until is not None,
         attrs={"engine": engine_label(), "model": cfg.simulation.model},
+        bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )
     if sobol:
         writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))

@@ -98,13 +98,13 @@ def _same(a, b, fields: tuple[str, ...]) -> bool:
     return all(getattr(a, f) == getattr(b, f) for f in fields)
 
 
-def _read_motor(cfg: Config, source: str | None):
+def _read_motor(motor, key: str, source: str | None):
     from srtfs.formats import motor_from_table, read_motor
 
-    curve = cfg.motor.thrust_curve
+    curve = motor.thrust_curve
     if isinstance(curve, str):
-        return read_motor(curve, name=cfg.motor.name)
-    return motor_from_table(curve, source=f"{source or '<config>'}: motor.thrust_curve")
+        return read_motor(curve, name=motor.name)
+    return motor_from_table(curve, source=f"{source or '<config>'}: {key}.thrust_curve")
 
 
 def _read_flow(part, key: str, source: str | None):
@@ -119,14 +119,13 @@ def _read_flow(part, key: str, source: str | None):
     return time_s, flow_kgps
 
 
-def _attach_motor(cfg: Config, source: str | None, previous: Config | None) -> None:
-    motor = cfg.motor
-    reuse = previous is not None and _same(motor, previous.motor, ("thrust_curve", "name"))
-    motor._data = previous.motor.data if reuse else _read_motor(cfg, source)
+def _attach_motor(motor, key: str, source: str | None, previous) -> None:
+    reuse = previous is not None and _same(motor, previous, ("thrust_curve", "name"))
+    motor._data = previous.data if reuse else _read_motor(motor, key, source)
     for part in ("oxidizer", "fuel"):
         spec = getattr(motor, part)
         if spec is not None:
-            spec._flow_data = _read_flow(spec, f"motor.{part}", source)
+            spec._flow_data = _read_flow(spec, f"{key}.{part}", source)
     for field, prop in (
         ("propellant_mass", "propellant_mass_kg"),
         ("propellant_cg", "propellant_cg_m"),
@@ -134,9 +133,9 @@ def _attach_motor(cfg: Config, source: str | None, previous: Config | None) -> N
         try:
             getattr(motor, prop)
         except ValueError as exc:
-            key = "motor.length" if field == "propellant_cg" else f"motor.{field}"
-            hint = " (or motor.propellant_cg)" if field == "propellant_cg" else ""
-            raise ConfigError(source, key, f"{exc}{hint}") from None
+            name = f"{key}.length" if field == "propellant_cg" else f"{key}.{field}"
+            hint = f" (or {key}.propellant_cg)" if field == "propellant_cg" else ""
+            raise ConfigError(source, name, f"{exc}{hint}") from None
 
 
 def _nozzle_diameter_m(motor) -> float:
@@ -146,25 +145,54 @@ def _nozzle_diameter_m(motor) -> float:
         return 0.0
 
 
-def _attach_aero(cfg: Config, source: str | None, previous: Config | None) -> None:
+def _attach_aero(rocket, motor, source: str | None, previous) -> None:
+    """``previous``: the (rocket, motor) of the config this one was derived from, or None."""
     from srtfs.config.aero_tables import build_aero_tables
 
-    aero = cfg.rocket.aerodynamics
-    nozzle_m = _nozzle_diameter_m(cfg.motor)
+    aero = rocket.aerodynamics
+    nozzle_m = _nozzle_diameter_m(motor)
     if (
         previous is not None
-        and previous.rocket.aerodynamics.tables is not None
-        and _same(cfg.rocket, previous.rocket, ("diameter", "length", "geometry"))
+        and previous[0].aerodynamics.tables is not None
+        and _same(rocket, previous[0], ("diameter", "length", "geometry"))
         and _same(
             aero,
-            previous.rocket.aerodynamics,
+            previous[0].aerodynamics,
             ("rasaero", "cd_power_off", "cd_power_on", "cn_alpha", "cp", "cd", "barrowman"),
         )
-        and nozzle_m == _nozzle_diameter_m(previous.motor)
+        and nozzle_m == _nozzle_diameter_m(previous[1])
     ):
-        aero._tables = previous.rocket.aerodynamics.tables
+        aero._tables = previous[0].aerodynamics.tables
         return
-    aero._tables = build_aero_tables(cfg.rocket, None, nozzle_diameter_m=nozzle_m, file=source)
+    aero._tables = build_aero_tables(rocket, None, nozzle_diameter_m=nozzle_m, file=source)
+
+
+def _stage_pairs(cfg: Config) -> list[tuple[str, object]]:
+    """(key prefix, stage) of every stage: "" for a one-stage config, "stages.<name>." else."""
+    if cfg.stages is None:
+        return [("", stage) for stage in cfg.stage_list()]
+    return [(f"stages.{stage.name}.", stage) for stage in cfg.stages]
+
+
+def _attach_stages(cfg: Config, source: str | None, previous: Config | None) -> None:
+    """Read every stage's motor file and build its aerodynamic tables."""
+    from srtfs.config.models_stages import check_ignition_times
+
+    before = {}
+    if previous is not None:
+        before = {prefix: stage for prefix, stage in _stage_pairs(previous)}
+    for prefix, stage in _stage_pairs(cfg):
+        old = before.get(prefix)
+        _naming(f"{prefix}motor.thrust_curve", source, _attach_motor, stage.motor,
+                f"{prefix}motor", source, old.motor if old is not None else None)
+        _naming(f"{prefix}rocket.aerodynamics", source, _attach_aero, stage.rocket, stage.motor,
+                source, (old.rocket, old.motor) if old is not None else None)
+    if cfg.stages is not None:
+        try:
+            check_ignition_times(cfg.stages)
+        except ValueError as exc:
+            key, _, message = str(exc).partition(": ")
+            raise ConfigError(source, key, message) from None
 
 
 def _naming(key: str, source: str | None, read, *args) -> None:
@@ -180,8 +208,7 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
     """Read the motor, aerodynamics, sounding, forecast, wind-level and flow files onto ``cfg``."""
     from srtfs.config.uncertainty import resolve_uncertainty
 
-    _naming("motor.thrust_curve", source, _attach_motor, cfg, source, previous)
-    _naming("rocket.aerodynamics", source, _attach_aero, cfg, source, previous)
+    _attach_stages(cfg, source, previous)
     atm = cfg.atmosphere
     if atm.sounding is not None:
         same = previous is not None and previous.atmosphere.sounding == atm.sounding

@@ -16,10 +16,17 @@ from srtfs.config.models_rocket import (
     Geometry,
     NoseGeometry,
     Rocket,
-    within_body,
 )
 from srtfs.config.models_sim import Dispersion, Noise, Simulation, Uncertainty
 from srtfs.config.models_site import Atmosphere, Launch, Site, Wind
+from srtfs.config.models_stages import (
+    Ignition,
+    Separation,
+    Stage,
+    check_motor_in_body,
+    check_stack,
+    one_stage,
+)
 
 __all__ = [
     "Aerodynamics",
@@ -30,19 +37,21 @@ __all__ = [
     "FinGeometry",
     "Geometry",
     "HybridPart",
+    "Ignition",
     "Launch",
     "Motor",
     "Noise",
     "NoseGeometry",
     "RecoveryDevice",
     "Rocket",
+    "Separation",
     "Simulation",
     "Site",
+    "Stage",
     "Uncertainty",
     "Wind",
 ]
 
-MOTOR_OVERHANG = 0.1  # the nozzle exit may stand out aft of the body by up to 10 % of its length
 _NAME = re.compile(r"^[^/\\\s][^/\\]*$")
 
 
@@ -54,9 +63,10 @@ class Config(StrictModel):
     launch: Launch
     wind: Wind = Field(default_factory=Wind)
     atmosphere: Atmosphere = Field(default_factory=Atmosphere)
-    rocket: Rocket
-    motor: Motor
+    rocket: Rocket | None = None  # required without stages:, an error with them
+    motor: Motor | None = None
     recovery: list[RecoveryDevice] = []
+    stages: list[Stage] | None = None  # bottom stage first (models_stages.py)
     simulation: Simulation = Field(default_factory=Simulation)
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     _source_path: Path | None = PrivateAttr(default=None)
@@ -72,28 +82,41 @@ class Config(StrictModel):
 
     @model_validator(mode="after")
     def _cross_checks(self) -> Config:
+        if self.stages is not None:
+            for key in ("rocket", "motor"):
+                if getattr(self, key) is not None:
+                    raise ValueError(f"{key}: with stages:, each stage has its own {key} "
+                                     "(remove the top-level one)")
+            if self.recovery:
+                raise ValueError("recovery: with stages:, each stage has its own recovery "
+                                 "(remove the top-level one)")
+            check_stack(self.stages)
+        else:
+            for key in ("rocket", "motor"):
+                if getattr(self, key) is None:
+                    raise ValueError(f"{key}: required (or describe the vehicle under stages:)")
         names = [device.name for device in self.recovery]
         for name in names:
             if names.count(name) > 1:
                 raise ValueError(
                     f"recovery: device name {name!r} is used twice (names must be unique)"
                 )
-        length_m = self.rocket.length
-        motor = self.motor
-        if not 0.0 <= motor.position <= length_m * (1.0 + MOTOR_OVERHANG):
-            raise ValueError(
-                f"motor.position: the nozzle exit is at {motor.position:g} m, outside the body "
-                f"[0, {length_m:g} m] (positions are measured from the nose tip)"
-            )
-        if motor.propellant_cg is not None:
-            within_body("motor.propellant_cg", motor.propellant_cg, length_m)
-        for part in ("oxidizer", "fuel"):
-            if getattr(motor, part) is not None:
-                within_body(f"motor.{part}.cg", getattr(motor, part).cg, length_m)
+        if self.rocket is not None:
+            check_motor_in_body(self.motor, self.rocket.length)
         from srtfs.config.uncertainty import resolve_uncertainty
 
         resolve_uncertainty(self, final=False)
         return self
+
+    def stage_list(self) -> list[Stage]:
+        """The stages, bottom first; a config without ``stages:`` is one stage, ``"rocket"``."""
+        if self.stages is not None:
+            return list(self.stages)
+        return [one_stage(self.rocket, self.motor, self.recovery)]
+
+    def all_recovery(self) -> list[RecoveryDevice]:
+        """Every recovery device of every stage (names are unique across stages)."""
+        return [device for stage in self.stage_list() for device in stage.recovery]
 
     @property
     def source_path(self) -> Path | None:
@@ -111,7 +134,7 @@ class Config(StrictModel):
         return self._base_dir
 
     def recovery_device(self, name: str) -> RecoveryDevice:
-        for device in self.recovery:
+        for device in self.all_recovery():
             if device.name == name:
                 return device
         raise KeyError(name)

@@ -115,6 +115,8 @@ class RecoveryDevice(StrictModel):
     altitude: Annotated[Length, Positive] | None = None
     time: Annotated[Time, Field(ge=0.0)] | None = None
     inflation_time: Annotated[Time, Field(ge=0.0)] = 0.0
+    # chance (0..1) that the device never opens; drawn per flight as recovery.<name>.failed
+    failure_probability: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.0
 
     @model_validator(mode="after")
     def _trigger(self) -> RecoveryDevice:

@@ -86,14 +86,60 @@ def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     return {MEMBER_PATH: member, TIME_PATH: time_s}
 
 
+# Per-flight failure draws (SPEC §7): 1.0 where the device (or ignition) fails, else 0.0.
+FAILED_UNITS = ""  # a flag; the store writes these /params as bool
+
+
+def recovery_failed_path(device: str) -> str:
+    return f"recovery.{device}.failed"
+
+
+def ignition_failed_path(stage: str) -> str:
+    return f"stages.{stage}.ignition.failed"
+
+
+def failure_probabilities(cfg: Config) -> dict[str, float]:
+    """{param path: probability} of every recovery device (of every stage) and every upper
+    stage's ignition whose ``failure_probability`` is above 0."""
+    out = {}
+    for stage in cfg.stage_list():
+        for device in stage.recovery:
+            if device.failure_probability > 0.0:
+                out[recovery_failed_path(device.name)] = float(device.failure_probability)
+        ignition = stage.ignition
+        if ignition is not None and ignition.failure_probability > 0.0:
+            out[ignition_failed_path(stage.name)] = float(ignition.failure_probability)
+    return out
+
+
+def failure_paths(cfg: Config) -> list[str]:
+    """The /params names :func:`failure_draws` gives for this config (may be empty)."""
+    return sorted(failure_probabilities(cfg))
+
+
+def draw_failures(probability: float, u: np.ndarray) -> np.ndarray:
+    """1.0 where the uniform u falls below the failure probability, else 0.0."""
+    return (np.asarray(u, float) < float(probability)).astype(float)
+
+
+def failure_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-flight failure flags, each from the flight's own stream named after its path."""
+    return {path: draw_failures(p, _uniforms(keys, path))
+            for path, p in sorted(failure_probabilities(cfg).items())}
+
+
 def sample(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     """{dotted path: (N,) values} for every dispersed key of the config, for flights ``keys``,
-    plus the per-flight weather draws (:func:`weather_draws`) where the config asks for them."""
+    plus the per-flight weather draws (:func:`weather_draws`) where the config asks for them,
+    and the failure flags of recovery devices and ignitions (:func:`failure_draws`)."""
     rows = cfg.uncertainty._design_values
     if rows is not None:  # a Sobol design's rows for this chunk, in flight order
-        return {path: np.asarray(rows[path], float)[: np.size(keys)] for path in sorted(rows)}
+        out = {path: np.asarray(rows[path], float)[: np.size(keys)] for path in sorted(rows)}
+        out.update(failure_draws(cfg, keys))
+        return out
     out = {}
     for path, dist in sorted(cfg.uncertainty.dispersions.items()):
         out[path] = draw(dist, get_path(cfg, path), _uniforms(keys, path))
     out.update(weather_draws(cfg, keys))
+    out.update(failure_draws(cfg, keys))
     return out

@@ -27,6 +27,7 @@ TRAJECTORY_CHUNK = (64, 512)  # flights x samples per HDF5 chunk (rows capped at
 # 1.45 s / 70 MB, gzip without shuffle 5.3 s / 95 MB (docs/store.md).
 COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 HISTORY_CHUNK = 1024
+FLAG_SUFFIX = ".failed"  # /params of failure draws, bool
 
 
 def store_error(path, message: str) -> StoreError:
@@ -69,9 +70,11 @@ def _growable(flights: int, resizable: bool) -> dict:
     return {"maxshape": (None,), "chunks": (max(1, min(flights, 4096)),)}
 
 
-def create_events(f: h5py.File, flights: int, resizable: bool = False) -> None:
-    """/events/<name> (N,) float64 NaN, and /events/status int8 -1 with its code table."""
-    group = f.create_group("events")
+def create_events(f: h5py.File, flights: int, resizable: bool = False,
+                  group_name: str = "events") -> None:
+    """/events/<name> (N,) float64 NaN, and /events/status int8 -1 with its code table
+    (``group_name`` "events/<body>" for a separated body of a multi-stage run)."""
+    group = f.create_group(group_name)
     extra = _growable(flights, resizable)
     for name, units in EVENT_UNITS.items():
         ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan, **extra)
@@ -83,17 +86,26 @@ def create_events(f: h5py.File, flights: int, resizable: bool = False) -> None:
     status.attrs["status_codes"] = json.dumps({str(k): v for k, v in STATUS_CODES.items()})
 
 
+def is_flag(name: str) -> bool:
+    """A per-flight yes/no draw (``recovery.<name>.failed``, ``stages.<name>.ignition.failed``):
+    stored as bool (False for flights not flown yet)."""
+    return name.endswith(FLAG_SUFFIX)
+
+
 def create_param(group: h5py.Group, name: str, flights: int, units: str = "",
                  resizable: bool = False) -> h5py.Dataset:
-    ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan,
+    flag = is_flag(name)
+    ds = group.create_dataset(name, shape=(flights,), dtype=bool if flag else "f8",
+                              fillvalue=False if flag else np.nan,
                               **_growable(flights, resizable))
     ds.attrs["units"] = units
     return ds
 
 
-def create_trajectories(f: h5py.File, rows: int) -> None:
-    """/trajectories/time_s (T,) and /trajectories/<var> (K, T) float32, T growable from 0."""
-    group = f.create_group("trajectories")
+def create_trajectories(f: h5py.File, rows: int, group_name: str = "trajectories") -> None:
+    """/trajectories/time_s (T,) and /trajectories/<var> (K, T) float32, T growable from 0
+    (``group_name`` "trajectories/<body>" for a separated body: its own time_s and T)."""
+    group = f.create_group(group_name)
     time_s = group.create_dataset(
         "time_s", shape=(0,), maxshape=(None,), dtype="f8", chunks=(HISTORY_CHUNK,)
     )
@@ -122,6 +134,17 @@ def create_history(f: h5py.File) -> None:
                 **COMPRESSION,
             )
             ds.attrs["units"] = COUNT_UNITS if is_count else units
+
+
+RESERVED_BODY_NAMES = frozenset({"status", "time_s", *EVENT_UNITS, *TRAJECTORY_UNITS})
+
+
+def body_names(attrs, groups=()) -> list[str]:
+    """The root attr ``bodies`` (JSON list, top stage first); a store written before
+    multi-stage runs holds one body, ``"rocket"``. ``groups``: body groups found in /events."""
+    text = attrs.get("bodies")
+    names = json.loads(plain(text)) if text else ["rocket"]
+    return names + [g for g in groups if g not in names]
 
 
 def plain(value):

@@ -13,14 +13,24 @@ from collections.abc import Iterator, Mapping
 import numpy as np
 
 from srtfs.core.records import STATUS_NOT_FLOWN, STATUS_OK, TRAJECTORY_VARS
-from srtfs.store.layout import HISTORY_STATS, check_format, open_file, plain, store_error
+from srtfs.store.bodies import BodyView, read_bodies
+from srtfs.store.layout import (
+    HISTORY_STATS,
+    body_names,
+    check_format,
+    open_file,
+    plain,
+    store_error,
+)
 
 
 class TrajectoryArray:
     """A (K, T) float32 trajectory dataset, read on access: slice it, or ``np.asarray`` it."""
 
-    def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str):
+    def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str,
+                 group: str = "trajectories"):
         self.path, self.var, self.shape, self.units = path, var, shape, units
+        self.group = group  # "trajectories/<body>" for a separated body
         self.dtype = np.dtype(np.float32)
 
     ndim = property(lambda self: len(self.shape))
@@ -32,7 +42,7 @@ class TrajectoryArray:
     def __getitem__(self, key) -> np.ndarray:
         f = open_file(self.path, "r")
         with f:
-            return f["trajectories"][self.var][key]
+            return f[self.group][self.var][key]
 
     def read(self) -> np.ndarray:
         return self[()]
@@ -80,8 +90,13 @@ class Results:
         self.attrs = {key: plain(value) for key, value in f.attrs.items()}
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
-        self.events = {name: events[name][()] for name in events if name != "status"}
-        self.units = {f"events/{n}": str(d.attrs.get("units", "")) for n, d in events.items()}
+        datasets = {n: d for n, d in events.items() if n != "status" and not _is_group(d)}
+        self.events = {name: ds[()] for name, ds in datasets.items()}
+        self.units = {f"events/{n}": str(d.attrs.get("units", "")) for n, d in datasets.items()}
+        self.units["events/status"] = str(events["status"].attrs.get("units", ""))
+        self._bodies = read_bodies(f, self.path,
+                                   body_names(self.attrs, [n for n, d in events.items()
+                                                           if _is_group(d)]))
         self.params = {name: ds[()] for name, ds in f["params"].items()}
         self.units.update({f"params/{n}": str(d.attrs.get("units", ""))
                            for n, d in f["params"].items()})
@@ -90,13 +105,33 @@ class Results:
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
                                  str(group[var].attrs.get("units", "")))
-            for var in TRAJECTORY_VARS if var in group
+            for var in TRAJECTORY_VARS if var in group and not _is_group(group[var])
         })
         self.history = {
             var: {stat: sub[stat][()] for stat in HISTORY_STATS if stat in sub}
             for var, sub in f["history"].items()
         }
         self.convergence = _convergence(f["convergence"]) if "convergence" in f else None
+
+    # -- bodies of a multi-stage flight (docs/stages.md) ------------------------------------
+    @property
+    def bodies(self) -> list[str]:
+        """Names of the bodies, top stage first (``["rocket"]`` for a one-stage store)."""
+        return list(self._bodies)
+
+    @property
+    def top_body(self) -> str:
+        return next(iter(self._bodies))
+
+    def body(self, name: str | None = None):
+        """The top stage (this ``Results``) or a separated body's view: the same API
+        (``events``, ``status``, ``trajectories``, ``history``, ``site``, ``params``, ...).
+        KeyError listing the bodies for an unknown name."""
+        if name is None or name == self.top_body:
+            return self
+        if name not in self._bodies:
+            raise KeyError(f"no body named {name!r} (bodies: {', '.join(self._bodies)})")
+        return BodyView(self, name, self._bodies[name])
 
     @property
     def design(self) -> str:
@@ -155,6 +190,12 @@ class Results:
     def __repr__(self) -> str:
         state = "complete" if self.complete else f"{int(self.flown.sum())} flown"
         return f"<Results {self.path}: {self.flights} flights, {state}>"
+
+
+def _is_group(item) -> bool:
+    import h5py
+
+    return isinstance(item, h5py.Group)
 
 
 def _convergence(group) -> dict:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import json
 import pathlib
 
 import h5py
@@ -15,6 +16,8 @@ from srtfs.store import accumulators
 from srtfs.store.layout import (
     FORMAT,
     FORMAT_VERSION,
+    RESERVED_BODY_NAMES,
+    body_names,
     check_format,
     create_events,
     create_history,
@@ -105,10 +108,13 @@ class StoreWriter:
         overwrite: bool = False, param_units: dict[str, str] | None = None,
         resizable: bool = False,
         attrs: dict | None = None,
+        bodies: list[str] | None = None,
     ) -> StoreWriter:
         """Write the skeleton of a new store (every flight 'not flown yet').
 
         ``resizable``: per-flight datasets that ``truncate`` can shorten (a ``--until`` run).
+        ``bodies``: the bodies of a multi-stage flight, top stage first (the top stage is the
+        store's own /events and /trajectories; the others get /events/<body>, ...).
         """
         path = pathlib.Path(path)
         if path.exists() and not overwrite:
@@ -129,10 +135,15 @@ class StoreWriter:
                 chunk_size=chunk_size, resizable=resizable,
             )
             f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
+            f.attrs["bodies"] = json.dumps(list(bodies or ["rocket"]))
+            writer = cls(f, path)
+            for name in (bodies or [])[1:]:
+                writer._body_groups(name, resizable)
+            f.flush()
         except BaseException:
             f.close()
             raise
-        return cls(f, path)
+        return writer
 
     @classmethod
     def resume(cls, path) -> StoreWriter:
@@ -184,6 +195,42 @@ class StoreWriter:
         for var in TRAJECTORY_VARS:
             group[var].resize((group[var].shape[0], samples))
 
+    def _body_groups(self, name: str, resizable: bool = False) -> None:
+        """/events/<name>/... and /trajectories/<name>/... of a separated body (once)."""
+        f = self._file
+        if name in f["events"]:
+            return
+        if name in RESERVED_BODY_NAMES:
+            raise ValueError(f"body name {name!r} clashes with a dataset name of the store")
+        create_events(f, self.flights, resizable, group_name=f"events/{name}")
+        create_trajectories(f, self.keep_trajectories, group_name=f"trajectories/{name}")
+        names = body_names(f.attrs)
+        if name not in names:
+            f.attrs["bodies"] = json.dumps([*names, name])
+
+    def _grow_body(self, name: str, samples: int) -> None:
+        group = self._file["trajectories"][name]
+        if samples <= group["time_s"].shape[0]:
+            return
+        group["time_s"].resize((samples,))
+        group["time_s"][:] = np.arange(samples) * self.output_dt_s
+        for var in TRAJECTORY_VARS:
+            group[var].resize((group[var].shape[0], samples))
+
+    def _write_body(self, body, rows, row_order, index, order) -> None:
+        """One separated body's part of a chunk (same flights and kept rows as the chunk)."""
+        f = self._file
+        self._body_groups(body.name)
+        samples = max((np.shape(v)[1] for v in body.trajectories.values()), default=0)
+        self._grow_body(body.name, samples)
+        for var, values in body.trajectories.items():
+            _write_rows(f["trajectories"][body.name][var], rows,
+                        np.asarray(values, np.float32)[row_order])
+        events = f["events"][body.name]
+        for name, values in body.events.items():
+            _write_rows(events[name], index, np.asarray(values, np.float64)[order])
+        _write_rows(events["status"], index, np.asarray(body.status, np.int8)[order])
+
     def _check(self, chunk: ChunkResult) -> None:
         if not np.isclose(chunk.output_dt_s, self.output_dt_s, rtol=1e-12, atol=0.0):
             raise ValueError(
@@ -205,6 +252,18 @@ class StoreWriter:
         )
         if unknown:
             raise ValueError(f"chunk {chunk.chunk}: unknown datasets {sorted(unknown)}")
+        for name, body in chunk.bodies.items():
+            if name in RESERVED_BODY_NAMES or name != body.name:
+                raise ValueError(f"chunk {chunk.chunk}: bad body name {name!r}")
+            if np.shape(body.status) != flights.shape:
+                raise ValueError(f"chunk {chunk.chunk}: body {name!r} has "
+                                 f"{np.size(body.status)} flights, the chunk {flights.size}")
+            for var, values in body.trajectories.items():
+                if var not in TRAJECTORY_VARS or np.shape(values)[0] != rows.size:
+                    raise ValueError(f"chunk {chunk.chunk}: body {name!r}: bad trajectory {var}")
+            if set(body.events) - set(EVENT_UNITS):
+                raise ValueError(f"chunk {chunk.chunk}: body {name!r}: unknown events "
+                                 f"{sorted(set(body.events) - set(EVENT_UNITS))}")
 
     def write_chunk(self, chunk: ChunkResult) -> None:
         """Append one flown chunk, then flush: an interruption keeps it."""
@@ -219,9 +278,13 @@ class StoreWriter:
         for name, values in chunk.params.items():
             if name not in f["params"]:
                 create_param(f["params"], name, self.flights)
-            _write_rows(f["params"][name], index, np.asarray(values, np.float64)[order])
+            ds = f["params"][name]
+            _write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
         for name, values in chunk.events.items():
             _write_rows(f["events"][name], index, np.asarray(values, np.float64)[order])
+        for body in chunk.bodies.values():
+            self._write_body(body, rows, np.argsort(np.asarray(chunk.kept_rows), kind="stable"),
+                             index, order)
         # Status last: a flight counts as flown once everything else of its chunk is stored.
         _write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
         f.flush()
@@ -265,7 +328,8 @@ class StoreWriter:
     def flown_events(self) -> tuple[dict[str, np.ndarray], np.ndarray]:
         """(events, status) of every stored flight (status -1 where not flown yet)."""
         group = self._file["events"]
-        events = {name: group[name][()] for name in group if name != "status"}
+        events = {name: ds[()] for name, ds in group.items()
+                  if name != "status" and isinstance(ds, h5py.Dataset)}
         return events, group["status"][()]
 
     def write_convergence(self, rows: list[dict], history: dict, attrs: dict) -> None:
@@ -296,13 +360,19 @@ class StoreWriter:
         """Keep the first ``flights`` flights (a converged ``--until`` run stops early)."""
         f = self._file
         flights = int(flights)
+        rows = min(self.keep_trajectories, flights)
         for group in ("events", "params"):
             for ds in f[group].values():
-                ds.resize((flights,))
-        rows = min(self.keep_trajectories, flights)
-        for var in TRAJECTORY_VARS:
-            ds = f["trajectories"][var]
-            ds.resize((rows, ds.shape[1]))
+                if isinstance(ds, h5py.Group):  # a separated body's events
+                    for sub in ds.values():
+                        sub.resize((flights,))
+                else:
+                    ds.resize((flights,))
+        top = f["trajectories"]
+        for group in [top, *(g for g in top.values() if isinstance(g, h5py.Group))]:
+            for var in TRAJECTORY_VARS:
+                ds = group[var]
+                ds.resize((rows, ds.shape[1]))
         f.attrs.update({"flights": flights, "keep_trajectories": rows})
         f.flush()
 

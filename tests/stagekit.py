@@ -1,0 +1,86 @@
+"""Shared by the multi-stage tests: two-body stores built from hand-made ChunkResults."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from srtfs.core.records import (
+    EVENT_NAMES,
+    TRAJECTORY_VARS,
+    BodyResult,
+    ChunkResult,
+    HistoryAccumulator,
+)
+from srtfs.store import StoreWriter
+
+DT_S = 0.1
+SITE = {"latitude_deg": 32.99, "longitude_deg": -106.97, "elevation_m": 1400.0}
+YAML = "name: stack\n"
+MAIN_FAILED = "recovery.main.failed"
+BOOSTER_CHUTE_FAILED = "recovery.booster_chute.failed"
+
+
+class StackBatch:
+    """N flights of a sustainer (top) and a booster: events, params with failure flags,
+    and histories of different lengths for the two bodies."""
+
+    def __init__(self, seed: int, flights: int, keep: int, samples=(40, 25)):
+        rng = np.random.default_rng(seed)
+        self.flights, self.keep = flights, keep
+        self.samples = samples
+        self.status = {"sustainer": rng.choice(np.array([0, 0, 0, 0, 3], np.int8), flights),
+                       "booster": rng.choice(np.array([0, 0, 0, 1], np.int8), flights)}
+        self.events = {}
+        for body, apogee_m in (("sustainer", 3000.0), ("booster", 600.0)):
+            ev = {n: rng.normal(0.0, 1e3, flights) for n in EVENT_NAMES}
+            ev["apogee_agl_m"] = rng.normal(apogee_m, 0.1 * apogee_m, flights)
+            ev["landing_east_m"] = rng.normal(300.0, 150.0, flights)
+            ev["landing_north_m"] = rng.normal(-100.0, 80.0, flights)
+            ev["main_time_s"][rng.random(flights) < 0.2] = np.nan
+            self.events[body] = ev
+        self.params = {
+            "rocket.dry_mass": rng.normal(5.0, 0.1, flights),
+            MAIN_FAILED: (rng.random(flights) < 0.1).astype(float),
+            BOOSTER_CHUTE_FAILED: (rng.random(flights) < 0.2).astype(float),
+        }
+        self.data = {body: rng.normal(50.0, 5.0, (len(TRAJECTORY_VARS), flights, t)).astype(
+            np.float32) for body, t in zip(("sustainer", "booster"), samples, strict=True)}
+
+    def chunk(self, number: int, flights) -> ChunkResult:
+        flights = np.asarray(flights, np.int64)
+        kept = flights[flights < self.keep]
+        top = self.data["sustainer"]
+        booster = BodyResult(
+            name="booster", status=self.status["booster"][flights],
+            events={n: v[flights] for n, v in self.events["booster"].items()},
+            trajectories={v: self.data["booster"][i][kept] for i, v in enumerate(TRAJECTORY_VARS)},
+        )
+        return ChunkResult(
+            chunk=number, flights=flights, status=self.status["sustainer"][flights],
+            events={n: v[flights] for n, v in self.events["sustainer"].items()},
+            params={n: v[flights] for n, v in self.params.items()},
+            output_dt_s=DT_S, kept_rows=kept,
+            trajectories={v: top[i][kept] for i, v in enumerate(TRAJECTORY_VARS)},
+            history=HistoryAccumulator.empty(self.samples[0]),
+            bodies={"booster": booster},
+        )
+
+    def chunks(self, size: int) -> list[ChunkResult]:
+        return [self.chunk(c, np.arange(i, min(i + size, self.flights)))
+                for c, i in enumerate(range(0, self.flights, size))]
+
+
+def create(path, batch: StackBatch, chunk_size: int = 10) -> StoreWriter:
+    return StoreWriter.create(
+        path, config_yaml=YAML, seed=1, flights=batch.flights, keep_trajectories=batch.keep,
+        param_names=sorted(batch.params), site=SITE, output_dt_s=DT_S, chunk_size=chunk_size,
+        param_units={"rocket.dry_mass": "kg", MAIN_FAILED: "", BOOSTER_CHUTE_FAILED: ""},
+        bodies=["sustainer", "booster"],
+    )
+
+
+def write_store(path, batch: StackBatch, chunk_size: int = 10) -> None:
+    with create(path, batch, chunk_size) as writer:
+        for chunk in batch.chunks(chunk_size):
+            writer.write_chunk(chunk)
+        writer.finalize(True)
