@@ -124,6 +124,10 @@ def rocket_summary(cfg) -> dict:
     from srtfs.core.atmosphere import standard_atmosphere
     from srtfs.core.mass import mass_properties
 
+    if getattr(cfg, "stages", None) is not None:
+        from srtfs.analysis.stack import stack_summary
+
+        return stack_summary(cfg)
     rocket, motor = cfg.rocket, cfg.motor
     prop_kg = motor.propellant_mass_kg
     liftoff_kg, cg_liftoff_m, _ = mass_properties(

@@ -64,10 +64,17 @@ def _rows(s: dict) -> list[tuple[str, str]]:
             f"on {s['rail_length_m']:.2f} m",
         ),
     ]
+    for st in s.get("stages", []):
+        rows.append((
+            f"stage {st['name']}",
+            f"{st['dry_mass_kg']:.3f} kg dry + {st['propellant_mass_kg']:.3f} kg propellant, "
+            f"{st['motor']['designation']} class {st['motor']['impulse_class_label']}, "
+            f"margin {st['static_margin_ignition_cal']:.2f} cal at ignition",
+        ))
     for d in s["recovery"]:
         rows.append(
             (
-                f"recovery {d['name']}",
+                f"recovery {d['name']}" + (f" ({d['stage']})" if "stage" in d else ""),
                 f"Cd·A {d['cd_area_m2']:.3g} m², {d['deploy']}, "
                 f"descent {d['descent_rate_sea_level_mps']:.1f} m/s at sea level",
             )

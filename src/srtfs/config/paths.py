@@ -13,7 +13,7 @@ from srtfs.errors import ConfigError
 
 # Sections whose numbers feed shared tables or the numerics, not per-flight parameters: they may be
 # swept (with_values rebuilds the tables) but are not dispersion targets.
-NOT_DISPERSIBLE = ("simulation", "uncertainty", "rocket.geometry", "wind.table", "name")
+NOT_DISPERSIBLE = ("simulation", "uncertainty", "rocket.geometry", "wind.table", "name", "stages")
 # Motor fields whose default comes from the motor file: path -> Motor property.
 MOTOR_FALLBACKS = {
     "propellant_mass": "propellant_mass_kg",
