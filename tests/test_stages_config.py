@@ -1,0 +1,203 @@
+"""`stages:` in the config, failure probabilities, and the failure draws (SPEC §7)."""
+
+from __future__ import annotations
+
+import copy
+import re
+import json
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+import srtfs.cli.check  # noqa: F401  (registers the command on the app)
+from srtfs.cli import main
+from srtfs.config import load_config, load_config_text
+from srtfs.errors import ConfigError
+from srtfs.montecarlo.dispersions import draw_failures, failure_draws, failure_paths, sample
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+TINY = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+TWO_STAGE = ROOT / "configs" / "two_stage.yaml"
+
+
+def tiny() -> dict:
+    return yaml.safe_load(TINY.read_text())
+
+
+def stacked() -> dict:
+    """tiny.yaml as two stages: a booster under a copy of the tiny rocket."""
+    data = tiny()
+    booster = {
+        "name": "booster", "rocket": copy.deepcopy(data["rocket"]),
+        "motor": copy.deepcopy(data["motor"]),
+        "separation": {"trigger": "burnout", "delay": "0.5 s"},
+        "recovery": [{"name": "booster_chute", "cd_area": "0.5 m^2", "deploy": "apogee"}],
+    }
+    sustainer = {
+        "name": "sustainer", "rocket": data.pop("rocket"), "motor": data.pop("motor"),
+        "ignition": {"delay": "1 s", "max_tilt": "20 deg", "min_speed": "30 m/s"},
+        "recovery": data.pop("recovery"),
+    }
+    data["stages"] = [booster, sustainer]
+    data["uncertainty"] = {"dispersions": {"wind.direction": {"distribution": "normal",
+                                                              "sigma": "10 deg"}}}
+    return data
+
+
+def load(data: dict):
+    return load_config_text(yaml.safe_dump(data, sort_keys=False), base_dir=TINY.parent)
+
+
+def test_stage_list_of_a_stack():
+    cfg = load(stacked())
+    stages = cfg.stage_list()
+    assert [s.name for s in stages] == ["booster", "sustainer"]
+    booster, sustainer = stages
+    assert booster.separation.trigger == "burnout" and booster.separation.delay == 0.5
+    assert booster.ignition is None and sustainer.separation is None
+    assert sustainer.ignition.max_tilt == 20.0 and sustainer.ignition.min_speed == 30.0
+    for stage in stages:
+        assert stage.motor.data is not None and stage.rocket.aerodynamics.tables is not None
+    assert booster.tumble_cd_area is None
+    assert cfg.rocket is None and cfg.motor is None
+    assert [d.name for d in cfg.all_recovery()] == ["booster_chute", "drogue"]
+
+
+def test_stage_list_of_one_stage_config():
+    cfg = load(tiny())
+    (stage,) = cfg.stage_list()
+    assert stage.name == "rocket" and stage.rocket is cfg.rocket and stage.motor is cfg.motor
+    assert stage.recovery is cfg.recovery and stage.separation is None and stage.ignition is None
+    assert stage.tumble_cd_area is None and stage.motor.data is not None
+    assert cfg.recovery[0].failure_probability == 0.0
+
+
+def test_resolved_yaml_loads_back():
+    cfg = load(stacked())
+    again = load_config_text(cfg.resolved_yaml())
+    assert [s.name for s in again.stage_list()] == ["booster", "sustainer"]
+
+
+def _with(change):
+    data = stacked()
+    change(data)
+    return data
+
+
+def _stage(data, i):
+    return data["stages"][i]
+
+
+BAD = [
+    ("top-level rocket", lambda d: d.update(rocket=_stage(d, 0)["rocket"]), "rocket"),
+    ("top-level motor", lambda d: d.update(motor=_stage(d, 0)["motor"]), "motor"),
+    ("top-level recovery", lambda d: d.update(recovery=_stage(d, 1)["recovery"]), "recovery"),
+    ("a stage without a motor", lambda d: _stage(d, 1).pop("motor"), "motor"),
+    ("ignition before separation", lambda d: _stage(d, 1)["ignition"].update(
+        time="0.5 s", delay=0), "stages.sustainer.ignition.time"),
+    ("inhibit with wrong units: tilt", lambda d: _stage(d, 1)["ignition"].update(
+        max_tilt="20 m/s"), "max_tilt"),
+    ("inhibit with wrong units: speed", lambda d: _stage(d, 1)["ignition"].update(
+        min_speed="30 deg"), "min_speed"),
+    ("inhibit with wrong units: altitude", lambda d: _stage(d, 1)["ignition"].update(
+        min_altitude="3 s"), "min_altitude"),
+    ("failure probability above 1", lambda d: _stage(d, 1)["recovery"][0].update(
+        failure_probability=1.5), "failure_probability"),
+    ("failure probability below 0", lambda d: _stage(d, 1)["ignition"].update(
+        failure_probability=-0.1), "failure_probability"),
+    ("duplicate stage names", lambda d: _stage(d, 0).update(name="sustainer"), "sustainer"),
+    ("one stage", lambda d: d["stages"].pop(0), "use the top-level rocket/motor/recovery"),
+    ("device names across stages", lambda d: _stage(d, 0)["recovery"][0].update(name="drogue"),
+     "drogue"),
+    ("no separation under a stage", lambda d: _stage(d, 0).pop("separation"), "separation"),
+    ("separation on the top stage", lambda d: _stage(d, 1).update(
+        separation={"trigger": "burnout"}), "separation"),
+    ("ignition on the bottom stage", lambda d: _stage(d, 0).update(ignition={"delay": 1}),
+     "ignition"),
+    ("separation time without its value", lambda d: _stage(d, 0).update(
+        separation={"trigger": "time"}), "time"),
+]
+
+
+@pytest.mark.parametrize(("what", "change", "named"), BAD, ids=[b[0] for b in BAD])
+def test_bad_stage_configs(what, change, named, tmp_path, capsys):
+    data = _with(change)
+    with pytest.raises(ConfigError, match=re.escape(named)):
+        load(data)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    capsys.readouterr()
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert named in err and "Traceback" not in err and len(err.strip().splitlines()) <= 2
+
+
+def test_one_stage_device_probability_bounds():
+    data = tiny()
+    data["recovery"][0]["failure_probability"] = 2
+    with pytest.raises(ConfigError, match="failure_probability"):
+        load(data)
+
+
+# -- failure draws -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("probability", [0.02, 0.3, 0.9])
+def test_failure_draws_at_the_asked_probability(probability):
+    """Binomial: the count of failures among n flights is within 5 sigma of n p."""
+    from srtfs.core import rng
+    from srtfs.montecarlo.dispersions import _uniforms
+
+    n = 20_000
+    u = _uniforms(rng.flight_keys(7, np.arange(n)), "recovery.main.failed")
+    failed = draw_failures(probability, u)
+    assert set(np.unique(failed)) <= {0.0, 1.0}
+    sigma = np.sqrt(n * probability * (1 - probability))
+    assert abs(failed.sum() - n * probability) < 5 * sigma
+
+
+def test_failure_paths_and_sample():
+    data = stacked()
+    data["stages"][1]["recovery"][0]["failure_probability"] = 0.25
+    data["stages"][1]["ignition"]["failure_probability"] = 0.5
+    cfg = load(data)
+    assert failure_paths(cfg) == ["recovery.drogue.failed", "stages.sustainer.ignition.failed"]
+    from srtfs.core import rng
+
+    keys = rng.flight_keys(11, np.arange(4000))
+    values = sample(cfg, keys)
+    for path, p in (("recovery.drogue.failed", 0.25), ("stages.sustainer.ignition.failed", 0.5)):
+        x = values[path]
+        sigma = np.sqrt(x.size * p * (1 - p))
+        assert abs(x.sum() - x.size * p) < 5 * sigma
+    # the flags of a flight do not depend on which other flights are in the batch
+    again = failure_draws(cfg, keys[100:200])
+    np.testing.assert_array_equal(again["recovery.drogue.failed"],
+                                  values["recovery.drogue.failed"][100:200])
+    assert "recovery.booster_chute.failed" not in values  # probability 0: no draw
+
+
+def test_two_stage_example_checks(capsys):
+    cfg = load_config(TWO_STAGE)
+    assert [s.name for s in cfg.stage_list()] == ["booster", "sustainer"]
+    assert cfg.recovery_device("main").failure_probability == pytest.approx(0.02)
+    capsys.readouterr()
+    assert main(["check", str(TWO_STAGE), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    stages = {s["name"]: s for s in out["stages"]}
+    assert set(stages) == {"booster", "sustainer"}
+    mass_kg = sum(s["dry_mass_kg"] + s["propellant_mass_kg"] for s in stages.values())
+    np.testing.assert_allclose(out["liftoff_mass_kg"], mass_kg, rtol=1e-12)
+    # the CG from the top nose tip, recomputed: the booster sits 2.0 m below the nose tip
+    cfg_s, cfg_b = cfg.stage_list()[1], cfg.stage_list()[0]
+    moments = (cfg_s.rocket.dry_mass * cfg_s.rocket.dry_cg
+               + cfg_s.motor.propellant_mass_kg * cfg_s.motor.propellant_cg_m
+               + cfg_b.rocket.dry_mass * (2.0 + cfg_b.rocket.dry_cg)
+               + cfg_b.motor.propellant_mass_kg * (2.0 + cfg_b.motor.propellant_cg_m))
+    np.testing.assert_allclose(out["cg_liftoff_m"], moments / mass_kg, rtol=1e-12)
+    np.testing.assert_allclose(out["burnout_mass_kg"], mass_kg - 3.101, rtol=1e-12)
+    margin = (out["cp_m"] - out["cg_liftoff_m"]) / 0.1016
+    np.testing.assert_allclose(out["static_margin_liftoff_cal"], margin, rtol=1e-12)
+    assert 1.0 < out["static_margin_liftoff_cal"] < 6.0
+    assert stages["sustainer"]["ignition"]["max_tilt"] == pytest.approx(20.0)
