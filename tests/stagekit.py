@@ -15,7 +15,13 @@ from srtfs.store import StoreWriter
 
 DT_S = 0.1
 SITE = {"latitude_deg": 32.99, "longitude_deg": -106.97, "elevation_m": 1400.0}
-YAML = "name: stack\n"
+YAML = """name: stack
+stages:
+  - name: booster
+    recovery: [{name: booster_chute}]
+  - name: sustainer
+    recovery: [{name: drogue}, {name: main}]
+"""  # only what the analysis reads of it: the bodies' recovery device names
 MAIN_FAILED = "recovery.main.failed"
 BOOSTER_CHUTE_FAILED = "recovery.booster_chute.failed"
 

@@ -15,7 +15,8 @@ def _register() -> None:
     # Importing a command module registers its commands on ``app``.
     import importlib
 
-    for name in ("run", "check", "results", "sensitivity", "plan", "project", "importer", "weather"):
+    for name in ("run", "check", "results", "sensitivity", "plan", "project", "importer", "weather",
+                 "safety"):
         try:
             importlib.import_module(f"srtfs.cli.{name}")
         except ModuleNotFoundError as exc:  # a command group not built yet

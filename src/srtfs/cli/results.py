@@ -16,6 +16,7 @@ from srtfs.errors import InputError, RunError, StoreError
 
 RESULTS_ARG = typer.Argument(..., metavar="RESULTS.h5", help="A results store written by srtfs run.",
                              show_default=False)
+BODY_HELP = "A body of a multi-stage flight (default: the top stage); see srtfs safety."
 DEFAULT_LEVELS_TEXT = "25,50,75,90,95,99"
 PLOT_VARS = ("altitude_agl_m", "speed_mps", "acceleration_mps2")
 
@@ -33,6 +34,22 @@ def _open(path: pathlib.Path):
     if not path.is_file():
         raise StoreError(f"{path}: no such results file (write one with `srtfs run CONFIG`)")
     return open_results(path)
+
+
+def body_option(help_text: str = BODY_HELP):
+    return typer.Option(None, "--body", metavar="NAME", help=help_text)
+
+
+def _open_body(path: pathlib.Path, body: str | None):
+    """The store's top stage, or the body ``--body NAME`` names (exit 2 listing the bodies)."""
+    res = _open(path)
+    if body is None:
+        return res
+    try:
+        return res.body(body)
+    except KeyError:
+        fail(f"--body: {path} has no body named {body!r} (bodies: {', '.join(res.bodies)})")
+    raise AssertionError  # unreachable: fail() exits
 
 
 def _jsonable(obj: Any) -> Any:
@@ -111,19 +128,35 @@ def _require_success(res, path) -> None:
                        + (f" ({reasons})" if reasons else ""))
 
 
-def _write_kml(res, zone: dict, out: pathlib.Path, name: str) -> pathlib.Path:
+def _kml_body(res, name: str | None, levels) -> dict:
     from srtfs.analysis.cep import (
         landing_geodetic,
+        landing_zone,
         mean_trajectory_geodetic,
         ring_index,
         successful_landings,
     )
-    from srtfs.render.kml import landing_kml
+    from srtfs.analysis.safety import failure_landings
 
-    east, north, index = successful_landings(res)
-    lat, lon = landing_geodetic(res, index)
-    rings = ring_index(east, north, zone)
-    return landing_kml(out, zone, res.site, (lat, lon, rings), mean_trajectory_geodetic(res), name)
+    view = res.body(name)
+    zone = landing_zone(view, levels)
+    east, north, index = successful_landings(view)
+    lat, lon = landing_geodetic(view, index)
+    return {"name": name or res.bodies[0], "zone": zone,
+            "landings": (lat, lon, ring_index(east, north, zone)),
+            "trajectory": mean_trajectory_geodetic(view), "failures": failure_landings(res, name)}
+
+
+def _write_kml(res, out: pathlib.Path, name: str, levels, body: str | None = None) -> pathlib.Path:
+    """One body's landing zone (``body``, or a one-body store), else a folder per body."""
+    from srtfs.render.kml import bodies_kml, landing_kml
+
+    top = getattr(res, "_results", res)  # a body view's store
+    if body is not None or len(top.bodies) == 1:
+        b = _kml_body(top, body, levels)
+        return landing_kml(out, b["zone"], top.site, b["landings"], b["trajectory"], name,
+                           failures=b["failures"])
+    return bodies_kml(out, top.site, [_kml_body(top, n, levels) for n in top.bodies], name)
 
 
 # --- commands --------------------------------------------------------------------------------
@@ -138,6 +171,7 @@ def stats(
                                              help="With --history: write the envelope figure."),
     ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
                                     help="Also confidence intervals at LEVEL % (e.g. 95) on the mean, σ and percentiles."),
+    body: str | None = body_option(),
 ) -> None:
     """Apogee and event statistics over the successful flights of a results store.
 
@@ -153,7 +187,7 @@ def stats(
     if plot is not None and history is None:
         fail("--plot needs --history VAR (the variable to plot)")
     level = _ci_level(ci)
-    res = _open(results)
+    res = _open_body(results, body)
     _require_success(res, results)
     out = event_statistics(res)
     if level is not None:
@@ -197,6 +231,7 @@ def cep(
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
     ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
                                     help="Also confidence intervals at LEVEL % (e.g. 95) on each CEP radius."),
+    body: str | None = body_option(),
 ) -> None:
     """Landing CEP about the mean landing point and the 1/2/3-σ dispersion ellipses.
 
@@ -206,7 +241,7 @@ def cep(
 
     chosen = parse_levels(levels)
     level = _ci_level(ci)
-    res = _open(results)
+    res = _open_body(results, body)
     zone = landing_zone(res, chosen)
     if level is not None:
         from srtfs.analysis.cep import successful_landings
@@ -216,7 +251,8 @@ def cep(
         zone["cep_ci_m"] = cep_intervals(east, north, chosen, level)
         zone["ci_level"] = level
     if kml is not None:
-        _write_kml(res, zone, kml, results.stem)
+        store = getattr(res, "_results", res)  # the one body this table is about
+        _write_kml(store, kml, results.stem, chosen, body or store.bodies[0])
     if as_json:
         _print_json(zone)
         return
@@ -238,16 +274,21 @@ def kml_command(
                                         help="The KML file to write.", show_default=False),
     levels: str = typer.Option(DEFAULT_LEVELS_TEXT, "--levels", metavar="P,P,...",
                                help="CEP rings to draw, comma-separated percentages."),
+    body: str | None = body_option("Only this body of a multi-stage flight (default: all "
+                                   "bodies, a folder each)."),
 ) -> None:
     """Google Earth KML: launch site, landing points, CEP rings, 1/2/3-σ ellipses, mean path.
 
+    A multi-stage store gets a folder per body; landings of flights whose recovery or
+    ignition failed are marked in a "Failure landings" folder.
+
     Example: srtfs kml example.h5 -o example.kml
     """
-    from srtfs.analysis.cep import landing_zone
-
     chosen = parse_levels(levels)
     res = _open(results)
-    path = _write_kml(res, landing_zone(res, chosen), output, results.stem)
+    if body is not None:
+        _open_body(results, body)  # exit 2 on an unknown body
+    path = _write_kml(res, output, results.stem, chosen, body)
     out_console.print(f"wrote {path}")
 
 
@@ -259,6 +300,7 @@ def plot(
                                         show_default=False),
     with_sensitivity: bool = typer.Option(False, "--sensitivity",
                                           help="Also the tornado chart of srtfs sensitivity (sensitivity.png)."),
+    body: str | None = body_option(),
 ) -> None:
     """PNG figures: altitude, speed and acceleration envelopes, landing scatter, apogee histogram.
 
@@ -269,7 +311,7 @@ def plot(
     from srtfs.core.records import TRAJECTORY_UNITS
     from srtfs.render import plots
 
-    res = _open(results)
+    res = _open_body(results, body)
     zone = landing_zone(res)
     output.mkdir(parents=True, exist_ok=True)
     written = []
@@ -302,6 +344,7 @@ def compare(
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
     plot_path: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                                   help="Write the overlay (or histogram) figure."),
+    body: str | None = body_option(),
 ) -> None:
     """Is a measured flight inside the predicted band? Measured vs predicted mean ± 2σ.
 
@@ -314,7 +357,7 @@ def compare(
         fail("compare: give exactly one of --apogee VALUE or --flight-log CSV")
     if (extra and apogee is None) or len(extra) > 1:
         fail(f"compare: unexpected extra argument {' '.join(extra)!r}")
-    res = _open(results)
+    res = _open_body(results, body)
     _require_success(res, results)
     if apogee is not None:
         measured_m = parse_length_m(" ".join([apogee, *extra]), "--apogee")

@@ -21,6 +21,11 @@ RING_RGB: tuple[tuple[int, int, int], ...] = (
 OUTSIDE_RGB = (160, 160, 160)
 ELLIPSE_RGB: tuple[tuple[int, int, int], ...] = ((49, 130, 189), (107, 174, 214), (158, 202, 225))
 TRAJECTORY_RGB = (255, 255, 255)
+FAILURE_RGB = (255, 0, 0)
+FAILURE_ICON = "http://maps.google.com/mapfiles/kml/shapes/forbidden.png"
+# One landing icon and trajectory colour per body of a multi-stage flight (top stage first).
+BODY_ICONS = ("shaded_dot", "square", "triangle", "star", "donut")
+BODY_TRAJECTORY_RGB = ((255, 255, 255), (255, 170, 0), (0, 200, 255), (200, 120, 255))
 
 
 def _ring_rgb(i: int, count: int) -> tuple[int, int, int]:
@@ -64,7 +69,12 @@ def _site_folder(kml, site: dict) -> None:
     pnt.style.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/target.png"
 
 
-def _landing_folder(kml, landings, levels: list[str]) -> None:
+def _icon(body_index: int) -> str:
+    shape = BODY_ICONS[body_index % len(BODY_ICONS)]
+    return f"http://maps.google.com/mapfiles/kml/shapes/{shape}.png"
+
+
+def _landing_folder(kml, landings, levels: list[str], body_index: int = 0) -> None:
     lat, lon, ring = (np.asarray(a) for a in landings)
     n = lat.size
     pick = np.unique(np.linspace(0, n - 1, min(n, MAX_LANDING_PLACEMARKS)).round().astype(int))
@@ -79,7 +89,7 @@ def _landing_folder(kml, landings, levels: list[str]) -> None:
             style = simplekml.Style()
             style.iconstyle.color = _kml_color(_ring_rgb(k, len(levels)))
             style.iconstyle.scale = 0.5
-            style.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/shaded_dot.png"
+            style.iconstyle.icon.href = _icon(body_index)
             style.labelstyle.scale = 0
             styles[k] = style
         where = f"inside CEP{levels[k]}" if k < len(levels) else "outside every CEP ring"
@@ -118,7 +128,22 @@ def _ellipse_folder(kml, zone: dict) -> None:
         _polygon(folder, name, _ccw(lons, lats), ELLIPSE_RGB[min(i, len(ELLIPSE_RGB) - 1)], desc)
 
 
-def _trajectory_folder(kml, trajectory) -> None:
+def _failure_folder(kml, failures) -> None:
+    """Landings of the flights whose recovery (or ignition) failed, each with its label."""
+    lat, lon, labels = failures
+    folder = kml.newfolder(name="Failure landings")
+    folder.description = (f"{len(labels)} landings of flights with a failed recovery device or "
+                          "ignition (failure_probability draws)")
+    style = simplekml.Style()
+    style.iconstyle.color = _kml_color(FAILURE_RGB)
+    style.iconstyle.scale = 0.8
+    style.iconstyle.icon.href = FAILURE_ICON
+    for i, label in enumerate(labels):
+        pnt = folder.newpoint(name=f"{label}", coords=[(float(lon[i]), float(lat[i]))])
+        pnt.style = style
+
+
+def _trajectory_folder(kml, trajectory, rgb=TRAJECTORY_RGB) -> None:
     folder = kml.newfolder(name="Mean trajectory")
     lon, lat, alt = (np.asarray(a, dtype=float) for a in trajectory)
     line = folder.newlinestring(name="Mean trajectory",
@@ -126,25 +151,52 @@ def _trajectory_folder(kml, trajectory) -> None:
                                                 strict=True)))
     line.altitudemode = simplekml.AltitudeMode.absolute
     line.description = "Mean over the flights still flying at each output time (MSL altitude)"
-    line.style.linestyle.color = _kml_color(TRAJECTORY_RGB)
+    line.style.linestyle.color = _kml_color(rgb)
     line.style.linestyle.width = 3
 
 
-def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: str = "srtfs"):
+def _zone_folders(parent, zone: dict, landings, trajectory, failures, body_index: int) -> None:
+    levels = [k for k, _ in sorted(zone["cep_m"].items(), key=lambda kv: kv[1])]
+    _landing_folder(parent, landings, levels, body_index)
+    if failures is not None and len(failures[2]):
+        _failure_folder(parent, failures)
+    _ring_folder(parent, zone)
+    _ellipse_folder(parent, zone)
+    if trajectory is not None:
+        rgb = BODY_TRAJECTORY_RGB[body_index % len(BODY_TRAJECTORY_RGB)]
+        _trajectory_folder(parent, trajectory, rgb)
+
+
+def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: str = "srtfs",
+                failures=None):
     """Write the KML of a landing zone (``analysis.cep.landing_zone``) to ``path``.
 
     ``landings`` is (latitude_deg, longitude_deg, ring index) per flight; ``trajectory`` is
-    (lon_deg, lat_deg, altitude_msl_m) or None.
+    (lon_deg, lat_deg, altitude_msl_m) or None; ``failures`` (latitude_deg, longitude_deg,
+    labels) of the failure landings, or None.
     """
     kml = simplekml.Kml(name=name)
     kml.document.description = f"{zone['flights']} successful landings"
-    levels = [k for k, _ in sorted(zone["cep_m"].items(), key=lambda kv: kv[1])]
     _site_folder(kml, site)
-    _landing_folder(kml, landings, levels)
-    _ring_folder(kml, zone)
-    _ellipse_folder(kml, zone)
-    if trajectory is not None:
-        _trajectory_folder(kml, trajectory)
+    _zone_folders(kml, zone, landings, trajectory, failures, 0)
+    path = pathlib.Path(path)
+    kml.save(str(path), format=False)
+    return path
+
+
+def bodies_kml(path, site: dict, bodies: list[dict], name: str = "srtfs"):
+    """The KML of a multi-stage flight: one folder per body (top stage first), each with its
+    landings (own icon), failure landings, CEP rings, ellipses and mean path (own colour).
+    ``bodies``: dicts with ``name``, ``zone``, ``landings``, ``trajectory``, ``failures``."""
+    kml = simplekml.Kml(name=name)
+    kml.document.description = ", ".join(
+        f"{b['name']}: {b['zone']['flights']} landings" for b in bodies)
+    _site_folder(kml, site)
+    for i, body in enumerate(bodies):
+        folder = kml.newfolder(name=body["name"])
+        folder.description = f"{body['zone']['flights']} successful landings of {body['name']}"
+        _zone_folders(folder, body["zone"], body["landings"], body.get("trajectory"),
+                      body.get("failures"), i)
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path
