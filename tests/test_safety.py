@@ -1,0 +1,231 @@
+"""`srtfs safety` and `--body`: figures recomputed here from the stored numbers, KML folders."""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+import yaml
+
+from srtfs.cli import main
+from srtfs.store import open_results
+from stagekit import BOOSTER_CHUTE_FAILED, MAIN_FAILED, StackBatch, write_store
+
+NS = {"k": "http://www.opengis.net/kml/2.2"}
+FT_M = 0.3048
+
+
+@pytest.fixture(scope="module")
+def stack(tmp_path_factory):
+    batch = StackBatch(seed=11, flights=400, keep=30)
+    path = tmp_path_factory.mktemp("safety") / "stack.h5"
+    write_store(path, batch, chunk_size=64)
+    return path, batch
+
+
+def run_json(capsys, *args) -> dict:
+    capsys.readouterr()
+    assert main(list(args)) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def p99_by_hand(x: np.ndarray) -> float:
+    """The 99th percentile with linear interpolation between order statistics."""
+    x = np.sort(x)
+    h = (x.size - 1) * 0.99
+    lo = math.floor(h)
+    return float(x[lo] + (h - lo) * (x[min(lo + 1, x.size - 1)] - x[lo]))
+
+
+def ellipse_by_hand(e: np.ndarray, n: np.ndarray) -> tuple[float, float, float]:
+    """3σ semi-axes and bearing from the closed-form eigenvalues of the 2x2 covariance."""
+    de, dn = e - e.mean(), n - n.mean()
+    a, b, c = (de @ de) / (e.size - 1), (de @ dn) / (e.size - 1), (dn @ dn) / (e.size - 1)
+    mid, half = (a + c) / 2, math.hypot((a - c) / 2, b)
+    major, minor = mid + half, mid - half
+    angle_from_east = 0.5 * math.atan2(2 * b, a - c)
+    bearing = (90.0 - math.degrees(angle_from_east)) % 180.0
+    return 3 * math.sqrt(major), 3 * math.sqrt(minor), bearing
+
+
+def test_safety_figures_recomputed(stack, capsys):
+    path, batch = stack
+    radius_m = 500.0
+    site = "32.99,-106.97"  # the pad (stagekit.SITE): the circle about the pad
+    out = run_json(capsys, "safety", str(path), "--json", "--keep-in", f"{site},{radius_m} m")
+    assert list(out["bodies"]) == ["sustainer", "booster"]
+    for body, device_flag in (("sustainer", MAIN_FAILED), ("booster", BOOSTER_CHUTE_FAILED)):
+        got = out["bodies"][body]
+        ev = batch.events[body]
+        assert got["apogee_agl_m_p99"] == pytest.approx(p99_by_hand(ev["apogee_agl_m"]), rel=1e-12)
+        expected_radius = max(0.25 * p99_by_hand(ev["apogee_agl_m"]), 1500 * FT_M)
+        assert got["quarter_altitude_radius_m"] == pytest.approx(expected_radius, rel=1e-12)
+        e, n = ev["landing_east_m"], ev["landing_north_m"]
+        major, minor, bearing = ellipse_by_hand(e, n)
+        ell = got["ellipse_3sigma"]
+        assert ell["sigma"] == 3
+        assert ell["semi_major_m"] == pytest.approx(major, rel=1e-9)
+        assert ell["semi_minor_m"] == pytest.approx(minor, rel=1e-9)
+        assert ell["orientation_deg"] == pytest.approx(bearing, abs=1e-6)
+        assert ell["center_east_m"] == pytest.approx(e.mean(), rel=1e-12)
+        distances = [math.hypot(a, b) for a, b in zip(e, n, strict=True)]
+        assert got["max_landing_distance_m"] == pytest.approx(max(distances), rel=1e-12)
+        outside = sum(d > radius_m for d in distances) / len(distances)
+        assert got["outside_keep_in"] == pytest.approx(outside, abs=1.5 / len(distances))
+        # outcomes: the device flag first, then the status failure, else nominal
+        flags = batch.params[device_flag] > 0.5
+        status = batch.status[body]
+        counts: dict[str, int] = {}
+        for flag, code in zip(flags, status, strict=True):
+            if flag:
+                key = device_flag.split(".")[1] + "_failed"
+            elif code == 1:
+                key = "non_finite_state"
+            elif code == 3:
+                key = "never_reached_apogee"
+            else:
+                key = "nominal"
+            counts[key] = counts.get(key, 0) + 1
+        assert {k: v for k, v in got["outcomes"].items() if v} == counts
+        assert sum(got["outcomes"].values()) == batch.flights
+
+
+def test_quarter_altitude_floor(tmp_path, capsys):
+    """Below 6,000 ft of apogee the radius is the 1,500 ft floor."""
+    batch = StackBatch(seed=12, flights=50, keep=5)
+    for body in batch.events:
+        batch.events[body]["apogee_agl_m"] = np.linspace(100.0, 1000.0, 50)
+    path = tmp_path / "low.h5"
+    write_store(path, batch)
+    out = run_json(capsys, "safety", str(path), "--json")
+    for body in out["bodies"].values():
+        assert body["quarter_altitude_radius_m"] == pytest.approx(457.2, abs=1e-9)
+        assert body["outside_keep_in"] is None
+
+
+def test_keep_in_polygon_and_kml(stack, tmp_path, capsys):
+    path, batch = stack
+    from srtfs import geo
+
+    corners_en = [(-2000, -2000), (2000, -2000), (2000, 2000), (-2000, 2000)]
+    lats, lons = [], []
+    for e, n in corners_en:
+        lat, lon = geo.enu_to_geodetic(32.99, -106.97, e, n)
+        lats.append(float(np.ravel(lat)[0]))
+        lons.append(float(np.ravel(lon)[0]))
+    text = ";".join(f"{a},{b}" for a, b in zip(lats, lons, strict=True))
+    out = run_json(capsys, "safety", str(path), "--json", "--keep-in", text)
+    assert out["bodies"]["sustainer"]["outside_keep_in"] == 0.0  # all land within 2 km
+    kml = tmp_path / "zone.kml"
+    coords = " ".join(f"{b},{a},0" for a, b in zip([*lats, lats[0]], [*lons, lons[0]], strict=True))
+    kml.write_text(f'<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><name>box</name>'
+                   f"<Polygon><outerBoundaryIs><LinearRing><coordinates>{coords}</coordinates>"
+                   "</LinearRing></outerBoundaryIs></Polygon></Placemark></kml>")
+    again = run_json(capsys, "safety", str(path), "--json", "--keep-in", str(kml))
+    assert again["bodies"]["booster"]["outside_keep_in"] == 0.0
+
+
+def test_safety_table_and_bad_zone(stack, capsys):
+    path, _ = stack
+    capsys.readouterr()
+    assert main(["safety", str(path)]) == 0
+    text = capsys.readouterr().out
+    assert "quarter-altitude radius" in text and "booster" in text and "101.25(g)" in text
+    assert main(["safety", str(path), "--keep-in", "not a zone"]) == 2
+    assert "--keep-in" in capsys.readouterr().err
+
+
+def test_safety_is_fast_on_10000_flights(tmp_path, capsys):
+    batch = StackBatch(seed=13, flights=10_000, keep=10, samples=(5, 5))
+    path = tmp_path / "big.h5"
+    write_store(path, batch, chunk_size=2500)
+    start = time.perf_counter()
+    run_json(capsys, "safety", str(path), "--json", "--keep-in", "32.99,-106.97,1 km")
+    assert time.perf_counter() - start < 2.0
+
+
+def test_body_selection(stack, capsys):
+    path, batch = stack
+    top = run_json(capsys, "stats", str(path), "--json")
+    booster = run_json(capsys, "stats", str(path), "--json", "--body", "booster")
+    ok = batch.status["booster"] == 0
+    assert booster["succeeded"] == int(ok.sum())
+    assert booster["events"]["apogee_agl_m"]["mean"] == pytest.approx(
+        batch.events["booster"]["apogee_agl_m"][ok].mean(), rel=1e-12)
+    assert top == run_json(capsys, "stats", str(path), "--json", "--body", "sustainer")
+    cep = run_json(capsys, "cep", str(path), "--json", "--body", "booster")
+    assert cep["mean_landing"]["east_m"] == pytest.approx(
+        batch.events["booster"]["landing_east_m"][ok].mean(), rel=1e-12)
+    compare = run_json(capsys, "compare", str(path), "--apogee", "600", "--json", "--body",
+                       "booster")
+    assert compare["predicted"]["mean"] == pytest.approx(booster["events"]["apogee_agl_m"]["mean"])
+    for command in (["stats"], ["cep"], ["kml", "-o", "x.kml"], ["plot", "-o", "plots"],
+                    ["compare", "--apogee", "600"]):
+        capsys.readouterr()
+        assert main([command[0], str(path), *command[1:], "--body", "payload"]) == 2
+        assert "sustainer, booster" in capsys.readouterr().err
+
+
+def test_plot_body(stack, tmp_path, capsys):
+    path, _ = stack
+    assert main(["plot", str(path), "-o", str(tmp_path / "plots"), "--body", "booster"]) == 0
+    assert (tmp_path / "plots" / "altitude_agl_m.png").stat().st_size > 0
+
+
+def _folders(path):
+    root = ET.parse(path).getroot()
+    return root.find("k:Document", NS).findall("k:Folder", NS)
+
+
+def test_kml_folder_per_body_with_failures(stack, tmp_path):
+    path, batch = stack
+    out = tmp_path / "stack.kml"
+    assert main(["kml", str(path), "-o", str(out)]) == 0
+    folders = {f.find("k:name", NS).text: f for f in _folders(out)}
+    assert list(folders) == ["Launch site", "sustainer", "booster"]
+    for body, flag in (("sustainer", MAIN_FAILED), ("booster", BOOSTER_CHUTE_FAILED)):
+        sub = {f.find("k:name", NS).text: f for f in folders[body].findall("k:Folder", NS)}
+        assert {"Landing points", "Failure landings", "CEP rings",
+                "Dispersion ellipses"} <= set(sub)
+        marks = sub["Failure landings"].findall("k:Placemark", NS)
+        assert len(marks) == int((batch.params[flag] > 0.5).sum())
+        assert all(m.find("k:name", NS).text.startswith(flag.split(".")[1]) for m in marks)
+    icons = {body: {h.text for h in folders[body].iter(f"{{{NS['k']}}}href")
+                    if "forbidden" not in h.text} for body in ("sustainer", "booster")}
+    assert icons["sustainer"].isdisjoint(icons["booster"])  # distinct styles
+    single = tmp_path / "booster.kml"
+    assert main(["kml", str(path), "-o", str(single), "--body", "booster"]) == 0
+    names = [f.find("k:name", NS).text for f in _folders(single)]
+    assert "booster" not in names and "Landing points" in names
+
+
+def test_one_stage_flight_with_failures(tmp_path, capsys):
+    """tiny.yaml flown with a 50 % drogue failure: the draws land in /params (bool) and the
+    safety report counts them; a failed drogue never opens."""
+    import srtfs
+    from srtfs.config import load_config_text
+    from test_stages_config import TINY
+
+    data = yaml.safe_load(TINY.read_text())
+    data["recovery"][0]["failure_probability"] = 0.5
+    data["simulation"]["flights"] = 40
+    cfg = load_config_text(yaml.safe_dump(data), base_dir=TINY.parent)
+    out = tmp_path / "tiny.h5"
+    srtfs.run(cfg, out)
+    res = open_results(out)
+    assert res.bodies == ["rocket"]
+    failed = res.params["recovery.drogue.failed"]
+    assert failed.dtype == np.bool_ and 5 <= failed.sum() <= 35
+    assert np.all(np.isnan(res.events["drogue_time_s"][failed]))
+    assert np.all(np.isfinite(res.events["drogue_time_s"][~failed & (res.status == 0)]))
+    report = run_json(capsys, "safety", str(out), "--json")
+    outcomes = report["bodies"]["rocket"]["outcomes"]
+    assert outcomes["drogue_failed"] == int(failed.sum())
+    assert outcomes["nominal"] == int((~failed & (res.status == 0)).sum())
+    distance = np.hypot(res.events["landing_east_m"], res.events["landing_north_m"])
+    assert report["bodies"]["rocket"]["max_landing_distance_m"] == pytest.approx(
+        float(np.nanmax(distance)), rel=1e-12)
