@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import copy
-import re
 import json
 import pathlib
+import re
 
 import numpy as np
 import pytest
