@@ -61,6 +61,7 @@ def test_stage_list_of_a_stack():
     for stage in stages:
         assert stage.motor.data is not None and stage.rocket.aerodynamics.tables is not None
     assert booster.tumble_cd_area is None
+    assert booster.tumble_drag_area_m2 == pytest.approx(1.2 * 1.2 * 0.08)  # broadside, L x d
     assert cfg.rocket is None and cfg.motor is None
     assert [d.name for d in cfg.all_recovery()] == ["booster_chute", "drogue"]
 

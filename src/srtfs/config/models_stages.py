@@ -18,6 +18,9 @@ from srtfs.config.models_rocket import Rocket, within_body
 from srtfs.config.units import Angle, Area, Dimensionless, Length, Speed, Time
 
 MOTOR_OVERHANG = 0.1  # the nozzle exit may stand out aft of the body by up to 10 % of its length
+# Drag coefficient of a cylinder broadside to the flow at Re ~ 1e4-1e5 (Hoerner, Fluid-Dynamic
+# Drag, ch. 3), on length x diameter: the default drag of a tumbling body without recovery.
+BROADSIDE_CD = 1.2
 ONE_STAGE_NAME = "rocket"  # the name of the only stage of a config without ``stages:``
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 Probability = Annotated[Dimensionless, Field(ge=0.0, le=1.0)]
@@ -89,6 +92,13 @@ class Stage(StrictModel):
             raise ValueError("motor: every stage needs a motor (thrust_curve, position)")
         check_motor_in_body(self.motor, self.rocket.length)
         return self
+
+    @property
+    def tumble_drag_area_m2(self) -> float:
+        """``tumble_cd_area`` when given, else the broadside estimate 1.2 x length x diameter."""
+        if self.tumble_cd_area is not None:
+            return float(self.tumble_cd_area)
+        return BROADSIDE_CD * self.rocket.length * self.rocket.diameter
 
 
 def check_motor_in_body(motor: Motor, length_m: float) -> None:
