@@ -30,8 +30,20 @@ DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time")  # di
 
 
 def per_flight_paths(cfg: Config) -> list[str]:
-    """Every dotted path ``build_params`` takes per flight for this config."""
-    paths = list(SITE + LAUNCH + WIND + KNOBS + ROCKET[:4])
+    """Every dotted path ``build_params`` takes per flight for this config (with ``stages:``,
+    a stage's own as ``stages.<name>.<path>``)."""
+    if cfg.rocket is None and getattr(cfg, "stages", None):
+        paths = list(SITE + LAUNCH + WIND + KNOBS)
+        for st in cfg.stages:
+            own = cfg.model_copy(update={"rocket": st.rocket, "motor": st.motor, "recovery": list(st.recovery or [])})
+            for path in _vehicle_paths(own):
+                paths.append(path if path.startswith("recovery.") else f"stages.{st.name}.{path}")
+        return paths
+    return list(SITE + LAUNCH + WIND + KNOBS) + _vehicle_paths(cfg)
+
+
+def _vehicle_paths(cfg: Config) -> list[str]:
+    paths = list(ROCKET[:4])
     if cfg.rocket.aerodynamics.cd is not None:
         paths.append("rocket.aerodynamics.cd")
     paths += ["motor.position"]
