@@ -9,6 +9,7 @@ from pydantic import BeforeValidator, Field, PrivateAttr, model_validator
 
 from srtfs.config.models_base import StrictModel
 from srtfs.config.units import Time
+from srtfs.core.records import NOISE_PATHS
 
 Positive = Field(gt=0.0)
 MULTIPLE_RTOL = 1e-6  # "output_dt is an integer multiple of dt" up to float rounding of decimals
@@ -146,15 +147,7 @@ class Noise(StrictModel):
         return self
 
 
-NOISE_TARGETS = (
-    "motor.thrust_scale",
-    "rocket.aerodynamics.cd_scale",
-    "rocket.aerodynamics.cn_scale",
-    "atmosphere.density_scale",
-    "atmosphere.temperature_offset",
-    "wind.speed",
-    "wind.direction",
-)
+NOISE_TARGETS = tuple(NOISE_PATHS)  # the knobs the kernel re-draws at every step
 
 
 class Uncertainty(StrictModel):

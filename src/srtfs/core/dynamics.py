@@ -32,7 +32,7 @@ STATE_SIZE = 12
 E, N, U, VE, VN, VU, BX, BY, BZ, WX, WY, WZ = range(STATE_SIZE)
 CANOPY_ROWS = 6
 
-# the step's knob values (kn): configured value plus this step's noise
+# the step's knob values (kn): configured value plus this step's noise, in records.KNOB_SLOTS order
 K_THRUST, K_CD, K_CN, K_DENSITY, K_TEMPERATURE, K_WIND_SPEED, K_WIND_DIRECTION = range(7)
 K_WIND_EAST, K_WIND_NORTH = 7, 8  # the reference wind's components (from speed and direction)
 KNOBS = 9

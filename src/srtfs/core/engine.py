@@ -17,13 +17,12 @@ import numpy as np
 
 from srtfs.core import _jit, kernel, rng, steps
 from srtfs.core.phases import DEVICE_FIELDS, TRIGGER_CODES
-from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS, HistoryAccumulator
+from srtfs.core.records import EVENT_NAMES, KNOB_SLOTS, TRAJECTORY_VARS, HistoryAccumulator
 from srtfs.core.vehicle import DEVICE_ARRAYS, FLIGHT_DTYPE, SCALAR_FIELDS, FlightParams, Vehicle
 from srtfs.core.wind import PROFILE_CODES, wind_from
 
 MODELS = {"planar": 0, "5dof": 1}
-KNOB_CODES = {"thrust_scale": 0, "cd_scale": 1, "cn_scale": 2, "density_scale": 3,
-              "temperature_offset_k": 4, "wind_speed_mps": 5, "wind_direction_deg": 6}
+KNOB_CODES = {name: slot for slot, name in enumerate(KNOB_SLOTS)}
 BLOCK = 256  # flights per parallel block (the unit of the in-order merge)
 FIRST_CAP = 1024  # output samples a block starts with (grown from the flights it has seen)
 

@@ -52,6 +52,19 @@ TRAJECTORY_UNITS: dict[str, str] = {
 }
 TRAJECTORY_VARS: tuple[str, ...] = tuple(TRAJECTORY_UNITS)
 
+# The knobs that per-step noise may move: their config paths and the kernel's knob slots, in
+# slot order (core/dynamics.py K_THRUST ... K_WIND_DIRECTION index the same order).
+NOISE_PATHS: dict[str, str] = {
+    "motor.thrust_scale": "thrust_scale",
+    "rocket.aerodynamics.cd_scale": "cd_scale",
+    "rocket.aerodynamics.cn_scale": "cn_scale",
+    "atmosphere.density_scale": "density_scale",
+    "atmosphere.temperature_offset": "temperature_offset_k",
+    "wind.speed": "wind_speed_mps",
+    "wind.direction": "wind_direction_deg",
+}
+KNOB_SLOTS: tuple[str, ...] = tuple(NOISE_PATHS.values())
+
 # /events/status codes: 0 ok, >0 failure, -1 not flown yet.
 STATUS_NOT_FLOWN = -1
 STATUS_OK = 0

@@ -4,16 +4,9 @@ from __future__ import annotations
 
 from srtfs.config import Config
 from srtfs.core.engine import NoiseTerm
+from srtfs.core.records import NOISE_PATHS
 
-KNOB_OF_PATH = {
-    "motor.thrust_scale": "thrust_scale",
-    "rocket.aerodynamics.cd_scale": "cd_scale",
-    "rocket.aerodynamics.cn_scale": "cn_scale",
-    "atmosphere.density_scale": "density_scale",
-    "atmosphere.temperature_offset": "temperature_offset_k",
-    "wind.speed": "wind_speed_mps",
-    "wind.direction": "wind_direction_deg",
-}
+KNOB_OF_PATH = NOISE_PATHS
 
 
 def noise_terms(cfg: Config) -> tuple[NoiseTerm, ...]:
