@@ -150,13 +150,22 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
 
 
 @jit(inline="always")
-def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux):
-    """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
+def surroundings(t_s, y, p, kn, env, vehicle, burning, grav):
+    """What every phase's right-hand side starts from: the air (rho, a), gravity, the motor's
+    state (thrust, mass, x_cg, inertia, mass flow) and the air-relative velocity."""
     layers, profile, table, gust_ring, gust_state = env
     motor, ox, fu, kind, impulse, aero, tb, t_ign = vehicle
     rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
-    thrust, m, x_cg, inertia, flow = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
-    rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
+    motor_now = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    return rho, a, g, y[VE] - we, y[VN] - wn, y[VU], motor_now
+
+
+@jit(inline="always")
+def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux):
+    """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
+    aero, tb = vehicle[5], vehicle[6]
+    rho, a, g, rx, ry, rz, motor_now = surroundings(t_s, y, p, kn, env, vehicle, burning, grav)
+    thrust, m, x_cg, inertia, flow = motor_now
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)
     bx, by, bz = y[BX], y[BY], y[BZ]
@@ -238,11 +247,9 @@ def deployed_area(t_s, deploy_t, devices):
 @jit(inline="always")
 def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices, hints):
     """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
-    layers, profile, table, gust_ring, gust_state = env
-    motor, ox, fu, kind, impulse, aero, tb, t_ign = vehicle
-    rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
-    thrust, m, _, _, _ = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
-    rx, ry, rz = y[VE] - we, y[VN] - wn, y[VU]
+    rho, a, g, rx, ry, rz, motor_now = surroundings(t_s, y, p, kn, env, vehicle, burning, grav)
+    thrust, m = motor_now[0], motor_now[1]
+    aero = vehicle[5]
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)
     mach = airspeed / a
