@@ -6,6 +6,11 @@ published apogee), runs the TMR-1A CD sweep, writes benchmarks/results/validatio
 prints a markdown table. Nothing is fitted to the measurements.
 
     .venv/bin/python benchmarks/bench_validation.py [--flights 200] [--sweep-flights 50] [--workers W]
+        [--models 5dof,planar]
+
+Each case is flown with every model asked for (``simulation.model``; the first is the table's
+and the sweep's). TMR-1A's published inputs contradict each other (docs/validation.md): its row
+is marked "inputs inconsistent" whatever the numbers.
 """
 
 from __future__ import annotations
@@ -22,6 +27,7 @@ import srtfs
 from srtfs.analysis import compare
 from srtfs.analysis.stats import event_statistics
 from srtfs.analysis.sweep import run_sweep
+from srtfs.config import with_values
 from srtfs.formats import read_flight_log
 from srtfs.runner import run
 
@@ -41,9 +47,11 @@ CASES = (
      "log": "ndrt_2020_flight_data.csv", "earlier": "RocketPy: 1293–1310 m"},
     {"name": "tmr1a", "title": "TMR-1A (CSTP, Nigeria)", "apogee_m": 480.0,
      "max_speed_mps": 84.0, "max_acceleration_mps2": 34.0,
-     "log": None, "earlier": "Simulink 3-DOF: 508.8 m, 88.1 m/s, 36.15 m/s²"},
+     "log": None, "earlier": "Simulink 3-DOF: 508.8 m, 88.1 m/s, 36.15 m/s²",
+     "note": "inputs inconsistent"},
 )
 TMR_CD_SWEEP = [0.31, 0.4, 0.6, 0.8, 1.0]  # the TMR-1A paper's drag-coefficient sweep
+MODELS = ("5dof", "planar")
 
 
 def _plain(obj):
@@ -58,9 +66,13 @@ def _plain(obj):
     return obj
 
 
-def fly_case(case: dict, flights: int, workers: int | None) -> dict:
-    cfg = srtfs.load_config(CONFIGS / f"{case['name']}.yaml")
-    out = RESULTS / "validation" / f"{case['name']}.h5"
+def _config(name: str, model: str):
+    return with_values(srtfs.load_config(CONFIGS / f"{name}.yaml"), {"simulation.model": model})
+
+
+def fly_case(case: dict, flights: int, workers: int | None, model: str = MODELS[0]) -> dict:
+    cfg = _config(case["name"], model)
+    out = RESULTS / "validation" / f"{case['name']}_{model}.h5"
     out.parent.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     run(cfg, out, flights=flights, workers=workers, overwrite=True)
@@ -75,7 +87,7 @@ def fly_case(case: dict, flights: int, workers: int | None) -> dict:
         cmp = compare.compare_apogee(res, case["apogee_m"])
         source = f"--apogee {case['apogee_m']:.2f}"
     out_case = {
-        "name": case["name"], "title": case["title"], "flights": flights, "store": str(
+        "name": case["name"], "title": case["title"], "model": model, "flights": flights, "store": str(
             out.relative_to(ROOT)), "elapsed_s": elapsed_s,
         "succeeded": int(np.sum(np.asarray(res.status) == 0)),
         "published_apogee_m": case["apogee_m"], "compare_source": source, "compare": cmp,
@@ -83,15 +95,15 @@ def fly_case(case: dict, flights: int, workers: int | None) -> dict:
                                             "max_acceleration_mps2") if k in stats},
         "measured": {"max_speed_mps": case["max_speed_mps"],
                      "max_acceleration_mps2": case["max_acceleration_mps2"]},
-        "earlier_prediction": case["earlier"],
+        "earlier_prediction": case["earlier"], "note": case.get("note"),
     }
     apogee = out_case["predicted"]["apogee_agl_m"]
     out_case["apogee_error_pct"] = 100 * (apogee["mean"] - cmp["measured"]) / cmp["measured"]
     return out_case
 
 
-def tmr_cd_sweep(flights: int, workers: int | None) -> dict:
-    cfg = srtfs.load_config(CONFIGS / "tmr1a.yaml")
+def tmr_cd_sweep(flights: int, workers: int | None, model: str = MODELS[0]) -> dict:
+    cfg = _config("tmr1a", model)
     return run_sweep(cfg, {"rocket.aerodynamics.cd": TMR_CD_SWEEP}, flights=flights,
                      out=RESULTS / "validation" / "tmr1a_cd_sweep.h5", workers=workers)
 
@@ -104,16 +116,17 @@ def _pm(stats: dict | None, digits: int = 1) -> str:
 
 def markdown(cases: list[dict], sweep: dict | None) -> str:
     lines = [
-        "| flight | predicted apogee (m, mean ± 2σ) | measured (m) | error | percentile | "
+        "| flight | model | predicted apogee (m, mean ± 2σ) | measured (m) | error | percentile | "
         "inside 2σ | predicted v_max (m/s) | measured | predicted a_max (m/s²) | measured |",
-        "|---|---:|---:|---:|---:|:-:|---:|---:|---:|---:|",
+        "|---|---|---:|---:|---:|---:|:-:|---:|---:|---:|---:|",
     ]
     for c in cases:
         p, m, cmp = c["predicted"], c["measured"], c["compare"]
         lines.append(
-            f"| {c['title']} | {_pm(p['apogee_agl_m'])} | {cmp['measured']:.1f} | "
+            f"| {c['title']} | {c['model']} | {_pm(p['apogee_agl_m'])} | {cmp['measured']:.1f} | "
             f"{c['apogee_error_pct']:+.1f} % | {cmp['percentile']:.0f} | "
-            f"{'yes' if cmp['within_2sigma'] else 'no'} | {_pm(p.get('max_speed_mps'))} | "
+            f"{'yes' if cmp['within_2sigma'] else 'no'}"
+            f"{' (' + c['note'] + ')' if c.get('note') else ''} | {_pm(p.get('max_speed_mps'))} | "
             f"{m['max_speed_mps'] or '—'} | {_pm(p.get('max_acceleration_mps2'))} | "
             f"{m['max_acceleration_mps2'] or '—'} |")
     if sweep:
@@ -126,13 +139,16 @@ def markdown(cases: list[dict], sweep: dict | None) -> str:
     return "\n".join(lines)
 
 
-def main(flights: int = 200, sweep_flights: int = 50, workers: int | None = None) -> dict:
-    """Fly the validation cases and the TMR-1A CD sweep; write and return the table's data."""
-    cases = [fly_case(c, flights, workers) for c in CASES]
-    sweep = tmr_cd_sweep(sweep_flights, workers) if sweep_flights > 0 else None
+def main(flights: int = 200, sweep_flights: int = 50, workers: int | None = None,
+         models: tuple[str, ...] = MODELS) -> dict:
+    """Fly the validation cases (each model) and the TMR-1A CD sweep (the first model); write
+    and return the table's data."""
+    cases = [fly_case(c, flights, workers, model) for c in CASES for model in models]
+    sweep = tmr_cd_sweep(sweep_flights, workers, models[0]) if sweep_flights > 0 else None
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "validation.json"
-    result = _plain({"cases": cases, "tmr1a_cd_sweep": sweep, "srtfs_version": srtfs.__version__})
+    result = _plain({"cases": cases, "models": list(models), "tmr1a_cd_sweep": sweep,
+                     "srtfs_version": srtfs.__version__})
     path.write_text(json.dumps(result, indent=2) + "\n")
     print(markdown(cases, sweep))
     print(f"\nwrote {path.relative_to(ROOT)}")
@@ -144,5 +160,7 @@ if __name__ == "__main__":
     parser.add_argument("--flights", type=int, default=200)
     parser.add_argument("--sweep-flights", type=int, default=50)
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--models", default=",".join(MODELS),
+                        help="comma-separated simulation.model values (first: the sweep's)")
     args = parser.parse_args()
-    main(args.flights, args.sweep_flights, args.workers)
+    main(args.flights, args.sweep_flights, args.workers, tuple(args.models.split(",")))

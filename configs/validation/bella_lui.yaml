@@ -9,7 +9,10 @@
 #              nose tip: dry_cg 1.3 m, fins 2.05 m, boattail 2.3856 m, nozzle = length 2.4356 m
 #   inertia    0.78267 kg m^2 (published; used as given)
 #   aero       CD(Mach) from the published values; CN_alpha and CP from Barrowman (geometry)
-#   motor      motors/K828FJ_reconstructed.eng: 2157 N s, 2.43 s (reconstructed, see its header)
+#   motor      motors/AeroTech_K828FJ.eng: the measured K828FJ curve (RocketPy's data/motors/aerotech,
+#              see motors/README.md), 2072 N s over 2.5 s; propellant 1.373 kg (published)
+#              overrides the file's 1.45 kg. The earlier reconstruction, motors/K828FJ_reconstructed.eng
+#              (2157 N s, 2.43 s), is kept for comparison only
 #   weather    standard atmosphere at 407 m (no pad sounding used); wind about 1 m/s
 # Assumptions (not published): fin sweep 0.155 m (unswept trailing edge), fin thickness 4 mm,
 #   wind direction 0 deg (RocketPy's example nominal), the uncertainties below.
@@ -48,7 +51,7 @@ rocket:
            position: 2.05 m, thickness: 4 mm}
     boattail: {length: 0.050 m, aft_diameter: 135 mm, position: 2.3856 m}
 motor:
-  thrust_curve: motors/K828FJ_reconstructed.eng
+  thrust_curve: motors/AeroTech_K828FJ.eng
   position: 2.4356 m
   propellant_mass: 1.373 kg
   propellant_cg: 2.3 m

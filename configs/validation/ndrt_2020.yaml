@@ -12,7 +12,9 @@
 #              leading edge at 3.050 m, 13 deg sweep -> 0.0381 m); the 203 -> 155 mm
 #              transition at 1.2 m (0.127 m long) entered as the boattail (the aft body's smaller
 #              diameter is not modelled)
-#   motor      motors/L1395_reconstructed.eng: 4895 N s, 3.433 s (reconstructed, see its header)
+#   motor      motors/Cesaroni_4895L1395-P.eng: the measured L1395 curve (RocketPy's
+#              data/motors/cesaroni, see motors/README.md), 4895 N s over 3.45 s, 2.475 kg. The
+#              earlier reconstruction, motors/L1395_reconstructed.eng, is kept for comparison only
 #   weather    standard atmosphere at 206 m; wind about 1 m/s (RocketPy's example nominal)
 # Assumptions (not published): fin thickness 5 mm, wind direction 0 deg, the uncertainties.
 name: ndrt_2020
@@ -47,7 +49,7 @@ rocket:
            position: 3.050 m, thickness: 5 mm}
     boattail: {length: 0.127 m, aft_diameter: 155 mm, position: 1.2 m}
 motor:
-  thrust_curve: motors/L1395_reconstructed.eng
+  thrust_curve: motors/Cesaroni_4895L1395-P.eng
   position: 3.391 m
   propellant_mass: 2.475 kg
   propellant_cg: 3.041 m
