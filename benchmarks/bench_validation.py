@@ -108,6 +108,34 @@ def tmr_cd_sweep(flights: int, workers: int | None, model: str = MODELS[0]) -> d
                      out=RESULTS / "validation" / "tmr1a_cd_sweep.h5", workers=workers)
 
 
+# What the measured TMR-1A flight implies: a flat thrust of the paper's 1.07 kN (the measured
+# 34 m/s² at 24 kg is 24 · (34 + 9.81) ≈ 1.05 kN) held for a range of burn times, one nominal
+# flight each (no dispersions). Not a fit: the table shows which impulse the flight is
+# consistent with; the config keeps the published reconstruction.
+TMR_IMPLIED_THRUST_N = 1070.0
+TMR_IMPLIED_BURNS_S = (1.16, 2.0, 2.5, 3.0, 3.5)  # 1.16 s = 4.3 kg / 3.7 kg/s (Table 2)
+
+
+def tmr_implied(model: str = MODELS[0]) -> list[dict]:
+    import tempfile
+
+    rows = []
+    folder = pathlib.Path(tempfile.mkdtemp(prefix="srtfs-tmr1a-"))
+    for burn_s in TMR_IMPLIED_BURNS_S:
+        curve = folder / f"flat_{burn_s:g}s.csv"
+        curve.write_text("time_s,thrust_n\n0.0,0.0\n0.05,{f}\n{a},{f}\n{b},0.0\n".format(
+            f=TMR_IMPLIED_THRUST_N, a=burn_s - 0.1, b=burn_s))
+        cfg = with_values(_config("tmr1a", model), {"motor.thrust_curve": str(curve),
+                                                    "uncertainty.dispersions": {}})
+        res = srtfs.simulate(cfg, flights=1, seed=1)
+        ev = {k: float(res.events[k][0]) for k in ("apogee_agl_m", "max_speed_mps",
+                                                   "max_acceleration_mps2")}
+        impulse = TMR_IMPLIED_THRUST_N * (burn_s - 0.075)
+        rows.append({"thrust_n": TMR_IMPLIED_THRUST_N, "burn_s": burn_s, "impulse_ns": impulse,
+                     "isp_s_if_4_3_kg": impulse / (4.3 * 9.80665), **ev})
+    return rows
+
+
 def _pm(stats: dict | None, digits: int = 1) -> str:
     if not stats:
         return "—"
@@ -139,18 +167,33 @@ def markdown(cases: list[dict], sweep: dict | None) -> str:
     return "\n".join(lines)
 
 
+def markdown_implied(rows: list[dict]) -> str:
+    lines = ["| TMR-1A flat thrust (N) | burn (s) | impulse (N·s) | Isp if 4.3 kg burn (s) | "
+             "apogee (m) | v_max (m/s) | a_max (m/s²) |", "|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['thrust_n']:.0f} | {r['burn_s']:g} | {r['impulse_ns']:.0f} | "
+                     f"{r['isp_s_if_4_3_kg']:.0f} | {r['apogee_agl_m']:.0f} | "
+                     f"{r['max_speed_mps']:.1f} | {r['max_acceleration_mps2']:.1f} |")
+    lines.append("| measured | | | | 480 | 84 | 34 |")
+    return "\n".join(lines)
+
+
 def main(flights: int = 200, sweep_flights: int = 50, workers: int | None = None,
          models: tuple[str, ...] = MODELS) -> dict:
     """Fly the validation cases (each model) and the TMR-1A CD sweep (the first model); write
     and return the table's data."""
     cases = [fly_case(c, flights, workers, model) for c in CASES for model in models]
     sweep = tmr_cd_sweep(sweep_flights, workers, models[0]) if sweep_flights > 0 else None
+    implied = tmr_implied(models[0])
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "validation.json"
     result = _plain({"cases": cases, "models": list(models), "tmr1a_cd_sweep": sweep,
+                     "tmr1a_implied_by_the_flight": implied,
                      "srtfs_version": srtfs.__version__})
     path.write_text(json.dumps(result, indent=2) + "\n")
     print(markdown(cases, sweep))
+    print()
+    print(markdown_implied(implied))
     print(f"\nwrote {path.relative_to(ROOT)}")
     return result
 

@@ -53,6 +53,47 @@ def test_reconstructed_motors_match_the_published_figures(path, impulse_ns, burn
         np.testing.assert_allclose(m.propellant_mass_kg, propellant_kg, rtol=1e-9)
 
 
+# The measured curves copied into configs/validation/motors (provenance in its README.md).
+# Expected figures come from the motors' designations, not from the files: "4895L1395" is a
+# 4895 N·s total impulse, "K828" an 828 N average thrust (impulse over burn time).
+MEASURED_MOTORS = {"bella_lui": "AeroTech_K828FJ.eng", "ndrt_2020": "Cesaroni_4895L1395-P.eng"}
+
+
+def _impulse_ns(m) -> float:
+    t, f = np.asarray(m.time_s), np.asarray(m.thrust_n)
+    return float(np.sum(np.diff(t) * (f[1:] + f[:-1]) / 2))
+
+
+def test_measured_l1395_matches_its_designation():
+    m = read_motor(CONFIGS / "motors" / "Cesaroni_4895L1395-P.eng")
+    np.testing.assert_allclose(_impulse_ns(m), 4895.0, rtol=1e-3)
+    np.testing.assert_allclose(m.propellant_mass_kg, 2.475, rtol=1e-9)  # NDRT's, PHYSICS.md §7
+    np.testing.assert_allclose(m.diameter_m, 0.075, rtol=1e-9)  # Pro75
+
+
+def test_measured_k828fj_matches_its_designation():
+    m = read_motor(CONFIGS / "motors" / "AeroTech_K828FJ.eng")
+    impulse = _impulse_ns(m)
+    assert 1280.0 < impulse <= 2560.0  # a K motor (NAR/TRA impulse classes)
+    # average thrust over the burn: the designation's 828 N, to 1 %
+    np.testing.assert_allclose(impulse / float(np.asarray(m.time_s)[-1]), 828.0, rtol=0.01)
+
+
+@pytest.mark.parametrize("name", sorted(MEASURED_MOTORS))
+def test_validation_config_flies_the_measured_curve(name):
+    cfg_text = (CONFIGS / f"{name}.yaml").read_text()
+    assert f"thrust_curve: motors/{MEASURED_MOTORS[name]}" in cfg_text
+    assert "../shared" not in cfg_text  # runnable without the shared data folder
+    readme = (CONFIGS / "motors" / "README.md").read_text()  # the provenance beside the file
+    assert MEASURED_MOTORS[name] in readme and "RocketPy" in readme
+
+
+@pytest.mark.parametrize("name", sorted(MEASURED_MOTORS))
+def test_measured_curve_is_the_shared_file(name, shared_data):
+    copied = (CONFIGS / "motors" / MEASURED_MOTORS[name]).read_bytes()
+    assert copied == (shared_data / "motors" / MEASURED_MOTORS[name]).read_bytes()
+
+
 @pytest.fixture(scope="module")
 def stores(tmp_path_factory):
     """A 10-flight batch of every validation config, written once for the module."""
@@ -84,8 +125,9 @@ def test_compare_with_the_flight_log(stores, name, shared_data, capsys):
     assert 0.0 <= out["percentile"] <= 100.0
     # the log's highest sample is the measured apogee of PHYSICS.md §7 (NDRT: 1320.4 m max)
     np.testing.assert_allclose(out["measured"], MEASURED_APOGEE_M[name], rtol=0.01)
-    # a loose physical band only: the prediction within ±30 % of the measurement
-    np.testing.assert_allclose(out["predicted"]["mean"], out["measured"], rtol=0.30)
+    # a physical band: a 10-flight mean within ±10 % of the measurement (the batches' 2σ
+    # spread is about ±9 % of the apogee for both flights, docs/validation.md)
+    np.testing.assert_allclose(out["predicted"]["mean"], out["measured"], rtol=0.10)
 
 
 @pytest.mark.slow
