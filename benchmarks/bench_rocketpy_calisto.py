@@ -225,8 +225,8 @@ DIAGNOSTICS = {
         "RocketPy with Coriolis off (srtfs has a non-rotating Earth)", None,
         {"earth_rotation": False}),
     SRTFS_PARACHUTES_AS_ROCKETPY: (
-        "srtfs main Cd·A 9 m² (drogue 1 m² + main 9 m² = RocketPy's main alone) deployed at "
-        "the altitude where RocketPy's main opens (800 m trigger + 1.5 s lag)", True, None),
+        "srtfs main Cd·A 9 m² (drogue 1 m² + main 9 m² = RocketPy's main alone); the main "
+        "opens 1.5 s after its 800 m trigger in both", True, None),
     "rocketpy_fin_cant_0.5deg": (
         "RocketPy with the docs' 0.5° fin cant (roll; srtfs has no roll axis)", None,
         {"fin_cant_deg": 0.5}),
@@ -237,8 +237,12 @@ DIAGNOSTICS = {
 
 
 def _srtfs_parachute_overrides(rocketpy_m: dict) -> dict:
-    return {"recovery.main.cd_area": 9.0,
-            "recovery.main.altitude": rocketpy_m["main_open_agl_m"]}
+    """srtfs's parachutes as RocketPy's: RocketPy drops the drogue when the main opens, srtfs
+    keeps both, so srtfs's main gets RocketPy's main Cd·A less the drogue's. srtfs honours the
+    main's 1.5 s delay after its altitude trigger, as RocketPy's lag, so the opening altitude
+    (``rocketpy_m["main_open_agl_m"]``, about 773 m) needs no override."""
+    del rocketpy_m
+    return {"recovery.main.cd_area": 9.0}
 
 
 def run_case(name: str, wind_mps: float) -> dict:

@@ -4,6 +4,8 @@ Two comparisons of RocketPy's "Calisto" (6-DOF) with srtfs's two ascent models
 (``simulation.model: 5dof`` and ``planar``), the rocket and site of
 ``bench_rocketpy_calisto.py`` (rail 5.2 m at 85° toward north):
 
+0. **In plane.** Calm and the 5 m/s head wind of ``bench_rocketpy_calisto.py``, nominal
+   flights, both srtfs models (target: apogee within 1 % of RocketPy's).
 1. **Cross wind.** A constant 8 m/s wind from the east (across the rail's plane): one nominal
    flight in each. Targets (issue #10): apogee within 2 % of RocketPy's and the landing point
    within 10 % of RocketPy's drift distance (its landing point's distance from the pad). A
@@ -96,19 +98,42 @@ def _verdict(sr: dict, rp: dict) -> dict:
     }
 
 
+def in_plane() -> dict:
+    """Calm and the 5 m/s head wind (bench_rocketpy_calisto's cases) with both srtfs models:
+    apogee and landing point beside RocketPy's (target: apogee within 1 %)."""
+    out = {}
+    for name, wind in calisto.CASES.items():
+        rp = calisto.fly_rocketpy(wind)[0]
+        case = {"wind_from_rail_heading_mps": wind, "rocketpy": rp, "srtfs": {}}
+        for model in MODELS:
+            sr = calisto.fly_srtfs(wind, {"simulation.model": model})[0]
+            case["srtfs"][model] = {"nominal": sr, "vs_rocketpy": _verdict(sr, rp)}
+        out[name] = case
+        print(f"  in plane: {name} done", flush=True)
+    return out
+
+
 def cross_wind() -> dict:
-    """The nominal cross-wind flight in RocketPy and both srtfs models, with the diagnostic."""
+    """The nominal cross-wind flight in RocketPy and both srtfs models, with the diagnostics:
+    each known difference removed alone, then all together (like for like)."""
     rp = fly_rocketpy(WIND_FROM_DEG)
     rp_like = fly_rocketpy(WIND_FROM_DEG, lever_arm_fix=True, earth_rotation=False)
+    rp_arm = fly_rocketpy(WIND_FROM_DEG, lever_arm_fix=True)
+    rp_flat = fly_rocketpy(WIND_FROM_DEG, earth_rotation=False)
     chutes = calisto._srtfs_parachute_overrides(rp_like)
     out = {"wind_mps": WIND_MPS, "wind_from_deg": WIND_FROM_DEG, "rocketpy": rp,
-           "rocketpy_like_for_like": rp_like, "srtfs": {}}
+           "rocketpy_like_for_like": rp_like, "rocketpy_lever_arm_fixed": rp_arm,
+           "rocketpy_no_earth_rotation": rp_flat, "srtfs": {}}
     for model in MODELS:
         sr = fly_srtfs(model)
         sr_like = fly_srtfs(model, chutes)
-        out["srtfs"][model] = {"nominal": sr, "vs_rocketpy": _verdict(sr, rp),
-                               "like_for_like": sr_like,
-                               "like_for_like_vs_rocketpy": _verdict(sr_like, rp_like)}
+        out["srtfs"][model] = {
+            "nominal": sr, "vs_rocketpy": _verdict(sr, rp), "like_for_like": sr_like,
+            "like_for_like_vs_rocketpy": _verdict(sr_like, rp_like),
+            "diagnostics_vs_rocketpy": {
+                "rocketpy_lever_arm_fixed": _verdict(sr, rp_arm),
+                "rocketpy_no_earth_rotation": _verdict(sr, rp_flat),
+                "srtfs_parachutes_as_rocketpy": _verdict(fly_srtfs(model, chutes), rp)}}
         print(f"  cross wind: {model} done", flush=True)
     return out
 
@@ -129,11 +154,53 @@ def zone(east, north) -> dict:
             "bearing_deg": ell["orientation_deg"]}
 
 
-def monte_carlo(flights: int, sigma_deg: float) -> dict:
-    """``flights`` flights with the wind direction drawn normal about WIND_FROM_DEG."""
+def _batch_srtfs(model: str, flights: int, disp: dict, overrides: dict | None = None):
     import numpy as np
 
     import srtfs
+
+    t0 = time.perf_counter()
+    res = srtfs.simulate(srtfs_config(model, {**disp, **(overrides or {})}), flights=flights,
+                         seed=SEED, workers=1)
+    wall = time.perf_counter() - t0
+    ok = np.asarray(res.status) == 0
+    east = np.where(ok, res.events["landing_east_m"], np.nan)
+    north = np.where(ok, res.events["landing_north_m"], np.nan)
+    apogee = np.asarray(res.events["apogee_agl_m"], float)[ok]
+    drawn = np.asarray(res.params["wind.direction"], float)
+    return drawn, {**zone(east, north), "wall_s": wall, "apogee_mean_m": float(apogee.mean()),
+                   "landing_east_m": east.tolist(), "landing_north_m": north.tolist()}
+
+
+def _batch_rocketpy(directions, **variant) -> dict:
+    import numpy as np
+
+    e, n, apo = [], [], []
+    t0 = time.perf_counter()
+    for i, d in enumerate(directions):
+        m = fly_rocketpy(float(d), **variant)
+        e.append(m["landing_east_m"])
+        n.append(m["landing_north_m"])
+        apo.append(m["apogee_agl_m"])
+        if (i + 1) % 50 == 0:
+            print(f"  monte carlo: RocketPy {i + 1}/{len(directions)}", flush=True)
+    return {**zone(e, n), "wall_s": time.perf_counter() - t0, "apogee_mean_m": float(np.mean(apo)),
+            "landing_east_m": e, "landing_north_m": n}
+
+
+def _paired(sr: dict, rp: dict) -> dict:
+    import numpy as np
+
+    gap = np.hypot(np.asarray(sr["landing_east_m"]) - np.asarray(rp["landing_east_m"]),
+                   np.asarray(sr["landing_north_m"]) - np.asarray(rp["landing_north_m"]))
+    return {"median": float(np.nanmedian(gap)), "max": float(np.nanmax(gap))}
+
+
+def monte_carlo(flights: int, sigma_deg: float, like_for_like: bool = True) -> dict:
+    """``flights`` flights with the wind direction drawn normal about WIND_FROM_DEG; with
+    ``like_for_like`` the same draws again with the known differences removed (RocketPy's lever
+    arm fixed and Earth rotation off, srtfs's parachutes as RocketPy's)."""
+    import numpy as np
 
     disp = {"uncertainty.dispersions": {
         "wind.direction": {"distribution": "normal", "sigma": f"{sigma_deg} deg"}}}
@@ -141,48 +208,45 @@ def monte_carlo(flights: int, sigma_deg: float) -> dict:
            "wind_from_sigma_deg": sigma_deg, "seed": SEED, "srtfs": {}}
     directions = None
     for model in MODELS:
-        t0 = time.perf_counter()
-        res = srtfs.simulate(srtfs_config(model, disp), flights=flights, seed=SEED, workers=1)
-        wall = time.perf_counter() - t0
-        drawn = np.asarray(res.params["wind.direction"], float)
+        drawn, out["srtfs"][model] = _batch_srtfs(model, flights, disp)
         if directions is None:
             directions = drawn
         elif not np.allclose(drawn, directions):
             raise RuntimeError("the two srtfs models drew different wind directions")
-        ok = np.asarray(res.status) == 0
-        east = np.where(ok, res.events["landing_east_m"], np.nan)
-        north = np.where(ok, res.events["landing_north_m"], np.nan)
-        apogee = np.asarray(res.events["apogee_agl_m"], float)[ok]
-        out["srtfs"][model] = {**zone(east, north), "wall_s": wall,
-                               "apogee_mean_m": float(apogee.mean()),
-                               "landing_east_m": east.tolist(), "landing_north_m": north.tolist()}
-        print(f"  monte carlo: srtfs {model} done ({wall:.1f} s)", flush=True)
+        print(f"  monte carlo: srtfs {model} done ({out['srtfs'][model]['wall_s']:.1f} s)",
+              flush=True)
     out["wind_from_deg_drawn"] = directions.tolist()
-    rp_e, rp_n, rp_apo = [], [], []
-    t0 = time.perf_counter()
-    for i, d in enumerate(directions):
-        m = fly_rocketpy(float(d))
-        rp_e.append(m["landing_east_m"])
-        rp_n.append(m["landing_north_m"])
-        rp_apo.append(m["apogee_agl_m"])
-        if (i + 1) % 50 == 0:
-            print(f"  monte carlo: RocketPy {i + 1}/{flights}", flush=True)
-    out["rocketpy"] = {**zone(rp_e, rp_n), "wall_s": time.perf_counter() - t0,
-                       "apogee_mean_m": float(np.mean(rp_apo)),
-                       "landing_east_m": rp_e, "landing_north_m": rp_n}
+    out["rocketpy"] = _batch_rocketpy(directions)
     for model in MODELS:
-        sr = out["srtfs"][model]
-        gap = np.hypot(np.asarray(sr["landing_east_m"]) - rp_e,
-                       np.asarray(sr["landing_north_m"]) - rp_n)
-        sr["paired_landing_apart_m"] = {"median": float(np.nanmedian(gap)),
-                                        "max": float(np.nanmax(gap))}
+        out["srtfs"][model]["paired_landing_apart_m"] = _paired(out["srtfs"][model],
+                                                                out["rocketpy"])
+    if like_for_like:
+        rp_like = fly_rocketpy(WIND_FROM_DEG, lever_arm_fix=True, earth_rotation=False)
+        chutes = calisto._srtfs_parachute_overrides(rp_like)
+        like = {"what": "RocketPy lever arm fixed (issue #1186) and Earth rotation off; srtfs "
+                        "main Cd·A 9 m² opened at RocketPy's opening altitude",
+                "rocketpy": _batch_rocketpy(directions, lever_arm_fix=True,
+                                            earth_rotation=False), "srtfs": {}}
+        for model in MODELS:
+            like["srtfs"][model] = _batch_srtfs(model, flights, disp, chutes)[1]
+            like["srtfs"][model]["paired_landing_apart_m"] = _paired(like["srtfs"][model],
+                                                                     like["rocketpy"])
+        out["like_for_like"] = like
     return out
 
 
 def markdown(result: dict) -> str:
+    lines = ["| in plane | RocketPy apogee (m) | srtfs model | srtfs apogee (m) | apogee Δ | "
+             "landing apart (m) |", "|---|---:|---|---:|---:|---:|"]
+    for name, case in result["in_plane"].items():
+        for model, body in case["srtfs"].items():
+            v = body["vs_rocketpy"]
+            lines.append(f"| {name} | {case['rocketpy']['apogee_agl_m']:.1f} | {model} | "
+                         f"{body['nominal']['apogee_agl_m']:.1f} | {v['apogee_diff_pct']:+.2f} % | "
+                         f"{v['landing_apart_m']:.0f} |")
     cw = result["cross_wind"]
     rp = cw["rocketpy"]
-    lines = ["| cross wind 8 m/s from the east | apogee AGL (m) | landing east, north (m) | "
+    lines += ["","| cross wind 8 m/s from the east | apogee AGL (m) | landing east, north (m) | "
              "apogee Δ | landing apart (% of RocketPy's drift) |", "|---|---:|---:|---:|---:|",
              f"| RocketPy 6-DOF | {rp['apogee_agl_m']:.1f} | {rp['landing_east_m']:.0f}, "
              f"{rp['landing_north_m']:.0f} | | |"]
@@ -192,6 +256,9 @@ def markdown(result: dict) -> str:
                      f"{s['landing_north_m']:.0f} | {v['apogee_diff_pct']:+.2f} % | "
                      f"{v['landing_apart_m']:.0f} m ({v['landing_apart_pct_of_drift']:.1f} %) |")
     for model, body in cw["srtfs"].items():
+        for diag, v in body["diagnostics_vs_rocketpy"].items():
+            lines.append(f"| {diag}, srtfs {model} | | | {v['apogee_diff_pct']:+.2f} % | "
+                         f"{v['landing_apart_m']:.0f} m ({v['landing_apart_pct_of_drift']:.1f} %) |")
         v = body["like_for_like_vs_rocketpy"]
         lines.append(f"| like for like, srtfs {model} | | | {v['apogee_diff_pct']:+.2f} % | "
                      f"{v['landing_apart_m']:.0f} m ({v['landing_apart_pct_of_drift']:.1f} %) |")
@@ -200,8 +267,13 @@ def markdown(result: dict) -> str:
         lines += ["", "| Monte Carlo | mean east, north (m) | CEP50 (m) | CEP90 (m) | "
                   "1σ semi-axes (m) | bearing | mean apogee (m) |",
                   "|---|---:|---:|---:|---:|---:|---:|"]
-        for name, z in [("RocketPy 6-DOF", mc["rocketpy"])] + [
-                (f"srtfs {m}", mc["srtfs"][m]) for m in MODELS]:
+        rows = [("RocketPy 6-DOF", mc["rocketpy"])] + [
+            (f"srtfs {m}", mc["srtfs"][m]) for m in MODELS]
+        if "like_for_like" in mc:
+            lk = mc["like_for_like"]
+            rows += [("like for like: RocketPy", lk["rocketpy"])] + [
+                (f"like for like: srtfs {m}", lk["srtfs"][m]) for m in MODELS]
+        for name, z in rows:
             lines.append(f"| {name} | {z['mean_east_m']:.0f}, {z['mean_north_m']:.0f} | "
                          f"{z['cep50_m']:.0f} | {z['cep90_m']:.0f} | "
                          f"{z['semi_major_1sigma_m']:.0f} × {z['semi_minor_1sigma_m']:.0f} | "
@@ -227,6 +299,8 @@ def main(flights: int = 200, sigma_deg: float = 30.0) -> dict:
                            "numpy": np.__version__, "python": sys.version.split()[0]},
               "targets": {"apogee_pct": APOGEE_TARGET_PCT,
                           "landing_pct_of_drift": LANDING_TARGET_PCT_OF_DRIFT}}
+    print("rocketpy_landing: in plane ...", flush=True)
+    result["in_plane"] = in_plane()
     print("rocketpy_landing: cross wind ...", flush=True)
     result["cross_wind"] = cross_wind()
     if flights > 0:

@@ -123,8 +123,8 @@ def tmr_implied(model: str = MODELS[0]) -> list[dict]:
     folder = pathlib.Path(tempfile.mkdtemp(prefix="srtfs-tmr1a-"))
     for burn_s in TMR_IMPLIED_BURNS_S:
         curve = folder / f"flat_{burn_s:g}s.csv"
-        curve.write_text("time_s,thrust_n\n0.0,0.0\n0.05,{f}\n{a},{f}\n{b},0.0\n".format(
-            f=TMR_IMPLIED_THRUST_N, a=burn_s - 0.1, b=burn_s))
+        f = TMR_IMPLIED_THRUST_N  # 0.05 s rise, flat, 0.1 s fall: impulse F · (burn − 0.075 s)
+        curve.write_text(f"time_s,thrust_n\n0.0,0.0\n0.05,{f}\n{burn_s - 0.1},{f}\n{burn_s},0.0\n")
         cfg = with_values(_config("tmr1a", model), {"motor.thrust_curve": str(curve),
                                                     "uncertainty.dispersions": {}})
         res = srtfs.simulate(cfg, flights=1, seed=1)
@@ -133,6 +133,30 @@ def tmr_implied(model: str = MODELS[0]) -> list[dict]:
         impulse = TMR_IMPLIED_THRUST_N * (burn_s - 0.075)
         rows.append({"thrust_n": TMR_IMPLIED_THRUST_N, "burn_s": burn_s, "impulse_ns": impulse,
                      "isp_s_if_4_3_kg": impulse / (4.3 * 9.80665), **ev})
+    return rows
+
+
+# The reconstructed curves the configs flew before the measured ones (kept for this comparison).
+RECONSTRUCTED = {"bella_lui": "K828FJ_reconstructed.eng", "ndrt_2020": "L1395_reconstructed.eng"}
+
+
+def reconstructed(flights: int, workers: int | None, model: str = MODELS[0]) -> list[dict]:
+    """Bella Lui and NDRT again with the earlier reconstructed thrust curves, same seeds."""
+    rows = []
+    for case in CASES:
+        if case["name"] not in RECONSTRUCTED:
+            continue
+        motor = CONFIGS / "motors" / RECONSTRUCTED[case["name"]]
+        cfg = with_values(_config(case["name"], model), {"motor.thrust_curve": str(motor)})
+        out = RESULTS / "validation" / f"{case['name']}_reconstructed.h5"
+        run(cfg, out, flights=flights, workers=workers, overwrite=True)
+        stats = event_statistics(srtfs.open_results(out))["events"]
+        apogee = stats["apogee_agl_m"]
+        rows.append({"name": case["name"], "motor": motor.name, "model": model,
+                     "flights": flights, "apogee_agl_m": apogee,
+                     "max_acceleration_mps2": stats.get("max_acceleration_mps2"),
+                     "apogee_error_pct": 100 * (apogee["mean"] - case["apogee_m"])
+                     / case["apogee_m"]})
     return rows
 
 
@@ -185,15 +209,19 @@ def main(flights: int = 200, sweep_flights: int = 50, workers: int | None = None
     cases = [fly_case(c, flights, workers, model) for c in CASES for model in models]
     sweep = tmr_cd_sweep(sweep_flights, workers, models[0]) if sweep_flights > 0 else None
     implied = tmr_implied(models[0])
+    rebuilt = reconstructed(flights, workers, models[0])
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / "validation.json"
     result = _plain({"cases": cases, "models": list(models), "tmr1a_cd_sweep": sweep,
-                     "tmr1a_implied_by_the_flight": implied,
+                     "tmr1a_implied_by_the_flight": implied, "reconstructed_motors": rebuilt,
                      "srtfs_version": srtfs.__version__})
     path.write_text(json.dumps(result, indent=2) + "\n")
     print(markdown(cases, sweep))
     print()
     print(markdown_implied(implied))
+    for r in rebuilt:
+        print(f"{r['name']} with {r['motor']}: apogee {_pm(r['apogee_agl_m'])} m "
+              f"({r['apogee_error_pct']:+.1f} %), a_max {_pm(r['max_acceleration_mps2'])} m/s²")
     print(f"\nwrote {path.relative_to(ROOT)}")
     return result
 
