@@ -64,6 +64,7 @@ class FlownBatch:
     kept: np.ndarray  # (K,) batch-local indices whose trajectories are in ``trajectories``
     trajectories: dict[str, np.ndarray]  # var -> (K, T) float32
     history: HistoryAccumulator
+    steps: np.ndarray | None = None  # (N,) integration steps each flight took
 
 
 def _flight_records(segments: list[FlightParams], keys: np.ndarray, veh: Vehicle) -> np.ndarray:
@@ -227,6 +228,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     noise_arrays = _noise(tuple(noise))
     events = np.empty((n, len(EVENT_NAMES)))
     status = np.empty(n, np.int8)
+    steps = np.zeros(n, np.uint64)
     kept_row = np.full(n, -1, np.int64)
     kept_row[kept] = np.arange(kept.size)
     variables = len(TRAJECTORY_VARS)
@@ -237,7 +239,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
     cap = None
     args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, config_f, sf, si,
-            *noise_arrays, events, status)
+            *noise_arrays, events, status, steps)
 
     def run(start, stop, size):
         samples = np.empty((stop - start, variables, size))
@@ -276,7 +278,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
                                  hist.minimum[:, :used], hist.maximum[:, :used])
     trajectories = {v: np.ascontiguousarray(traj[:, k, :used]) for k, v in enumerate(TRAJECTORY_VARS)}
     return FlownBatch(status, {name: events[:, k].copy() for k, name in enumerate(EVENT_NAMES)}, kept,
-                      trajectories, history)
+                      trajectories, history, steps.astype(np.int64))
 
 
 def _merge(samples, counts, kept_row, traj, hist: HistoryAccumulator) -> None:

@@ -110,7 +110,7 @@ END = 6  # the row of k holding f(t + h, y1)
 
 @jit
 def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f,
-            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, samples):
+            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps, samples):
     """Fly flight path i (block row b) to the ground: segment after segment (the stack, then
     the body this path follows after each separation); returns its output-grid sample count."""
     seg = 0
@@ -371,6 +371,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             nb = math.sqrt(y[BX] ** 2 + y[BX + 1] ** 2 + y[BZ] ** 2)
             y[BX], y[BX + 1], y[BZ] = y[BX] / nb, y[BX + 1] / nb, y[BZ] / nb
     status[i] = code
+    steps[i] = counter  # accepted steps (the noise counter), for the benchmarks' steps per second
     ev[I_MAX_V] = math.sqrt(peak_v2) if peak_v2 > -math.inf else math.nan
     ev[I_MAX_M] = peak_mach if peak_mach > -math.inf else math.nan
     ev[I_MAX_A] = math.sqrt(peak_a2) if peak_a2 > -math.inf else math.nan
@@ -382,12 +383,12 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
 
 
 def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
-               config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, samples,
-               counts):
+               config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps,
+               samples, counts):
     for b in prange(stop - start):
         counts[b] = fly_one(start + b, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
                             fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word,
-                            events, status, samples)
+                            events, status, steps, samples)
 
 
 fly_block = jit(_fly_block, parallel=True)  # local runs: threads over the block's flights

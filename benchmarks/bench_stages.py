@@ -1,0 +1,107 @@
+"""Cost of a two-stage Monte Carlo against a one-stage one, per integration step.
+
+``configs/two_stage.yaml`` flies two kernel paths per flight (the sustainer's, and the booster's,
+which re-flies the shared stack up to the separation, docs/stages.md); ``configs/example.yaml``
+one. Each is flown as one chunk by ``srtfs.montecarlo.chunk``'s path builder and
+``srtfs.core.engine.fly`` in a fresh process (``fresh.py``) after a warm-up flight (the compiled
+kernel loaded, not timed), counting the kernel's own steps (``FlownBatch.steps``). Issue #11's
+target: a two-stage Monte Carlo costs at most 2.5× a one-stage one of the same steps, i.e. the
+CPU time per step of the two-stage batch at most 2.5× the one-stage batch's. Also times
+``srtfs safety`` on a 10,000-flight two-stage store (target < 2 s) with ``--full``. Writes
+``benchmarks/results/stages.json``.
+
+    .venv/bin/python benchmarks/bench_stages.py [--flights 500] [--full]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from fresh import in_fresh_process  # benchmarks/fresh.py (this folder is on sys.path)
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parent
+RESULT = HERE / "results" / "stages.json"
+CONFIGS = {"one_stage": REPO / "configs" / "example.yaml", "two_stage": REPO / "configs" / "two_stage.yaml"}
+TARGET_RATIO = 2.5
+SEED = 2026
+
+
+def _fly(path: str, flights: int) -> dict:
+    """In a child process: every body path of one chunk; CPU seconds and kernel steps."""
+    import numpy as np
+
+    from srtfs.config import load_config
+    from srtfs.core import engine, rng
+    from srtfs.core._jit import set_threads
+    from srtfs.flight import build_settings
+    from srtfs.montecarlo import dispersions
+    from srtfs.montecarlo.noise import noise_terms
+    from srtfs.stacks import body_paths
+
+    set_threads(1)
+    cfg = load_config(path)
+
+    def run(n):
+        keys = rng.flight_keys(SEED, np.arange(n))
+        values = dispersions.sample(cfg, keys)
+        paths = body_paths(cfg, n, values)
+        kept = np.arange(min(n, 200))
+        c0 = time.process_time()
+        steps = sum(int(engine.fly(p.vehicles, p.segments, build_settings(cfg), keys, noise_terms(cfg),
+                                   kept).steps.sum()) for p in paths)
+        return time.process_time() - c0, steps, len(paths)
+
+    run(1)
+    cpu, steps, bodies = run(flights)
+    return {"cpu_s": cpu, "steps": steps, "bodies": bodies}
+
+
+def _safety_seconds(flights: int) -> float:
+    with tempfile.TemporaryDirectory() as tmp:
+        store = Path(tmp) / "two.h5"
+        cli = [str(Path(sys.executable).parent / "srtfs")]
+        subprocess.run([*cli, "run", str(CONFIGS["two_stage"]), "-o", str(store), "--flights", str(flights),
+                        "--quiet"], check=True)
+        t0 = time.perf_counter()
+        subprocess.run([*cli, "safety", str(store), "--json"], check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+def main(flights: int = 500, full: bool = False) -> dict:
+    rows = {}
+    for name, path in CONFIGS.items():
+        got = in_fresh_process(_fly, str(path), flights)
+        got["us_per_step"] = 1e6 * got["cpu_s"] / got["steps"]
+        got["flights_per_s"] = flights / got["cpu_s"]
+        rows[name] = got
+    ratio = rows["two_stage"]["us_per_step"] / rows["one_stage"]["us_per_step"]
+    out = {
+        "benchmark": "stages", "flights": flights, "load_average": os.getloadavg(), "results": [
+            {"case": k, "flights": flights, **v} for k, v in rows.items()],
+        "per_step_ratio": ratio,
+        "targets": [{"target": "two-stage cost per step <= 2.5x one-stage", "value": ratio,
+                     "met": ratio <= TARGET_RATIO}],
+    }
+    if full:
+        seconds = _safety_seconds(10000)
+        out["targets"].append({"target": "srtfs safety on 10,000 flights < 2 s", "value": seconds,
+                               "met": seconds < 2.0})
+    RESULT.parent.mkdir(exist_ok=True)
+    RESULT.write_text(json.dumps(out, indent=2))
+    return out
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--flights", type=int, default=500)
+    ap.add_argument("--full", action="store_true")
+    args = ap.parse_args()
+    print(json.dumps(main(args.flights, args.full), indent=2))
