@@ -95,20 +95,21 @@ BAD = [
     ("top-level rocket", lambda d: d.update(rocket=_stage(d, 0)["rocket"]), "rocket"),
     ("top-level motor", lambda d: d.update(motor=_stage(d, 0)["motor"]), "motor"),
     ("top-level recovery", lambda d: d.update(recovery=_stage(d, 1)["recovery"]), "recovery"),
-    ("a stage without a motor", lambda d: _stage(d, 1).pop("motor"), "motor"),
+    ("a stage without a motor", lambda d: _stage(d, 1).pop("motor"), "stages.sustainer.motor"),
     ("ignition before separation", lambda d: _stage(d, 1)["ignition"].update(
         time="0.5 s", delay=0), "stages.sustainer.ignition.time"),
     ("inhibit with wrong units: tilt", lambda d: _stage(d, 1)["ignition"].update(
-        max_tilt="20 m/s"), "max_tilt"),
+        max_tilt="20 m/s"), "stages.sustainer.ignition.max_tilt"),
     ("inhibit with wrong units: speed", lambda d: _stage(d, 1)["ignition"].update(
-        min_speed="30 deg"), "min_speed"),
+        min_speed="30 deg"), "stages.sustainer.ignition.min_speed"),
     ("inhibit with wrong units: altitude", lambda d: _stage(d, 1)["ignition"].update(
-        min_altitude="3 s"), "min_altitude"),
+        min_altitude="3 s"), "stages.sustainer.ignition.min_altitude"),
     ("failure probability above 1", lambda d: _stage(d, 1)["recovery"][0].update(
-        failure_probability=1.5), "failure_probability"),
+        failure_probability=1.5), "stages.sustainer.recovery.drogue.failure_probability"),
     ("failure probability below 0", lambda d: _stage(d, 1)["ignition"].update(
-        failure_probability=-0.1), "failure_probability"),
-    ("duplicate stage names", lambda d: _stage(d, 0).update(name="sustainer"), "sustainer"),
+        failure_probability=-0.1), "stages.sustainer.ignition.failure_probability"),
+    ("duplicate stage names", lambda d: _stage(d, 0).update(name="sustainer"),
+     "stages.sustainer: stage name 'sustainer' is used twice"),
     ("one stage", lambda d: d["stages"].pop(0), "use the top-level rocket/motor/recovery"),
     ("device names across stages", lambda d: _stage(d, 0)["recovery"][0].update(name="drogue"),
      "drogue"),

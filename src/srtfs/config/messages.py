@@ -23,7 +23,9 @@ def _key_parts(loc: tuple, data: Any, error_type: str) -> list[str]:
             node = node[item]
         elif isinstance(node, list) and isinstance(item, int) and 0 <= item < len(node):
             name = node[item].get("name") if isinstance(node[item], dict) else None
-            if parts == ["recovery"] and isinstance(name, str) and name:
+            by_name = parts in (["recovery"], ["stages"]) or (
+                len(parts) == 3 and parts[0] == "stages" and parts[2] == "recovery")
+            if by_name and isinstance(name, str) and name:
                 parts.append(name)
             elif parts:
                 parts[-1] += f"[{item + 1}]"
