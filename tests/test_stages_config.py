@@ -203,3 +203,34 @@ def test_two_stage_example_checks(capsys):
     np.testing.assert_allclose(out["static_margin_liftoff_cal"], margin, rtol=1e-12)
     assert 1.0 < out["static_margin_liftoff_cal"] < 6.0
     assert stages["sustainer"]["ignition"]["max_tilt"] == pytest.approx(20.0)
+
+
+def test_dispersions_of_stage_keys():
+    """``stages.<name>.<path>`` and a stage's devices as ``recovery.<name>.<field>``."""
+    from srtfs.config import get_path, with_values
+    from srtfs.core import rng
+
+    data = stacked()
+    data["uncertainty"]["dispersions"].update({
+        "stages.booster.rocket.dry_mass": {"distribution": "normal", "sigma": "0.1 kg"},
+        "stages.sustainer.motor.propellant_mass": {"distribution": "uniform", "half_width": "1 %"},
+        "recovery.booster_chute.cd_area": {"distribution": "uniform", "half_width": "10 %"},
+    })
+    cfg = load(data)
+    assert get_path(cfg, "recovery.booster_chute.cd_area") == pytest.approx(0.5)
+    assert get_path(cfg, "stages.sustainer.motor.propellant_mass") == pytest.approx(0.25)
+    values = sample(cfg, rng.flight_keys(3, np.arange(2000)))
+    np.testing.assert_allclose(values["stages.booster.rocket.dry_mass"].mean(), 2.0, atol=0.02)
+    chute = values["recovery.booster_chute.cd_area"]
+    assert 0.45 <= chute.min() and chute.max() <= 0.55
+    spread = cfg.uncertainty.dispersions["stages.sustainer.motor.propellant_mass"].half_width
+    assert spread == pytest.approx(0.0025)
+    again = with_values(cfg, {"recovery.booster_chute.cd_area": 0.7,
+                              "stages.booster.rocket.dry_mass": "2.5 kg"})
+    assert again.recovery_device("booster_chute").cd_area == pytest.approx(0.7)
+    assert again.stages[0].rocket.dry_mass == pytest.approx(2.5)
+    for bad in ("stages.booster.separation.delay", "stages.nope.rocket.dry_mass"):
+        data = stacked()
+        data["uncertainty"]["dispersions"][bad] = {"distribution": "normal", "sigma": 0.1}
+        with pytest.raises(ConfigError, match=re.escape(f"uncertainty.dispersions.{bad}")):
+            load(data)

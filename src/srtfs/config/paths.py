@@ -13,7 +13,9 @@ from srtfs.errors import ConfigError
 
 # Sections whose numbers feed shared tables or the numerics, not per-flight parameters: they may be
 # swept (with_values rebuilds the tables) but are not dispersion targets.
-NOT_DISPERSIBLE = ("simulation", "uncertainty", "rocket.geometry", "wind.table", "name", "stages")
+NOT_DISPERSIBLE = ("simulation", "uncertainty", "rocket.geometry", "wind.table", "name")
+# Inside a stage (``stages.<name>.<path>``): what feeds the stage's tables or the staging logic.
+NOT_DISPERSIBLE_IN_STAGE = ("rocket.geometry", "name", "separation", "ignition", "tumble_cd_area")
 # Motor fields whose default comes from the motor file: path -> Motor property.
 MOTOR_FALLBACKS = {
     "propellant_mass": "propellant_mass_kg",
@@ -53,7 +55,7 @@ def _marker_of(field) -> Unit | None:
 
 def _schema_walk(dotted: str):
     """(model class, field name) of a dotted path, or None when the path is not in the schema."""
-    from srtfs.config.models import Config, RecoveryDevice
+    from srtfs.config.models import Config, RecoveryDevice, Stage
 
     parts, model = dotted.split("."), Config
     i = 0
@@ -61,10 +63,15 @@ def _schema_walk(dotted: str):
         name = parts[i]
         if name not in model.model_fields:
             return None
-        if model is Config and name == "recovery":
+        if model in (Config, Stage) and name == "recovery":
             if len(parts) != i + 3:
                 return None
             model, i = RecoveryDevice, i + 2
+            continue
+        if model is Config and name == "stages":  # stages.<stage name>.<path in the stage>
+            if len(parts) < i + 3:
+                return None
+            model, i = Stage, i + 2
             continue
         if i == len(parts) - 1:
             return model, name
@@ -77,15 +84,22 @@ def _schema_walk(dotted: str):
 
 def schema_paths(cfg=None) -> list[str]:
     """Every leaf path of the schema (recovery devices by the names in ``cfg``, else '<name>')."""
-    from srtfs.config.models import Config, RecoveryDevice
+    from srtfs.config.models import Config, RecoveryDevice, Stage
 
     def walk(model, prefix):
         for name, field in model.model_fields.items():
             sub = _model_in(field.annotation)
-            if model is Config and name == "recovery":
-                names = [d.name for d in cfg.recovery] if cfg is not None else ["<name>"]
+            if model is Config and name == "recovery":  # every stage's devices, by name
+                names = [d.name for d in cfg.all_recovery()] if cfg is not None else ["<name>"]
                 for device in names:
                     yield from walk(RecoveryDevice, f"recovery.{device}.")
+            elif model is Stage and name == "recovery":
+                continue  # a stage's devices are recovery.<name>.<field>, as above
+            elif model is Config and name == "stages":
+                stages = ([st.name for st in cfg.stages or []] if cfg is not None
+                          else ["<name>"])
+                for stage in stages:
+                    yield from walk(Stage, f"stages.{stage}.")
             elif sub is not None and name not in ("dispersions", "noise"):
                 yield from walk(sub, f"{prefix}{name}.")
             else:
@@ -116,13 +130,22 @@ def quantity_unit(dotted: str) -> str:
 
 
 def _child(node: Any, name: str, dotted: str) -> Any:
-    if isinstance(node, list):  # recovery devices, by name
+    if isinstance(node, list):  # recovery devices or stages, by name
         for item in node:
             if getattr(item, "name", None) == name:
                 return item
         names = ", ".join(getattr(item, "name", "?") for item in node) or "none"
-        raise ConfigError(None, dotted, f"no recovery device named {name!r} (devices: {names})")
+        what = "stage" if dotted.split(".")[:2] == ["stages", name] else "recovery device"
+        raise ConfigError(None, dotted, f"no {what} named {name!r} (names: {names})")
+    if name == "recovery" and hasattr(node, "all_recovery"):  # the config: every stage's
+        return node.all_recovery()
     return getattr(node, name)
+
+
+def _motor_fallback(parts: list[str]) -> bool:
+    """``motor.<field>`` or ``stages.<name>.motor.<field>`` whose default is the motor file's."""
+    return (len(parts) in (2, 4) and parts[-2] == "motor" and parts[-1] in MOTOR_FALLBACKS
+            and (len(parts) == 2 or parts[0] == "stages"))
 
 
 def get_path(cfg, dotted: str) -> float:
@@ -133,9 +156,9 @@ def get_path(cfg, dotted: str) -> float:
     for name in parts[:-1]:
         node = _child(node, name, dotted)
     value = getattr(node, parts[-1])
-    if value is None and parts[0] == "motor" and len(parts) == 2 and parts[1] in MOTOR_FALLBACKS:
+    if value is None and _motor_fallback(parts):
         try:
-            value = getattr(node, MOTOR_FALLBACKS[parts[1]])
+            value = getattr(node, MOTOR_FALLBACKS[parts[-1]])
         except (ValueError, AttributeError):
             value = None
     if value is None:
@@ -148,11 +171,17 @@ def get_path(cfg, dotted: str) -> float:
 def set_path(data: dict, dotted: str, value: Any) -> None:
     """Set ``value`` at a dotted path of the plain config dict (creating missing sections)."""
     parts, node = dotted.split("."), data
+    if parts[0] == "recovery" and isinstance(data.get("stages"), list) and len(parts) == 3:
+        for stage in data["stages"]:  # a stage's device: in that stage's recovery list
+            devices = stage.get("recovery") or [] if isinstance(stage, dict) else []
+            if any(isinstance(d, dict) and d.get("name") == parts[1] for d in devices):
+                node = stage
+                break
     for i, name in enumerate(parts[:-1]):
         if isinstance(node, list):
             match = [item for item in node if isinstance(item, dict) and item.get("name") == name]
             if not match:
-                raise ConfigError(None, dotted, f"no recovery device named {name!r}")
+                raise ConfigError(None, dotted, f"no recovery device or stage named {name!r}")
             node = match[0]
             continue
         default: Any = [] if (i == 0 and name == "recovery") else {}
@@ -166,6 +195,9 @@ def numeric_paths(cfg) -> list[str]:
     for path in schema_paths(cfg):
         if path.startswith(NOT_DISPERSIBLE) or field_marker(path) is None:
             continue
+        if path.startswith("stages.") and path.split(".", 2)[2].startswith(
+                NOT_DISPERSIBLE_IN_STAGE):
+            continue
         parts = path.split(".")
         node = cfg
         for name in parts[:-1]:
@@ -175,8 +207,8 @@ def numeric_paths(cfg) -> list[str]:
         if node is None:
             continue
         value = getattr(node, parts[-1])
-        fallback = parts[0] == "motor" and len(parts) == 2 and parts[1] in MOTOR_FALLBACKS
-        if value is not None or (fallback and cfg.motor.type == "solid"):
+        fallback = _motor_fallback(parts)
+        if value is not None or (fallback and node.type == "solid"):
             out.append(path)
     return out
 
