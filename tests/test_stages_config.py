@@ -120,6 +120,10 @@ BAD = [
      "ignition"),
     ("separation time without its value", lambda d: _stage(d, 0).update(
         separation={"trigger": "time"}), "time"),
+    ("unknown key in a stage", lambda d: _stage(d, 0).update(separaton={}),
+     "stages.booster.separaton: unknown key; did you mean 'separation'?"),
+    ("unknown key in an ignition", lambda d: _stage(d, 1)["ignition"].update(max_tlt=3),
+     "stages.sustainer.ignition.max_tlt: unknown key; did you mean 'max_tilt'?"),
 ]
 
 

@@ -47,6 +47,10 @@ def _expected_keys(parts: list[str]) -> list[str]:
         from srtfs.config.models import RecoveryDevice
 
         return list(RecoveryDevice.model_fields)
+    if found is None and parts[0] == "stages" and len(parts) == 2:
+        from srtfs.config.models import Stage
+
+        return list(Stage.model_fields)
     if found is None:
         return []
     model, name = found
