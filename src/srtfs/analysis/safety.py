@@ -95,8 +95,12 @@ def outcomes(status: np.ndarray, flags: dict[str, np.ndarray]) -> dict[str, int]
         label[(label == "") & (status == code)] = _status_label(code)
     label[(label == "") & flown] = "nominal"
     counts = {"nominal": int(np.count_nonzero(label == "nominal"))}
-    for name in [*flags, *(_status_label(c) for c in np.unique(status[status > 0]))]:
+    for name in flags:  # every failure draw the body has, even when none failed
         counts[name] = int(np.count_nonzero(label == name))
+    for code in np.unique(status[status > 0]):  # flight failures that remain after the draws
+        count = int(np.count_nonzero(label == _status_label(code)))
+        if count:
+            counts[_status_label(code)] = count
     return counts
 
 
