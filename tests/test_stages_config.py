@@ -95,20 +95,21 @@ BAD = [
     ("top-level rocket", lambda d: d.update(rocket=_stage(d, 0)["rocket"]), "rocket"),
     ("top-level motor", lambda d: d.update(motor=_stage(d, 0)["motor"]), "motor"),
     ("top-level recovery", lambda d: d.update(recovery=_stage(d, 1)["recovery"]), "recovery"),
-    ("a stage without a motor", lambda d: _stage(d, 1).pop("motor"), "motor"),
+    ("a stage without a motor", lambda d: _stage(d, 1).pop("motor"), "stages.sustainer.motor"),
     ("ignition before separation", lambda d: _stage(d, 1)["ignition"].update(
         time="0.5 s", delay=0), "stages.sustainer.ignition.time"),
     ("inhibit with wrong units: tilt", lambda d: _stage(d, 1)["ignition"].update(
-        max_tilt="20 m/s"), "max_tilt"),
+        max_tilt="20 m/s"), "stages.sustainer.ignition.max_tilt"),
     ("inhibit with wrong units: speed", lambda d: _stage(d, 1)["ignition"].update(
-        min_speed="30 deg"), "min_speed"),
+        min_speed="30 deg"), "stages.sustainer.ignition.min_speed"),
     ("inhibit with wrong units: altitude", lambda d: _stage(d, 1)["ignition"].update(
-        min_altitude="3 s"), "min_altitude"),
+        min_altitude="3 s"), "stages.sustainer.ignition.min_altitude"),
     ("failure probability above 1", lambda d: _stage(d, 1)["recovery"][0].update(
-        failure_probability=1.5), "failure_probability"),
+        failure_probability=1.5), "stages.sustainer.recovery.drogue.failure_probability"),
     ("failure probability below 0", lambda d: _stage(d, 1)["ignition"].update(
-        failure_probability=-0.1), "failure_probability"),
-    ("duplicate stage names", lambda d: _stage(d, 0).update(name="sustainer"), "sustainer"),
+        failure_probability=-0.1), "stages.sustainer.ignition.failure_probability"),
+    ("duplicate stage names", lambda d: _stage(d, 0).update(name="sustainer"),
+     "stages.sustainer: stage name 'sustainer' is used twice"),
     ("one stage", lambda d: d["stages"].pop(0), "use the top-level rocket/motor/recovery"),
     ("device names across stages", lambda d: _stage(d, 0)["recovery"][0].update(name="drogue"),
      "drogue"),
@@ -119,6 +120,10 @@ BAD = [
      "ignition"),
     ("separation time without its value", lambda d: _stage(d, 0).update(
         separation={"trigger": "time"}), "time"),
+    ("unknown key in a stage", lambda d: _stage(d, 0).update(separaton={}),
+     "stages.booster.separaton: unknown key; did you mean 'separation'?"),
+    ("unknown key in an ignition", lambda d: _stage(d, 1)["ignition"].update(max_tlt=3),
+     "stages.sustainer.ignition.max_tlt: unknown key; did you mean 'max_tilt'?"),
 ]
 
 
@@ -202,3 +207,34 @@ def test_two_stage_example_checks(capsys):
     np.testing.assert_allclose(out["static_margin_liftoff_cal"], margin, rtol=1e-12)
     assert 1.0 < out["static_margin_liftoff_cal"] < 6.0
     assert stages["sustainer"]["ignition"]["max_tilt"] == pytest.approx(20.0)
+
+
+def test_dispersions_of_stage_keys():
+    """``stages.<name>.<path>`` and a stage's devices as ``recovery.<name>.<field>``."""
+    from srtfs.config import get_path, with_values
+    from srtfs.core import rng
+
+    data = stacked()
+    data["uncertainty"]["dispersions"].update({
+        "stages.booster.rocket.dry_mass": {"distribution": "normal", "sigma": "0.1 kg"},
+        "stages.sustainer.motor.propellant_mass": {"distribution": "uniform", "half_width": "1 %"},
+        "recovery.booster_chute.cd_area": {"distribution": "uniform", "half_width": "10 %"},
+    })
+    cfg = load(data)
+    assert get_path(cfg, "recovery.booster_chute.cd_area") == pytest.approx(0.5)
+    assert get_path(cfg, "stages.sustainer.motor.propellant_mass") == pytest.approx(0.25)
+    values = sample(cfg, rng.flight_keys(3, np.arange(2000)))
+    np.testing.assert_allclose(values["stages.booster.rocket.dry_mass"].mean(), 2.0, atol=0.02)
+    chute = values["recovery.booster_chute.cd_area"]
+    assert 0.45 <= chute.min() and chute.max() <= 0.55
+    spread = cfg.uncertainty.dispersions["stages.sustainer.motor.propellant_mass"].half_width
+    assert spread == pytest.approx(0.0025)
+    again = with_values(cfg, {"recovery.booster_chute.cd_area": 0.7,
+                              "stages.booster.rocket.dry_mass": "2.5 kg"})
+    assert again.recovery_device("booster_chute").cd_area == pytest.approx(0.7)
+    assert again.stages[0].rocket.dry_mass == pytest.approx(2.5)
+    for bad in ("stages.booster.separation.delay", "stages.nope.rocket.dry_mass"):
+        data = stacked()
+        data["uncertainty"]["dispersions"][bad] = {"distribution": "normal", "sigma": 0.1}
+        with pytest.raises(ConfigError, match=re.escape(f"uncertainty.dispersions.{bad}")):
+            load(data)
