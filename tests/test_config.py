@@ -263,9 +263,9 @@ def test_resolved_yaml_round_trip(cfg, tmp_path):
     max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(
-    dry_mass=st.floats(1.0, 500.0),
+    dry_mass=st.floats(1.5, 500.0),  # the dispersion's ±5σ band (0.25 kg) stays above 0 kg
     wind_speed=st.floats(0.0, 30.0),
-    elevation=st.floats(60.0, 90.0),
+    elevation=st.floats(60.0, 87.5),  # and its ±5σ band (0.5°) below 90°
     cd_scale=st.floats(0.5, 2.0),
 )
 def test_round_trip_of_numeric_fields(cfg, dry_mass, wind_speed, elevation, cd_scale):

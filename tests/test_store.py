@@ -180,7 +180,7 @@ def test_layout_attributes_and_units(tmp_path):
     write_all(path, batch, batch.chunks(60, np.array([2, 0, 1])), 60)
     with h5py.File(path, "r") as f:
         attrs = dict(f.attrs)
-        assert attrs["format"] == "srtfs" and attrs["format_version"] == FORMAT_VERSION == 1
+        assert attrs["format"] == "srtfs" and attrs["format_version"] == FORMAT_VERSION == 2
         assert attrs["srtfs_version"] == srtfs.__version__
         assert attrs["created"].endswith("+00:00")  # ISO 8601, UTC
         assert (attrs["seed"], attrs["flights"], attrs["chunk_size"]) == (7, 150, 60)
@@ -192,7 +192,8 @@ def test_layout_attributes_and_units(tmp_path):
         assert f["events/status"].dtype == np.int8
         traj = f["trajectories/east_m"]
         assert traj.shape == (100, batch.samples) and traj.maxshape == (100, None)
-        assert traj.chunks == (64, 512) and traj.compression == "gzip"
+        # rows per HDF5 chunk: the largest divisor of the run's chunk size (60) up to 64
+        assert traj.chunks == (60, 512) and traj.compression == "gzip" and traj.fletcher32
         assert traj.dtype == np.float32 and np.isnan(traj.fillvalue)
         assert f["params/rocket.dry_mass"].attrs["units"] == "kg"
         assert f["trajectories/mass_kg"].attrs["units"] == TRAJECTORY_UNITS["mass_kg"]
@@ -283,7 +284,7 @@ def test_errors(tmp_path):
     with h5py.File(newer, "r+") as f:
         f.attrs["format_version"] = FORMAT_VERSION + 1
     for opener in (open_results, StoreWriter.resume):
-        with pytest.raises(StoreError, match=r"newer\.h5: format version 2 is newer"):
+        with pytest.raises(StoreError, match=rf"newer\.h5: format version {FORMAT_VERSION + 1} is newer"):
             opener(newer)
 
 

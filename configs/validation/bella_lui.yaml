@@ -68,6 +68,6 @@ uncertainty:
     motor.thrust_scale: {distribution: normal, mean: 1.0, sigma: 0.03}   # impulse +-3 % (1 sigma)
     motor.burn_time_scale: {distribution: normal, mean: 1.0, sigma: 0.04} # 0.1 s of 2.43 s
     rocket.aerodynamics.cd_scale: {distribution: normal, mean: 1.0, sigma: 0.05}
-    launch.elevation: {distribution: normal, sigma: 0.5 deg}
+    launch.elevation: {distribution: truncated_normal, sigma: 0.5 deg, low: 87 deg, high: 90 deg}  # a rail cannot pass the vertical
     wind.speed: {distribution: uniform, low: 0 m/s, high: 2 m/s}
     wind.direction: {distribution: uniform, low: 0 deg, high: 360 deg}

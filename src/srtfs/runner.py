@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import math
+import shutil
 import signal
 import tempfile
 import threading
@@ -28,7 +29,8 @@ from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
-from srtfs.store import StoreWriter, open_results
+from srtfs.store import StoreWriter, budget, open_results
+from srtfs.store.writer import check_seed
 
 # Flights per chunk: the step loop costs a fixed ~0.5 ms of numpy overhead per step whatever the
 # chunk holds, so chunks of a few thousand flights vectorise well (docs/performance.md); four or
@@ -117,14 +119,20 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     return writer, cfg
 
 
-def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool):
+def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, force: bool = False,
+              workers: int = 1):
     if cfg is None:
         raise RunError("run needs a config (or resume=True)")
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
+    check_seed(seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
     chunk_size = int(cfg.simulation.chunk_size or auto_chunk_size(flights))
     names = sorted(cfg.uncertainty.dispersions)
+    sim = cfg.simulation
+    est = budget.estimate(flights, _keep(cfg, flights), budget.samples_bound(sim.max_time, sim.output_dt),
+                          len(names), chunk_size, workers)
+    budget.check(out, est, flights, _keep(cfg, flights), force)
     return StoreWriter.create(
         out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
         keep_trajectories=_keep(cfg, flights), param_names=names,
@@ -136,7 +144,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool):
 
 def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
         workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-        overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None) -> Path:
+        overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
+        force: bool = False) -> Path:
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
     workers = default_workers() if workers is None else max(1, int(workers))
@@ -144,7 +153,7 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         writer, cfg = _open_resumed(out, flights, seed)
         only = writer.missing_flights()
     else:
-        writer, only = _open_new(cfg, out, flights, seed, overwrite), None
+        writer, only = _open_new(cfg, out, flights, seed, overwrite, force, workers), None
     flights, seed, chunk_size = writer.flights, writer.seed, writer.chunk_size
     site = _site(cfg)
     tasks = _tasks(cfg, seed, flights, chunk_size, _keep(cfg, flights), only)
@@ -177,10 +186,19 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
 
 
 def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):
-    """Fly a batch and return its results (``srtfs.store.Results``) without naming a file."""
+    """Fly a batch and return its results (``srtfs.store.Results``) without naming a file.
+
+    The store lives in a temporary folder that is removed when the results are closed or
+    collected (or when the run fails): nothing is left behind.
+    """
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
-    path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed, workers=workers)
-    return open_results(path)
+    try:
+        path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,
+                   workers=workers)
+        return open_results(path).owning(folder)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
 
 
 __all__ = ["run", "simulate", "Progress", "auto_chunk_size"]

@@ -1,10 +1,19 @@
-"""The Typer application and the error boundary every command shares."""
+"""The Typer application and the one error boundary every command shares (docs/errors.md).
+
+Every usage error (an unknown command or option, a value of the wrong type or out of range, a
+missing argument) and every ``srtfs.errors.InputError`` becomes one line on stderr and exit code
+2; a failed run (``RunError``) exits 1; ``srtfs --debug ...`` shows the traceback instead. Typer
+ships its own copy of click (``typer._click``): its exceptions are the ones caught here.
+"""
 
 from __future__ import annotations
 
-import click
+import re
+import warnings
+
 import typer
 from rich.console import Console
+from typer._click import exceptions as click_exc
 
 from srtfs.errors import SrtfsError
 
@@ -19,6 +28,7 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 out_console = Console(highlight=False, soft_wrap=True)
 
 state = {"debug": False}
+PROG = "srtfs"
 
 
 @app.callback()
@@ -31,26 +41,155 @@ def _root(
 
 def fail(message: str, code: int = 2) -> None:
     """Print a one-line error and exit (used for usage errors found by a command)."""
-    err_console.print(f"[bold red]error:[/] {message}", markup=True)
+    err_console.print(f"error: {message}", markup=False)
     raise typer.Exit(code)
+
+
+# --- usage errors in plain words ----------------------------------------------------------------
+
+_PHRASES = (
+    (re.compile(r"Input should be greater than or equal to (\S+)"), r"expected a number >= \1"),
+    (re.compile(r"Input should be greater than (\S+)"), r"expected a number > \1"),
+    (re.compile(r"Input should be less than or equal to (\S+)"), r"expected a number <= \1"),
+    (re.compile(r"Input should be less than (\S+)"), r"expected a number < \1"),
+    (re.compile(r"Input should be a valid integer.*"), "expected a whole number"),
+    (re.compile(r"Input should be a valid number.*"), "expected a number"),
+    (re.compile(r"Input should be a finite number.*"), "expected a finite number"),
+    (re.compile(r"Input should be a valid boolean.*"), "expected true or false"),
+    (re.compile(r"Input should be (.*)"), r"expected \1"),
+)
+
+
+def _plain(message: str) -> str:
+    for pattern, repl in _PHRASES:
+        if pattern.search(message):
+            return pattern.sub(repl, message).rstrip(".")
+    return message.rstrip(".")
+
+
+def _command_names() -> list[str]:
+    return sorted(c.name or getattr(c.callback, "__name__", "?") for c in app.registered_commands)
+
+
+def _command(exc, argv: list[str]) -> str:
+    ctx = getattr(exc, "ctx", None)
+    parts = (getattr(ctx, "command_path", "") if ctx is not None else "").split()
+    if len(parts) > 1:
+        return " ".join([PROG, *parts[1:]])
+    names = _command_names()
+    first = next((a for a in argv if not a.startswith("-")), None)
+    return f"{PROG} {first}" if first in names else PROG
+
+
+def _given(argv: list[str], opts: list[str]) -> str | None:
+    """The value the user gave an option (``--seed abc`` → 'abc'), when it can be found."""
+    for i, arg in enumerate(argv):
+        for opt in opts:
+            if arg == opt and i + 1 < len(argv):
+                return argv[i + 1]
+            if opt.startswith("--") and arg.startswith(opt + "="):
+                return arg[len(opt) + 1:]
+    return None
+
+
+def _hint(exc) -> str:
+    """The option as the user would type it: '--flights' (or the argument's name)."""
+    hint = getattr(exc, "param_hint", None)
+    if hint:
+        return hint if isinstance(hint, str) else " / ".join(hint)
+    param = getattr(exc, "param", None)
+    opts = list(getattr(param, "opts", []) or [])
+    if getattr(param, "param_type_name", "") == "argument":
+        return (param.metavar or param.name or "argument").upper()
+    return " / ".join(opts) if opts else str(getattr(param, "name", "a value"))
+
+
+def usage_message(exc: click_exc.UsageError, argv: list[str]) -> str:
+    """One line naming the command, the option or value, and what is expected."""
+    where = _command(exc, argv)
+    if isinstance(exc, click_exc.NoSuchOption):
+        close = sorted(exc.possibilities or [])
+        hint = f"; did you mean {' or '.join(close)}?" if close else ""
+        return f"{where}: unknown option {exc.option_name!r}{hint} (see `{where} --help`)"
+    if isinstance(exc, click_exc.MissingParameter):
+        param = exc.param
+        if param is not None and getattr(param, "param_type_name", "") == "argument":
+            name = (param.metavar or param.name or "").upper()
+            return f"{where}: missing argument {name} (see `{where} --help`)"
+        return f"{where}: missing option {_hint(exc)} (see `{where} --help`)"
+    if isinstance(exc, click_exc.BadParameter):
+        param = exc.param
+        opts = list(getattr(param, "opts", []) or [])
+        given = _given(argv, opts) if opts else None
+        got = f", got {given!r}" if given is not None else ""
+        return f"{where}: {_hint(exc)}: {_plain(exc.message)}{got}"
+    if isinstance(exc, click_exc.BadOptionUsage):
+        message = exc.message
+        if "requires" in message:
+            return f"{where}: option {exc.option_name} needs a value (see `{where} --help`)"
+        return f"{where}: {_plain(message)}"
+    text = exc.format_message()
+    m = re.match(r"No such command '(.*)'", text)
+    if m:
+        names = _command_names()
+        return f"{PROG}: unknown command {m.group(1)!r} (commands: {', '.join(names)})"
+    m = re.match(r"Got unexpected extra argument(?:s|\(s\))? \((.*)\)", text)
+    if m:
+        return f"{where}: unexpected argument {m.group(1)!r} (see `{where} --help`)"
+    return f"{where}: {_plain(text)}"
+
+
+# --- warnings: one line each, no source paths ---------------------------------------------------
+
+def _show_warning_once():
+    seen: set[str] = set()
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        text = str(message).splitlines()[0] if str(message) else category.__name__
+        if issubclass(category, RuntimeWarning):
+            text = f"numerical problem: {text}"
+        if text not in seen:
+            seen.add(text)
+            err_console.print(f"warning: {text}", markup=False)
+
+    return show
 
 
 def run_app(argv: list[str]) -> int:
     """Run the app in standalone-off mode so errors become one line and an exit code."""
     debug = "--debug" in argv
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.filterwarnings("ignore", category=DeprecationWarning)
+        warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+        warnings.showwarning = _show_warning_once()
+        return _run(argv, debug)
+
+
+def _run(argv: list[str], debug: bool) -> int:
     try:
-        rc = app(args=argv, standalone_mode=False)
+        rc = app(args=argv, prog_name=PROG, standalone_mode=False)
     except SrtfsError as exc:
         if debug:
             raise
         err_console.print(f"error: {exc}", markup=False)
         return exc.exit_code
-    except click.exceptions.Exit as exc:
-        return exc.exit_code
-    except click.ClickException as exc:
+    except click_exc.NoArgsIsHelpError as exc:
+        err_console.print(exc.format_message(), markup=False)
+        return 2
+    except click_exc.UsageError as exc:
+        if debug:
+            raise
+        err_console.print(f"error: {usage_message(exc, argv)}", markup=False)
+        return 2
+    except click_exc.ClickException as exc:
+        if debug:
+            raise
         err_console.print(f"error: {exc.format_message()}", markup=False)
         return 2
-    except click.exceptions.Abort:
+    except typer.Exit as exc:
+        return exc.exit_code
+    except typer.Abort:
         err_console.print("error: aborted", markup=False)
         return 130
     except KeyboardInterrupt:
@@ -59,6 +198,8 @@ def run_app(argv: list[str]) -> int:
     except Exception as exc:  # noqa: BLE001 - the last line of defence for the user
         if debug:
             raise
-        err_console.print(f"error: {type(exc).__name__}: {exc} (run with --debug for a traceback)", markup=False)
+        err_console.print(
+            f"error: internal error {type(exc).__name__}: {exc} (please report it; "
+            "run with --debug for a traceback)", markup=False)
         return 1
     return rc if isinstance(rc, int) else 0

@@ -10,6 +10,7 @@ import typer
 from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
+from srtfs.cli.outputs import output_file
 from srtfs.errors import InputError
 
 CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show_default=False)
@@ -75,6 +76,8 @@ def sweep(
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write a KML folder per point."),
     as_json: bool = typer.Option(False, "--json", help='Print only {"points": [...]}.'),
+    overwrite: bool = typer.Option(False, "--overwrite",
+                                   help="Replace an existing sweep file, its point stores and KML."),
 ) -> None:
     """A Monte Carlo batch per point of a grid of config keys; apogee, landing point and CEP.
 
@@ -89,6 +92,10 @@ def sweep(
         raise InputError("--vary: each key may be given once")
     cfg = load_config(config)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
+    inputs = [config, *_config_files(cfg)]
+    output_file(out, "-o", inputs=inputs, overwrite=overwrite)
+    output_file(kml, "--kml", inputs=[*inputs, out], overwrite=overwrite)
+    _points_free(out, inputs, overwrite)
 
     def progress(i: int, n: int, point: dict) -> None:
         if not as_json:
@@ -105,6 +112,26 @@ def sweep(
         return
     out_console.print(sweep_table(result))
     out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
+
+
+def _config_files(cfg) -> list[pathlib.Path]:
+    """Files the config reads (a command's output must not replace them)."""
+    aero = cfg.rocket.aerodynamics
+    paths = [cfg.motor.thrust_curve, aero.rasaero, aero.cd_power_off, aero.cd_power_on,
+             aero.cn_alpha, aero.cp, cfg.atmosphere.sounding]
+    return [pathlib.Path(p) for p in paths if isinstance(p, str)]
+
+
+def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
+    """The point stores SWEEP_points/p*.h5: replaced only with --overwrite."""
+    from srtfs.analysis.sweep import points_dir
+
+    folder = points_dir(out)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"-o {out}: {folder} exists and is not a folder (the point stores go there)")
+    if folder.is_dir():
+        for existing in sorted(folder.glob("p*.h5")):
+            output_file(existing, "-o", inputs=inputs, overwrite=overwrite)
 
 
 def _site(cfg) -> dict:
@@ -190,6 +217,7 @@ def optimize(
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the best zone and the target/zones."),
     as_json: bool = typer.Option(False, "--json", help="Print only the result object."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --kml file."),
 ) -> None:
     """Rail elevation and azimuth that bring the landing zone to a target, inside a zone or off hazards.
 
@@ -210,6 +238,8 @@ def optimize(
         raise InputError("--azimuth: a range spans at most 360°")
     lat_lon = parse_target(target) if target is not None else None
     cfg = load_config(config)
+    output_file(kml, "--kml", inputs=[config, keep_in, avoid, *_config_files(cfg)],
+                overwrite=overwrite)
     if lat_lon is not None:
         objective = opt.target_objective(cfg, *lat_lon)
     else:

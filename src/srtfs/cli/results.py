@@ -12,12 +12,15 @@ import numpy as np
 import typer
 
 from srtfs.cli.app import app, out_console
+from srtfs.cli.outputs import output_file, output_folder
 from srtfs.errors import InputError, RunError, StoreError
 
 RESULTS_ARG = typer.Argument(..., metavar="RESULTS.h5", help="A results store written by srtfs run.",
                              show_default=False)
 DEFAULT_LEVELS_TEXT = "25,50,75,90,95,99"
 PLOT_VARS = ("altitude_agl_m", "speed_mps", "acceleration_mps2")
+PLOT_FILES = (*(f"{v}.png" for v in PLOT_VARS), "landing_scatter.png", "apogee_histogram.png")
+OVERWRITE = typer.Option(False, "--overwrite", help="Replace output files that already exist.")
 
 
 # --- helpers ---------------------------------------------------------------------------------
@@ -28,11 +31,17 @@ def fail(message: str) -> None:
 
 
 def _open(path: pathlib.Path):
+    from srtfs.formats.files import kind
     from srtfs.store import open_results
 
-    if not path.is_file():
+    what = kind(path)
+    if what == "missing":
         raise StoreError(f"{path}: no such results file (write one with `srtfs run CONFIG`)")
-    return open_results(path)
+    if what is not None:
+        raise StoreError(f"{path}: is {what}, expected a results file (.h5)")
+    res = open_results(path)
+    res.verify()  # trajectory checksums: a damaged store is named, never half read
+    return res
 
 
 def _jsonable(obj: Any) -> Any:
@@ -127,6 +136,7 @@ def stats(
                                        help="Also the envelope over time of VAR, e.g. altitude_agl_m."),
     plot: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                              help="With --history: write the envelope figure."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Apogee and event statistics over the successful flights of a results store.
 
@@ -136,6 +146,7 @@ def stats(
 
     if plot is not None and history is None:
         fail("--plot needs --history VAR (the variable to plot)")
+    output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
     res = _open(results)
     _require_success(res, results)
     out = event_statistics(res)
@@ -167,6 +178,7 @@ def cep(
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the landing zone as KML."),
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Landing CEP about the mean landing point and the 1/2/3-σ dispersion ellipses.
 
@@ -175,6 +187,7 @@ def cep(
     from srtfs.analysis.cep import landing_zone
 
     chosen = parse_levels(levels)
+    output_file(kml, "--kml", inputs=[results], overwrite=overwrite)
     res = _open(results)
     zone = landing_zone(res, chosen)
     if kml is not None:
@@ -196,6 +209,7 @@ def kml_command(
                                         help="The KML file to write.", show_default=False),
     levels: str = typer.Option(DEFAULT_LEVELS_TEXT, "--levels", metavar="P,P,...",
                                help="CEP rings to draw, comma-separated percentages."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Google Earth KML: launch site, landing points, CEP rings, 1/2/3-σ ellipses, mean path.
 
@@ -204,6 +218,7 @@ def kml_command(
     from srtfs.analysis.cep import landing_zone
 
     chosen = parse_levels(levels)
+    output_file(output, "-o", inputs=[results], overwrite=overwrite)
     res = _open(results)
     path = _write_kml(res, landing_zone(res, chosen), output, results.stem)
     out_console.print(f"wrote {path}")
@@ -215,6 +230,7 @@ def plot(
     output: pathlib.Path = typer.Option(..., "-o", "--output", metavar="DIR",
                                         help="Folder for the PNG files (created).",
                                         show_default=False),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """PNG figures: altitude, speed and acceleration envelopes, landing scatter, apogee histogram.
 
@@ -225,9 +241,13 @@ def plot(
     from srtfs.core.records import TRAJECTORY_UNITS
     from srtfs.render import plots
 
+    output_folder(output, "-o", PLOT_FILES, inputs=[results], overwrite=overwrite)
     res = _open(results)
     zone = landing_zone(res)
-    output.mkdir(parents=True, exist_ok=True)
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"-o {output}: cannot create the folder ({exc.strerror or exc})")
     written = []
     for var in PLOT_VARS:
         env = history_envelope(res, var)
@@ -253,6 +273,7 @@ def compare(
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
     plot_path: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                                   help="Write the overlay (or histogram) figure."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Is a measured flight inside the predicted band? Measured vs predicted mean ± 2σ.
 
@@ -265,6 +286,7 @@ def compare(
         fail("compare: give exactly one of --apogee VALUE or --flight-log CSV")
     if (extra and apogee is None) or len(extra) > 1:
         fail(f"compare: unexpected extra argument {' '.join(extra)!r}")
+    output_file(plot_path, "--plot", inputs=[results, flight_log], overwrite=overwrite)
     res = _open(results)
     _require_success(res, results)
     if apogee is not None:

@@ -87,22 +87,28 @@ def run(
     config: Path = typer.Argument(None, help="The YAML config (not needed with --resume)."),
     out: Path = typer.Option(None, "-o", "--output", "--out", help="The HDF5 store to write (default <name>.h5)."),
     flights: int = typer.Option(None, "--flights", min=1, help="Number of flights (default: simulation.flights)."),
-    seed: int = typer.Option(None, "--seed", min=0, help="Random seed (default: simulation.seed)."),
+    seed: int = typer.Option(None, "--seed", min=0, max=2**63 - 1,
+                             help="Random seed, 0 to 2**63-1 (default: simulation.seed)."),
     workers: int = typer.Option(None, "--workers", min=1, help="Local worker processes (default: the cores)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://host:8786."),
     resume: bool = typer.Option(False, "--resume", help="Complete an interrupted store: fly only its missing flights."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing store."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no summary."),
+    force: bool = typer.Option(False, "--force", help="Fly even when the store or the run may not "
+                               "fit on the disk or in memory."),
 ) -> None:
     """Fly a Monte Carlo batch and write the HDF5 store.
 
     Example: srtfs run configs/example.yaml -o example.h5 --flights 2000 --seed 7
     """
+    from srtfs.cli.outputs import scheduler_address
     from srtfs.config import load_config
+    from srtfs.config.plausible import step_warnings
     from srtfs.errors import InputError
     from srtfs.runner import run as run_batch
     from srtfs.store import StoreWriter
 
+    scheduler_address(scheduler)
     if resume:
         if out is None:
             if config is None:
@@ -116,17 +122,35 @@ def run(
             raise InputError("missing CONFIG: srtfs run CONFIG [-o OUT.h5]")
         cfg = load_config(config)
         out = out or Path(f"{cfg.name}.h5")
+        if out.exists() and config.exists() and out.samefile(config):
+            raise InputError(f"-o {out}: is the config itself; choose another name")
         total, start_done = flights or cfg.simulation.flights, 0
+        for warning in step_warnings(cfg):
+            err_console.print(f"warning: {warning}", markup=False)
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
         try:
             path = run_batch(cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
-                             resume=resume, overwrite=overwrite, on_progress=display)
+                             resume=resume, overwrite=overwrite, on_progress=display, force=force)
         finally:
             display.close()
     if not quiet:
         _summary(path, time.perf_counter() - t0)
+    _all_failed(path)
+
+
+def _all_failed(path: Path) -> None:
+    """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
+    from srtfs.analysis.stats import failure_breakdown
+    from srtfs.errors import RunError
+    from srtfs.store import open_results
+
+    res = open_results(path)
+    if not res.ok.any():
+        reasons = ", ".join(f"{n} {r}" for r, n in failure_breakdown(res).items())
+        raise RunError(f"{path}: every flight failed ({reasons or res.flights}); "
+                       "see `srtfs check` for the rocket's margins and thrust-to-weight")
 
 
 def _summary(path: Path, elapsed_s: float) -> None:

@@ -14,6 +14,9 @@ BARROWMAN_MACH = np.unique(
     np.concatenate([np.arange(0.0, 1.5, 0.01), np.arange(1.5, 5.0001, 0.05)])
 )
 MIN_MACH = 0.01  # the build-up needs a Reynolds number > 0; M = 0 takes the M = 0.01 values
+# Valid range and plausibility bound of each table's values (SPEC §7: zero drag is legal).
+TABLE_BOUNDS = {"cd_power_off": ("CD", 0.0, 50.0), "cd_power_on": ("CD", 0.0, 50.0),
+                "cn_alpha": ("CN_alpha", -1e3, 1e3), "cp": ("CP", -1e3, 1e3)}
 
 
 @dataclass(frozen=True)
@@ -48,10 +51,11 @@ def airframe_from_config(rocket):
 def _table(spec, key: str, file: str | None) -> tuple[np.ndarray, np.ndarray]:
     from srtfs.formats import read_table_csv, table_from_inline
 
+    bounds = TABLE_BOUNDS.get(key.rsplit(".", 1)[-1], (None, None, None))
     if isinstance(spec, str):
-        return read_table_csv(spec)
+        return read_table_csv(spec, *bounds)
     try:
-        return table_from_inline(spec, key)
+        return table_from_inline(spec, key, *bounds)
     except ConfigError as exc:
         raise ConfigError(file, exc.key, exc.message) from None
 

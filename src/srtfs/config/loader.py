@@ -11,6 +11,8 @@ from srtfs.config.messages import translate
 from srtfs.config.models import Config
 from srtfs.errors import ConfigError, FormatError
 
+MAX_CONFIG_BYTES = 10_000_000
+
 
 def _yaml_loader():
     import yaml
@@ -59,7 +61,16 @@ def _validate(data: dict, base_dir: Path | None, source_name: str | None) -> Con
 
 def load_config(path: str | Path) -> Config:
     """The validated config at ``path``, with its motor, aero and sounding files read."""
+    from srtfs.formats.files import not_regular
+
     path = Path(path)
+    problem = not_regular(path, "a YAML config file")
+    if problem == "no such file":
+        raise ConfigError(str(path), None, "config file not found")
+    if problem:
+        raise ConfigError(str(path), None, problem)
+    if path.stat().st_size > MAX_CONFIG_BYTES:
+        raise ConfigError(str(path), None, "is larger than 10 MB; not a config file")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -192,6 +203,10 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
 
             def read() -> None:
                 atm._sounding_data = read_sounding(atm.sounding)
+                top_m = float(atm._sounding_data.height_m[-1])
+                if top_m <= cfg.site.elevation:
+                    raise FormatError(atm.sounding, None, f"the sounding ends at {top_m:g} m above "
+                                      f"sea level, not above the pad ({cfg.site.elevation:g} m)")
 
             _naming("atmosphere.sounding", source, read)
     try:

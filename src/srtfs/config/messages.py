@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import difflib
 import re
+import unicodedata
 from typing import Any
 
 from pydantic import ValidationError
@@ -81,11 +82,35 @@ def _message(error: dict, parts: list[str]) -> str:
     return f"{msg}, got {given!r}"
 
 
+def _visible(name: str) -> str:
+    """A key as text a user can read: invisible or look-alike characters escaped."""
+    if all(c.isascii() and c.isprintable() for c in name):
+        return name
+    if all(unicodedata.category(c)[0] in "LNP" or c in "_-." for c in name):
+        return name  # letters of another script are shown as they are (errors quote them)
+    return name.encode("ascii", "backslashreplace").decode()
+
+
+def _misspelt(errors: list[dict], error: dict, data: Any) -> str:
+    """'; found 'rail_lenght': did you mean 'rail_length'?' for a missing key spelt wrong."""
+    loc = tuple(error["loc"])
+    for other in errors:
+        oloc = tuple(other["loc"])
+        if other["type"] == "extra_forbidden" and oloc[:-1] == loc[:-1] and isinstance(oloc[-1], str):
+            if difflib.get_close_matches(str(loc[-1]), [oloc[-1]], n=1, cutoff=0.6):
+                return f"; found '{_visible(oloc[-1])}': did you mean {loc[-1]!r}?"
+    return ""
+
+
 def translate(exc: ValidationError, data: Any, file: str | None) -> ConfigError:
     """The first error of ``exc`` as a ConfigError(file, 'dotted.key', message)."""
-    error = exc.errors(include_url=False)[0]
+    errors = exc.errors(include_url=False)
+    error = errors[0]
     parts = _key_parts(tuple(error["loc"]), data, error["type"])
     message = _message(error, parts)
+    if error["type"] == "missing":
+        message += _misspelt(errors, error, data)
+    parts = [_visible(p) for p in parts]
     keyed = _KEYED.match(message)
     if error["type"] == "value_error" and keyed:
         parts = [*parts, *keyed.group(1).split(".")]

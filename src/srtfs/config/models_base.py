@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -32,7 +33,8 @@ def resolve_path(value: Any, info: ValidationInfo) -> str:
     base = (info.context or {}).get("base_dir")
     if not path.is_absolute() and base is not None:
         path = Path(base) / path
-    return str(path.resolve() if path.is_absolute() else path)
+    # Absolute and normalised, but not through symbolic links: errors name the path as written.
+    return os.path.normpath(str(path)) if path.is_absolute() else str(path)
 
 
 FilePath = Annotated[str, BeforeValidator(resolve_path)]

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, PrivateAttr, model_validator
 
 from srtfs.config.models_base import StrictModel, curve_spec
+from srtfs.config.plausible import Plausible
 from srtfs.config.units import Area, Dimensionless, Length, Mass, Time
 
 Positive = Field(gt=0.0)
@@ -18,7 +19,7 @@ FlowCurve = Annotated[Any, BeforeValidator(curve_spec(("s", "kg/s"), "time, mass
 class HybridPart(StrictModel):
     """Oxidizer or fuel of a hybrid: its mass, CG and mass-flow table."""
 
-    mass: Annotated[Mass, Positive]
+    mass: Annotated[Mass, Positive, Plausible(high=1e6, unit="kg")]
     cg: Length
     flow: FlowCurve
     _flow_data: object = PrivateAttr(default=None)
@@ -34,12 +35,12 @@ class Motor(StrictModel):
     name: str | None = None
     type: Literal["solid", "hybrid"] = "solid"
     position: Length
-    propellant_mass: Annotated[Mass, Positive] | None = None
+    propellant_mass: Annotated[Mass, Positive, Plausible(high=1e6, unit="kg")] | None = None
     propellant_cg: Length | None = None
-    diameter: Annotated[Length, Positive] | None = None
-    length: Annotated[Length, Positive] | None = None
-    thrust_scale: Annotated[Dimensionless, Positive] = 1.0
-    burn_time_scale: Annotated[Dimensionless, Positive] = 1.0
+    diameter: Annotated[Length, Positive, Plausible(high=20.0, unit="m")] | None = None
+    length: Annotated[Length, Positive, Plausible(high=500.0, unit="m")] | None = None
+    thrust_scale: Annotated[Dimensionless, Positive, Plausible(high=100.0)] = 1.0
+    burn_time_scale: Annotated[Dimensionless, Positive, Plausible(high=100.0)] = 1.0
     oxidizer: HybridPart | None = None
     fuel: HybridPart | None = None
     _data: object = PrivateAttr(default=None)
@@ -109,12 +110,12 @@ _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_-]*$")
 
 class RecoveryDevice(StrictModel):
     name: str
-    cd_area: Annotated[Area, Positive]
+    cd_area: Annotated[Area, Positive, Plausible(high=1e5, unit="m^2")]
     deploy: Literal["apogee", "altitude", "time"]
-    delay: Annotated[Time, Field(ge=0.0)] = 0.0
-    altitude: Annotated[Length, Positive] | None = None
-    time: Annotated[Time, Field(ge=0.0)] | None = None
-    inflation_time: Annotated[Time, Field(ge=0.0)] = 0.0
+    delay: Annotated[Time, Field(ge=0.0), Plausible(high=1e5, unit="s")] = 0.0
+    altitude: Annotated[Length, Positive, Plausible(high=1e6, unit="m")] | None = None
+    time: Annotated[Time, Field(ge=0.0), Plausible(high=1e6, unit="s")] | None = None
+    inflation_time: Annotated[Time, Field(ge=0.0), Plausible(high=1e4, unit="s")] = 0.0
 
     @model_validator(mode="after")
     def _trigger(self) -> RecoveryDevice:

@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field, PrivateAttr, model_validator
 
 from srtfs.config.models_base import FilePath, StrictModel, TableSpec
+from srtfs.config.plausible import Plausible
 from srtfs.config.units import Dimensionless, Inertia, Length, Mass
 
 Positive = Field(gt=0.0)
@@ -48,10 +49,10 @@ class Aerodynamics(StrictModel):
     cd_power_on: TableSpec | None = None
     cn_alpha: TableSpec | None = None
     cp: TableSpec | None = None
-    cd: Annotated[Dimensionless, Positive] | None = None
+    cd: Annotated[Dimensionless, Field(ge=0.0), Plausible(high=50.0)] | None = None  # 0: legal
     barrowman: bool = False
-    cd_scale: Annotated[Dimensionless, Positive] = 1.0
-    cn_scale: Annotated[Dimensionless, Positive] = 1.0
+    cd_scale: Annotated[Dimensionless, Field(ge=0.0), Plausible(high=100.0)] = 1.0
+    cn_scale: Annotated[Dimensionless, Field(ge=0.0), Plausible(high=100.0)] = 1.0
     _tables: object = PrivateAttr(default=None)
 
     @model_validator(mode="after")
@@ -77,11 +78,11 @@ class Aerodynamics(StrictModel):
 
 
 class Rocket(StrictModel):
-    diameter: Annotated[Length, Positive]
-    length: Annotated[Length, Positive]
-    dry_mass: Annotated[Mass, Positive]
+    diameter: Annotated[Length, Positive, Plausible(high=20.0, unit="m")]
+    length: Annotated[Length, Positive, Plausible(high=500.0, unit="m")]
+    dry_mass: Annotated[Mass, Positive, Plausible(high=1e6, unit="kg")]
     dry_cg: Length
-    dry_pitch_inertia: Annotated[Inertia, Positive]
+    dry_pitch_inertia: Annotated[Inertia, Positive, Plausible(high=1e10, unit="kg m^2")]
     aerodynamics: Aerodynamics
     geometry: Geometry | None = None
 

@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BeforeValidator, Field, PrivateAttr, model_validator
 
 from srtfs.config.models_base import StrictModel
+from srtfs.config.plausible import Plausible
 from srtfs.config.units import Time
 
 Positive = Field(gt=0.0)
@@ -29,13 +30,13 @@ def _keep(value: Any) -> int | str:
 
 class Simulation(StrictModel):
     flights: Annotated[int, Field(ge=1)] = 500
-    seed: Annotated[int, Field(ge=0)] = 2017
-    dt: Annotated[Time, Positive] = 0.01
-    descent_dt: Annotated[Time, Positive] = 0.05
+    seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 2017
+    dt: Annotated[Time, Positive, Plausible(low=1e-7, high=10.0, unit="s")] = 0.01
+    descent_dt: Annotated[Time, Positive, Plausible(low=1e-7, high=100.0, unit="s")] = 0.05
     integrator: Literal["rkf45", "rkf45-adaptive"] = "rkf45"
-    output_dt: Annotated[Time, Positive] = 0.1
+    output_dt: Annotated[Time, Positive, Plausible(low=1e-6, high=1000.0, unit="s")] = 0.1
     keep_trajectories: Annotated[int | str, BeforeValidator(_keep)] = 1000
-    max_time: Annotated[Time, Positive] = 1800.0
+    max_time: Annotated[Time, Positive, Plausible(high=1e6, unit="s")] = 1800.0
     chunk_size: Annotated[int, Field(ge=1)] | None = None
     rtol: Annotated[float, Positive] = 1e-6
     atol: Annotated[float, Positive] = 1e-6

@@ -7,6 +7,7 @@ from typing import Annotated, Literal
 from pydantic import Field, PrivateAttr, model_validator
 
 from srtfs.config.models_base import FilePath, StrictModel
+from srtfs.config.plausible import Plausible
 from srtfs.config.units import (
     Angle,
     Dimensionless,
@@ -23,9 +24,9 @@ MIN_TEMPERATURE_K = 150.0  # below any surface or sounding temperature; a bare "
 class Site(StrictModel):
     latitude: Annotated[Angle, Field(ge=-90.0, le=90.0)]
     longitude: Annotated[Angle, Field(ge=-180.0, le=360.0)]
-    elevation: Length = 0.0
-    temperature: Temperature | None = None
-    pressure: Annotated[Pressure, Field(gt=0.0)] | None = None
+    elevation: Annotated[Length, Plausible(low=-1000.0, high=1e4, unit="m")] = 0.0
+    temperature: Annotated[Temperature, Plausible(high=400.0, unit="K")] | None = None
+    pressure: Annotated[Pressure, Field(gt=0.0), Plausible(low=1e3, high=2e5, unit="Pa")] | None = None
     relative_humidity: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.0
 
     @model_validator(mode="after")
@@ -39,7 +40,7 @@ class Site(StrictModel):
 
 
 class Launch(StrictModel):
-    rail_length: Annotated[Length, Field(gt=0.0)]
+    rail_length: Annotated[Length, Field(gt=0.0), Plausible(high=1000.0, unit="m")]
     elevation: Annotated[Angle, Field(gt=0.0, le=90.0)] = 90.0
     azimuth: Annotated[Angle, Field(ge=-360.0, le=360.0)] = 0.0
 
@@ -48,9 +49,9 @@ WindRow = tuple[Length, Speed, Angle]
 
 
 class Wind(StrictModel):
-    speed: Annotated[Speed, Field(ge=0.0)] = 0.0
+    speed: Annotated[Speed, Field(ge=0.0), Plausible(high=200.0, unit="m/s")] = 0.0
     direction: Angle = 0.0
-    reference_height: Annotated[Length, Field(gt=0.0)] = 10.0
+    reference_height: Annotated[Length, Field(gt=0.0), Plausible(high=1e5, unit="m")] = 10.0
     profile: Literal["constant", "power_law", "log_law", "table"] = "power_law"
     exponent: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.143
     roughness_length: Annotated[Length, Field(gt=0.0)] = 0.03
@@ -79,8 +80,8 @@ class Wind(StrictModel):
 class Atmosphere(StrictModel):
     model: Literal["standard", "sounding"] | None = None
     sounding: FilePath | None = None
-    density_scale: Annotated[Dimensionless, Field(gt=0.0)] = 1.0
-    temperature_offset: TemperatureDelta = 0.0
+    density_scale: Annotated[Dimensionless, Field(gt=0.0), Plausible(high=100.0)] = 1.0
+    temperature_offset: Annotated[TemperatureDelta, Plausible(low=-200.0, high=200.0, unit="K")] = 0.0
     _sounding_data: object = PrivateAttr(default=None)
 
     @model_validator(mode="after")

@@ -10,6 +10,7 @@ from srtfs.config.units import KINDS, Unit, UnitMismatch, convert
 
 SPREAD_FIELDS = ("sigma", "half_width")  # differences: a temperature spread is a delta
 LEVEL_FIELDS = ("mean", "low", "high", "mode")
+SIGMAS = 5.0  # a normal dispersion's draws are checked over mean ± 5 sigma
 
 
 class _NeedsNominal(Exception):
@@ -81,6 +82,50 @@ def _check_dispersion(spec, nominal, key: str) -> None:
             )
 
 
+def _support(spec, nominal) -> tuple[float, float, str] | None:
+    """(lowest, highest) value a dispersion can draw, and how that was bounded."""
+    kind = spec.distribution
+    mean = spec.mean if spec.mean is not None else nominal
+    if kind == "choice":
+        values = [v for v in spec.values or [] if isinstance(v, float)]
+        return (min(values), max(values), "values") if values else None
+    if kind == "normal":
+        if not isinstance(mean, float) or not isinstance(spec.sigma, float):
+            return None
+        return mean - SIGMAS * spec.sigma, mean + SIGMAS * spec.sigma, "±5σ band"
+    if isinstance(spec.low, float) and isinstance(spec.high, float):
+        return spec.low, spec.high, "range"
+    if isinstance(spec.half_width, float) and isinstance(mean, float):
+        return mean - spec.half_width, mean + spec.half_width, "range"
+    return None
+
+
+def _check_range(cfg, path: str, spec, nominal, key: str) -> None:
+    """Every draw of a dispersion must lie in the key's valid range (plausible.key_range)."""
+    from srtfs.config.paths import quantity_unit
+    from srtfs.config.plausible import key_range
+
+    support = _support(spec, nominal)
+    if support is None:
+        return
+    lo, hi, what = support
+    valid = key_range(cfg, path)
+    unit = quantity_unit(path)
+    u = f" {unit}" if unit else ""
+    if spec.distribution == "choice":
+        bad = [v for v in spec.values if isinstance(v, float) and not valid.contains(v)]
+        if bad:
+            raise ValueError(f"{key}.values: {bad[0]:g}{u} is outside the valid range of {path} "
+                             f"({valid.text(unit)})")
+        return
+    if valid.contains(lo) and valid.contains(hi):
+        return
+    fix = ("use truncated_normal with low/high inside it" if spec.distribution == "normal"
+           else "narrow it, or use truncated_normal with low/high inside it")
+    raise ValueError(f"{key}: the {spec.distribution}'s {what} [{lo:g}, {hi:g}]{u} leaves the valid "
+                     f"range of {path} ({valid.text(unit)}); {fix}")
+
+
 def _unknown_target(key: str, path: str, allowed) -> ValueError:
     close = difflib.get_close_matches(path, list(allowed), n=3, cutoff=0.5)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
@@ -106,6 +151,8 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         if not done and final:
             raise ValueError(f"{key}: '%' needs a nominal value; set {path} in the config")
         _check_dispersion(spec, nominal, key)
+        if done:
+            _check_range(cfg, path, spec, nominal, key)
     for path, spec in cfg.uncertainty.noise.items():
         key = f"uncertainty.noise.{path}"
         if path not in NOISE_TARGETS:

@@ -16,6 +16,8 @@ from srtfs.formats.tables import increasing_rows, read_lines, read_pairs, read_t
 
 _ENG_HEADER = "designation diameter_mm length_mm delays propellant_kg total_kg manufacturer"
 _CSV_SUFFIXES = (".csv", ".txt", ".dat")
+MAX_THRUST_N = 1e7  # plausibility bound (SPEC §7): larger than any rocket motor flown
+MAX_BURN_S = 1e4  # plausibility bound of a thrust curve's duration
 
 
 @dataclass(frozen=True, eq=False)
@@ -66,6 +68,11 @@ def _curve_indices(
             fail(where, f"expected finite numbers, got time {t!r}, thrust {f!r}")
         if f < 0:
             fail(where, f"negative thrust {f:g} N at t = {t:g} s")
+        if f > MAX_THRUST_N:
+            fail(where, f"thrust {f:g} N at t = {t:g} s is above the plausibility bound "
+                        f"{MAX_THRUST_N:g} N")
+        if t > MAX_BURN_S:
+            fail(where, f"time {t:g} s is above the plausibility bound {MAX_BURN_S:g} s")
     if rows[0][1] < 0:
         fail(rows[0][0], f"time must not be negative, got {rows[0][1]:g} s")
     indexed = [(i, t, f) for i, (_, t, f) in enumerate(rows)]

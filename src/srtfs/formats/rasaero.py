@@ -62,6 +62,7 @@ _CP_SCALE_M = {
 # An export cut short may lack cells at the top or bottom of its Mach range: up to this
 # fraction of the Mach values (at least one) may be dropped there; any other hole is an error.
 _MAX_EDGE_TRIM = 0.01
+MAX_CD = 50.0  # plausibility bound of a drag coefficient (SPEC §7)
 
 
 @dataclass(frozen=True, eq=False)
@@ -129,6 +130,9 @@ def _rows(path: str | Path, lines: list[str], start: int, columns: dict[str, int
                 raise FormatError(
                     str(path), number, f"column '{_LABELS[field]}': expected a number, got '{cell}'"
                 )
+            if field.startswith("cd_") and not 0.0 <= value <= MAX_CD:
+                raise FormatError(str(path), number, f"column '{_LABELS[field]}': CD {value:g} is "
+                                  f"outside [0, {MAX_CD:g}] (valid range and plausibility bound)")
             values[field] = value
         yield number, values
 

@@ -19,16 +19,22 @@ KNOT_MPS = 1852.0 / 3600.0
 _NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(nan|inf|infinity)", re.I)
 _SEPARATORS = re.compile(r"[,;\t]")
 
+MAX_TEXT_BYTES = 64_000_000  # a motor, aero, sounding or log file larger than this is not one
 Row = tuple[int, float, float]  # (1-based line number, x, y)
 
 
 def read_text(path: str | Path) -> str:
     """The whole text of a file; FormatError when missing, unreadable, binary or empty."""
+    from srtfs.formats.files import not_regular
+
     p = Path(path)
-    if not p.exists():
-        raise FormatError(str(p), None, "no such file")
-    if p.is_dir():
-        raise FormatError(str(p), None, "is a directory, expected a file")
+    problem = not_regular(p, "a text file")
+    if problem:
+        raise FormatError(str(path), None, problem)
+    size = p.stat().st_size
+    if size > MAX_TEXT_BYTES:
+        raise FormatError(str(path), None, f"is {size / 1e6:,.0f} MB; a text input file is at most "
+                          f"{MAX_TEXT_BYTES / 1e6:,.0f} MB")
     try:
         raw = p.read_bytes()
     except OSError as exc:
@@ -109,13 +115,29 @@ def increasing_rows(rows: list[Row], fail: Callable[[int, str], None], name: str
     return kept
 
 
-def read_table_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """Two numeric columns (x, y), e.g. CD vs Mach; header optional; x strictly increasing."""
+def check_values(rows: list[Row], fail: Callable[[int, str], None], what: str,
+                 low: float | None = None, high: float | None = None) -> None:
+    """Every y within [low, high] (valid range and plausibility bound), else fail at its row."""
+    for where, _, y in rows:
+        if low is not None and y < low:
+            fail(where, f"{what} {y:g} is below {low:g}")
+        if high is not None and y > high:
+            fail(where, f"{what} {y:g} is above the plausibility bound {high:g}")
+
+
+def read_table_csv(path: str | Path, what: str | None = None, low: float | None = None,
+                   high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Two numeric columns (x, y), e.g. CD vs Mach; header optional; x strictly increasing.
+
+    With ``what``, every y must lie in [low, high] (e.g. a CD in [0, 50]).
+    """
 
     def fail(line: int, message: str) -> None:
         raise FormatError(str(path), line, message)
 
     rows = increasing_rows(read_pairs(path, read_lines(path), "x y"), fail, "x")
+    if what is not None:
+        check_values(rows, fail, what, low, high)
     x = np.array([r[1] for r in rows], dtype=float)
     y = np.array([r[2] for r in rows], dtype=float)
     return x, y
@@ -159,11 +181,14 @@ def _inline_rows(value: object, key: str) -> list[tuple[int, float, float]]:
     ]
 
 
-def table_from_inline(value: object, key: str) -> tuple[np.ndarray, np.ndarray]:
+def table_from_inline(value: object, key: str, what: str | None = None, low: float | None = None,
+                      high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """An inline table ``{"mach": [...], "value": [...]}`` or ``[[x, y], ...]`` → (x, y)."""
 
     def fail(row: int, message: str) -> None:
         raise ConfigError(None, key, f"row {row}: {message}")
 
     rows = increasing_rows(_inline_rows(value, key), fail, "x")
+    if what is not None:
+        check_values(rows, fail, what, low, high)
     return np.array([r[1] for r in rows]), np.array([r[2] for r in rows])

@@ -17,7 +17,7 @@ from srtfs.core.records import (
 from srtfs.errors import StoreError
 
 FORMAT = "srtfs"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2  # 2: every dataset chunked with Fletcher-32 checksums; 1 still read
 HISTORY_STATS = ("mean", "std", "min", "max", "count")
 COUNT_UNITS = "1"  # a number of flights
 STATUS_UNITS = ""  # a code, see the status_codes attribute
@@ -27,23 +27,57 @@ TRAJECTORY_CHUNK = (64, 512)  # flights x samples per HDF5 chunk (rows capped at
 # 1.45 s / 70 MB, gzip without shuffle 5.3 s / 95 MB (docs/store.md).
 COMPRESSION = {"compression": "gzip", "compression_opts": 4, "shuffle": True}
 HISTORY_CHUNK = 1024
+CHECKSUM = {"fletcher32": True}  # HDF5 verifies every chunk it reads: damage is an OSError
+MAX_FLIGHT_CHUNK = 1 << 24  # events rows per HDF5 chunk at most (an HDF5 chunk is < 4 GB)
+
+
+def flight_rows(chunk_size: int, flights: int) -> int:
+    """Events/params/status rows per HDF5 chunk: one run chunk, so chunks never share one."""
+    return max(1, min(int(chunk_size), int(flights), MAX_FLIGHT_CHUNK))
+
+
+def trajectory_rows(chunk_size: int, rows: int) -> int:
+    """Trajectory rows per HDF5 chunk: the largest divisor of the run's chunk size <= 64, so
+    a run chunk's kept flights fill whole HDF5 chunks and a resume can replace them alone."""
+    cap = max(1, min(rows, TRAJECTORY_CHUNK[0]))
+    return next(d for d in range(cap, 0, -1) if int(chunk_size) % d == 0)
 
 
 def store_error(path, message: str) -> StoreError:
     return StoreError(f"{path}: {message}")
 
 
+def repair_hint(path) -> str:
+    return f"`srtfs run -o {path} --resume` repairs it"
+
+
+def damaged(path, what: str) -> StoreError:
+    """The one message of a store whose data fails its checksums or structure."""
+    return StoreError(f"damaged store: {path}: {what}; {repair_hint(path)}")
+
+
 def open_file(path, mode: str) -> h5py.File:
-    """Open an existing store ('r' or 'r+'); StoreError when missing or not HDF5."""
+    """Open an existing store ('r' or 'r+'); StoreError when missing, not HDF5 or damaged."""
+    from srtfs.formats.files import kind
+
     p = pathlib.Path(path)
-    if not p.is_file():
+    what = kind(p)
+    if what == "missing":
         raise store_error(path, "no such results file")
-    if not h5py.is_hdf5(p):
+    if what is not None:
+        raise store_error(path, f"is {what}, expected a results file (.h5)")
+    try:
+        is_hdf5 = h5py.is_hdf5(p)
+    except OSError:
+        is_hdf5 = False
+    if not is_hdf5:
         raise store_error(path, "not an HDF5 file (expected an srtfs results store)")
     try:
         return h5py.File(p, mode)
     except OSError as exc:
-        raise store_error(path, f"cannot open the results store ({exc})") from None
+        reason = str(exc).split("(")[0].strip() or type(exc).__name__
+        raise StoreError(f"damaged store: {path}: cannot be opened ({reason}); fly it again with "
+                         "`srtfs run ... --overwrite`") from None
 
 
 def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
@@ -62,41 +96,62 @@ def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
         )
 
 
-def create_events(f: h5py.File, flights: int) -> None:
+def create_events(f: h5py.File, flights: int, rows: int | None = None) -> None:
     """/events/<name> (N,) float64 NaN, and /events/status int8 -1 with its code table."""
     group = f.create_group("events")
+    chunks = (rows or flight_rows(flights, flights),)
     for name, units in EVENT_UNITS.items():
-        ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan)
+        ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan,
+                                  chunks=chunks, **CHECKSUM)
         ds.attrs["units"] = units
     status = group.create_dataset(
-        "status", shape=(flights,), dtype="i1", fillvalue=STATUS_NOT_FLOWN
+        "status", shape=(flights,), dtype="i1", fillvalue=STATUS_NOT_FLOWN, chunks=chunks,
+        **CHECKSUM,
     )
     status.attrs["units"] = STATUS_UNITS
     status.attrs["status_codes"] = json.dumps({str(k): v for k, v in STATUS_CODES.items()})
 
 
-def create_param(group: h5py.Group, name: str, flights: int, units: str = "") -> h5py.Dataset:
-    ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan)
+def create_param(group: h5py.Group, name: str, flights: int, units: str = "",
+                 rows: int | None = None) -> h5py.Dataset:
+    ds = group.create_dataset(name, shape=(flights,), dtype="f8", fillvalue=np.nan,
+                              chunks=(rows or flight_rows(flights, flights),), **CHECKSUM)
     ds.attrs["units"] = units
     return ds
 
 
-def create_trajectories(f: h5py.File, rows: int) -> None:
-    """/trajectories/time_s (T,) and /trajectories/<var> (K, T) float32, T growable from 0."""
-    group = f.create_group("trajectories")
+def create_time(group: h5py.Group) -> h5py.Dataset:
     time_s = group.create_dataset(
-        "time_s", shape=(0,), maxshape=(None,), dtype="f8", chunks=(HISTORY_CHUNK,)
+        "time_s", shape=(0,), maxshape=(None,), dtype="f8", chunks=(HISTORY_CHUNK,), **CHECKSUM
     )
     time_s.attrs["units"] = "s"
-    chunks = (max(1, min(rows, TRAJECTORY_CHUNK[0])), TRAJECTORY_CHUNK[1])
+    return time_s
+
+
+def create_trajectories(f: h5py.File, rows: int, chunk_size: int | None = None) -> None:
+    """/trajectories/time_s (T,) and /trajectories/<var> (K, T) float32, T growable from 0."""
+    group = f.create_group("trajectories")
+    create_time(group)
+    chunks = (trajectory_rows(chunk_size or max(1, rows), max(1, rows)), TRAJECTORY_CHUNK[1])
     # A chunk may not exceed a fixed maximum: with K = 0 the row axis is left unlimited.
     maxshape = (rows if rows > 0 else None, None)
     for var, units in TRAJECTORY_UNITS.items():
         ds = group.create_dataset(
             var, shape=(rows, 0), maxshape=maxshape, dtype="f4", chunks=chunks,
-            fillvalue=np.float32(np.nan), **COMPRESSION,
+            fillvalue=np.float32(np.nan), **COMPRESSION, **CHECKSUM,
         )
         ds.attrs["units"] = units
+
+
+def create_history_stat(sub: h5py.Group, stat: str, units: str, samples: int = 0) -> h5py.Dataset:
+    is_count = stat == "count"
+    ds = sub.create_dataset(
+        stat, shape=(samples,), maxshape=(None,), chunks=(HISTORY_CHUNK,),
+        dtype="i8" if is_count else "f8", fillvalue=0 if is_count else np.nan,
+        **COMPRESSION, **CHECKSUM,
+    )
+    ds.attrs["units"] = COUNT_UNITS if is_count else units
+    return ds
 
 
 def create_history(f: h5py.File) -> None:
@@ -105,13 +160,7 @@ def create_history(f: h5py.File) -> None:
     for var, units in TRAJECTORY_UNITS.items():
         sub = group.create_group(var)
         for stat in HISTORY_STATS:
-            is_count = stat == "count"
-            ds = sub.create_dataset(
-                stat, shape=(0,), maxshape=(None,), chunks=(HISTORY_CHUNK,),
-                dtype="i8" if is_count else "f8", fillvalue=0 if is_count else np.nan,
-                **COMPRESSION,
-            )
-            ds.attrs["units"] = COUNT_UNITS if is_count else units
+            create_history_stat(sub, stat, units)
 
 
 def plain(value):

@@ -8,20 +8,55 @@ no open HDF5 handle and can be pickled to a worker.
 from __future__ import annotations
 
 import pathlib
+import shutil
+import weakref
 from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from srtfs.core.records import STATUS_NOT_FLOWN, STATUS_OK, TRAJECTORY_VARS
-from srtfs.store.layout import HISTORY_STATS, check_format, open_file, plain, store_error
+from srtfs.core.records import EVENT_NAMES, STATUS_NOT_FLOWN, STATUS_OK, TRAJECTORY_VARS
+from srtfs.errors import StoreError
+from srtfs.store.layout import (
+    HISTORY_STATS,
+    check_format,
+    damaged,
+    open_file,
+    plain,
+)
+
+READ_ERRORS = (OSError, ValueError, RuntimeError, TypeError)  # what h5py raises on damage
+VERIFY_MAX_BYTES = 1 << 30  # trajectories up to this stored size are checked when opened
+
+
+def _damage(f, path, include_trajectories: bool = True):
+    """The StoreError naming the damaged datasets and flights of an open store."""
+    from srtfs.store import repair
+
+    try:
+        ranges = repair.damaged_ranges(f, include_trajectories)
+        other = repair.damaged_other(f)
+    except (*READ_ERRORS, KeyError):
+        ranges, other = [], []
+    if ranges:
+        return damaged(path, repair.describe(ranges))
+    if other:
+        return damaged(path, f"checksum failure in {', '.join(other[:3])}")
+    return damaged(path, "its structure cannot be read")
+
+
+def _missing(path, what: str) -> StoreError:
+    return StoreError(f"damaged store: {path}: {what} is missing; fly it again with "
+                      "`srtfs run CONFIG -o OUT --overwrite`")
 
 
 class TrajectoryArray:
     """A (K, T) float32 trajectory dataset, read on access: slice it, or ``np.asarray`` it."""
 
-    def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str):
+    def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str,
+                 owner=None):
         self.path, self.var, self.shape, self.units = path, var, shape, units
         self.dtype = np.dtype(np.float32)
+        self._owner = owner  # keeps a temporary store's Results (and so its file) alive
 
     ndim = property(lambda self: len(self.shape))
     size = property(lambda self: int(np.prod(self.shape)))
@@ -32,7 +67,10 @@ class TrajectoryArray:
     def __getitem__(self, key) -> np.ndarray:
         f = open_file(self.path, "r")
         with f:
-            return f["trajectories"][self.var][key]
+            try:
+                return f["trajectories"][self.var][key]
+            except (OSError, RuntimeError) as exc:
+                raise _damage(f, self.path) from exc
 
     def read(self) -> np.ndarray:
         return self[()]
@@ -66,11 +104,17 @@ class Results:
         self.path = pathlib.Path(path)
         f = open_file(self.path, "r")
         with f:
-            check_format(f, self.path)
+            try:
+                check_format(f, self.path)
+            except READ_ERRORS:
+                raise damaged(self.path, "its root attributes cannot be read") from None
             try:
                 self._read(f)
             except KeyError as exc:
-                raise store_error(self.path, f"damaged results store ({exc})") from None
+                raise _missing(self.path, str(exc).strip("'\"")) from None
+            except READ_ERRORS:
+                raise _damage(f, self.path, include_trajectories=False) from None
+        self._cleanup = None
         self._config = None
         self._config_loaded = False
         self.config_error: str | None = None  # why ``config`` is None, once it was asked for
@@ -78,6 +122,15 @@ class Results:
     def _read(self, f) -> None:
         """Everything but trajectory data, into memory."""
         self.attrs = {key: plain(value) for key, value in f.attrs.items()}
+        required = [f"events/{n}" for n in (*EVENT_NAMES, "status")] + ["trajectories/time_s"]
+        required += [f"history/{v}/{s}" for v in TRAJECTORY_VARS for s in HISTORY_STATS]
+        required += [f"trajectories/{v}" for v in TRAJECTORY_VARS]
+        for name in required:
+            if name not in f:
+                raise KeyError(name)
+        for key in ("seed", "flights", "output_dt_s", "site_latitude_deg"):
+            if key not in f.attrs:
+                raise KeyError(f"attribute {key}")
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
         self.events = {name: events[name][()] for name in events if name != "status"}
@@ -89,7 +142,7 @@ class Results:
         self.time_s = group["time_s"][()]
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
-                                 str(group[var].attrs.get("units", "")))
+                                 str(group[var].attrs.get("units", "")), self)
             for var in TRAJECTORY_VARS if var in group
         })
         self.history = {
@@ -136,9 +189,37 @@ class Results:
             self.config_error = str(exc)  # e.g. a motor file named in the config has moved
             return None
 
+    def verify(self, max_bytes: int = VERIFY_MAX_BYTES) -> None:
+        """Read every trajectory chunk (their checksums); StoreError naming damaged flights.
+
+        Skipped for trajectories stored in more than ``max_bytes`` (reading them all would
+        cost more than the command itself); a damaged chunk is still reported when read.
+        """
+        f = open_file(self.path, "r")
+        with f:
+            group = f["trajectories"]
+            size = sum(group[v].id.get_storage_size() for v in self.trajectories)
+            if size > max_bytes:
+                return
+            for var in self.trajectories:
+                ds = group[var]
+                step = ds.chunks[0] if ds.chunks else max(1, ds.shape[0])
+                for start in range(0, ds.shape[0], step):
+                    try:
+                        ds[start:start + step]
+                    except READ_ERRORS:
+                        raise _damage(f, self.path) from None
+
+    def owning(self, folder) -> Results:
+        """Remove ``folder`` (a temporary store's) when these results are closed or collected."""
+        self._cleanup = weakref.finalize(self, shutil.rmtree, str(folder), True)
+        return self
+
     # -- context manager (no file stays open; kept for symmetry with StoreWriter) -----------
     def close(self) -> None:
-        """Nothing to release: the file is open only while reading."""
+        """Release the results: a temporary store (``srtfs.simulate``) is removed now."""
+        if self._cleanup is not None:
+            self._cleanup()
 
     def __enter__(self) -> Results:
         return self

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import os
 import pathlib
 
 import h5py
@@ -10,21 +11,33 @@ import numpy as np
 
 from srtfs._version import __version__
 from srtfs.core.records import EVENT_UNITS, STATUS_NOT_FLOWN, TRAJECTORY_VARS, ChunkResult
-from srtfs.errors import StoreError
-from srtfs.store import accumulators
+from srtfs.errors import InputError, StoreError
+from srtfs.store import accumulators, repair
 from srtfs.store.layout import (
     FORMAT,
     FORMAT_VERSION,
     check_format,
     create_events,
     create_history,
+    create_history_stat,
     create_param,
+    create_time,
     create_trajectories,
+    flight_rows,
     open_file,
     store_error,
 )
+from srtfs.store.lock import OutputLock
 
 MAX_RUNS = 8  # contiguous index runs written slice by slice; more scattered → one bulk write
+MAX_SEED = 2**63 - 1  # stored as a signed 64-bit HDF5 attribute
+
+
+def check_seed(seed) -> int:
+    """The seed as an int in 0 .. 2**63 - 1 (InputError otherwise)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"seed: expected a whole number from 0 to {MAX_SEED} (2**63 - 1), got {seed!r}")
+    return int(seed)
 
 
 def _runs(index: np.ndarray) -> list[tuple[int, int, int]]:
@@ -80,11 +93,12 @@ def _skeleton(
         "site_longitude_deg": float(site["longitude_deg"]),
         "site_elevation_m": float(site["elevation_m"]),
     })
-    create_events(f, flights)
+    per_chunk = flight_rows(chunk_size, flights)
+    create_events(f, flights, per_chunk)
     params = f.create_group("params")
     for name in param_names:
-        create_param(params, name, flights, param_units.get(name, ""))
-    create_trajectories(f, rows)
+        create_param(params, name, flights, param_units.get(name, ""), per_chunk)
+    create_trajectories(f, rows, chunk_size)
     create_history(f)
     accumulators.create(f)
     f.flush()
@@ -93,8 +107,9 @@ def _skeleton(
 class StoreWriter:
     """The one writer of a results store. Use ``create`` or ``resume``, then ``write_chunk``."""
 
-    def __init__(self, file: h5py.File, path: pathlib.Path):
-        self._file, self.path = file, path
+    def __init__(self, file: h5py.File, path: pathlib.Path, lock: OutputLock | None = None):
+        self._file, self.path, self._lock = file, path, lock
+        self.discarded: list[int] = []  # run chunks a resume found half written or damaged
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -103,43 +118,73 @@ class StoreWriter:
         param_names: list[str], site: dict, output_dt_s: float, chunk_size: int,
         overwrite: bool = False, param_units: dict[str, str] | None = None,
     ) -> StoreWriter:
-        """Write the skeleton of a new store (every flight 'not flown yet')."""
+        """Write the skeleton of a new store (every flight 'not flown yet').
+
+        The output is locked first; the skeleton is written under a temporary name and
+        renamed over ``path`` only when whole, so a failure leaves any previous file as it was.
+        """
+        from srtfs.formats.files import kind
+
         path = pathlib.Path(path)
-        if path.exists() and not overwrite:
-            raise StoreError(f"{path} exists; use --overwrite or --resume")
-        if path.is_dir():
+        seed = check_seed(seed)
+        what = kind(path)
+        if what == "a folder":
             raise store_error(path, "is a folder, not a results file")
+        if what not in (None, "missing"):
+            raise store_error(path, f"is {what}, not a results file")
         if not path.parent.is_dir():
             raise store_error(path, f"folder {path.parent} does not exist")
+        lock = OutputLock(path).acquire()
         try:
-            f = h5py.File(path, "w")
-        except OSError as exc:
-            raise store_error(path, f"cannot create the results store ({exc})") from None
-        try:
-            _skeleton(
-                f, config_yaml=config_yaml, seed=seed, flights=int(flights),
-                rows=max(0, min(int(keep_trajectories), int(flights))), param_names=param_names,
-                param_units=param_units or {}, site=site, output_dt_s=output_dt_s,
-                chunk_size=chunk_size,
-            )
+            if path.exists() and not overwrite:
+                raise StoreError(f"{path} exists; use --overwrite or --resume")
+            tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+            try:
+                f = h5py.File(tmp, "w")
+            except OSError as exc:
+                raise store_error(path, f"cannot create the results store ({exc})") from None
+            try:
+                _skeleton(
+                    f, config_yaml=config_yaml, seed=seed, flights=int(flights),
+                    rows=max(0, min(int(keep_trajectories), int(flights))),
+                    param_names=param_names, param_units=param_units or {}, site=site,
+                    output_dt_s=output_dt_s, chunk_size=chunk_size,
+                )
+                os.replace(tmp, path)
+            except BaseException:
+                f.close()
+                tmp.unlink(missing_ok=True)
+                raise
         except BaseException:
-            f.close()
+            lock.release()
             raise
-        return cls(f, path)
+        return cls(f, path, lock)
 
     @classmethod
     def resume(cls, path) -> StoreWriter:
-        """Open an interrupted store to append its missing flights."""
+        """Open an interrupted (or damaged) store to append its missing flights.
+
+        Run chunks left half written by a kill, or failing their checksums, are discarded first
+        (``srtfs.store.repair``): the resumed run flies them again.
+        """
         path = pathlib.Path(path)
-        f = open_file(path, "r+")
+        lock = OutputLock(path).acquire()
         try:
-            check_format(f, path, exact=True)
-            if bool(f.attrs.get("complete", False)):
-                raise store_error(path, "the run is already complete; nothing to resume")
+            f = open_file(path, "r+")
+            try:
+                check_format(f, path, exact=True)
+                discarded = repair.repair(f, path)
+                if bool(f.attrs.get("complete", False)):
+                    raise store_error(path, "the run is already complete; nothing to resume")
+            except BaseException:
+                f.close()
+                raise
         except BaseException:
-            f.close()
+            lock.release()
             raise
-        return cls(f, path)
+        writer = cls(f, path, lock)
+        writer.discarded = discarded
+        return writer
 
     # -- state ---------------------------------------------------------------------------
     def _attr(self, name: str):
@@ -172,7 +217,8 @@ class StoreWriter:
         if samples <= self.samples:
             return
         group = self._file["trajectories"]
-        group["time_s"].resize((samples,))
+        del group["time_s"]  # written whole again: a damaged old grid is never read
+        create_time(group).resize((samples,))
         group["time_s"][:] = np.arange(samples) * self.output_dt_s
         for var in TRAJECTORY_VARS:
             group[var].resize((group[var].shape[0], samples))
@@ -203,20 +249,30 @@ class StoreWriter:
         """Append one flown chunk, then flush: an interruption keeps it."""
         self._check(chunk)
         f = self._file
+        # A chunk already folded into the history sums is written again only after a resume
+        # discarded its damaged flights: its sums are in the fold already.
+        restage = int(chunk.chunk) >= accumulators.folded_chunks(f)
+        if not restage and np.any(f["events/status"][np.sort(chunk.flights)] != STATUS_NOT_FLOWN):
+            raise ValueError(f"chunk {chunk.chunk} is already merged into the stored history")
         self._grow(max(chunk.samples, chunk.history.samples))
-        accumulators.store(f, int(chunk.chunk), accumulators.as_float(chunk.history))
         rows, order = _sort(chunk.kept_rows)
         for var, values in chunk.trajectories.items():
             _write_rows(f["trajectories"][var], rows, np.asarray(values, np.float32)[order])
         index, order = _sort(chunk.flights)
         for name, values in chunk.params.items():
             if name not in f["params"]:
-                create_param(f["params"], name, self.flights)
+                create_param(f["params"], name, self.flights,
+                             rows=flight_rows(self.chunk_size, self.flights))
             _write_rows(f["params"][name], index, np.asarray(values, np.float64)[order])
         for name, values in chunk.events.items():
             _write_rows(f["events"][name], index, np.asarray(values, np.float64)[order])
-        # Status last: a flight counts as flown once everything else of its chunk is stored.
+        if restage:
+            accumulators.stage(f, int(chunk.chunk), accumulators.as_float(chunk.history))
+        # Status last: a flight counts as flown once everything else of its chunk is stored;
+        # only then are its history sums folded (a resume can discard an unfolded chunk).
         _write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
+        f.flush()
+        accumulators.fold(f)
         f.flush()
 
     def finalize(self, complete: bool) -> None:
@@ -226,20 +282,31 @@ class StoreWriter:
             raise ValueError(f"{self.missing_flights().size} flights are not flown yet")
         samples = max(self.samples, accumulators.longest(f))
         self._grow(samples)
+        group = f["trajectories"]
+        del group["time_s"]  # written whole again: a damaged grid is never read
+        create_time(group).resize((samples,))
+        group["time_s"][:] = np.arange(samples) * self.output_dt_s
         stats = accumulators.merged(f, samples).statistics()
         for v, var in enumerate(TRAJECTORY_VARS):
             group = f["history"][var]
             for stat, values in stats.items():
-                group[stat].resize((samples,))
-                group[stat][:] = values if stat == "count" else values[v]
+                units = group[stat].attrs.get("units", "") if stat in group else ""
+                if stat in group:
+                    del group[stat]  # written whole again: a damaged old one is never read
+                ds = create_history_stat(group, stat, units, samples)
+                ds[:] = values if stat == "count" else values[v]
         f.attrs["complete"] = bool(complete)
         f.flush()
 
     # -- closing -------------------------------------------------------------------------
     def close(self) -> None:
-        if self._file.id.valid:
-            self._file.flush()
-            self._file.close()
+        try:
+            if self._file.id.valid:
+                self._file.flush()
+                self._file.close()
+        finally:
+            if self._lock is not None:
+                self._lock.release()
 
     def __enter__(self) -> StoreWriter:
         return self

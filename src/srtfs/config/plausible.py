@@ -1,0 +1,121 @@
+"""Valid ranges of config keys, one definition for nominal values and dispersed draws.
+
+A field's range is what its pydantic annotation says: ``Field(gt=..., ge=..., lt=..., le=...)``
+for physics (a mass is > 0) and :class:`Plausible` for absurd magnitudes (SPEC §7: a mass over
+1e6 kg, a CD above 50). :func:`key_range` reads both back for a dotted path, so the dispersion
+check (``uncertainty.py``) refuses a distribution whose draws can leave the range.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import annotated_types as at
+from pydantic_core import core_schema
+
+SIGMAS = 5.0  # a normal's draws are checked over mean ± 5 sigma
+
+
+@dataclass(frozen=True)
+class Plausible:
+    """Plausibility bounds of a physical input (refuses absurd magnitudes only)."""
+
+    low: float | None = None
+    high: float | None = None
+    unit: str = ""
+
+    def __get_pydantic_core_schema__(self, source, handler):
+        return core_schema.no_info_after_validator_function(self.check, handler(source))
+
+    def check(self, value):
+        if value is None:
+            return value
+        u = f" {self.unit}" if self.unit else ""
+        if self.high is not None and value > self.high:
+            raise ValueError(f"{value:g}{u} is above the plausibility bound {self.high:g}{u}")
+        if self.low is not None and value < self.low:
+            raise ValueError(f"{value:g}{u} is below the plausibility bound {self.low:g}{u}")
+        return value
+
+
+@dataclass(frozen=True)
+class Range:
+    low: float = -math.inf
+    low_open: bool = False
+    high: float = math.inf
+    high_open: bool = False
+
+    def contains(self, value: float) -> bool:
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def text(self, unit: str) -> str:
+        u = f" {unit}" if unit else ""
+        lo = "" if self.low == -math.inf else f"{'>' if self.low_open else '>='} {self.low:g}{u}"
+        hi = "" if self.high == math.inf else f"{'<' if self.high_open else '<='} {self.high:g}{u}"
+        return " and ".join(p for p in (lo, hi) if p) or "any value"
+
+
+def _metadata(annotation, out: list) -> None:
+    out.extend(getattr(annotation, "__metadata__", ()))
+    import typing
+
+    for arg in typing.get_args(annotation):
+        _metadata(arg, out)
+
+
+def _range_of(field) -> Range:
+    meta = list(field.metadata)
+    _metadata(field.annotation, meta)
+    r = Range()
+    for m in meta:
+        items = list(getattr(m, "metadata", [])) if not isinstance(m, (at.Gt, at.Ge, at.Lt, at.Le, Plausible)) else [m]
+        for item in items or [m]:
+            if isinstance(item, at.Gt) and item.gt >= r.low:
+                r = Range(float(item.gt), True, r.high, r.high_open)
+            elif isinstance(item, at.Ge) and item.ge > r.low:
+                r = Range(float(item.ge), False, r.high, r.high_open)
+            elif isinstance(item, at.Lt) and item.lt <= r.high:
+                r = Range(r.low, r.low_open, float(item.lt), True)
+            elif isinstance(item, at.Le) and item.le < r.high:
+                r = Range(r.low, r.low_open, float(item.le), False)
+            elif isinstance(item, Plausible):
+                if item.low is not None and item.low > r.low:
+                    r = Range(item.low, False, r.high, r.high_open)
+                if item.high is not None and item.high < r.high:
+                    r = Range(r.low, r.low_open, item.high, False)
+    return r
+
+
+def key_range(cfg, path: str) -> Range:
+    """The valid range of a dotted config path (field constraints, plausibility, the body)."""
+    from srtfs.config.paths import _schema_walk
+
+    found = _schema_walk(path)
+    if found is None:
+        return Range()
+    model, name = found
+    r = _range_of(model.model_fields[name])
+    length = cfg.rocket.length
+    if path in ("rocket.dry_cg", "motor.propellant_cg", "motor.oxidizer.cg", "motor.fuel.cg"):
+        r = Range(max(r.low, 0.0), False, min(r.high, length), False)
+    if path == "motor.position":
+        r = Range(max(r.low, 0.0), False, min(r.high, length * 1.1), False)
+    return r
+
+
+def step_warnings(cfg) -> list[str]:
+    """One-line warnings for integration steps far below what the flight needs, or too long."""
+    sim, out = cfg.simulation, []
+    steps = sim.max_time / sim.dt
+    if sim.dt < 1e-4:
+        out.append(f"simulation.dt {sim.dt:g} s is far below what a rocket flight needs "
+                   f"(1e-3 to 1e-2 s); up to {steps:,.0f} steps per flight will be slow")
+    motor = cfg.motor.data
+    burn_s = float(motor.time_s[-1]) if motor is not None and len(motor.time_s) else math.nan
+    if math.isfinite(burn_s) and sim.dt > burn_s:
+        out.append(f"simulation.dt {sim.dt:g} s is longer than the motor burn ({burn_s:g} s): "
+                   "the thrust curve is not resolved")
+    return out

@@ -1,0 +1,96 @@
+"""How large a store and a run will be, estimated before anything is written (docs/store.md).
+
+The store holds N flights' events and parameters (float64 each), K kept trajectories of T
+samples (float32, 12 variables, compressed) and the per-sample history; T is bounded by
+``max_time / output_dt``. The run holds, per chunk in flight, its flights' state and the kept
+histories it records. A run whose estimate exceeds the free disk (or the available memory) is
+refused before the store is created, unless forced.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+from dataclasses import dataclass
+from pathlib import Path
+
+from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
+from srtfs.errors import InputError
+
+TRAJECTORY_COMPRESSION = 0.6  # gzip+shuffle keeps ~45-65 % of float32 histories (docs/store.md)
+STATE_BYTES_PER_FLIGHT = 4096  # engine arrays per flight of a chunk (k x N float64 terms)
+HISTORY_FIELDS = 5  # mean/std/min/max/count and the five accumulator sums
+MARGIN = 1.1  # headroom on top of the estimate
+
+
+@dataclass(frozen=True)
+class Estimate:
+    disk_bytes: int
+    memory_bytes: int
+    samples: int
+
+
+def samples_bound(max_time_s: float, output_dt_s: float) -> int:
+    """The longest output grid a flight can produce: max_time / output_dt + 1."""
+    return int(math.floor(max_time_s / output_dt_s + 1e-9)) + 1
+
+
+def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int,
+             workers: int = 1) -> Estimate:
+    """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``."""
+    variables = len(TRAJECTORY_VARS)
+    per_flight = (len(EVENT_NAMES) + params) * 8 + 1
+    trajectories = keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
+    history = variables * samples * 8 * HISTORY_FIELDS * 3  # /history, folded and pending sums
+    disk = flights * per_flight + trajectories + history
+    chunk = min(chunk_size, flights)
+    in_flight = min(2 * max(1, workers), math.ceil(flights / max(1, chunk))) + 1
+    per_chunk = (chunk * STATE_BYTES_PER_FLIGHT + min(chunk, keep) * samples * variables * 8
+                 + variables * samples * 8 * HISTORY_FIELDS)
+    memory = in_flight * per_chunk + history
+    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples)
+
+
+def available_memory_bytes() -> int | None:
+    """MemAvailable from /proc/meminfo (Linux), else free physical pages, else None."""
+    try:
+        for line in Path("/proc/meminfo").read_text().splitlines():
+            if line.startswith("MemAvailable:"):
+                return int(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def human(n_bytes: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB"):
+        if abs(n_bytes) < 1000 or unit == "PB":
+            return f"{n_bytes:,.0f} {unit}" if unit == "B" else f"{n_bytes:,.1f} {unit}"
+        n_bytes /= 1000.0
+    raise AssertionError  # unreachable
+
+
+def check(out: Path, est: Estimate, flights: int, keep: int, force: bool) -> None:
+    """InputError (exit 2) when the run would not fit on the disk or in memory, unless forced."""
+    if force:
+        return
+    folder = Path(out).parent if str(Path(out).parent) else Path(".")
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        free = None
+    what = (f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples")
+    hint = ("lower --flights, simulation.keep_trajectories or max_time/output_dt, "
+            "or use --force")
+    if free is not None and est.disk_bytes > free:
+        raise InputError(f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
+                         f"{folder} has {human(free)} free; {hint}")
+    memory = available_memory_bytes()
+    if memory is not None and est.memory_bytes > memory:
+        raise InputError(f"{out}: the run needs about {human(est.memory_bytes)} of memory ({what}) "
+                         f"but {human(memory)} is available; lower simulation.chunk_size or "
+                         f"--workers, or use --force")

@@ -1,0 +1,182 @@
+"""Find damaged chunks (Fletcher-32 failures, half-written chunks) and make a store resumable.
+
+Every dataset of a format-2 store is chunked with HDF5's Fletcher-32 filter, and the per-flight
+datasets are chunked so that one run chunk owns whole HDF5 chunks (``layout.flight_rows`` and
+``layout.trajectory_rows``). A run chunk counts as stored once its status is written, which
+happens after its data and its staged history sums and before they are folded. On resume, a
+run chunk that is half written (status not set) or fails its checksums and is not folded yet
+is discarded: its HDF5 chunks are replaced whole by fill values (``write_direct_chunk``, so
+the damaged bytes are never decoded), its staged sums removed, and the runner flies it again.
+"""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+
+from srtfs.core.records import STATUS_NOT_FLOWN
+from srtfs.store import accumulators
+
+
+def _fill_bytes(ds: h5py.Dataset) -> tuple[int, bytes]:
+    """The stored bytes of one whole chunk of fill values, through ``ds``'s own filters."""
+    kwargs = {"compression": ds.compression, "compression_opts": ds.compression_opts,
+              "shuffle": ds.shuffle, "fletcher32": ds.fletcher32}
+    with h5py.File(f"srtfs-fill-{id(ds)}.h5", "w", driver="core", backing_store=False) as mem:
+        tmp = mem.create_dataset("x", shape=ds.chunks, chunks=ds.chunks, dtype=ds.dtype,
+                                 fillvalue=ds.fillvalue, **{k: v for k, v in kwargs.items() if v})
+        tmp[...] = np.full(ds.chunks, ds.fillvalue, dtype=ds.dtype)
+        mem.flush()
+        return tmp.id.read_direct_chunk((0,) * ds.ndim)
+
+
+def reset_rows(ds: h5py.Dataset, start: int, stop: int) -> None:
+    """Fill values in rows [start, stop) (whole HDF5 chunks), without reading what is there."""
+    if ds.chunks is None or start >= min(stop, ds.shape[0]):
+        return
+    rows = ds.chunks[0]
+    fill = None
+    first = (start // rows) * rows
+    columns = [0] if ds.ndim == 1 else range(0, max(ds.shape[1], 1), ds.chunks[1])
+    for r in range(first, min(stop, ds.shape[0]), rows):
+        for c in columns:
+            coord = (r,) if ds.ndim == 1 else (r, c)
+            if ds.ndim == 2 and ds.shape[1] == 0:
+                continue
+            info = ds.id.get_chunk_info_by_coord(coord)
+            if info.byte_offset is None:
+                continue  # never written: already fill values
+            if fill is None:
+                fill = _fill_bytes(ds)
+            ds.id.write_direct_chunk(coord, fill[1], fill[0])
+
+
+def readable(ds: h5py.Dataset, start: int, stop: int) -> bool:
+    """Whether rows [start, stop) decode and pass their checksums."""
+    if start >= min(stop, ds.shape[0]) or (ds.ndim == 2 and ds.shape[1] == 0):
+        return True
+    try:
+        ds[start:min(stop, ds.shape[0])]
+    except (OSError, ValueError, RuntimeError):
+        return False
+    return True
+
+
+def per_flight(f: h5py.File) -> list[h5py.Dataset]:
+    out = [ds for ds in f["events"].values() if isinstance(ds, h5py.Dataset)]
+    out += [ds for ds in f["params"].values() if isinstance(ds, h5py.Dataset)]
+    return out
+
+
+def trajectories(f: h5py.File) -> list[h5py.Dataset]:
+    return [ds for name, ds in f["trajectories"].items() if name != "time_s"]
+
+
+def damaged_ranges(f: h5py.File, include_trajectories: bool = True) -> list[tuple[int, int, str]]:
+    """(first flight, last flight + 1, dataset) of every block that fails to read."""
+    out = []
+    flights = int(f.attrs["flights"])
+    datasets = per_flight(f) + (trajectories(f) if include_trajectories else [])
+    for ds in datasets:
+        if ds.chunks is None:
+            step = max(1, ds.shape[0])
+        else:
+            step = ds.chunks[0]
+        for start in range(0, ds.shape[0], step):
+            if not readable(ds, start, start + step):
+                out.append((start, min(start + step, ds.shape[0], flights), ds.name))
+    return out
+
+
+def damaged_other(f: h5py.File) -> list[str]:
+    """Names of the grid and history datasets that fail to read."""
+    out = []
+    candidates = [f["trajectories/time_s"]] + [ds for sub in f["history"].values()
+                                               for ds in sub.values()]
+    for ds in candidates:
+        try:
+            ds[()]
+        except (OSError, ValueError, RuntimeError):
+            out.append(ds.name.lstrip("/"))
+    return out
+
+
+def describe(ranges) -> str:
+    """'flights 5-9 (events/apogee_agl_m, ...)' for a message."""
+    spans = sorted({(a, b) for a, b, _ in ranges})
+    text = ", ".join(f"{a}" if b - a == 1 else f"{a}-{b - 1}" for a, b in spans[:4])
+    more = " ..." if len(spans) > 4 else ""
+    names = sorted({n.lstrip("/") for _, _, n in ranges})
+    shown = ", ".join(names[:3]) + (" ..." if len(names) > 3 else "")
+    return f"checksum failure in {shown} (flights {text}{more})"
+
+
+def _history_ok(f: h5py.File) -> bool:
+    try:
+        f["trajectories/time_s"][()]
+        for sub in f["history"].values():
+            for ds in sub.values():
+                ds[()]
+    except (OSError, ValueError, RuntimeError, KeyError):
+        return False
+    return True
+
+
+def _fold_ok(f: h5py.File) -> bool:
+    try:
+        accumulators.verify(f)
+    except (OSError, ValueError, RuntimeError, KeyError):
+        return False
+    return True
+
+
+def repair(f: h5py.File, path) -> list[int]:
+    """Make an interrupted or damaged store resumable; the run chunks discarded (to fly again).
+
+    A damaged chunk already folded into the history sums is flown again without its sums (the
+    fold holds them, and the same seed gives the same flights); a damaged fold discards every
+    chunk, so the resume flies the whole batch again.
+    """
+    accumulators.tidy(f)
+    flights, size = int(f.attrs["flights"]), int(f.attrs["chunk_size"])
+    keep = int(f.attrs["keep_trajectories"])
+    refly_all = not _fold_ok(f) and not bool(f.attrs.get("complete", False))
+    if refly_all:  # a complete store's /history is final: its private sums are not needed
+        accumulators.reset(f)
+        for ds in [*per_flight(f), f["events/status"], *trajectories(f)]:
+            reset_rows(ds, 0, ds.shape[0])
+    status_ds = f["events/status"]
+    staged = set(accumulators.pending(f))
+    discarded = []
+    for c in range(math.ceil(flights / size)):
+        start, stop = c * size, min(flights, (c + 1) * size)
+        try:
+            status = status_ds[start:stop]
+        except (OSError, ValueError, RuntimeError):
+            status = None
+        stored = status is not None and bool(np.all(status != STATUS_NOT_FLOWN))
+        untouched = status is not None and bool(np.all(status == STATUS_NOT_FLOWN))
+        if stored:
+            ok = all(readable(ds, start, stop) for ds in per_flight(f))
+            ok = ok and all(readable(ds, start, min(stop, keep)) for ds in trajectories(f))
+            if ok and c in staged:
+                try:
+                    accumulators.verify(f, c)
+                except (OSError, ValueError, RuntimeError, KeyError):
+                    ok = False
+            if ok:
+                continue
+        if untouched and c not in staged and all(readable(ds, start, stop) for ds in per_flight(f)):
+            continue  # never written: nothing to discard
+        for ds in [*per_flight(f), status_ds]:
+            reset_rows(ds, start, stop)
+        for ds in trajectories(f):
+            reset_rows(ds, start, min(stop, keep))
+        accumulators.discard(f, c)
+        discarded.append(c)
+    if discarded or refly_all or not _history_ok(f):
+        f.attrs["complete"] = False  # the resume flies what is missing and rewrites /history
+    f.flush()
+    return discarded
