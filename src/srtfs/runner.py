@@ -110,7 +110,7 @@ def _signals_deferred():
 
 
 def _open_resumed(out: Path, flights: int | None, seed: int | None):
-    writer = StoreWriter.resume(out)
+    writer = StoreWriter.resume(out, flights=flights, seed=seed)
     for name, asked, stored in (("flights", flights, writer.flights), ("seed", seed, writer.seed)):
         if asked is not None and int(asked) != stored:
             writer.close()

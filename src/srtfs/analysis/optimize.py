@@ -95,7 +95,10 @@ class LandingEvaluator:
         cfg = with_values(self.cfg, {"launch.elevation": elevation_deg,
                                      "launch.azimuth": azimuth_deg})
         res = simulate(cfg, flights=self.flights, seed=self.seed, workers=self.workers)
-        zone = landing_zone(res, LEVELS)
+        try:
+            zone = landing_zone(res, LEVELS)
+        finally:
+            res.close()  # the batch's temporary store is removed now, not at exit
         return {"mean_landing": zone["mean_landing"], "cep_m": zone["cep_m"],
                 "flights": zone["flights"]}
 

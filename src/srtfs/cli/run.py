@@ -114,7 +114,7 @@ def run(
             if config is None:
                 raise InputError("--resume needs the store: srtfs run CONFIG -o OUT.h5 --resume")
             out = Path(f"{load_config(config).name}.h5")
-        with StoreWriter.resume(out) as w:
+        with StoreWriter.resume(out, flights=flights, seed=seed, repair_now=False) as w:
             total, start_done = w.flights, w.done_flights
         cfg = None
     else:

@@ -56,7 +56,7 @@ class TrajectoryArray:
                  owner=None):
         self.path, self.var, self.shape, self.units = path, var, shape, units
         self.dtype = np.dtype(np.float32)
-        self._owner = owner  # keeps a temporary store's Results (and so its file) alive
+        self._owner = owner  # keeps a temporary store's folder alive while this array is
 
     ndim = property(lambda self: len(self.shape))
     size = property(lambda self: int(np.prod(self.shape)))
@@ -81,6 +81,13 @@ class TrajectoryArray:
 
     def __repr__(self) -> str:
         return f"<TrajectoryArray {self.var} {self.shape} float32 [{self.units}] in {self.path}>"
+
+
+class _Folder:
+    """A temporary store's folder: removed once nothing refers to this token (weakref)."""
+
+    def __init__(self, path):
+        self.path = path
 
 
 class _Trajectories(Mapping):
@@ -142,7 +149,7 @@ class Results:
         self.time_s = group["time_s"][()]
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
-                                 str(group[var].attrs.get("units", "")), self)
+                                 str(group[var].attrs.get("units", "")))
             for var in TRAJECTORY_VARS if var in group
         })
         self.history = {
@@ -211,8 +218,13 @@ class Results:
                         raise _damage(f, self.path) from None
 
     def owning(self, folder) -> Results:
-        """Remove ``folder`` (a temporary store's) when these results are closed or collected."""
-        self._cleanup = weakref.finalize(self, shutil.rmtree, str(folder), True)
+        """Remove ``folder`` (a temporary store's) when these results are closed or collected
+        (and no trajectory array of theirs is still held)."""
+        token = _Folder(folder)
+        self._cleanup = weakref.finalize(token, shutil.rmtree, str(folder), True)
+        self._token = token
+        for array in self.trajectories.values():
+            array._owner = token
         return self
 
     # -- context manager (no file stays open; kept for symmetry with StoreWriter) -----------

@@ -132,6 +132,14 @@ def _fold_ok(f: h5py.File) -> bool:
     return True
 
 
+def needed(f: h5py.File) -> bool:
+    """Whether a complete store has damage a resume would repair (read only)."""
+    try:
+        return bool(damaged_ranges(f)) or not _history_ok(f)
+    except (OSError, ValueError, RuntimeError, KeyError):
+        return True
+
+
 def repair(f: h5py.File, path) -> list[int]:
     """Make an interrupted or damaged store resumable; the run chunks discarded (to fly again).
 

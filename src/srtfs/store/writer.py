@@ -161,21 +161,29 @@ class StoreWriter:
         return cls(f, path, lock)
 
     @classmethod
-    def resume(cls, path) -> StoreWriter:
+    def resume(cls, path, *, flights: int | None = None, seed: int | None = None,
+               repair_now: bool = True) -> StoreWriter:
         """Open an interrupted (or damaged) store to append its missing flights.
 
         Run chunks left half written by a kill, or failing their checksums, are discarded first
-        (``srtfs.store.repair``): the resumed run flies them again.
+        (``srtfs.store.repair``): the resumed run flies them again. ``flights`` and ``seed``,
+        when given, must be the stored ones (checked before anything changes); with
+        ``repair_now=False`` the store is only read.
         """
         path = pathlib.Path(path)
         lock = OutputLock(path).acquire()
         try:
-            f = open_file(path, "r+")
-            try:
-                check_format(f, path, exact=True)
-                discarded = repair.repair(f, path)
-                if bool(f.attrs.get("complete", False)):
+            with open_file(path, "r") as probe:  # refusals change nothing, not even a byte
+                check_format(probe, path, exact=True)
+                for name, asked in (("flights", flights), ("seed", seed)):
+                    if asked is not None and int(asked) != int(probe.attrs[name]):
+                        raise InputError(f"{path}: --resume keeps the stored {name} "
+                                         f"({int(probe.attrs[name])}); got {asked}")
+                if bool(probe.attrs.get("complete", False)) and not repair.needed(probe):
                     raise store_error(path, "the run is already complete; nothing to resume")
+            f = open_file(path, "r+" if repair_now else "r")
+            try:
+                discarded = repair.repair(f, path) if repair_now else []
             except BaseException:
                 f.close()
                 raise
