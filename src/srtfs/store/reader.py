@@ -24,7 +24,7 @@ from srtfs.store.layout import (
     plain,
 )
 
-READ_ERRORS = (OSError, ValueError, RuntimeError, TypeError)  # what h5py raises on damage
+READ_ERRORS = (OSError, ValueError, RuntimeError, TypeError, MemoryError, OverflowError)
 VERIFY_MAX_BYTES = 1 << 30  # trajectories up to this stored size are checked when opened
 
 
@@ -35,7 +35,7 @@ def _damage(f, path, include_trajectories: bool = True):
     try:
         ranges = repair.damaged_ranges(f, include_trajectories)
         other = repair.damaged_other(f)
-    except (*READ_ERRORS, KeyError):
+    except Exception:  # noqa: BLE001 - too damaged to say more
         ranges, other = [], []
     if ranges:
         return damaged(path, repair.describe(ranges))
@@ -47,6 +47,24 @@ def _damage(f, path, include_trajectories: bool = True):
 def _missing(path, what: str) -> StoreError:
     return StoreError(f"damaged store: {path}: {what} is missing; fly it again with "
                       "`srtfs run CONFIG -o OUT --overwrite`")
+
+
+def _check_shapes(f, path) -> None:
+    """Every dataset has the shape the root attributes give (a damaged shape is named)."""
+    flights = int(f.attrs["flights"])
+    samples = f["trajectories/time_s"].shape
+    expected = {f"events/{n}": (flights,) for n in f["events"]}
+    expected.update({f"params/{n}": (flights,) for n in f["params"]})
+    expected.update({f"history/{v}/{s}": samples for v in f["history"] for s in f["history"][v]})
+    for name, shape in expected.items():
+        if f[name].shape != shape:
+            raise damaged(path, f"{name} has shape {f[name].shape}, expected {shape}")
+    keep = int(f.attrs.get("keep_trajectories", min(flights, 1 << 62)))
+    for var in TRAJECTORY_VARS:
+        ds = f[f"trajectories/{var}"]
+        if ds.ndim != 2 or ds.shape[0] != min(keep, flights) or ds.shape[1] != samples[0]:
+            raise damaged(path, f"trajectories/{var} has shape {ds.shape}, expected "
+                          f"({min(keep, flights)}, {samples[0]})")
 
 
 class TrajectoryArray:
@@ -113,13 +131,17 @@ class Results:
         with f:
             try:
                 check_format(f, self.path)
-            except READ_ERRORS:
+            except StoreError:
+                raise
+            except Exception:  # noqa: BLE001
                 raise damaged(self.path, "its root attributes cannot be read") from None
             try:
                 self._read(f)
             except KeyError as exc:
                 raise _missing(self.path, str(exc).strip("'\"")) from None
-            except READ_ERRORS:
+            except StoreError:
+                raise
+            except Exception:  # noqa: BLE001 - any other failure to read is a damaged structure
                 raise _damage(f, self.path, include_trajectories=False) from None
         self._cleanup = None
         self._config = None
@@ -138,6 +160,7 @@ class Results:
         for key in ("seed", "flights", "output_dt_s", "site_latitude_deg"):
             if key not in f.attrs:
                 raise KeyError(f"attribute {key}")
+        _check_shapes(f, self.path)
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
         self.events = {name: events[name][()] for name in events if name != "status"}
@@ -204,18 +227,18 @@ class Results:
         """
         f = open_file(self.path, "r")
         with f:
-            group = f["trajectories"]
-            size = sum(group[v].id.get_storage_size() for v in self.trajectories)
-            if size > max_bytes:
-                return
-            for var in self.trajectories:
-                ds = group[var]
-                step = ds.chunks[0] if ds.chunks else max(1, ds.shape[0])
-                for start in range(0, ds.shape[0], step):
-                    try:
+            try:
+                group = f["trajectories"]
+                size = sum(group[v].id.get_storage_size() for v in self.trajectories)
+                if size > max_bytes:
+                    return
+                for var in self.trajectories:
+                    ds = group[var]
+                    step = ds.chunks[0] if ds.chunks else max(1, ds.shape[0])
+                    for start in range(0, ds.shape[0], step):
                         ds[start:start + step]
-                    except READ_ERRORS:
-                        raise _damage(f, self.path) from None
+            except Exception:  # noqa: BLE001 - any failure to read is damage
+                raise _damage(f, self.path) from None
 
     def owning(self, folder) -> Results:
         """Remove ``folder`` (a temporary store's) when these results are closed or collected

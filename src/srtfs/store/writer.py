@@ -184,6 +184,14 @@ class StoreWriter:
             f = open_file(path, "r+" if repair_now else "r")
             try:
                 discarded = repair.repair(f, path) if repair_now else []
+            except StoreError:
+                f.close()
+                raise
+            except Exception as exc:  # noqa: BLE001 - damage beyond what a resume mends
+                f.close()
+                raise StoreError(f"damaged store: {path}: cannot be repaired ({type(exc).__name__}: "
+                                 f"{exc}); fly it again with `srtfs run CONFIG -o OUT --overwrite`"
+                                 ) from None
             except BaseException:
                 f.close()
                 raise
