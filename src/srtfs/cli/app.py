@@ -39,9 +39,20 @@ def _root(
     state["debug"] = debug
 
 
+def one_line(text: str) -> str:
+    """``text`` with line breaks and control characters escaped: an error stays one line."""
+    out = []
+    for c in str(text):
+        if c == "\t" or (c.isprintable() and c not in "\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"):
+            out.append(c)
+        else:
+            out.append(c.encode("unicode_escape").decode("ascii"))
+    return "".join(out)
+
+
 def fail(message: str, code: int = 2) -> None:
     """Print a one-line error and exit (used for usage errors found by a command)."""
-    err_console.print(f"error: {message}", markup=False)
+    err_console.print(f"error: {one_line(message)}", markup=False)
     raise typer.Exit(code)
 
 
@@ -150,7 +161,7 @@ def _show_warning_once():
             text = f"numerical problem: {text}"
         if text not in seen:
             seen.add(text)
-            err_console.print(f"warning: {text}", markup=False)
+            err_console.print(f"warning: {one_line(text)}", markup=False)
 
     return show
 
@@ -172,7 +183,7 @@ def _run(argv: list[str], debug: bool) -> int:
     except SrtfsError as exc:
         if debug:
             raise
-        err_console.print(f"error: {exc}", markup=False)
+        err_console.print(f"error: {one_line(exc)}", markup=False)
         return exc.exit_code
     except click_exc.NoArgsIsHelpError as exc:
         err_console.print(exc.format_message(), markup=False)
@@ -180,12 +191,12 @@ def _run(argv: list[str], debug: bool) -> int:
     except click_exc.UsageError as exc:
         if debug:
             raise
-        err_console.print(f"error: {usage_message(exc, argv)}", markup=False)
+        err_console.print(f"error: {one_line(usage_message(exc, argv))}", markup=False)
         return 2
     except click_exc.ClickException as exc:
         if debug:
             raise
-        err_console.print(f"error: {exc.format_message()}", markup=False)
+        err_console.print(f"error: {one_line(exc.format_message())}", markup=False)
         return 2
     except typer.Exit as exc:
         return exc.exit_code
@@ -199,7 +210,7 @@ def _run(argv: list[str], debug: bool) -> int:
         if debug:
             raise
         err_console.print(
-            f"error: internal error {type(exc).__name__}: {exc} (please report it; "
+            f"error: internal error {type(exc).__name__}: {one_line(exc)} (please report it; "
             "run with --debug for a traceback)", markup=False)
         return 1
     return rc if isinstance(rc, int) else 0

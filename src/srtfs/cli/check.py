@@ -92,7 +92,11 @@ def check(
     from srtfs.analysis.rocket import rocket_summary
     from srtfs.config import load_config
 
-    summary = rocket_summary(load_config(config))
+    from srtfs.config.plausible import step_warnings
+
+    cfg = load_config(config)
+    summary = rocket_summary(cfg)
+    summary["warnings"] = [*summary["warnings"], *step_warnings(cfg)]
     if json_out:
         typer.echo(json.dumps(_plain(summary), indent=2, allow_nan=False))
     else:

@@ -88,7 +88,8 @@ def _visible(name: str) -> str:
         return name
     if all(unicodedata.category(c)[0] in "LNP" or c in "_-." for c in name):
         return name  # letters of another script are shown as they are (errors quote them)
-    return name.encode("ascii", "backslashreplace").decode()
+    return "".join(c if unicodedata.category(c)[0] in "LNPS" or c in "_-." else
+                   c.encode("unicode_escape").decode("ascii") for c in name)
 
 
 def _misspelt(errors: list[dict], error: dict, data: Any) -> str:
