@@ -91,7 +91,6 @@ def check(
     """
     from srtfs.analysis.rocket import rocket_summary
     from srtfs.config import load_config
-
     from srtfs.config.plausible import step_warnings
 
     cfg = load_config(config)
