@@ -24,6 +24,11 @@ def _yaml_loader():
             seen = set()
             for key_node, _ in node.value:
                 key = self.construct_object(key_node, deep=deep)
+                if isinstance(key, (dict, list, set)):
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"a key must be a name, not a {type(key).__name__}",
+                        key_node.start_mark,
+                    )
                 if key in seen:
                     raise yaml.constructor.ConstructorError(
                         None, None, f"key {key!r} is given twice", key_node.start_mark
@@ -38,7 +43,7 @@ def _parse_yaml(text: str, source_name: str) -> dict:
     yaml, loader = _yaml_loader()
     try:
         data = yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, RecursionError) as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{source_name}:{mark.line + 1}" if mark is not None else source_name
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
