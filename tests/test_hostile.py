@@ -396,3 +396,17 @@ def test_old_format_1_stores_are_still_read(reference, tmp_path):
     res = srtfs.open_results(out)
     np.testing.assert_array_equal(res.events["apogee_agl_m"],
                                   srtfs.open_results(ref).events["apogee_agl_m"])
+
+
+def test_runtime_warnings_are_one_line_without_source_paths(capsys):
+    import warnings
+
+    from srtfs.cli.app import _show_warning_once
+
+    show = _show_warning_once()
+    for _ in range(2):
+        show(RuntimeWarning("overflow encountered in multiply"), RuntimeWarning,
+             "/site-packages/numpy/x.py", 12)
+    err = capsys.readouterr().err
+    assert err == "warning: numerical problem: overflow encountered in multiply\n"
+    assert warnings.showwarning is not show  # installed only while a command runs
