@@ -9,8 +9,10 @@ traceback, never an internal error. `make test` runs a few dozen cases; `make fu
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import tempfile
+import time
 
 import h5py
 import pytest
@@ -215,7 +217,10 @@ def test_fuzz_damaged_store(reference, body, command):
             "compare": ["compare", path, "--apogee", "130"],
             "resume": ["run", "-o", path, "--resume", "--quiet", "--workers", 1],
         }[command]
+        started = time.perf_counter()
         rc, out, err = cli(*args)
+        if os.environ.get("SRTFS_FUZZ_TRACE"):
+            print(f"{time.perf_counter() - started:.2f}s {kind} {command} rc={rc}", flush=True)
         assert_contract(rc, err, failed_run_ok=True)
         if rc == 0 and command == "stats_json":
             assert json.loads(out)["flights"] == FLIGHTS

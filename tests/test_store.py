@@ -130,7 +130,10 @@ def check_round_trip(path, batch: Batch) -> None:
         for stat in ("mean", "min", "max"):
             np.testing.assert_allclose(hist[stat], expected[stat][i], rtol=1e-12, atol=1e-9)
         std = np.where(count >= 2, expected["std"][i], np.nan)
-        np.testing.assert_allclose(hist["std"], std, rtol=1e-9, atol=1e-9)
+        # The streamed sums (n, Σx, Σx²) lose about sqrt(eps) · |x| of a std by cancellation
+        # when the spread is tiny against the values (hypothesis found std 1e-4 at |x| ~ 10).
+        scale = float(np.nanmax(np.abs(batch.data[i]), initial=0.0))
+        np.testing.assert_allclose(hist["std"], std, rtol=1e-9, atol=max(1e-9, 1e-7 * scale))
 
 
 layouts = st.tuples(

@@ -131,13 +131,29 @@ def run(
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
         try:
-            path = run_batch(cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
-                             resume=resume, overwrite=overwrite, on_progress=display, force=force)
+            path = _resume_safely(resume, out, lambda: run_batch(
+                cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
+                resume=resume, overwrite=overwrite, on_progress=display, force=force))
         finally:
             display.close()
     if not quiet:
         _summary(path, time.perf_counter() - t0)
     _all_failed(path)
+
+
+def _resume_safely(resume: bool, out: Path, fly):
+    """A resumed store whose damage shows only while it is written is named, not a crash."""
+    from srtfs.errors import SrtfsError, StoreError
+
+    if not resume:
+        return fly()
+    try:
+        return fly()
+    except (SrtfsError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - h5py's errors on a damaged file
+        raise StoreError(f"damaged store: {out}: cannot be resumed ({type(exc).__name__}: {exc}); "
+                         "fly it again with `srtfs run CONFIG -o OUT --overwrite`") from None
 
 
 def _all_failed(path: Path) -> None:

@@ -104,6 +104,24 @@ def _skeleton(
     f.flush()
 
 
+def _readable(f: h5py.File, path) -> None:
+    """StoreError unless what a resume needs first can be read (attributes, status)."""
+    try:
+        for name in ("format", "config_yaml", "seed", "flights", "chunk_size",
+                     "keep_trajectories", "output_dt_s"):
+            f.attrs[name]
+        status = f["events/status"]
+        if status.shape != (int(f.attrs["flights"]),):
+            raise ValueError("status shape")
+        status[()]
+        f["trajectories/time_s"].shape
+        f["_accumulators"].attrs["folded_chunks"]
+    except Exception as exc:  # noqa: BLE001 - any failure here is damage a resume cannot mend
+        raise StoreError(f"damaged store: {path}: cannot be resumed ({type(exc).__name__}: "
+                         f"{exc}); fly it again with `srtfs run CONFIG -o OUT --overwrite`"
+                         ) from None
+
+
 class StoreWriter:
     """The one writer of a results store. Use ``create`` or ``resume``, then ``write_chunk``."""
 
@@ -174,6 +192,7 @@ class StoreWriter:
         lock = OutputLock(path).acquire()
         try:
             with open_file(path, "r") as probe:  # refusals change nothing, not even a byte
+                _readable(probe, path)
                 check_format(probe, path, exact=True)
                 for name, asked in (("flights", flights), ("seed", seed)):
                     if asked is not None and int(asked) != int(probe.attrs[name]):
