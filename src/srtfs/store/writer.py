@@ -114,7 +114,7 @@ def _readable(f: h5py.File, path) -> None:
         if status.shape != (int(f.attrs["flights"]),):
             raise ValueError("status shape")
         status[()]
-        f["trajectories/time_s"].shape
+        _ = f["trajectories/time_s"].shape
         f["_accumulators"].attrs["folded_chunks"]
     except Exception as exc:  # noqa: BLE001 - any failure here is damage a resume cannot mend
         raise StoreError(f"damaged store: {path}: cannot be resumed ({type(exc).__name__}: "
