@@ -192,8 +192,14 @@ class StoreWriter:
         lock = OutputLock(path).acquire()
         try:
             with open_file(path, "r") as probe:  # refusals change nothing, not even a byte
+                try:
+                    check_format(probe, path, exact=True)
+                except StoreError:
+                    raise
+                except Exception:  # noqa: BLE001 - unreadable root attributes
+                    _readable(probe, path)
+                    raise
                 _readable(probe, path)
-                check_format(probe, path, exact=True)
                 for name, asked in (("flights", flights), ("seed", seed)):
                     if asked is not None and int(asked) != int(probe.attrs[name]):
                         raise InputError(f"{path}: --resume keeps the stored {name} "
