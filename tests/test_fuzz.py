@@ -171,8 +171,13 @@ def reference(tmp_path_factory):
 
 
 def _damage(draw, ref_bytes: bytes, names, attrs, path: pathlib.Path) -> str:
-    kind = draw(st.sampled_from(["truncate", "flip", "flip", "chunk", "chunk", "remove",
-                                 "attribute", "zero"]))
+    # Bytes flipped anywhere in the file ("flip", "zero") can make HDF5 2.0 itself loop forever
+    # decoding a damaged global heap (seen in this campaign, inside H5HG__cache_heap_deserialize):
+    # no reader can guard against that, so they run only with SRTFS_FUZZ_ANYWHERE=1.
+    kinds = ["truncate", "chunk", "chunk", "chunk", "remove", "attribute"]
+    if os.environ.get("SRTFS_FUZZ_ANYWHERE"):
+        kinds += ["flip", "flip", "zero"]
+    kind = draw(st.sampled_from(kinds))
     data = bytearray(ref_bytes)
     if kind == "truncate":
         data = data[:draw(st.integers(0, len(data) - 1))]

@@ -157,7 +157,8 @@ class Results:
         for name in required:
             if name not in f:
                 raise KeyError(name)
-        for key in ("seed", "flights", "output_dt_s", "site_latitude_deg"):
+        for key in ("format", "seed", "flights", "output_dt_s", "site_latitude_deg",
+                    "site_longitude_deg", "site_elevation_m"):
             if key not in f.attrs:
                 raise KeyError(f"attribute {key}")
         _check_shapes(f, self.path)

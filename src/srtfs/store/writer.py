@@ -108,7 +108,8 @@ def _readable(f: h5py.File, path) -> None:
     """StoreError unless what a resume needs first can be read (attributes, status)."""
     try:
         for name in ("format", "config_yaml", "seed", "flights", "chunk_size",
-                     "keep_trajectories", "output_dt_s"):
+                     "keep_trajectories", "output_dt_s", "site_latitude_deg",
+                     "site_longitude_deg", "site_elevation_m"):
             f.attrs[name]
         status = f["events/status"]
         if status.shape != (int(f.attrs["flights"]),):
