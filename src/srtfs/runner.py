@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import shutil
 import signal
 import tempfile
 import threading
@@ -42,7 +43,8 @@ from srtfs.montecarlo.dispersions import (
     weather_paths,
 )
 from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
-from srtfs.store import StoreWriter, open_results
+from srtfs.store import StoreWriter, budget, open_results
+from srtfs.store.writer import check_seed
 
 # Flights per chunk: a chunk is the unit of saving and resuming; its flights run in parallel
 # blocks inside the kernel. Four or more chunks give an interrupted run something to keep;
@@ -125,7 +127,7 @@ def _signals_deferred():
 
 
 def _open_resumed(out: Path, flights: int | None, seed: int | None):
-    writer = StoreWriter.resume(out)
+    writer = StoreWriter.resume(out, flights=flights, seed=seed)
     for name, asked, stored in (("flights", flights, writer.flights), ("seed", seed, writer.seed)):
         if asked is not None and int(asked) != stored:
             writer.close()
@@ -134,11 +136,13 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     return writer, cfg
 
 
-def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None):
+def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None,
+              force: bool = False, workers: int = 1):
     if cfg is None:
         raise RunError("run needs a config (or resume=True)")
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
+    check_seed(seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
     sobol = cfg.uncertainty.design == "sobol"
     if sobol and until is not None:
@@ -158,6 +162,10 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     units = {name: quantity_unit(name) or "1" for name in names}
     units.update({name: WEATHER_UNITS[name] for name in weather_paths(cfg)})  # launch.time, member
     units.update({name: FAILED_UNITS for name in failure_paths(cfg)})  # recovery.<name>.failed
+    sim = cfg.simulation
+    est = budget.estimate(flights, keep, budget.samples_bound(sim.max_time, sim.output_dt),
+                          len(names), chunk_size, workers)
+    budget.check(out, est, flights, keep, force)
     writer = StoreWriter.create(
         out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
         keep_trajectories=keep, param_names=names + weather_paths(cfg) + failure_paths(cfg),
@@ -180,7 +188,7 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
 def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
         workers: int | None = None, scheduler: str | None = None, resume: bool = False,
         overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
-        until=None) -> Path:
+        until=None, force: bool = False) -> Path:
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
     workers = default_workers() if workers is None else max(1, int(workers))
@@ -188,7 +196,7 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         writer, cfg = _open_resumed(out, flights, seed)
         only = writer.missing_flights()
     else:
-        writer, only = _open_new(cfg, out, flights, seed, overwrite, until), None
+        writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
     flights, seed, chunk_size = writer.flights, writer.seed, writer.chunk_size
     site = _site(cfg)
     keep = writer.keep_trajectories
@@ -283,10 +291,19 @@ def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> N
 
 
 def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):
-    """Fly a batch and return its results (``srtfs.store.Results``) without naming a file."""
+    """Fly a batch and return its results (``srtfs.store.Results``) without naming a file.
+
+    The store lives in a temporary folder that is removed when the results are closed or
+    collected (or when the run fails): nothing is left behind.
+    """
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
-    path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed, workers=workers)
-    return open_results(path)
+    try:
+        path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,
+                   workers=workers)
+        return open_results(path).owning(folder)
+    except BaseException:
+        shutil.rmtree(folder, ignore_errors=True)
+        raise
 
 
 __all__ = ["run", "simulate", "Progress", "auto_chunk_size"]

@@ -12,6 +12,7 @@ import numpy as np
 import typer
 
 from srtfs.cli.app import app, out_console
+from srtfs.cli.outputs import output_file, output_folder
 from srtfs.errors import InputError, RunError, StoreError
 
 RESULTS_ARG = typer.Argument(..., metavar="RESULTS.h5", help="A results store written by srtfs run.",
@@ -19,6 +20,8 @@ RESULTS_ARG = typer.Argument(..., metavar="RESULTS.h5", help="A results store wr
 BODY_HELP = "A body of a multi-stage flight (default: the top stage); see srtfs safety."
 DEFAULT_LEVELS_TEXT = "25,50,75,90,95,99"
 PLOT_VARS = ("altitude_agl_m", "speed_mps", "acceleration_mps2")
+PLOT_FILES = (*(f"{v}.png" for v in PLOT_VARS), "landing_scatter.png", "apogee_histogram.png")
+OVERWRITE = typer.Option(False, "--overwrite", help="Replace output files that already exist.")
 
 
 # --- helpers ---------------------------------------------------------------------------------
@@ -29,11 +32,17 @@ def fail(message: str) -> None:
 
 
 def _open(path: pathlib.Path):
+    from srtfs.formats.files import kind
     from srtfs.store import open_results
 
-    if not path.is_file():
+    what = kind(path)
+    if what == "missing":
         raise StoreError(f"{path}: no such results file (write one with `srtfs run CONFIG`)")
-    return open_results(path)
+    if what is not None:
+        raise StoreError(f"{path}: is {what}, expected a results file (.h5)")
+    res = open_results(path)
+    res.verify()  # trajectory checksums: a damaged store is named, never half read
+    return res
 
 
 def body_option(help_text: str = BODY_HELP):
@@ -172,6 +181,7 @@ def stats(
     ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
                                     help="Also confidence intervals at LEVEL % (e.g. 95) on the mean, σ and percentiles."),
     body: str | None = body_option(),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Apogee and event statistics over the successful flights of a results store.
 
@@ -186,6 +196,7 @@ def stats(
 
     if plot is not None and history is None:
         fail("--plot needs --history VAR (the variable to plot)")
+    output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
     level = _ci_level(ci)
     res = _open_body(results, body)
     _require_success(res, results)
@@ -232,6 +243,7 @@ def cep(
     ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
                                     help="Also confidence intervals at LEVEL % (e.g. 95) on each CEP radius."),
     body: str | None = body_option(),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Landing CEP about the mean landing point and the 1/2/3-σ dispersion ellipses.
 
@@ -240,6 +252,7 @@ def cep(
     from srtfs.analysis.cep import landing_zone
 
     chosen = parse_levels(levels)
+    output_file(kml, "--kml", inputs=[results], overwrite=overwrite)
     level = _ci_level(ci)
     res = _open_body(results, body)
     zone = landing_zone(res, chosen)
@@ -276,6 +289,7 @@ def kml_command(
                                help="CEP rings to draw, comma-separated percentages."),
     body: str | None = body_option("Only this body of a multi-stage flight (default: all "
                                    "bodies, a folder each)."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Google Earth KML: launch site, landing points, CEP rings, 1/2/3-σ ellipses, mean path.
 
@@ -285,6 +299,7 @@ def kml_command(
     Example: srtfs kml example.h5 -o example.kml
     """
     chosen = parse_levels(levels)
+    output_file(output, "-o", inputs=[results], overwrite=overwrite)
     res = _open(results)
     if body is not None:
         _open_body(results, body)  # exit 2 on an unknown body
@@ -301,6 +316,7 @@ def plot(
     with_sensitivity: bool = typer.Option(False, "--sensitivity",
                                           help="Also the tornado chart of srtfs sensitivity (sensitivity.png)."),
     body: str | None = body_option(),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """PNG figures: altitude, speed and acceleration envelopes, landing scatter, apogee histogram.
 
@@ -311,9 +327,13 @@ def plot(
     from srtfs.core.records import TRAJECTORY_UNITS
     from srtfs.render import plots
 
+    output_folder(output, "-o", PLOT_FILES, inputs=[results], overwrite=overwrite)
     res = _open_body(results, body)
     zone = landing_zone(res)
-    output.mkdir(parents=True, exist_ok=True)
+    try:
+        output.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        fail(f"-o {output}: cannot create the folder ({exc.strerror or exc})")
     written = []
     for var in PLOT_VARS:
         env = history_envelope(res, var)
@@ -345,6 +365,7 @@ def compare(
     plot_path: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                                   help="Write the overlay (or histogram) figure."),
     body: str | None = body_option(),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Is a measured flight inside the predicted band? Measured vs predicted mean ± 2σ.
 
@@ -357,6 +378,7 @@ def compare(
         fail("compare: give exactly one of --apogee VALUE or --flight-log CSV")
     if (extra and apogee is None) or len(extra) > 1:
         fail(f"compare: unexpected extra argument {' '.join(extra)!r}")
+    output_file(plot_path, "--plot", inputs=[results, flight_log], overwrite=overwrite)
     res = _open_body(results, body)
     _require_success(res, results)
     if apogee is not None:

@@ -94,7 +94,8 @@ def run(
     config: Path = typer.Argument(None, help="The YAML config (not needed with --resume)."),
     out: Path = typer.Option(None, "-o", "--output", "--out", help="The HDF5 store to write (default <name>.h5)."),
     flights: int = typer.Option(None, "--flights", min=1, help="Number of flights (default: simulation.flights)."),
-    seed: int = typer.Option(None, "--seed", min=0, help="Random seed (default: simulation.seed)."),
+    seed: int = typer.Option(None, "--seed", min=0, max=2**63 - 1,
+                             help="Random seed, 0 to 2**63-1 (default: simulation.seed)."),
     workers: int = typer.Option(None, "--workers", min=1, help="Local worker processes (default: the cores)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://host:8786."),
     resume: bool = typer.Option(False, "--resume", help="Complete an interrupted store: fly only its missing flights."),
@@ -104,6 +105,8 @@ def run(
                                     help="Fly chunks until the 95 % interval half-width of STAT is within TOL "
                                          "(repeatable; e.g. apogee_agl_m.mean:0.5%, cep90:5%, apogee_agl_m.p99:10 m); "
                                          "--flights is the cap."),
+    force: bool = typer.Option(False, "--force", help="Fly even when the store or the run may not "
+                               "fit on the disk or in memory."),
 ) -> None:
     """Fly a Monte Carlo batch and write the HDF5 store.
 
@@ -111,18 +114,21 @@ def run(
 
     Example: srtfs run configs/example.yaml --until apogee_agl_m.mean:0.5% --until cep90:5% --flights 50000
     """
+    from srtfs.cli.outputs import scheduler_address
     from srtfs.config import load_config
+    from srtfs.config.plausible import step_warnings
     from srtfs.errors import InputError
     from srtfs.runner import run as run_batch
     from srtfs.store import StoreWriter
 
     criteria = _until(until) if until else None
+    scheduler_address(scheduler)
     if resume:
         if out is None:
             if config is None:
                 raise InputError("--resume needs the store: srtfs run CONFIG -o OUT.h5 --resume")
             out = Path(f"{load_config(config).name}.h5")
-        with StoreWriter.resume(out) as w:
+        with StoreWriter.resume(out, flights=flights, seed=seed, repair_now=False) as w:
             total, start_done = w.flights, w.done_flights
             stored = w.attrs.get("until")
         if stored:  # an interrupted --until run goes on converging on its own criteria
@@ -142,21 +148,55 @@ def run(
             for note in cfg.notes:
                 err_console.print(f"note: {note}", markup=False)
         out = out or Path(f"{cfg.name}.h5")
+        if out.exists() and config.exists() and out.samefile(config):
+            raise InputError(f"-o {out}: is the config itself; choose another name")
         total, start_done = flights or cfg.simulation.flights, 0
         if cfg.uncertainty.design == "sobol":
             total = _sobol_flights(cfg, total, quiet)
     if not quiet:
         _compile_notice()
+        for warning in step_warnings(cfg):
+            err_console.print(f"warning: {warning}", markup=False)
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
         try:
-            path = run_batch(cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
-                             resume=resume, overwrite=overwrite, on_progress=display, until=criteria)
+            path = _resume_safely(resume, out, lambda: run_batch(
+                cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
+                resume=resume, overwrite=overwrite, on_progress=display, until=criteria, force=force))
         finally:
             display.close()
     if not quiet:
         _summary(path, time.perf_counter() - t0)
+    _all_failed(path)
+
+
+def _resume_safely(resume: bool, out: Path, fly):
+    """A resumed store whose damage shows only while it is written is named, not a crash."""
+    from srtfs.errors import SrtfsError, StoreError
+
+    if not resume:
+        return fly()
+    try:
+        return fly()
+    except (SrtfsError, KeyboardInterrupt):
+        raise
+    except Exception as exc:  # noqa: BLE001 - h5py's errors on a damaged file
+        raise StoreError(f"damaged store: {out}: cannot be resumed ({type(exc).__name__}: {exc}); "
+                         "fly it again with `srtfs run CONFIG -o OUT --overwrite`") from None
+
+
+def _all_failed(path: Path) -> None:
+    """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
+    from srtfs.analysis.stats import failure_breakdown
+    from srtfs.errors import RunError
+    from srtfs.store import open_results
+
+    res = open_results(path)
+    if not res.ok.any():
+        reasons = ", ".join(f"{n} {r}" for r, n in failure_breakdown(res).items())
+        raise RunError(f"{path}: every flight failed ({reasons or res.flights}); "
+                       "see `srtfs check` for the rocket's margins and thrust-to-weight")
 
 
 def _compile_notice() -> None:

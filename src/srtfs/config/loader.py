@@ -11,6 +11,8 @@ from srtfs.config.messages import translate
 from srtfs.config.models import Config
 from srtfs.errors import ConfigError, FormatError
 
+MAX_CONFIG_BYTES = 10_000_000
+
 
 def _yaml_loader():
     import yaml
@@ -22,6 +24,11 @@ def _yaml_loader():
             seen = set()
             for key_node, _ in node.value:
                 key = self.construct_object(key_node, deep=deep)
+                if isinstance(key, (dict, list, set)):
+                    raise yaml.constructor.ConstructorError(
+                        None, None, f"a key must be a name, not a {type(key).__name__}",
+                        key_node.start_mark,
+                    )
                 if key in seen:
                     raise yaml.constructor.ConstructorError(
                         None, None, f"key {key!r} is given twice", key_node.start_mark
@@ -36,7 +43,7 @@ def _parse_yaml(text: str, source_name: str) -> dict:
     yaml, loader = _yaml_loader()
     try:
         data = yaml.load(text, Loader=loader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
+    except (yaml.YAMLError, RecursionError) as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"{source_name}:{mark.line + 1}" if mark is not None else source_name
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
@@ -59,7 +66,16 @@ def _validate(data: dict, base_dir: Path | None, source_name: str | None) -> Con
 
 def load_config(path: str | Path) -> Config:
     """The validated config at ``path``, with its motor, aero and sounding files read."""
+    from srtfs.formats.files import not_regular
+
     path = Path(path)
+    problem = not_regular(path, "a YAML config file")
+    if problem == "no such file":
+        raise ConfigError(str(path), None, "config file not found")
+    if problem:
+        raise ConfigError(str(path), None, problem)
+    if path.stat().st_size > MAX_CONFIG_BYTES:
+        raise ConfigError(str(path), None, "is larger than 10 MB; not a config file")
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -219,6 +235,10 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
 
             def read() -> None:
                 atm._sounding_data = read_sounding(atm.sounding)
+                top_m = float(atm._sounding_data.height_m[-1])
+                if top_m <= cfg.site.elevation:
+                    raise FormatError(atm.sounding, None, f"the sounding ends at {top_m:g} m above "
+                                      f"sea level, not above the pad ({cfg.site.elevation:g} m)")
 
             _naming("atmosphere.sounding", source, read)
     from srtfs.config.weather import attach_weather

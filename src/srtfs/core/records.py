@@ -34,6 +34,7 @@ EVENT_UNITS: dict[str, str] = {
     "landing_speed_mps": "m/s",
 }
 EVENT_NAMES: tuple[str, ...] = tuple(EVENT_UNITS)
+MULTI_STAGE_EVENTS = ("separation_time_s", "ignition_time_s")  # absent from stores before them
 
 # Time-history variables, dataset name -> unit (stored float32 for the first K flights).
 TRAJECTORY_UNITS: dict[str, str] = {

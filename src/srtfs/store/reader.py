@@ -8,30 +8,85 @@ no open HDF5 handle and can be pickled to a worker.
 from __future__ import annotations
 
 import pathlib
+import shutil
+import weakref
 from collections.abc import Iterator, Mapping
 
 import numpy as np
 
-from srtfs.core.records import STATUS_NOT_FLOWN, STATUS_OK, TRAJECTORY_VARS
+from srtfs.core.records import (
+    EVENT_NAMES,
+    MULTI_STAGE_EVENTS,
+    STATUS_NOT_FLOWN,
+    STATUS_OK,
+    TRAJECTORY_VARS,
+)
+from srtfs.errors import StoreError
 from srtfs.store.bodies import BodyView, read_bodies
 from srtfs.store.layout import (
     HISTORY_STATS,
     body_names,
     check_format,
+    damaged,
     open_file,
     plain,
-    store_error,
 )
+
+READ_ERRORS = (OSError, ValueError, RuntimeError, TypeError, MemoryError, OverflowError)
+VERIFY_MAX_BYTES = 1 << 30  # trajectories up to this stored size are checked when opened
+
+
+def _damage(f, path, include_trajectories: bool = True):
+    """The StoreError naming the damaged datasets and flights of an open store."""
+    from srtfs.store import repair
+
+    try:
+        ranges = repair.damaged_ranges(f, include_trajectories)
+        other = repair.damaged_other(f)
+    except Exception:  # noqa: BLE001 - too damaged to say more
+        ranges, other = [], []
+    if ranges:
+        return damaged(path, repair.describe(ranges))
+    if other:
+        return damaged(path, f"checksum failure in {', '.join(other[:3])}")
+    return damaged(path, "its structure cannot be read")
+
+
+def _missing(path, what: str) -> StoreError:
+    return StoreError(f"damaged store: {path}: {what} is missing; fly it again with "
+                      "`srtfs run CONFIG -o OUT --overwrite`")
+
+
+def _check_shapes(f, path) -> None:
+    """Every dataset has the shape the root attributes give (a damaged shape is named)."""
+    flights = int(f.attrs["flights"])
+    samples = f["trajectories/time_s"].shape
+    expected = {f"events/{n}": (flights,) for n, d in f["events"].items() if not _is_group(d)}
+    for body, group in f["events"].items():  # a separated body's events (multi-stage)
+        if _is_group(group):
+            expected.update({f"events/{body}/{n}": (flights,) for n in group})
+    expected.update({f"params/{n}": (flights,) for n in f["params"]})
+    expected.update({f"history/{v}/{s}": samples for v in f["history"] for s in f["history"][v]})
+    for name, shape in expected.items():
+        if f[name].shape != shape:
+            raise damaged(path, f"{name} has shape {f[name].shape}, expected {shape}")
+    keep = int(f.attrs.get("keep_trajectories", min(flights, 1 << 62)))
+    for var in TRAJECTORY_VARS:
+        ds = f[f"trajectories/{var}"]
+        if ds.ndim != 2 or ds.shape[0] != min(keep, flights) or ds.shape[1] != samples[0]:
+            raise damaged(path, f"trajectories/{var} has shape {ds.shape}, expected "
+                          f"({min(keep, flights)}, {samples[0]})")
 
 
 class TrajectoryArray:
     """A (K, T) float32 trajectory dataset, read on access: slice it, or ``np.asarray`` it."""
 
     def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str,
-                 group: str = "trajectories"):
+                 owner=None, group: str = "trajectories"):
         self.path, self.var, self.shape, self.units = path, var, shape, units
         self.group = group  # "trajectories/<body>" for a separated body
         self.dtype = np.dtype(np.float32)
+        self._owner = owner  # keeps a temporary store's folder alive while this array is
 
     ndim = property(lambda self: len(self.shape))
     size = property(lambda self: int(np.prod(self.shape)))
@@ -42,7 +97,10 @@ class TrajectoryArray:
     def __getitem__(self, key) -> np.ndarray:
         f = open_file(self.path, "r")
         with f:
-            return f[self.group][self.var][key]
+            try:
+                return f[self.group][self.var][key]
+            except (OSError, RuntimeError) as exc:
+                raise _damage(f, self.path) from exc
 
     def read(self) -> np.ndarray:
         return self[()]
@@ -53,6 +111,13 @@ class TrajectoryArray:
 
     def __repr__(self) -> str:
         return f"<TrajectoryArray {self.var} {self.shape} float32 [{self.units}] in {self.path}>"
+
+
+class _Folder:
+    """A temporary store's folder: removed once nothing refers to this token (weakref)."""
+
+    def __init__(self, path):
+        self.path = path
 
 
 class _Trajectories(Mapping):
@@ -76,11 +141,21 @@ class Results:
         self.path = pathlib.Path(path)
         f = open_file(self.path, "r")
         with f:
-            check_format(f, self.path)
+            try:
+                check_format(f, self.path)
+            except StoreError:
+                raise
+            except Exception:  # noqa: BLE001
+                raise damaged(self.path, "its root attributes cannot be read") from None
             try:
                 self._read(f)
             except KeyError as exc:
-                raise store_error(self.path, f"damaged results store ({exc})") from None
+                raise _missing(self.path, str(exc).strip("'\"")) from None
+            except StoreError:
+                raise
+            except Exception:  # noqa: BLE001 - any other failure to read is a damaged structure
+                raise _damage(f, self.path, include_trajectories=False) from None
+        self._cleanup = None
         self._config = None
         self._config_loaded = False
         self.config_error: str | None = None  # why ``config`` is None, once it was asked for
@@ -88,6 +163,18 @@ class Results:
     def _read(self, f) -> None:
         """Everything but trajectory data, into memory."""
         self.attrs = {key: plain(value) for key, value in f.attrs.items()}
+        required = [f"events/{n}" for n in (*EVENT_NAMES, "status") if n not in MULTI_STAGE_EVENTS]
+        required += ["trajectories/time_s"]
+        required += [f"history/{v}/{s}" for v in TRAJECTORY_VARS for s in HISTORY_STATS]
+        required += [f"trajectories/{v}" for v in TRAJECTORY_VARS]
+        for name in required:
+            if name not in f:
+                raise KeyError(name)
+        for key in ("format", "seed", "flights", "output_dt_s", "site_latitude_deg",
+                    "site_longitude_deg", "site_elevation_m"):
+            if key not in f.attrs:
+                raise KeyError(f"attribute {key}")
+        _check_shapes(f, self.path)
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
         datasets = {n: d for n, d in events.items() if n != "status" and not _is_group(d)}
@@ -177,9 +264,42 @@ class Results:
             self.config_error = str(exc)  # e.g. a motor file named in the config has moved
             return None
 
+    def verify(self, max_bytes: int = VERIFY_MAX_BYTES) -> None:
+        """Read every trajectory chunk (their checksums); StoreError naming damaged flights.
+
+        Skipped for trajectories stored in more than ``max_bytes`` (reading them all would
+        cost more than the command itself); a damaged chunk is still reported when read.
+        """
+        f = open_file(self.path, "r")
+        with f:
+            try:
+                group = f["trajectories"]
+                size = sum(group[v].id.get_storage_size() for v in self.trajectories)
+                if size > max_bytes:
+                    return
+                for var in self.trajectories:
+                    ds = group[var]
+                    step = ds.chunks[0] if ds.chunks else max(1, ds.shape[0])
+                    for start in range(0, ds.shape[0], step):
+                        ds[start:start + step]
+            except Exception:  # noqa: BLE001 - any failure to read is damage
+                raise _damage(f, self.path) from None
+
+    def owning(self, folder) -> Results:
+        """Remove ``folder`` (a temporary store's) when these results are closed or collected
+        (and no trajectory array of theirs is still held)."""
+        token = _Folder(folder)
+        self._cleanup = weakref.finalize(token, shutil.rmtree, str(folder), True)
+        self._token = token
+        for array in self.trajectories.values():
+            array._owner = token
+        return self
+
     # -- context manager (no file stays open; kept for symmetry with StoreWriter) -----------
     def close(self) -> None:
-        """Nothing to release: the file is open only while reading."""
+        """Release the results: a temporary store (``srtfs.simulate``) is removed now."""
+        if self._cleanup is not None:
+            self._cleanup()
 
     def __enter__(self) -> Results:
         return self

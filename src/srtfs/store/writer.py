@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import datetime
 import json
+import os
 import pathlib
 
 import h5py
@@ -11,8 +12,8 @@ import numpy as np
 
 from srtfs._version import __version__
 from srtfs.core.records import EVENT_UNITS, STATUS_NOT_FLOWN, TRAJECTORY_VARS, ChunkResult
-from srtfs.errors import StoreError
-from srtfs.store import accumulators
+from srtfs.errors import InputError, StoreError
+from srtfs.store import accumulators, repair
 from srtfs.store.layout import (
     FORMAT,
     FORMAT_VERSION,
@@ -21,14 +22,26 @@ from srtfs.store.layout import (
     check_format,
     create_events,
     create_history,
+    create_history_stat,
     create_param,
+    create_time,
     create_trajectories,
+    flight_rows,
     open_file,
     plain,
     store_error,
 )
+from srtfs.store.lock import OutputLock
 
 MAX_RUNS = 8  # contiguous index runs written slice by slice; more scattered → one bulk write
+MAX_SEED = 2**63 - 1  # stored as a signed 64-bit HDF5 attribute
+
+
+def check_seed(seed) -> int:
+    """The seed as an int in 0 .. 2**63 - 1 (InputError otherwise)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
+        raise InputError(f"seed: expected a whole number from 0 to {MAX_SEED} (2**63 - 1), got {seed!r}")
+    return int(seed)
 
 
 def _runs(index: np.ndarray) -> list[tuple[int, int, int]]:
@@ -84,21 +97,42 @@ def _skeleton(
         "site_longitude_deg": float(site["longitude_deg"]),
         "site_elevation_m": float(site["elevation_m"]),
     })
-    create_events(f, flights, resizable)
+    per_chunk = flight_rows(chunk_size, flights)
+    create_events(f, flights, per_chunk, resizable)
     params = f.create_group("params")
     for name in param_names:
-        create_param(params, name, flights, param_units.get(name, ""), resizable)
-    create_trajectories(f, rows)
+        create_param(params, name, flights, param_units.get(name, ""), per_chunk, resizable)
+    create_trajectories(f, rows, chunk_size)
     create_history(f)
     accumulators.create(f)
     f.flush()
 
 
+def _readable(f: h5py.File, path) -> None:
+    """StoreError unless what a resume needs first can be read (attributes, status)."""
+    try:
+        for name in ("format", "config_yaml", "seed", "flights", "chunk_size",
+                     "keep_trajectories", "output_dt_s", "site_latitude_deg",
+                     "site_longitude_deg", "site_elevation_m"):
+            f.attrs[name]
+        status = f["events/status"]
+        if status.shape != (int(f.attrs["flights"]),):
+            raise ValueError("status shape")
+        status[()]
+        _ = f["trajectories/time_s"].shape
+        f["_accumulators"].attrs["folded_chunks"]
+    except Exception as exc:  # noqa: BLE001 - any failure here is damage a resume cannot mend
+        raise StoreError(f"damaged store: {path}: cannot be resumed ({type(exc).__name__}: "
+                         f"{exc}); fly it again with `srtfs run CONFIG -o OUT --overwrite`"
+                         ) from None
+
+
 class StoreWriter:
     """The one writer of a results store. Use ``create`` or ``resume``, then ``write_chunk``."""
 
-    def __init__(self, file: h5py.File, path: pathlib.Path):
-        self._file, self.path = file, path
+    def __init__(self, file: h5py.File, path: pathlib.Path, lock: OutputLock | None = None):
+        self._file, self.path, self._lock = file, path, lock
+        self.discarded: list[int] = []  # run chunks a resume found half written or damaged
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
@@ -106,58 +140,108 @@ class StoreWriter:
         cls, path, *, config_yaml: str, seed: int, flights: int, keep_trajectories: int,
         param_names: list[str], site: dict, output_dt_s: float, chunk_size: int,
         overwrite: bool = False, param_units: dict[str, str] | None = None,
-        resizable: bool = False,
-        attrs: dict | None = None,
-        bodies: list[str] | None = None,
+        resizable: bool = False, attrs: dict | None = None, bodies: list[str] | None = None,
     ) -> StoreWriter:
         """Write the skeleton of a new store (every flight 'not flown yet').
 
         ``resizable``: per-flight datasets that ``truncate`` can shorten (a ``--until`` run).
         ``bodies``: the bodies of a multi-stage flight, top stage first (the top stage is the
         store's own /events and /trajectories; the others get /events/<body>, ...).
+
+        The output is locked first; the skeleton is written under a temporary name and
+        renamed over ``path`` only when whole, so a failure leaves any previous file as it was.
         """
+        from srtfs.formats.files import kind
+
         path = pathlib.Path(path)
-        if path.exists() and not overwrite:
-            raise StoreError(f"{path} exists; use --overwrite or --resume")
-        if path.is_dir():
+        seed = check_seed(seed)
+        what = kind(path)
+        if what == "a folder":
             raise store_error(path, "is a folder, not a results file")
+        if what not in (None, "missing"):
+            raise store_error(path, f"is {what}, not a results file")
         if not path.parent.is_dir():
             raise store_error(path, f"folder {path.parent} does not exist")
+        lock = OutputLock(path).acquire()
         try:
-            f = h5py.File(path, "w")
-        except OSError as exc:
-            raise store_error(path, f"cannot create the results store ({exc})") from None
-        try:
-            _skeleton(
-                f, config_yaml=config_yaml, seed=seed, flights=int(flights),
-                rows=max(0, min(int(keep_trajectories), int(flights))), param_names=param_names,
-                param_units=param_units or {}, site=site, output_dt_s=output_dt_s,
-                chunk_size=chunk_size, resizable=resizable,
-            )
-            f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
-            f.attrs["bodies"] = json.dumps(list(bodies or ["rocket"]))
-            writer = cls(f, path)
-            for name in (bodies or [])[1:]:
-                writer._body_groups(name, resizable)
-            f.flush()
+            if path.exists() and not overwrite:
+                raise StoreError(f"{path} exists; use --overwrite or --resume")
+            tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
+            try:
+                f = h5py.File(tmp, "w")
+            except OSError as exc:
+                raise store_error(path, f"cannot create the results store ({exc})") from None
+            try:
+                _skeleton(
+                    f, config_yaml=config_yaml, seed=seed, flights=int(flights),
+                    rows=max(0, min(int(keep_trajectories), int(flights))),
+                    param_names=param_names, param_units=param_units or {}, site=site,
+                    output_dt_s=output_dt_s, chunk_size=chunk_size, resizable=resizable,
+                )
+                f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
+                f.attrs["bodies"] = json.dumps(list(bodies or ["rocket"]))
+                writer = cls(f, path, lock)
+                for name in (bodies or [])[1:]:
+                    writer._body_groups(name, resizable)
+                f.flush()
+                os.replace(tmp, path)
+            except BaseException:
+                f.close()
+                tmp.unlink(missing_ok=True)
+                raise
         except BaseException:
-            f.close()
+            lock.release()
             raise
         return writer
 
     @classmethod
-    def resume(cls, path) -> StoreWriter:
-        """Open an interrupted store to append its missing flights."""
+    def resume(cls, path, *, flights: int | None = None, seed: int | None = None,
+               repair_now: bool = True) -> StoreWriter:
+        """Open an interrupted (or damaged) store to append its missing flights.
+
+        Run chunks left half written by a kill, or failing their checksums, are discarded first
+        (``srtfs.store.repair``): the resumed run flies them again. ``flights`` and ``seed``,
+        when given, must be the stored ones (checked before anything changes); with
+        ``repair_now=False`` the store is only read.
+        """
         path = pathlib.Path(path)
-        f = open_file(path, "r+")
+        lock = OutputLock(path).acquire()
         try:
-            check_format(f, path, exact=True)
-            if bool(f.attrs.get("complete", False)):
-                raise store_error(path, "the run is already complete; nothing to resume")
+            with open_file(path, "r") as probe:  # refusals change nothing, not even a byte
+                try:
+                    check_format(probe, path, exact=True)
+                except StoreError:
+                    raise
+                except Exception:  # noqa: BLE001 - unreadable root attributes
+                    _readable(probe, path)
+                    raise
+                _readable(probe, path)
+                for name, asked in (("flights", flights), ("seed", seed)):
+                    if asked is not None and int(asked) != int(probe.attrs[name]):
+                        raise InputError(f"{path}: --resume keeps the stored {name} "
+                                         f"({int(probe.attrs[name])}); got {asked}")
+                if bool(probe.attrs.get("complete", False)) and not repair.needed(probe):
+                    raise store_error(path, "the run is already complete; nothing to resume")
+            f = open_file(path, "r+" if repair_now else "r")
+            try:
+                discarded = repair.repair(f, path) if repair_now else []
+            except StoreError:
+                f.close()
+                raise
+            except Exception as exc:  # noqa: BLE001 - damage beyond what a resume mends
+                f.close()
+                raise StoreError(f"damaged store: {path}: cannot be repaired ({type(exc).__name__}: "
+                                 f"{exc}); fly it again with `srtfs run CONFIG -o OUT --overwrite`"
+                                 ) from None
+            except BaseException:
+                f.close()
+                raise
         except BaseException:
-            f.close()
+            lock.release()
             raise
-        return cls(f, path)
+        writer = cls(f, path, lock)
+        writer.discarded = discarded
+        return writer
 
     # -- state ---------------------------------------------------------------------------
     def _attr(self, name: str):
@@ -190,7 +274,8 @@ class StoreWriter:
         if samples <= self.samples:
             return
         group = self._file["trajectories"]
-        group["time_s"].resize((samples,))
+        del group["time_s"]  # written whole again: a damaged old grid is never read
+        create_time(group).resize((samples,))
         group["time_s"][:] = np.arange(samples) * self.output_dt_s
         for var in TRAJECTORY_VARS:
             group[var].resize((group[var].shape[0], samples))
@@ -202,8 +287,9 @@ class StoreWriter:
             return
         if name in RESERVED_BODY_NAMES:
             raise ValueError(f"body name {name!r} clashes with a dataset name of the store")
-        create_events(f, self.flights, resizable, group_name=f"events/{name}")
-        create_trajectories(f, self.keep_trajectories, group_name=f"trajectories/{name}")
+        create_events(f, self.flights, flight_rows(self.chunk_size, self.flights), resizable,
+                      group_name=f"events/{name}")
+        create_trajectories(f, self.keep_trajectories, self.chunk_size, group_name=f"trajectories/{name}")
         names = body_names(f.attrs)
         if name not in names:
             f.attrs["bodies"] = json.dumps([*names, name])
@@ -269,15 +355,20 @@ class StoreWriter:
         """Append one flown chunk, then flush: an interruption keeps it."""
         self._check(chunk)
         f = self._file
+        # A chunk already folded into the history sums is written again only after a resume
+        # discarded its damaged flights: its sums are in the fold already.
+        restage = int(chunk.chunk) >= accumulators.folded_chunks(f)
+        if not restage and np.any(f["events/status"][np.sort(chunk.flights)] != STATUS_NOT_FLOWN):
+            raise ValueError(f"chunk {chunk.chunk} is already merged into the stored history")
         self._grow(max(chunk.samples, chunk.history.samples))
-        accumulators.store(f, int(chunk.chunk), accumulators.as_float(chunk.history))
         rows, order = _sort(chunk.kept_rows)
         for var, values in chunk.trajectories.items():
             _write_rows(f["trajectories"][var], rows, np.asarray(values, np.float32)[order])
         index, order = _sort(chunk.flights)
         for name, values in chunk.params.items():
             if name not in f["params"]:
-                create_param(f["params"], name, self.flights)
+                create_param(f["params"], name, self.flights,
+                             rows=flight_rows(self.chunk_size, self.flights))
             ds = f["params"][name]
             _write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
         for name, values in chunk.events.items():
@@ -285,8 +376,13 @@ class StoreWriter:
         for body in chunk.bodies.values():
             self._write_body(body, rows, np.argsort(np.asarray(chunk.kept_rows), kind="stable"),
                              index, order)
-        # Status last: a flight counts as flown once everything else of its chunk is stored.
+        if restage:
+            accumulators.stage(f, int(chunk.chunk), accumulators.as_float(chunk.history))
+        # Status last: a flight counts as flown once everything else of its chunk is stored;
+        # only then are its history sums folded (a resume can discard an unfolded chunk).
         _write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
+        f.flush()
+        accumulators.fold(f)
         f.flush()
 
     def finalize(self, complete: bool) -> None:
@@ -296,12 +392,19 @@ class StoreWriter:
             raise ValueError(f"{self.missing_flights().size} flights are not flown yet")
         samples = max(self.samples, accumulators.longest(f))
         self._grow(samples)
+        group = f["trajectories"]
+        del group["time_s"]  # written whole again: a damaged grid is never read
+        create_time(group).resize((samples,))
+        group["time_s"][:] = np.arange(samples) * self.output_dt_s
         stats = accumulators.merged(f, samples).statistics()
         for v, var in enumerate(TRAJECTORY_VARS):
             group = f["history"][var]
             for stat, values in stats.items():
-                group[stat].resize((samples,))
-                group[stat][:] = values if stat == "count" else values[v]
+                units = group[stat].attrs.get("units", "") if stat in group else ""
+                if stat in group:
+                    del group[stat]  # written whole again: a damaged old one is never read
+                ds = create_history_stat(group, stat, units, samples)
+                ds[:] = values if stat == "count" else values[v]
         f.attrs["complete"] = bool(complete)
         f.flush()
 
@@ -378,9 +481,13 @@ class StoreWriter:
 
     # -- closing -------------------------------------------------------------------------
     def close(self) -> None:
-        if self._file.id.valid:
-            self._file.flush()
-            self._file.close()
+        try:
+            if self._file.id.valid:
+                self._file.flush()
+                self._file.close()
+        finally:
+            if self._lock is not None:
+                self._lock.release()
 
     def __enter__(self) -> StoreWriter:
         return self
