@@ -98,10 +98,16 @@ def key_range(cfg, path: str) -> Range:
         return Range()
     model, name = found
     r = _range_of(model.model_fields[name])
-    length = cfg.rocket.length
-    if path in ("rocket.dry_cg", "motor.propellant_cg", "motor.oxidizer.cg", "motor.fuel.cg"):
+    rocket, local = cfg.rocket, path
+    if path.startswith("stages.") and getattr(cfg, "stages", None):  # a stage's own body
+        stage_name, local = path.split(".")[1], ".".join(path.split(".")[2:])
+        rocket = next((st.rocket for st in cfg.stages if st.name == stage_name), None)
+    if rocket is None:
+        return r
+    length = rocket.length
+    if local in ("rocket.dry_cg", "motor.propellant_cg", "motor.oxidizer.cg", "motor.fuel.cg"):
         r = Range(max(r.low, 0.0), False, min(r.high, length), False)
-    if path == "motor.position":
+    if local == "motor.position":
         r = Range(max(r.low, 0.0), False, min(r.high, length * 1.1), False)
     return r
 
@@ -113,7 +119,7 @@ def step_warnings(cfg) -> list[str]:
     if sim.dt < 1e-4:
         out.append(f"simulation.dt {sim.dt:g} s is far below what a rocket flight needs "
                    f"(1e-3 to 1e-2 s); up to {steps:,.0f} steps per flight will be slow")
-    motor = cfg.motor.data
+    motor = cfg.motor.data if cfg.motor is not None else cfg.stage_list()[0].motor.data
     burn_s = float(motor.time_s[-1]) if motor is not None and len(motor.time_s) else math.nan
     if math.isfinite(burn_s) and sim.dt > burn_s:
         out.append(f"simulation.dt {sim.dt:g} s is longer than the motor burn ({burn_s:g} s): "

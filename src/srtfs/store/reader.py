@@ -66,7 +66,8 @@ def _check_shapes(f, path) -> None:
         if _is_group(group):
             expected.update({f"events/{body}/{n}": (flights,) for n in group})
     expected.update({f"params/{n}": (flights,) for n in f["params"]})
-    expected.update({f"history/{v}/{s}": samples for v in f["history"] for s in f["history"][v]})
+    if bool(f.attrs.get("complete", False)) or _history_written(f):
+        expected.update({f"history/{v}/{s}": samples for v in f["history"] for s in f["history"][v]})
     for name, shape in expected.items():
         if f[name].shape != shape:
             raise damaged(path, f"{name} has shape {f[name].shape}, expected {shape}")
@@ -194,10 +195,13 @@ class Results:
                                  str(group[var].attrs.get("units", "")))
             for var in TRAJECTORY_VARS if var in group and not _is_group(group[var])
         })
-        self.history = {
-            var: {stat: sub[stat][()] for stat in HISTORY_STATS if stat in sub}
-            for var, sub in f["history"].items()
-        }
+        if _history_written(f):
+            self.history = {
+                var: {stat: sub[stat][()] for stat in HISTORY_STATS if stat in sub}
+                for var, sub in f["history"].items()
+            }
+        else:  # a run killed before it could finish: the streamed sums of its stored chunks
+            self.history = _history_from_sums(f, self.time_s.size)
         self.convergence = _convergence(f["convergence"]) if "convergence" in f else None
 
     # -- bodies of a multi-stage flight (docs/stages.md) ------------------------------------
@@ -310,6 +314,20 @@ class Results:
     def __repr__(self) -> str:
         state = "complete" if self.complete else f"{int(self.flown.sum())} flown"
         return f"<Results {self.path}: {self.flights} flights, {state}>"
+
+
+def _history_written(f) -> bool:
+    """Whether /history matches the output grid (a run that ended, even interrupted, writes it)."""
+    samples = f["trajectories/time_s"].shape[0]
+    return all(f["history"][v]["count"].shape[0] == samples for v in f["history"])
+
+
+def _history_from_sums(f, samples: int) -> dict:
+    from srtfs.store import accumulators
+
+    stats = accumulators.merged(f, samples).statistics()
+    return {var: {stat: (stats[stat] if stat == "count" else stats[stat][v]) for stat in HISTORY_STATS}
+            for v, var in enumerate(TRAJECTORY_VARS)}
 
 
 def _is_group(item) -> bool:

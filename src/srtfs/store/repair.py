@@ -64,14 +64,26 @@ def readable(ds: h5py.Dataset, start: int, stop: int) -> bool:
     return True
 
 
+def _datasets(group: h5py.Group, skip=()) -> list[h5py.Dataset]:
+    """The datasets of a group and of its sub-groups (a separated body's, multi-stage runs)."""
+    out = []
+    for name, item in group.items():
+        if isinstance(item, h5py.Group):
+            out += _datasets(item, skip)
+        elif name not in skip:
+            out.append(item)
+    return out
+
+
 def per_flight(f: h5py.File) -> list[h5py.Dataset]:
-    out = [ds for ds in f["events"].values() if isinstance(ds, h5py.Dataset)]
+    """Every per-flight dataset but the top stage's status (a body's status included)."""
+    out = [ds for ds in _datasets(f["events"]) if ds.name != "/events/status"]
     out += [ds for ds in f["params"].values() if isinstance(ds, h5py.Dataset)]
     return out
 
 
 def trajectories(f: h5py.File) -> list[h5py.Dataset]:
-    return [ds for name, ds in f["trajectories"].items() if name != "time_s"]
+    return _datasets(f["trajectories"], skip=("time_s",))
 
 
 def damaged_ranges(f: h5py.File, include_trajectories: bool = True) -> list[tuple[int, int, str]]:
