@@ -9,32 +9,28 @@ Reading and weighing the design is :mod:`srtfs.formats.openrocket`; this layer s
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
-from srtfs.errors import InputError
-from srtfs.formats.openrocket import (
-    MassProperties,
-    Placed,
-    combine,
-    motor_mounts,
-    place,
-    read_ork,
-    stage_mass,
-)
+from srtfs.formats.openrocket import MassProperties, Placed, combine, place, read_ork, stage_mass
 from srtfs.formats.openrocket.mass import Body, overrides
 from srtfs.importer import aero, conditions
-from srtfs.importer.motor import ImportedMotor, MotorNotFound, eng_text, resolve
+from srtfs.importer.common import (
+    DesignError,
+    casing,
+    motor_notes,
+    slug,
+    the_mount,
+    write_motor,
+    write_table,
+)
+from srtfs.importer.motor import MotorNotFound, resolve
 from srtfs.importer.notes import notes_markdown
+from srtfs.importer.stages import build_stages, stage_table
 
 __all__ = ["DesignError", "ImportResult", "MotorNotFound", "import_ork"]
-
-
-class DesignError(InputError):
-    """The design cannot be imported (multi-stage, refused components, no motor, ...)."""
 
 
 @dataclass
@@ -48,10 +44,6 @@ class ImportResult:
     liftoff_mass_kg: float
     liftoff_cg_m: float
     openrocket: dict = field(default_factory=dict)  # the chosen simulation's summary figures
-
-
-def _slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_").lower() or "rocket"
 
 
 def _round(value):
@@ -80,63 +72,11 @@ def _default_config_id(design) -> str | None:
     return chosen.get("configid") if chosen is not None else None
 
 
-def _casing(motor: ImportedMotor, nozzle_m: float) -> Body:
-    mass = max(motor.total_kg - motor.propellant_kg, 0.0)
-    r, length = motor.diameter_m / 2, motor.length_m
-    return Body(mass, nozzle_m - length / 2, mass * (3 * r * r + length * length) / 12)
-
-
-def _write_table(path: Path, mach, cd, source: str) -> None:
-    lines = [f"# CD against Mach ({source}); srtfs import", "mach,cd"]
-    lines += [f"{m:.4f},{c:.6f}" for m, c in zip(mach, cd, strict=False)]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-
-
-def _flying_stage(design, design_path: Path, config_id: str | None):
-    """(placed trees, per-stage masses, the one stage that flies); exit 2 for several."""
+def _flying_stages(design, config_id: str | None):
+    """(placed trees, per-stage masses, the stages that fly), top first."""
     trees = place(design)
     stage_props = [stage_mass(tree) for tree in trees]
-    flying = _active_stages(design, config_id, trees)
-    if len(flying) > 1:
-        raise DesignError(
-            f"{design_path}: a {len(flying)}-stage design; srtfs imports one-stage designs until "
-            "multi-stage configs (stages:) land"
-        )
-    return trees, stage_props, flying[0]
-
-
-def _the_mount(tree: Placed, design_path: Path, config_id: str | None):
-    mounts = motor_mounts(tree, config_id)
-    if not mounts:
-        raise DesignError(f"{design_path}: no motor in the motor configuration "
-                          f"{config_id or '(none)'} of stage '{tree.part.name}'")
-    if len(mounts) > 1:
-        names = ", ".join(f"{m.designation} in '{m.mount}'" for m in mounts)
-        raise DesignError(f"{design_path}: several motor mounts burn together ({names}); "
-                          "srtfs flies one motor per stage")
-    return mounts[0]
-
-
-def _motor_notes(motor: ImportedMotor, mount, notes: list[str]) -> None:
-    notes.append(f"motor {motor.manufacturer} {motor.designation}: {motor.source}; "
-                 f"propellant {motor.propellant_kg * 1e3:.4g} g, casing "
-                 f"{(motor.total_kg - motor.propellant_kg) * 1e3:.4g} g at mid-length")
-    if mount.count > 1:
-        notes.append(f"motor cluster of {mount.count}: one motor of {mount.count}x thrust and "
-                     "mass on the axis")
-    if mount.ignition_event not in ("automatic", "launch") or mount.ignition_delay_s:
-        notes.append(f"ignition '{mount.ignition_event}' + {mount.ignition_delay_s:g} s: "
-                     "srtfs ignites at launch")
-
-
-def _write_motor(motor: ImportedMotor, out: Path) -> Path:
-    if motor.copy_from is not None:
-        path = out / "motors" / motor.copy_from.name
-        path.write_bytes(motor.copy_from.read_bytes())
-    else:
-        path = out / "motors" / f"{_slug(motor.designation)}.eng"
-        path.write_text(eng_text(motor, re.sub(r"\s+", "-", motor.designation)), encoding="utf-8")
-    return path
+    return trees, stage_props, _active_stages(design, config_id, trees)
 
 
 def _write_drag(path: Path, frame, sim, drag_table, notes: list[str]) -> None:
@@ -144,7 +84,7 @@ def _write_drag(path: Path, frame, sim, drag_table, notes: list[str]) -> None:
         notes.append(f"drag: OpenRocket's own CD against Mach from simulation '{sim.name}' "
                      f"(ascent, Mach {drag_table[0][0]:.2f} to {drag_table[0][-1]:.2f}; held "
                      "constant beyond); the same table power-on and power-off")
-        _write_table(path, *drag_table, f"OpenRocket simulation '{sim.name}'")
+        write_table(path, *drag_table, f"OpenRocket simulation '{sim.name}'")
         return
     elevation = sim.condition("launchaltitude", 0.0) if sim is not None else 0.0
     mach, cd = aero.buildup_cd(frame, elevation)
@@ -152,7 +92,7 @@ def _write_drag(path: Path, frame, sim, drag_table, notes: list[str]) -> None:
                  "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug, "
                  "rail-button and rounded/airfoil fin-edge drag; the same table power-on "
                  "and power-off, as OpenRocket")
-    _write_table(path, mach, cd, "srtfs drag build-up of the imported geometry")
+    write_table(path, mach, cd, "srtfs drag build-up of the imported geometry")
 
 
 def _rocket_section(frame, dry: MassProperties, cd_name: str) -> dict:
@@ -183,44 +123,63 @@ def import_ork(
     notes = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
     sim = design.simulation(simulation)
     config_id = sim.config_id if sim is not None else _default_config_id(design)
-    trees, stage_props, tree = _flying_stage(design, design_path, config_id)
-    mount = _the_mount(tree, design_path, config_id)
-    drag_table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
-    if drag_from_simulation and drag_table is None:
-        raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "
-                          "Drag coefficient and Mach number series")
-    motor = resolve(mount, sim, Path(motors_dir) if motors_dir is not None else None)
-    _motor_notes(motor, mount, notes)
-    notes += [f"override honoured: {o}" for o in overrides(tree)]
-    frame = aero.airframe(tree)
-    notes += frame.notes
-    structure = stage_props[trees.index(tree)]
-    dry = combine(structure.bodies + [_casing(motor, mount.nozzle_m)])
-    liftoff = combine(dry.bodies + [Body(motor.propellant_kg, mount.nozzle_m - motor.length_m / 2)])
-
+    trees, stage_props, flying = _flying_stages(design, config_id)
     out = Path(out_dir) if out_dir is not None else Path.cwd()
-    slug = _slug(design.name)
+    name = slug(design.name)
     for folder in ("motors", "aero"):
         (out / folder).mkdir(parents=True, exist_ok=True)
-    motor_file = _write_motor(motor, out)
-    cd_file = out / "aero" / f"{slug}_cd.csv"
-    _write_drag(cd_file, frame, sim, drag_table, notes)
-    cfg = {"name": slug, **conditions.site_and_air(sim, notes),
-           "rocket": _rocket_section(frame, dry, cd_file.name),
-           "motor": {"thrust_curve": f"motors/{motor_file.name}", "position": mount.nozzle_m,
-                     "propellant_mass": motor.propellant_kg}}
-    if motor.copy_from is not None:
-        cfg["motor"]["name"] = motor.designation
-    cfg["recovery"] = conditions.recovery([tree], mount, motor.burn_time_s, config_id, notes)
-    config_path = out / f"{slug}.yaml"
+    cfg = {"name": name, **conditions.site_and_air(sim, notes)}
+    if len(flying) > 1:
+        if drag_from_simulation and (sim is None or aero.simulation_cd(sim) is None):
+            raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation "
+                              "with Drag coefficient and Mach number series")
+        entries, files, liftoff, rows = build_stages(
+            design, design_path, sim, config_id, flying, motors_dir, drag_from_simulation, out,
+            name, notes)
+        cfg["stages"] = entries
+        dry, extra = None, stage_table(rows)
+    else:
+        files, liftoff, dry = _one_stage(cfg, design, design_path, sim, config_id, trees,
+                                         stage_props, flying[0], motors_dir,
+                                         drag_from_simulation, out, name, notes)
+        extra = []
+    config_path = out / f"{name}.yaml"
     header = (f"# Imported from {design_path.name} ({design.creator}) by `srtfs import`"
               + (f", simulation '{sim.name}'" if sim else "") + ". See IMPORT_NOTES.md.\n")
     config_path.write_text(header + yaml.safe_dump(_round(cfg), sort_keys=False), encoding="utf-8")
     notes_path = out / "IMPORT_NOTES.md"
     notes_path.write_text(
-        notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_path.name),
+        notes_markdown(design, sim, stage_props, liftoff, dry, notes, config_path.name, extra),
         encoding="utf-8",
     )
-    return ImportResult(config_path, notes_path, [config_path, motor_file, cd_file, notes_path],
+    return ImportResult(config_path, notes_path, [config_path, *files, notes_path],
                         load_config(config_path), notes, stage_props, liftoff.mass_kg,
                         liftoff.cg_m, dict(sim.summary) if sim is not None else {})
+
+
+def _one_stage(cfg, design, design_path, sim, config_id, trees, stage_props, tree, motors_dir,
+               drag_from_simulation, out, name, notes):
+    """Fill ``cfg`` with the one stage's rocket, motor and recovery; (files, liftoff, dry)."""
+    mount = the_mount(tree, design_path, config_id)
+    drag_table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
+    if drag_from_simulation and drag_table is None:
+        raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "
+                          "Drag coefficient and Mach number series")
+    motor = resolve(mount, sim, Path(motors_dir) if motors_dir is not None else None)
+    motor_notes(motor, mount, notes)
+    notes += [f"override honoured: {o}" for o in overrides(tree)]
+    frame = aero.airframe(tree)
+    notes += frame.notes
+    structure = stage_props[trees.index(tree)]
+    dry = combine(structure.bodies + [casing(motor, mount.nozzle_m)])
+    liftoff = combine(dry.bodies + [Body(motor.propellant_kg, mount.nozzle_m - motor.length_m / 2)])
+    motor_file = write_motor(motor, out)
+    cd_file = out / "aero" / f"{name}_cd.csv"
+    _write_drag(cd_file, frame, sim, drag_table, notes)
+    cfg["rocket"] = _rocket_section(frame, dry, cd_file.name)
+    cfg["motor"] = {"thrust_curve": f"motors/{motor_file.name}", "position": mount.nozzle_m,
+                    "propellant_mass": motor.propellant_kg}
+    if motor.copy_from is not None:
+        cfg["motor"]["name"] = motor.designation
+    cfg["recovery"] = conditions.recovery([tree], mount, motor.burn_time_s, config_id, notes)
+    return [motor_file, cd_file], liftoff, dry

@@ -10,7 +10,7 @@ stored simulation's own ``Drag coefficient`` against ``Mach number``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -47,6 +47,7 @@ class Airframe:
     buttons: list[Placed] = field(default_factory=list, repr=False)
     notes: list[str] = field(default_factory=list)
     fin_section: str = "square"  # OpenRocket cross-section of the fins in the geometry
+    extra_fins: list[tuple[dict, str]] = field(default_factory=list)  # a stack's other fin sets
 
     def geometry(self) -> dict:
         out = {"nose": dict(self.nose)}
@@ -146,8 +147,11 @@ def _roughness(bodies: list[Placed], notes: list[str]) -> float:
     return FINISH_ROUGHNESS_M.get(finish, FINISH_ROUGHNESS_M["normal"])
 
 
-def airframe(tree: Placed) -> Airframe:
-    """Our geometry from a (single-stage) placed tree."""
+def airframe(tree: Placed, every_fin: bool = False) -> Airframe:
+    """Our geometry from a placed tree (a stage, or a stack of stages under one root).
+
+    ``every_fin``: the fin sets other than the largest go to ``extra_fins`` (a stack's tables
+    sum every fin set) instead of being noted as left out."""
     notes: list[str] = []
     nodes = list(walk(tree))
     bodies = [n for n in nodes if n.kind in ("nosecone", "transition", "bodytube")]
@@ -159,16 +163,17 @@ def airframe(tree: Placed) -> Airframe:
     if noses and 2 * profile(noses[0].part).aft_m < diameter * (1 - 1e-6):
         notes.append("nose base is narrower than the widest body: Barrowman uses the widest")
     fin_nodes = [n for n in nodes if n.kind.endswith("finset")]
-    fins = None
+    fins, extra = None, []
     if fin_nodes:
         largest = max(fin_nodes, key=lambda n: polygon_area_centroid(fin_points(n.part))[0]
                       * n.part.number("fincount", 1))
-        parent = largest.parent
-        radius = profile(parent.part).radius_m(largest.x_m - parent.x_m) if parent else 0.0
-        fins = _fin_dict(largest, radius, notes)
+        fins = _fin_dict(largest, _radius_at(largest), notes)
         section = (largest.part.text("crosssection") or "square").lower()
         for other in fin_nodes:
-            if other is not largest:
+            if other is not largest and every_fin:
+                extra.append((_fin_dict(other, _radius_at(other), notes),
+                              (other.part.text("crosssection") or "square").lower()))
+            elif other is not largest:
                 notes.append(f"fins '{other.part.name}': a second fin set; only "
                              f"'{largest.part.name}' is in the Barrowman geometry (its mass counts)")
     boattail = None
@@ -199,7 +204,13 @@ def airframe(tree: Placed) -> Airframe:
                      lugs, buttons, notes)
     if fins:
         frame.fin_section = section
+    frame.extra_fins = extra
     return frame
+
+
+def _radius_at(fin: Placed) -> float:
+    parent = fin.parent
+    return profile(parent.part).radius_m(fin.x_m - parent.x_m) if parent else 0.0
 
 
 def _fin_edge_correction(frame: Airframe, mach: np.ndarray, ref_m2: float) -> np.ndarray:
@@ -269,8 +280,46 @@ def buildup_cd(frame: Airframe, elevation_m: float) -> tuple[np.ndarray, np.ndar
     return DRAG_MACH, cd_off + _extras_cd(frame, mach, a_mps, nu)
 
 
-def simulation_cd(sim: Simulation) -> tuple[np.ndarray, np.ndarray] | None:
-    """(Mach, CD) of a stored simulation's ascent (before apogee), binned by Mach."""
+def _core_fins(f: dict, d: float) -> bm.Fins:
+    return bm.Fins(f["count"], f["root_chord"], f["tip_chord"], f["span"], f["sweep"],
+                   f["position"], f["thickness"], d)
+
+
+def stack_tables(frame: Airframe, elevation_m: float, cd: np.ndarray | None = None) -> dict:
+    """A stack's tables on ``DRAG_MACH``: CD (the build-up, or ``cd`` given), CN_alpha and CP
+    (from the stack's nose tip) summed over the nose, every fin set and the boattail, on the
+    reference area of ``frame.diameter_m``.
+
+    Each further fin set adds its normal force (Barrowman, with body interference) at its own
+    CP, and its friction and edge drag: the build-up with that fin set less the build-up
+    without fins (the body terms cancel)."""
+    mach = np.maximum(DRAG_MACH, MIN_MACH)
+    d = frame.diameter_m
+    nf = bm.normal_force(frame.core(), mach)
+    cn, moment = nf.cn_alpha_per_rad.copy(), nf.cn_alpha_per_rad * nf.cp_m
+    if cd is None:
+        _, cd = buildup_cd(frame, elevation_m)
+        cd = cd.copy()
+        a_mps, nu = _air(elevation_m)
+        kwargs = dict(speed_of_sound_mps=a_mps, kinematic_viscosity_m2ps=nu)
+        bare = replace(frame, fins=None, extra_fins=[])
+        bare_cd, _ = bm.drag_buildup(bare.core(), mach, **kwargs)
+        for fins, section in frame.extra_fins:
+            one = replace(frame, fins=fins, fin_section=section, extra_fins=[])
+            with_cd, _ = bm.drag_buildup(one.core(), mach, **kwargs)
+            ref = math.pi * d**2 / 4
+            cd += with_cd - bare_cd + _fin_edge_correction(one, mach, ref)
+    for fins, _ in frame.extra_fins:
+        core = _core_fins(fins, d)
+        extra_cn = bm.fin_cn_alpha_per_rad(core, d, mach)
+        cn, moment = cn + extra_cn, moment + extra_cn * bm.fin_cp_m(core)
+    return {"mach": DRAG_MACH, "cd": np.asarray(cd, float), "cn_alpha": cn, "cp": moment / cn}
+
+
+def simulation_cd(sim: Simulation, t_from: float = -math.inf,
+                  t_to: float = math.inf) -> tuple[np.ndarray, np.ndarray] | None:
+    """(Mach, CD) of a stored simulation's ascent (before apogee), binned by Mach; only the
+    samples from ``t_from`` to ``t_to`` (one configuration of a multi-stage flight)."""
     series = sim.series
     if not {"Mach number", "Drag coefficient", "Time"} <= set(series):
         return None
@@ -278,6 +327,7 @@ def simulation_cd(sim: Simulation) -> tuple[np.ndarray, np.ndarray] | None:
     apogee = next((time for time, kind in sim.events if kind == "apogee"), t[-1])
     deploy = next((time for time, kind in sim.events if kind == "recoverydevicedeployment"), t[-1])
     keep = (t <= min(apogee, deploy)) & np.isfinite(mach) & np.isfinite(cd) & (mach > 0)
+    keep &= (t > t_from) & (t < t_to)
     if keep.sum() < 2:
         return None
     mach, cd = mach[keep], cd[keep]

@@ -138,9 +138,15 @@ def _cd_area(part: Part, notes: list[str]) -> float:
 
 
 def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
-             config_id: str | None, notes: list[str]) -> list[dict]:
-    """The config's ``recovery`` list (deploy: apogee, altitude, or time for ejection)."""
-    used: set[str] = set()
+             config_id: str | None, notes: list[str], used: set[str] | None = None,
+             separation_s: float | None = None) -> list[dict]:
+    """The config's ``recovery`` list (deploy: apogee, altitude, or time for ejection).
+
+    ``burnout_s``: the motor's burnout after launch; ``separation_s``: when the stage below
+    leaves (a stage of a multi-stage design: "lower stage separation" deploys then); ``used``:
+    device names already taken (names are unique across the stages)."""
+    flight = "one-stage flight" if used is None else "flight"
+    used = set() if used is None else used
     out = []
     for tree in trees:
         for node in walk(tree):
@@ -159,10 +165,15 @@ def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
                 notes.append(f"recovery '{part.name}': deploys at the ejection charge, burnout "
                              f"{burnout_s:.3g} s + delay {motor.delay_s:g} s = {eject:.3g} s "
                              "after launch")
+            elif event == "lowerstageseparation" and separation_s is not None:
+                device.update(deploy="time", time=separation_s, delay=delay)
+                notes.append(f"recovery '{part.name}': deploys at the separation of the stage "
+                             f"below, {separation_s:.3g} s after launch (nominal)")
             else:
                 why = "plugged motor (no ejection charge)" if event == "ejection" else f"event '{event}'"
                 notes.append(f"recovery '{part.name}' is left out: {why} never fires in a "
-                             "one-stage flight")
+                             f"{flight}")
+                used.discard(device["name"])
                 continue
             out.append(device)
     return out

@@ -132,6 +132,58 @@ def from_simulation(motor: MountedMotor, sim: Simulation) -> ImportedMotor | Non
     )
 
 
+def burn_windows(sim: Simulation) -> list[tuple[float, float]]:
+    """(ignition, burnout) times of each motor burn of a stored multi-stage flight, in the order
+    they burn (the bottom stage first): the k-th ignition with the first burnout after it."""
+    ignitions = sorted({time for time, kind in sim.events if kind == "ignition"})
+    burnouts = sorted({time for time, kind in sim.events if kind == "burnout"})
+    out = []
+    for start in ignitions:
+        end = next((b for b in burnouts if b > start), None)
+        if end is None:
+            break
+        out.append((start, end))
+    return out
+
+
+def from_window(motor: MountedMotor, sim: Simulation, window: tuple[float, float],
+                carried_kg: float) -> ImportedMotor | None:
+    """A stage's motor rebuilt from the part of a multi-stage flight's ``Thrust`` and ``Motor
+    mass`` series where it burns alone (``window``); ``carried_kg``: the unburnt motors of the
+    stages above, which the ``Motor mass`` series also holds. None when the samples do not show
+    the propellant being spent (the fit needs the mass to fall with the delivered impulse)."""
+    series = sim.series
+    if not {"Thrust", "Time", "Motor mass"} <= set(series):
+        return None
+    t0, t1 = window
+    t, thrust, mass = series["Time"], np.nan_to_num(series["Thrust"]), series["Motor mass"]
+    idx = np.nonzero((t >= t0) & (t <= t1))[0]
+    if idx.size < 4:
+        return None
+    t_curve, f_curve = t[idx] - t0, thrust[idx].copy()
+    m_curve = mass[idx] - carried_kg
+    m_curve[[0, -1]] = np.nan  # the samples at the events may already hold the next configuration
+    keep = np.concatenate([[True], np.diff(t_curve) > 0])
+    t_curve, f_curve, m_curve = t_curve[keep], f_curve[keep], m_curve[keep]
+    if t_curve[0] > 0:
+        t_curve, f_curve = np.concatenate([[0.0], t_curve]), np.concatenate([[0.0], f_curve])
+        m_curve = np.concatenate([[np.nan], m_curve])
+    f_curve[0], f_curve[-1] = 0.0, 0.0
+    fit = _fit_masses(t_curve, f_curve, m_curve, float(t_curve[-1]))
+    total, prop = fit
+    valid = m_curve[np.isfinite(m_curve)]
+    if not (0 < prop < total) or valid.size < 3 or np.ptp(valid) < 0.25 * prop:
+        return None
+    delay = "P" if motor.delay_s is None else f"{motor.delay_s:g}"
+    return ImportedMotor(
+        designation=motor.designation, manufacturer=motor.manufacturer,
+        time_s=t_curve, thrust_n=f_curve, propellant_kg=prop, total_kg=total,
+        diameter_m=motor.diameter_m, length_m=motor.length_m, delays=delay,
+        source=f"rebuilt from simulation '{sim.name}' (its Thrust and Motor mass series from "
+               f"{t0:g} s to {t1:g} s, less {carried_kg * 1e3:.4g} g of unburnt motors above)",
+    )
+
+
 def resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) -> ImportedMotor:
     """The motor from ``folder`` (by designation), else rebuilt from ``sim``; else exit 2."""
     if folder is not None:

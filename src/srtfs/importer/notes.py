@@ -10,7 +10,10 @@ READ = (
 )
 
 
-def notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_name) -> str:
+def notes_markdown(design, sim, stage_props, liftoff, dry, notes, config_name,
+                   stage_lines: list[str] | None = None) -> str:
+    """The notes; ``dry`` None for a multi-stage design, whose ``stage_lines`` table each
+    stage of the config."""
     lines = [
         f"# Import notes: {design.name}",
         "",
@@ -27,12 +30,14 @@ def notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_
     for tree_props, stage in zip(stage_props, design.stages, strict=False):
         lines.append(f"| {stage.name} | {tree_props.mass_kg:.5g} kg | {tree_props.cg_m:.4g} m | "
                      f"{tree_props.pitch_inertia_kgm2:.4g} kg m² |")
-    lines += [
-        "",
-        f"Dry (structure + motor casing): {dry.mass_kg:.5g} kg, CG {dry.cg_m:.4g} m, pitch "
-        f"inertia {dry.pitch_inertia_kgm2:.4g} kg m². Liftoff: {liftoff.mass_kg:.5g} kg, CG "
-        f"{liftoff.cg_m:.4g} m.",
-    ]
+    lines.append("")
+    if dry is not None:
+        lines.append(f"Dry (structure + motor casing): {dry.mass_kg:.5g} kg, CG {dry.cg_m:.4g} m, "
+                     f"pitch inertia {dry.pitch_inertia_kgm2:.4g} kg m². Liftoff: "
+                     f"{liftoff.mass_kg:.5g} kg, CG {liftoff.cg_m:.4g} m.")
+    else:
+        lines.append(f"The whole vehicle at liftoff (every stage, its motor loaded): "
+                     f"{liftoff.mass_kg:.5g} kg, CG {liftoff.cg_m:.4g} m from the top nose tip.")
     if sim is not None and "Mass" in sim.series and len(sim.series["Mass"]):
         m0, cg0 = sim.series["Mass"][0], sim.series.get("CG location", [float("nan")])[0]
         lines.append(f"OpenRocket at t = 0: {m0:.4g} kg, CG {cg0:.4g} m (stored to three "
@@ -46,6 +51,7 @@ def notes_markdown(design, sim, stage_props, liftoff, dry, motor, notes, config_
                                  ("groundhitvelocity", "landing speed", "m/s")):
             if key in s:
                 lines.append(f"- {label}: {s[key]:g} {unit}".rstrip())
+    lines += stage_lines or []
     lines += ["", "## Approximations and choices", ""]
     lines += [f"- {note}" for note in notes] or ["- none"]
     count = len(stage_props)
