@@ -128,7 +128,7 @@ def test_unknown_component_is_a_named_note(tmp_path):
     [
         ("tube_fins.ork", "cannot import tube fins 'Tube fins'"),
         ("pods.ork", "cannot import pods 'Pods'"),
-        ("two_stage.ork", "a 2-stage design"),
+        ("two_stage.ork", "no motor in the motor configuration c1 of stage 'Booster'"),
         ("not_openrocket.ork", "not an OpenRocket design: the root element is <rocksim>"),
     ],
 )

@@ -6,6 +6,7 @@ Targets (issue #15): mass and CG within 1 %, apogee within 5 %, an import under 
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -47,8 +48,8 @@ def test_liftoff_mass_and_cg_match_openrocket(name, examples, tmp_path):
 
 
 def test_three_stage_design_per_stage_masses(examples):
-    """Multi-stage designs are refused for now, but their per-stage mass model is in place:
-    stages plus motors at t = 0 add up to OpenRocket's liftoff mass and CG."""
+    """The per-stage mass model: stages plus motors at t = 0 add up to OpenRocket's liftoff
+    mass and CG."""
     design = read_ork(examples / f"{THREE_STAGE}.ork")
     trees = place(design)
     assert len(trees) == 3
@@ -63,11 +64,32 @@ def test_three_stage_design_per_stage_masses(examples):
         np.testing.assert_allclose(total.cg_m, sim.series["CG location"][0], rtol=0.01)
 
 
-def test_three_stage_design_exits_2(examples, tmp_path, capsys):
-    code = main(["import", str(examples / f"{THREE_STAGE}.ork"), "-o", str(tmp_path)])
-    err = capsys.readouterr().err
-    assert code == 2
-    assert "a 3-stage design" in err and len(err.strip().splitlines()) == 1
+@pytest.mark.parametrize("index", [0, 1, 2])
+def test_three_stage_design_imports_as_stages(index, examples, tmp_path, capsys):
+    """Each stored simulation: a stages: config (bottom first) whose whole vehicle at liftoff
+    (`srtfs check --json`) has OpenRocket's t = 0 mass and CG within 1 %."""
+    design = examples / f"{THREE_STAGE}.ork"
+    sim = read_ork(design).simulations[index]
+    result = srtfs.import_ork(design, tmp_path, simulation=sim.name)
+    assert [s.name for s in result.config.stage_list()] == ["booster_stage", "booster_stage_2",
+                                                            "sustainer"]
+    assert main(["check", str(result.config_path), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(report["liftoff_mass_kg"], sim.series["Mass"][0], rtol=0.01)
+    np.testing.assert_allclose(report["cg_liftoff_m"], sim.series["CG location"][0], rtol=0.01)
+    notes = result.notes_path.read_text()
+    assert "separation OpenRocket 'upperignition' + 0 s" in notes
+
+
+@pytest.mark.slow
+def test_three_stage_apogee_matches_openrocket(examples, tmp_path):
+    """One flight of the first stored simulation (A8 over two B6-0): the top stage's apogee
+    within 5 % of OpenRocket's maxaltitude (measured: 263.5 m against 268.3 m, -1.8 %)."""
+    result = srtfs.import_ork(examples / f"{THREE_STAGE}.ork", tmp_path)
+    flown = srtfs.simulate(result.config, flights=1, seed=1)
+    assert set(flown.bodies) == {"sustainer", "booster_stage", "booster_stage_2"}
+    np.testing.assert_allclose(flown.events["apogee_agl_m"][0], result.openrocket["maxaltitude"],
+                               rtol=0.05)
 
 
 @pytest.mark.slow

@@ -34,7 +34,8 @@ def import_design(
     IMPORT_NOTES.md listing every approximation; `srtfs check` and `srtfs run` take it as is.
 
     The motor is looked for in --motors (by designation); otherwise it is rebuilt from the
-    stored simulation's Thrust series. Multi-stage designs are refused (exit 2) for now.
+    stored simulation's Thrust series. A multi-stage design becomes a `stages:` config (one
+    entry per stage, bottom first).
 
     Example: srtfs import rocket.ork -o rocket/ && srtfs run rocket/rocket.yaml
     """

@@ -130,7 +130,7 @@ def _upper_ignition(mount, burnout_s: float, eject_s: float | None) -> float | N
     return None
 
 
-def _timeline(order, mounts, motors, sim, config_id, notes):
+def _timeline(order, mounts, motors, sim, config_id, notes, names):
     """Per stage (bottom first): separation dict (None for the top), ignition dict (None for
     the bottom), nominal ignition and separation times after launch, and their summaries."""
     n = len(order)
@@ -139,10 +139,10 @@ def _timeline(order, mounts, motors, sim, config_id, notes):
     seps, igns, sep_text, ign_text = [None] * n, [None] * n, ["—"] * n, ["at launch"] + [""] * (n - 1)
     bottom = _event(mounts[0].ignition_event, "automatic")
     if bottom not in ("automatic", "launch") or mounts[0].ignition_delay_s:
-        notes.append(f"stage '{order[0].part.name}': ignition '{bottom}' + "
+        notes.append(f"stage '{names[0]}': ignition '{bottom}' + "
                      f"{mounts[0].ignition_delay_s:g} s; srtfs lights the bottom stage at launch")
     for k in range(n - 1):
-        name, upper = order[k].part.name, order[k + 1].part.name
+        name, upper = names[k], names[k + 1]
         burnout = ign_s[k] + motors[k].burn_time_s
         eject = None if mounts[k].delay_s is None else burnout + mounts[k].delay_s
         t_ign = _upper_ignition(mounts[k + 1], burnout, eject)
@@ -167,6 +167,8 @@ def _timeline(order, mounts, motors, sim, config_id, notes):
         sep_text[k] = f"OpenRocket '{event}' + {delay:g} s → " + ", ".join(
             f"{key} {value:.4g}" if isinstance(value, float) else f"{key} {value}"
             for key, value in sep.items())
+        notes.append(f"stage '{name}': separation {sep_text[k]}"
+                     + (f" (nominally {when:.4g} s after launch)" if when is not None else ""))
         if not exact:
             notes.append(f"stage '{name}': separation event '{event}' + {delay:g} s has no srtfs "
                          f"counterpart here; the closest, trigger: burnout + {delay:g} s, is used")
@@ -187,6 +189,7 @@ def _timeline(order, mounts, motors, sim, config_id, notes):
         ign_text[k + 1] = (f"OpenRocket '{mounts[k + 1].ignition_event}' + "
                            f"{mounts[k + 1].ignition_delay_s:g} s → delay {ign['delay']:.4g} s "
                            f"after separation (nominally {ign_s[k + 1]:.4g} s after launch)")
+        notes.append(f"stage '{upper}': ignition {ign_text[k + 1]}")
     return seps, igns, ign_s, sep_s, sep_text, ign_text
 
 
@@ -263,7 +266,7 @@ def build_stages(design, design_path, sim, config_id, flying, motors_dir, drag_f
     motors = _motors(order, mounts, sim, folder)
     names = _names(order)
     seps, igns, ign_s, sep_s, sep_text, ign_text = _timeline(order, mounts, motors, sim,
-                                                             config_id, notes)
+                                                             config_id, notes, names)
     sep_or = sorted({t for t, kind in sim.events if kind == "stageseparation"}) if sim else []
     files, entries, rows, liftoff_bodies, used = [], [], [], [], set()
     for k, (tree, mount, motor, name) in enumerate(zip(order, mounts, motors, names, strict=True)):

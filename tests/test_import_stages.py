@@ -1,0 +1,104 @@
+"""`srtfs import` of a multi-stage design (the hand-written two-stage design): one entry of
+``stages:`` per OpenRocket stage, bottom first, with its own rocket (positions from its own
+top), motor, separation, ignition and recovery; the booster's tables are the stack's."""
+
+from __future__ import annotations
+
+import json
+import pathlib
+
+import numpy as np
+import pytest
+
+import srtfs
+from srtfs.cli import main
+from srtfs.core import barrowman as bm
+from srtfs.formats import read_table_csv
+from srtfs.formats.openrocket import place, read_ork, stage_mass
+
+DATA = pathlib.Path(__file__).resolve().parent / "data" / "openrocket"
+MOTORS = DATA / "motors"
+DESIGN = DATA / "two_stage_flying.ork"
+T100_KG, T100_PROPELLANT_KG, T100_LENGTH_M = 0.1, 0.05, 0.124
+
+
+@pytest.fixture
+def imported(tmp_path):
+    return srtfs.import_ork(DESIGN, tmp_path, motors_dir=MOTORS)
+
+
+def test_stages_bottom_first_with_their_own_positions(imported):
+    cfg = imported.config
+    booster, sustainer = cfg.stage_list()
+    assert [booster.name, sustainer.name] == ["booster", "sustainer"]
+    structures = [stage_mass(tree) for tree in place(read_ork(DESIGN))]  # top first
+    for stage, structure, top_m in ((booster, structures[1], 1.0), (sustainer, structures[0], 0.0)):
+        casing_kg = T100_KG - T100_PROPELLANT_KG
+        np.testing.assert_allclose(stage.rocket.dry_mass, structure.mass_kg + casing_kg, rtol=1e-6)
+        nozzle = stage.motor.position + top_m
+        cg = (structure.mass_kg * structure.cg_m + casing_kg * (nozzle - T100_LENGTH_M / 2)) / (
+            structure.mass_kg + casing_kg)
+        np.testing.assert_allclose(stage.rocket.dry_cg + top_m, cg, rtol=1e-6)
+    np.testing.assert_allclose([booster.rocket.length, sustainer.rocket.length], [0.3, 1.0])
+    np.testing.assert_allclose(booster.motor.position, 0.3 + 0.01)  # aft end + overhang
+    np.testing.assert_allclose(sustainer.motor.position, 1.0 + 0.01)
+    total = sum(s.mass_kg for s in structures) + 2 * T100_KG
+    np.testing.assert_allclose(imported.liftoff_mass_kg, total, rtol=1e-6)
+
+
+def test_separation_ignition_and_recovery(imported):
+    booster, sustainer = imported.config.stage_list()
+    # OpenRocket: separation at the booster's burnout + 0.2 s; the sustainer lit 0.5 s after
+    # the booster's burnout (1 s), i.e. 0.3 s after the separation.
+    assert booster.separation.trigger == "burnout"
+    np.testing.assert_allclose(booster.separation.delay, 0.2)
+    assert booster.ignition is None and sustainer.separation is None
+    np.testing.assert_allclose(sustainer.ignition.delay, 0.3, atol=1e-9)
+    assert [(d.name, d.deploy) for d in booster.recovery] == [("Booster_streamer", "apogee")]
+    np.testing.assert_allclose(booster.recovery[0].cd_area, 0.5 * 1.0 * 0.1)
+    assert [(d.name, d.deploy, d.delay) for d in sustainer.recovery] == [("Main", "apogee", 1.0)]
+    assert booster.tumble_cd_area is None  # the broadside default, noted
+    notes = imported.notes_path.read_text()
+    assert "tumble_cd_area left to the default" in notes
+    assert "separation OpenRocket 'burnout' + 0.2 s" in notes
+    assert "## Stages" in notes
+
+
+def test_booster_tables_are_the_stacks(imported):
+    """CN_alpha and CP of the booster's tables: nose + both fin sets (Barrowman), CP from the
+    stack's nose tip; the sustainer flies on Barrowman from its own geometry."""
+    booster, sustainer = imported.config.stage_list()
+    assert booster.rocket.geometry is None and sustainer.rocket.aerodynamics.barrowman
+    base = imported.config_path.parent
+    mach, cn = read_table_csv(base / booster.rocket.aerodynamics.cn_alpha)
+    _, cp = read_table_csv(base / booster.rocket.aerodynamics.cp)
+    d, m = 0.05, np.array([0.3])
+    upper = bm.Fins(3, 0.1, 0.05, 0.06, 0.05, 0.9, 0.003, d)
+    lower = bm.Fins(3, 0.12, 0.06, 0.08, 0.06, 1.3 - 0.12, 0.003, d)
+    parts = [(2.0, 0.2 * 2 / 3)] + [(bm.fin_cn_alpha_per_rad(f, d, m)[0], bm.fin_cp_m(f))
+                                    for f in (upper, lower)]
+    cn_sum = sum(c for c, _ in parts)
+    np.testing.assert_allclose(np.interp(0.3, mach, cn), cn_sum, rtol=1e-3)
+    np.testing.assert_allclose(np.interp(0.3, mach, cp), sum(c * x for c, x in parts) / cn_sum,
+                               rtol=1e-3)
+    _, cd_stack = read_table_csv(base / booster.rocket.aerodynamics.cd_power_off)
+    _, cd_top = read_table_csv(base / sustainer.rocket.aerodynamics.cd_power_off)
+    assert cd_stack[10] > cd_top[10]  # more length, fins and the same base
+
+
+def test_cli_import_and_check(tmp_path, capsys):
+    assert main(["import", str(DESIGN), "--motors", str(MOTORS), "-o", str(tmp_path)]) == 0
+    capsys.readouterr()
+    assert main(["check", str(tmp_path / "two_stage_flying.yaml"), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    result = srtfs.import_ork(DESIGN, tmp_path / "again", motors_dir=MOTORS)
+    np.testing.assert_allclose(report["liftoff_mass_kg"], result.liftoff_mass_kg, rtol=1e-6)
+    np.testing.assert_allclose(report["cg_liftoff_m"], result.liftoff_cg_m, rtol=1e-6)
+
+
+@pytest.mark.slow
+def test_imported_two_stage_flies(imported):
+    flown = srtfs.simulate(imported.config, flights=1, seed=1)
+    assert set(flown.bodies) == {"sustainer", "booster"}
+    booster = flown.body("booster")
+    assert flown.events["apogee_agl_m"][0] > booster.events["apogee_agl_m"][0] > 0
