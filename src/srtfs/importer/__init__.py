@@ -129,6 +129,9 @@ def import_ork(
     for folder in ("motors", "aero"):
         (out / folder).mkdir(parents=True, exist_ok=True)
     cfg = {"name": name, **conditions.site_and_air(sim, notes)}
+    if len(flying) > 1 and flying != trees[:len(flying)]:
+        raise DesignError(f"{design_path}: the active stages of the motor configuration are not "
+                          "the top ones; srtfs stacks stages from the top nose tip down")
     if len(flying) > 1:
         if drag_from_simulation and (sim is None or aero.simulation_cd(sim) is None):
             raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation "
