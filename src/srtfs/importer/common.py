@@ -13,7 +13,7 @@ from srtfs.importer.motor import ImportedMotor, eng_text
 
 
 class DesignError(InputError):
-    """The design cannot be imported (multi-stage, refused components, no motor, ...)."""
+    """The design cannot be imported (refused components, a stage without a motor, ...)."""
 
 
 def slug(text: str) -> str:
