@@ -19,12 +19,12 @@ import json
 import os
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import yaml
 
 from fresh import in_fresh_process  # benchmarks/fresh.py (this folder is on sys.path)
+from kernelrun import fly_paths
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -44,35 +44,7 @@ def _forecast_file(path: Path, elevation_m: float) -> None:
 
 
 def _fly(path: str, flights: int) -> dict:
-    import numpy as np
-
-    from srtfs.config import load_config
-    from srtfs.core import engine, rng
-    from srtfs.core._jit import set_threads
-    from srtfs.flight import build_settings
-    from srtfs.montecarlo import dispersions, weather
-    from srtfs.montecarlo.noise import noise_terms
-    from srtfs.stacks import body_paths
-
-    set_threads(1)
-    cfg = load_config(path)
-
-    def run(n):
-        keys = rng.flight_keys(SEED, np.arange(n))
-        values = dispersions.sample(cfg, keys)
-        profiles = None
-        if cfg.atmosphere.per_flight_weather:
-            fw = weather.flight_profiles(cfg, values, n)
-            profiles = (fw.profiles, fw.index)
-        (p,) = body_paths(cfg, n, values, profiles)
-        c0 = time.process_time()
-        flown = engine.fly(p.vehicles, p.segments, build_settings(cfg), keys, noise_terms(cfg),
-                           np.arange(min(n, 100)))
-        return time.process_time() - c0, int(flown.steps.sum())
-
-    run(1)
-    cpu, steps = run(flights)
-    return {"cpu_s": cpu, "steps": steps, "us_per_step": 1e6 * cpu / steps}
+    return fly_paths(path, flights, SEED)
 
 
 def main(flights: int = 300) -> dict:

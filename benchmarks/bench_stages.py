@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 from fresh import in_fresh_process  # benchmarks/fresh.py (this folder is on sys.path)
+from kernelrun import fly_paths
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
@@ -35,33 +36,7 @@ SEED = 2026
 
 
 def _fly(path: str, flights: int) -> dict:
-    """In a child process: every body path of one chunk; CPU seconds and kernel steps."""
-    import numpy as np
-
-    from srtfs.config import load_config
-    from srtfs.core import engine, rng
-    from srtfs.core._jit import set_threads
-    from srtfs.flight import build_settings
-    from srtfs.montecarlo import dispersions
-    from srtfs.montecarlo.noise import noise_terms
-    from srtfs.stacks import body_paths
-
-    set_threads(1)
-    cfg = load_config(path)
-
-    def run(n):
-        keys = rng.flight_keys(SEED, np.arange(n))
-        values = dispersions.sample(cfg, keys)
-        paths = body_paths(cfg, n, values)
-        kept = np.arange(min(n, 200))
-        c0 = time.process_time()
-        steps = sum(int(engine.fly(p.vehicles, p.segments, build_settings(cfg), keys, noise_terms(cfg),
-                                   kept).steps.sum()) for p in paths)
-        return time.process_time() - c0, steps, len(paths)
-
-    run(1)
-    cpu, steps, bodies = run(flights)
-    return {"cpu_s": cpu, "steps": steps, "bodies": bodies}
+    return fly_paths(path, flights, SEED)
 
 
 def _safety_seconds(flights: int) -> float:
@@ -79,7 +54,6 @@ def main(flights: int = 500, full: bool = False) -> dict:
     rows = {}
     for name, path in CONFIGS.items():
         got = in_fresh_process(_fly, str(path), flights)
-        got["us_per_step"] = 1e6 * got["cpu_s"] / got["steps"]
         got["flights_per_s"] = flights / got["cpu_s"]
         rows[name] = got
     ratio = rows["two_stage"]["us_per_step"] / rows["one_stage"]["us_per_step"]
