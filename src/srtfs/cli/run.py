@@ -96,7 +96,7 @@ def run(
     flights: int = typer.Option(None, "--flights", min=1, help="Number of flights (default: simulation.flights)."),
     seed: int = typer.Option(None, "--seed", min=0, max=2**63 - 1,
                              help="Random seed, 0 to 2**63-1 (default: simulation.seed)."),
-    workers: int = typer.Option(None, "--workers", min=1, help="Local worker processes (default: the cores)."),
+    workers: int = typer.Option(None, "--workers", min=1, help="Threads of the flight kernel (default: the cores)."),
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://host:8786."),
     resume: bool = typer.Option(False, "--resume", help="Complete an interrupted store: fly only its missing flights."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing store."),

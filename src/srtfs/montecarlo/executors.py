@@ -40,7 +40,7 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
 
 def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
     try:
-        from distributed import Client, as_completed
+        from distributed import Client, KilledWorker, as_completed
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
     try:
@@ -53,7 +53,11 @@ def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
         first = [client.submit(fly_chunk, t, pure=False) for t in itertools.islice(tasks, 2 * workers)]
         seq = as_completed(first)
         for fut in seq:
-            yield fut.result()
+            try:
+                result = fut.result()
+            except KilledWorker:
+                raise WorkerLost("a worker process died (killed or out of memory)") from None
+            yield result
             task = next(tasks, None)
             if task is not None:
                 seq.add(client.submit(fly_chunk, task, pure=False))
