@@ -72,7 +72,9 @@ def _tolerance(text: str, tol: str, units: str) -> tuple[bool, float]:
         return False, value
     import pint
 
-    ureg = pint.UnitRegistry()
+    from srtfs.config.units import registry
+
+    ureg = registry()
     target = "dimensionless" if units in ("1", "") else units.replace("^", "**")
     try:
         return False, float(ureg.Quantity(value, unit).to(target).magnitude)

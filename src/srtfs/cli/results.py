@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import json
 import math
 import pathlib
@@ -97,11 +96,10 @@ def parse_levels(text: str) -> tuple[float, ...]:
     raise AssertionError  # unreachable: fail() exits
 
 
-@functools.lru_cache(maxsize=1)
 def _units():
-    import pint
+    from srtfs.formats.units import registry
 
-    return pint.UnitRegistry()
+    return registry()
 
 
 def parse_length_m(text: str, option: str) -> float:

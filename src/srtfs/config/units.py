@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from functools import lru_cache
 from typing import Annotated, Any
 
 from pydantic import BeforeValidator
@@ -49,12 +48,11 @@ KINDS: dict[str, tuple[str, str]] = {
 }
 
 
-@lru_cache(maxsize=1)
 def registry():
-    """The one pint registry (created on first use: importing srtfs stays cheap)."""
-    import pint
+    """The one pint registry (``srtfs.formats.units``: created on first use, cached on disk)."""
+    from srtfs.formats.units import registry as shared
 
-    return pint.UnitRegistry()
+    return shared()
 
 
 class UnitMismatch(ValueError):

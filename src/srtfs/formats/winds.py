@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -48,11 +47,10 @@ class WindLevels:
     source: str
 
 
-@lru_cache(maxsize=1)
 def _registry():
-    import pint
+    from srtfs.formats.units import registry
 
-    return pint.UnitRegistry()
+    return registry()
 
 
 def _factor(path, line: int, column: str, unit_text: str, quantity: str) -> float:
