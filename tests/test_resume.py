@@ -18,7 +18,9 @@ from srtfs.config import load_config
 from srtfs.errors import InputError
 from srtfs.store import StoreWriter
 
-FLIGHTS, CHUNK = 20, 5
+# enough chunks that a run is still flying when the test interrupts it after its first progress
+# line (a chunk of the small rocket flies in milliseconds with the compiled kernel)
+FLIGHTS, CHUNK = 400, 5
 CLI = [sys.executable, "-c", "import sys; from srtfs.cli import main; sys.exit(main(sys.argv[1:]))"]
 
 
