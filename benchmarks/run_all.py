@@ -34,10 +34,16 @@ def _rows(name: str, result: dict) -> list[str]:
     for r in result.get("results", []):
         if not isinstance(r, dict) or "flights_per_s" not in r:
             continue
-        what = f"{r.get('flights', '?'):>7} flights" + (f", {r['workers']} worker(s)" if "workers" in r else "")
+        what = f"{r.get('flights', '?'):>7} flights"
+        if "workers" in r:
+            what += f", {r['workers']} worker(s)"
+        elif "threads" in r:
+            what += f", {r['threads']} thread(s)"
+        if "case" in r:
+            what = f"{r['case']}: {what.strip()}"
         secs = r.get("median_s", r.get("seconds", float("nan")))
         rss = max(r.get("peak_rss_mb", 0.0), r.get("main_rss_mb", 0.0), r.get("worker_rss_mb", 0.0))
-        lines.append(f"{name:<12} {what:<28} {secs:9.2f} s {r['flights_per_s']:9.1f} /s {rss:8.0f} MB")
+        lines.append(f"{name:<12} {what:<44} {secs:9.2f} s {r['flights_per_s']:9.1f} /s {rss:8.0f} MB")
     for target, verdict in result.get("targets", {}).items():
         lines.append(f"{name:<12} target {target}: {'met' if verdict['met'] else 'MISSED'} "
                      f"({verdict['margin']})")
@@ -59,7 +65,7 @@ def main(full: bool = False, quick: bool = False) -> dict:
         kwargs = {k: v for k, v in (("full", full), ("quick", quick)) if k in params}
         results[path.stem] = module.main(**kwargs)
     print()
-    print(f"{'benchmark':<12} {'case':<28} {'time':>11} {'speed':>12} {'peak RSS':>11}")
+    print(f"{'benchmark':<12} {'case':<44} {'time':>11} {'speed':>12} {'peak RSS':>11}")
     for name, result in results.items():
         for line in _rows(name.removeprefix("bench_"), result):
             print(line)
@@ -68,7 +74,8 @@ def main(full: bool = False, quick: bool = False) -> dict:
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--full", action="store_true", help="the long cases too (100,000 flights)")
+    parser.add_argument("--full", action="store_true",
+                        help="the long cases too (100,000 flights, make run on a fresh copy)")
     parser.add_argument("--quick", action="store_true", help="the short engine sizes only")
     args = parser.parse_args()
     main(args.full, args.quick)
