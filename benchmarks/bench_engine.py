@@ -10,7 +10,7 @@ nothing of the config, the sampling of dispersions or the store is timed. Cases:
   5 m/s west wind (the batch of ``bench_rocketpy.py``);
 * ``example``: ``configs/example.yaml`` (dispersions, per-step noise, gusts).
 
-N = 1, 100, 1000 flights (10,000 of the example too unless ``--quick``), median of 3 repeats,
+N = 1, 100, 1000 flights (10,000 of the example too, once, unless ``--quick``), median of 3 repeats,
 one thread (``set_threads(1)``), plus N = 1000 on 2 threads. Each config runs in a fresh
 process whose cache is warm (the first flight, loading the compiled kernel, is timed apart).
 
@@ -41,6 +41,7 @@ from common import (  # benchmarks/common.py (this folder is on sys.path)
     estimated_steps,
     machine,
     peak_rss_mb,
+    step_split,
     write_result,
 )
 from fresh import in_fresh_process
@@ -87,17 +88,20 @@ def _kernel(cfg_path: str, sizes: list[int], repeats: int, parts: bool) -> dict:
         _jit.set_threads(threads)
         _, args = _prepare(cfg_path, n)
         wall, cpu = [], []
-        for _ in range(repeats):
+        reps = 1 if n >= 10_000 else repeats
+        for _ in range(reps):
             w0, c0 = time.perf_counter(), time.process_time()
             flown = engine.fly(*args)
             wall.append(time.perf_counter() - w0)
             cpu.append(time.process_time() - c0)
-        steps, skipped = estimated_steps(flown.events, settings.dt_s, settings.descent_dt_s)
+        body, canopy, skipped = step_split(flown.events, settings.dt_s, settings.descent_dt_s)
+        steps = body + canopy
         wall_m, cpu_m = statistics.median(wall), statistics.median(cpu)
-        rows.append({"flights": n, "threads": threads, "repeats": repeats, "wall_s": wall, "cpu_s": cpu,
+        rows.append({"flights": n, "threads": threads, "repeats": reps, "wall_s": wall, "cpu_s": cpu,
                      "median_s": wall_m, "median_cpu_s": cpu_m, "flights_per_s": n / wall_m,
                      "cpu_ms_per_flight": 1000.0 * cpu_m / n, "wall_ms_per_flight": 1000.0 * wall_m / n,
-                     "steps": steps, "steps_per_flight": steps / n,
+                     "steps": steps, "steps_per_flight": steps / n, "body_steps": body,
+                     "canopy_steps": canopy,
                      "cpu_ns_per_step": 1e9 * cpu_m / steps, "flight_steps_per_cpu_s": steps / cpu_m,
                      "flight_steps_per_wall_s": steps / wall_m,
                      "failed": int((flown.status > 0).sum()), "no_landing_time": len(skipped),
@@ -113,11 +117,32 @@ def _kernel(cfg_path: str, sizes: list[int], repeats: int, parts: bool) -> dict:
     return out
 
 
+def _phase_split(rows: list[dict]) -> dict:
+    """The kernel's cost of a body step and of a canopy step, from Calisto flown again with
+    descent_dt halved (twice the canopy steps, the same body steps): the extra CPU time over
+    the extra canopy steps is a canopy step; the rest of the time over the body steps is a
+    body step. Both include every per-step cost (5 right-hand sides, noise, events, samples)."""
+    with config_file(CALISTO, {"simulation.keep_trajectories": 1000,
+                               "simulation.descent_dt": "0.025 s"}) as path:
+        half = in_fresh_process(_kernel, str(path), [100], 3, False)["rows"][0]
+    base = next(r for r in rows if r["flights"] == 100 and r["threads"] == 1)
+    canopy_ns = 1e9 * (half["median_cpu_s"] - base["median_cpu_s"]) / (half["canopy_steps"] - base["canopy_steps"])
+    body_ns = (1e9 * base["median_cpu_s"] - canopy_ns * base["canopy_steps"]) / base["body_steps"]
+    return {"what": "Calisto N = 100, 1 thread, descent_dt 0.05 s vs 0.025 s", "body_step_ns": body_ns,
+            "canopy_step_ns": canopy_ns, "body_steps_per_flight": base["body_steps"] / 100,
+            "canopy_steps_per_flight": base["canopy_steps"] / 100,
+            "body_share": body_ns * base["body_steps"] / (1e9 * base["median_cpu_s"]),
+            "half_descent_dt_row": half}
+
+
 def _count(cfg_path: str, n: int) -> dict:
     """In a fresh process with NUMBA_DISABLE_JIT=1: the exact steps (calls of ``solution``,
     rejected adaptive steps included) and right-hand sides of n flights, and the estimate."""
+    import warnings
+
     from srtfs.core import _jit, engine, kernel
 
+    warnings.filterwarnings("ignore", category=RuntimeWarning)  # numpy's uint64 overflow: the hash
     assert _jit.DISABLED, "NUMBA_DISABLE_JIT=1 must be set before srtfs is imported"
     calls = {"rhs": 0, "steps": 0}
     rhs, solution = kernel._rhs, kernel.solution
@@ -195,6 +220,11 @@ def main(quick: bool = False) -> dict:
             print(f"  {name:<10} parts (ns): " + ", ".join(
                 f"{k.removesuffix('_ns')} {v:.0f}" for k, v in got["parts"].items() if k.endswith("_ns")),
                 flush=True)
+    if not quick:
+        out["phase_split"] = _phase_split(out["cases"]["calisto"]["rows"])
+        ps = out["phase_split"]
+        print(f"  calisto: a body step (dt) costs {ps['body_step_ns']:.0f} ns, a canopy step "
+              f"(descent_dt) {ps['canopy_step_ns']:.0f} ns (from descent_dt halved)", flush=True)
     one = {r["flights"]: r for r in out["cases"]["calisto"]["rows"] if r["threads"] == 1}
     big = one[max(one)]
     out["targets"] = {

@@ -5,6 +5,8 @@
   ``python benchmarks/rocketpy_flight.py`` (import RocketPy, build Calisto, one ``Flight``),
   median of ``--repeats`` each after one untimed run. Targets: srtfs < 1.5 s and faster
   than RocketPy's process.
+  ``process_parts.py`` splits the srtfs process: imports, config, the engine's load from the
+  cache, the flight, the store.
 * **RocketPy's ``Flight`` alone**: the median of ``--repeats`` runs in this process (the
   rocket built once), calm and with the batch's 5 m/s west wind; and a small serial
   ``MonteCarlo`` of stochastic flights with dispersions like ``configs/example.yaml``'s.
@@ -23,6 +25,7 @@ from __future__ import annotations
 
 import argparse
 import importlib.util
+import json
 import statistics
 import tempfile
 import time
@@ -42,6 +45,7 @@ from common import (  # benchmarks/common.py (this folder is on sys.path)
     machine,
     peak_rss_mb,
     repeat_process,
+    timed_process,
     write_result,
 )
 
@@ -155,6 +159,17 @@ def time_rocketpy_montecarlo(flights: int) -> dict:
 
 
 
+def process_parts(repeats: int) -> dict:
+    """Medians over ``repeats`` processes of ``process_parts.py`` (where a one-flight process's
+    time goes); the bare interpreter's start-up beside them."""
+    runs = [json.loads(timed_process([str(BIN / "python"), str(HERE / "process_parts.py"),
+                                      str(CALISTO)])["stdout"]) for _ in range(repeats)]
+    out = {k: statistics.median(r[k] for r in runs) for k in runs[0]}
+    out["python_startup_s"] = statistics.median(
+        timed_process([str(BIN / "python"), "-c", "pass"])["wall_s"] for _ in range(repeats))
+    return out
+
+
 def _srtfs_cmd(cfg: Path, flights: int, out: Path) -> list[str]:
     return [SRTFS, "run", str(cfg), "--flights", str(flights), "--workers", "1", "-q", "-o", str(out),
             "--overwrite"]
@@ -178,6 +193,7 @@ def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 20, batch_repe
         result["srtfs_process_1_flight"] = repeat_process(
             _srtfs_cmd(CALISTO, 1, tmp / "one.h5"), repeats, warm=1)
         result["rocketpy_process_1_flight"] = repeat_process(rp_script, repeats, warm=1)
+        result["srtfs_process_1_flight_parts"] = process_parts(repeats)
         print(f"bench_rocketpy: RocketPy Flight x{repeats} (calm, and 5 m/s wind) ...", flush=True)
         result["rocketpy_flight_calm"] = time_rocketpy_flights(repeats, wind=None)
         result["rocketpy_flight"] = time_rocketpy_flights(repeats, wind=WIND_SPEED_MPS)

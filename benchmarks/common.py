@@ -162,19 +162,26 @@ def estimated_steps(events: dict, dt_s: float, descent_dt_s: float) -> tuple[int
     descent_dt⌉ under canopy (landing time alone over ``dt`` for a flight with no canopy).
     The kernel also ends a step at every time event (burnout, deployments); counting its
     steps in plain Python (``bench_engine.py``) puts the estimate within 0.1 % of the
-    count."""
+    count. Returns (steps, indices of flights without a landing time)."""
+    ascent, canopy, skipped = step_split(events, dt_s, descent_dt_s)
+    return ascent + canopy, skipped
+
+
+def step_split(events: dict, dt_s: float, descent_dt_s: float) -> tuple[int, int, list]:
+    """``estimated_steps`` as (body steps of ``dt``, canopy steps of ``descent_dt``, skipped)."""
     import numpy as np
 
     land = np.asarray(events["landing_time_s"], float)
     opens = np.fmin(np.asarray(events["drogue_time_s"], float),
                     np.asarray(events["main_time_s"], float))
-    total, skipped = 0, []
+    ascent, canopy, skipped = 0, 0, []
     for k, (t_land, t_open) in enumerate(zip(land, opens, strict=True)):
         if not math.isfinite(t_land):
             skipped.append(k)
             continue
         if math.isfinite(t_open) and t_open < t_land:
-            total += math.ceil(t_open / dt_s - 1e-9) + math.ceil((t_land - t_open) / descent_dt_s - 1e-9)
+            ascent += math.ceil(t_open / dt_s - 1e-9)
+            canopy += math.ceil((t_land - t_open) / descent_dt_s - 1e-9)
         else:
-            total += math.ceil(t_land / dt_s - 1e-9)
-    return total, skipped
+            ascent += math.ceil(t_land / dt_s - 1e-9)
+    return ascent, canopy, skipped
