@@ -20,6 +20,7 @@ Local workers are threads of one process (the kernel's parallel loop, numba's po
 is one RSS to report. Writes ``benchmarks/results/montecarlo.json``.
 
     .venv/bin/python benchmarks/bench_montecarlo.py [--full] [--quick] [--repeats 3]
+    .venv/bin/python benchmarks/bench_montecarlo.py --only-100k   # that case alone
 """
 
 from __future__ import annotations
@@ -138,6 +139,30 @@ def _process_cases(cfg: Path, repeats: int, full: bool, quick: bool, tmp: Path) 
     return cases
 
 
+def main_100k() -> dict:
+    """Only the 100,000-flight case (``--only-100k``): ``results/montecarlo_100k.json``."""
+    out = {"benchmark": "montecarlo_100k", "config": "configs/example.yaml", "seed": SEED,
+           "keep_trajectories": KEEP, "machine": machine(),
+           "command": ".venv/bin/python benchmarks/bench_montecarlo.py --only-100k"}
+    with config_file(EXAMPLE, {"simulation.keep_trajectories": KEEP}) as cfg, \
+            tempfile.TemporaryDirectory(prefix="srtfs-bench-") as tmp:
+        print("  srtfs run, 100,000 flights, 2 workers (long) ...", flush=True)
+        got = repeat_process([SRTFS, "run", str(cfg), "--flights", "100000", "--workers", "2", "-q",
+                              "-o", str(Path(tmp) / "run100k.h5"), "--overwrite"], 1)
+    got.pop("stdout_last", None)
+    got["command"] = got["command"].replace(str(cfg.relative_to(REPO)),
+                                            "configs/example.yaml (keep_trajectories 1000)")
+    got.update(flights=100_000, workers=2, flights_per_s=100_000 / got["median_s"])
+    print(f"  100,000 flights: {got['median_s']:.1f} s, peak RSS {got['peak_rss_mb']:.0f} MB", flush=True)
+    out["results"] = [dict(got, case="srtfs run 100,000 flights (process)")]
+    out["targets"] = {
+        "100k_flights_2_workers_under_3min": below("100,000 flights on 2 workers < 3 min", got["median_s"],
+                                                   LIMITS["run_100k"]),
+        "100k_flights_peak_rss_under_1.5GB": below("100,000 flights: peak RSS < 1.5 GB",
+                                                   got["peak_rss_mb"], LIMITS["rss_mb"], "MB")}
+    return write_result("montecarlo_100k", out)
+
+
 def main(full: bool = False, quick: bool = False, repeats: int = 3) -> dict:
     out = {"benchmark": "montecarlo", "config": "configs/example.yaml", "seed": SEED,
            "keep_trajectories": KEEP, "machine": machine(),
@@ -196,5 +221,9 @@ if __name__ == "__main__":
     parser.add_argument("--full", action="store_true", help="also 100,000 flights on 2 workers (long)")
     parser.add_argument("--quick", action="store_true", help="the 100-flight process and 1,000 flights only")
     parser.add_argument("--repeats", type=int, default=3, help="runs of each whole-process case")
+    parser.add_argument("--only-100k", action="store_true", help="only the 100,000-flight case")
     args = parser.parse_args()
-    main(args.full, args.quick, args.repeats)
+    if args.only_100k:
+        main_100k()
+    else:
+        main(args.full, args.quick, args.repeats)

@@ -18,7 +18,7 @@
 Writes ``benchmarks/results/rocketpy_speed.json`` (every run, the medians, the ratios, the
 targets met or missed, the load average).
 
-    .venv/bin/python benchmarks/bench_rocketpy.py [--flights 2000] [--repeats 5] [--mc 20]
+    .venv/bin/python benchmarks/bench_rocketpy.py [--flights 2000] [--repeats 5] [--mc 10]
 """
 
 from __future__ import annotations
@@ -175,7 +175,7 @@ def _srtfs_cmd(cfg: Path, flights: int, out: Path) -> list[str]:
             "--overwrite"]
 
 
-def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 20, batch_repeats: int = 3) -> dict:
+def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 10, batch_repeats: int = 3) -> dict:
     """Time both, write ``results/rocketpy_speed.json``, return the result dict."""
     reason = _calisto().skip_reason()
     if reason:
@@ -257,7 +257,7 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--flights", type=int, default=2000, help="srtfs batch size")
     parser.add_argument("--repeats", type=int, default=5, help="one-flight processes and Flight runs")
-    parser.add_argument("--mc", type=int, default=20, help="RocketPy MonteCarlo flights (0: skip)")
+    parser.add_argument("--mc", type=int, default=10, help="RocketPy MonteCarlo flights (0: skip)")
     parser.add_argument("--batch-repeats", type=int, default=3, help="srtfs batch processes")
     args = parser.parse_args()
     main(args.flights, args.repeats, args.mc, args.batch_repeats)
