@@ -13,9 +13,9 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(BIN)/srtfs run configs/example.yaml -o example.h5
-	$(BIN)/srtfs cep example.h5 --kml example.kml
-	$(BIN)/srtfs plot example.h5 -o example_plots
+	$(BIN)/srtfs run configs/example.yaml -o example.h5 --overwrite
+	$(BIN)/srtfs cep example.h5 --kml example.kml --overwrite
+	$(BIN)/srtfs plot example.h5 -o example_plots --overwrite
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
