@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import threading
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -202,7 +203,11 @@ def needs_compiling() -> bool:
     """True when this machine has no compiled engine cached yet (the first run compiles it)."""
     if _jit.DISABLED or kernel.fly_block.signatures:
         return False
-    return not any(_jit.CACHE_DIR.rglob("kernel._fly_block*.nbi"))
+    try:  # numba's own cache folder for this source file (one per install path)
+        folder = Path(kernel.fly_block._cache._cache_path)
+    except AttributeError:  # another numba layout: look anywhere under the engine's cache
+        folder = _jit.CACHE_DIR
+    return not any(folder.rglob("kernel._fly_block*.nbi"))
 
 
 def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams], settings: Settings,
