@@ -29,14 +29,19 @@ MOTOR = ("motor.position", "motor.propellant_mass", "motor.propellant_cg", "moto
 DEVICE_FIELDS = ("cd_area", "delay", "altitude", "time", "inflation_time")  # dispersible per flight
 
 
+def stage_config(cfg: Config, stage) -> Config:
+    """The config as if the stage were the whole rocket (its rocket, motor and recovery)."""
+    return cfg.model_copy(update={"rocket": stage.rocket, "motor": stage.motor,
+                                  "recovery": list(stage.recovery or [])})
+
+
 def per_flight_paths(cfg: Config) -> list[str]:
     """Every dotted path ``build_params`` takes per flight for this config (with ``stages:``,
     a stage's own as ``stages.<name>.<path>``)."""
     if cfg.rocket is None and getattr(cfg, "stages", None):
         paths = list(SITE + LAUNCH + WIND + KNOBS)
         for st in cfg.stages:
-            own = cfg.model_copy(update={"rocket": st.rocket, "motor": st.motor, "recovery": list(st.recovery or [])})
-            for path in _vehicle_paths(own):
+            for path in _vehicle_paths(stage_config(cfg, st)):
                 paths.append(path if path.startswith("recovery.") else f"stages.{st.name}.{path}")
         return paths
     return list(SITE + LAUNCH + WIND + KNOBS) + _vehicle_paths(cfg)

@@ -26,7 +26,7 @@ from srtfs.config import Config
 from srtfs.core.mass import cylinder_pitch_inertia, mass_properties
 from srtfs.core.phases import SEPARATION_TRIGGERS
 from srtfs.core.vehicle import FlightParams, Vehicle
-from srtfs.flight import build_params, build_vehicle
+from srtfs.flight import build_params, build_vehicle, stage_config
 
 BROADSIDE_CD = 1.2  # a cylinder across the flow (Hoerner, Fluid-Dynamic Drag, 1965, ch. 3)
 
@@ -38,12 +38,6 @@ class BodyPath:
     name: str
     vehicles: list[Vehicle]
     segments: list[FlightParams]
-
-
-def _stage_config(cfg: Config, stage) -> Config:
-    """The config as if the stage were the whole rocket (its rocket, motor and recovery)."""
-    return cfg.model_copy(update={"rocket": stage.rocket, "motor": stage.motor,
-                                  "recovery": list(stage.recovery or [])})
 
 
 def _stage_values(values: dict, name: str) -> dict:
@@ -111,7 +105,7 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
     top = len(stages) - 1
     own = []
     for st in stages:
-        scfg = _stage_config(cfg, st)
+        scfg = stage_config(cfg, st)
         own.append((build_vehicle(scfg, profiles), build_params(scfg, n, _stage_values(values, st.name), profiles)))
     lengths = np.array([float(st.rocket.length) for st in stages])
     offset = [float(lengths[j + 1:].sum()) for j in range(len(stages))]

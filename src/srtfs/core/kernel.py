@@ -68,7 +68,7 @@ from srtfs.core.phases import (
     TRIG_APOGEE,
     TRIG_TIME,
 )
-from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
+from srtfs.core.records import EVENT_NAMES
 from srtfs.core.steps import (
     _base_knobs,
     _canopy_step,
@@ -95,7 +95,6 @@ I_DROGUE, I_MAIN = _EV["drogue_time_s"], _EV["main_time_s"]
 I_SEPARATION, I_IGNITION = _EV["separation_time_s"], _EV["ignition_time_s"]
 I_LAND_T, I_LAND_E, I_LAND_N, I_LAND_V = (_EV[k] for k in ("landing_time_s", "landing_east_m",
                                                            "landing_north_m", "landing_speed_mps"))
-VARIABLES = len(TRAJECTORY_VARS)
 
 # settings: floats (sf) and integers (si)
 F_DT, F_DESCENT_DT, F_OUTPUT_DT, F_MAX_TIME, F_RTOL, F_ATOL = range(6)
@@ -125,7 +124,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     adaptive, extrapolate, model = si[S_ADAPTIVE] != 0, si[S_EXTRAPOLATE] != 0, si[S_MODEL]
     stages = 6 if adaptive or extrapolate else 5
     vehicle = _segment(p, 0.0, 0.0, motors, oxs, fus, aeros, config_f, si)
-    tb, t_ign, t_other = vehicle[6], 0.0, math.nan
+    tb, t_ign = vehicle[6], 0.0
     pending_ignition = False  # an upper stage's motor waits for its ignition (inhibits checked then)
     ign_code = 0
     ce, se = math.cos(p.elevation_rad), math.sin(p.elevation_rad)
