@@ -34,7 +34,7 @@ def _draw_flights(keys, walk, counters, h, knob, process, scale, word, out):
     for i in range(keys.shape[0]):
         kn = np.zeros(KNOBS)
         nxt = walk[:, i].copy()
-        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word)
+        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word, True)
         for k in range(knob.shape[0]):
             out[k, i] = kn[knob[k]]
         walk[:, i] = nxt

@@ -94,10 +94,24 @@ DISABLED = bool(_numba_config.DISABLE_JIT)
 prange = numba.prange
 
 
-def jit(fn=None, **options):
+# Floating-point freedoms of the step loop: fused multiply-adds, reciprocals, signless zeros.
+# Never "nnan"/"ninf" (the kernel tests for NaN and inf) nor "reassoc" (sums keep their order).
+STEP_FASTMATH = frozenset({"contract", "arcp", "nsz"})
+
+
+def jit(fn=None, *, step=False, **options):
     """``numba.njit(cache=True, error_model="numpy")``: nopython only; a division by zero gives
-    inf/NaN (flagged as a blow-up by the kernel) instead of raising inside a parallel loop."""
+    inf/NaN (flagged as a blow-up by the kernel) instead of raising inside a parallel loop.
+
+    ``step=True`` marks a function of the kernel's step loop that reads and writes the arrays
+    it is given but never creates one: it is compiled without numba's reference counting (each
+    array view would otherwise cost an atomic increment and decrement of a count shared by all
+    the flights and threads reading the same table) and with ``STEP_FASTMATH``. Functions
+    inlined into it (``inline="always"``) are compiled with its flags."""
     opts = {"cache": True, "error_model": "numpy", "nogil": True}
+    if step:
+        opts["_nrt"] = False
+        opts["fastmath"] = set(STEP_FASTMATH)
     opts.update(options)
     if fn is None:
         return lambda f: numba.njit(**opts)(f)

@@ -51,7 +51,7 @@ def geopotential(z_m):
     return R0_M * z_m / (R0_M + z_m)
 
 
-@jit
+@jit(step=True)
 def layer_index(h_m, base_h):
     """The layer holding geopotential height h: the last base at or below it (0 below the first).
     Bases past the profile may be padded with +inf."""
@@ -66,11 +66,11 @@ def pressure_in_layer(p_base, t_base, lapse, dh):
     """Hydrostatic pressure dh above a layer base [US76 eqs. 33a, 33b]:
     p_b (T_b / T)^(g0 / (R L)) in a gradient layer, p_b exp(-g0 dh / (R T_b)) in an isothermal one."""
     if lapse != 0.0:
-        return p_base * math.exp(-(G_OVER_R / lapse) * math.log((t_base + lapse * dh) / t_base))
+        return p_base * math.pow((t_base + lapse * dh) / t_base, -G_OVER_R / lapse)
     return p_base * math.exp(-G_OVER_R * dh / t_base)
 
 
-@jit
+@jit(step=True)
 def layer_tp(h_m, base_h, lapse, base_t, base_p):
     """(T, p) at geopotential height h_m in a layered atmosphere (per-layer arrays)."""
     i = layer_index(h_m, base_h)
@@ -85,7 +85,7 @@ def saturation_pressure_pa(t_k):
     return BUCK_E0_PA * math.exp((BUCK_A - t_c / BUCK_B_C) * t_c / (BUCK_C_C + t_c))
 
 
-@jit
+@jit(step=True)
 def air_state(z_msl_m, base_h, lapse, base_t, base_p, mixing_ratio, temperature_offset_k):
     """(T, p, rho, a) at a geometric altitude: the layers' T and p; ``temperature_offset_k``
     added to T after the pressure (it moves rho and a only); a vapour mixing ratio makes the

@@ -69,7 +69,7 @@ def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, bur
     return unit * thrust_scale, m, x_cg, inertia, flow
 
 
-@jit
+@jit(step=True)
 def _axis(x, xs, hint):
     """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket,
     searched from the index ``hint`` found last time)."""
@@ -81,7 +81,7 @@ def _axis(x, xs, hint):
     return i, (xc - xs[i]) / (xs[i + 1] - xs[i])
 
 
-@jit
+@jit(step=True)
 def _at(table, i, wx, j, wy):
     nx, ny = table.shape
     i1 = i + 1 if nx > 1 else i
@@ -229,7 +229,7 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
     aux[A_THRUST], aux[A_MASS] = thrust, m
 
 
-@jit
+@jit(step=True)
 def deployed_area(t_s, deploy_t, devices):
     """Σ Cd·A (m²) of the open devices at t, each growing linearly over its inflation time;
     ``deploy_t`` (D,) is +inf until a device is triggered (NaN: it failed); devices (D, 6) rows as

@@ -28,6 +28,10 @@ from srtfs.core.dynamics import (
     BX,
     BZ,
     CANOPY_ROWS,
+    K_WIND_DIRECTION,
+    K_WIND_EAST,
+    K_WIND_NORTH,
+    K_WIND_SPEED,
     KNOBS,
     STATE_SIZE,
     VE,
@@ -81,8 +85,9 @@ from srtfs.core.steps import (
     _rhs,
     _segment,
     _sep_time,
+    _wind_noisy,
 )
-from srtfs.core.wind import GUST_RING, gust_start
+from srtfs.core.wind import GUST_RING, gust_start, wind_from
 
 _EV = {name: k for k, name in enumerate(EVENT_NAMES)}
 I_RAIL_T, I_RAIL_V = _EV["rail_exit_time_s"], _EV["rail_exit_speed_mps"]
@@ -107,11 +112,29 @@ SI_SIZE = 6
 END = 6  # the row of k holding f(t + h, y1)
 
 
-@jit
+@jit(inline="always")
+def _copy(src, dst):
+    for r in range(src.shape[0]):
+        dst[r] = src[r]
+
+
+@jit(inline="always")
+def work_size(n_terms, n_devices):
+    """Floats of scratch ``fly_one`` needs: its state, stage and knob arrays, carved at its start."""
+    return 3 + 2 + 2 + GUST_RING + 3 + 2 * n_terms + KNOBS + 4 * STATE_SIZE + (END + 1) * STATE_SIZE \
+        + 2 * AUX + 2 * n_devices
+
+
+@jit(step=True)
 def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f,
-            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps, samples):
+            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps, samples, work,
+            hints):
     """Fly flight path i (block row b) to the ground: segment after segment (the stack, then
-    the body this path follows after each separation); returns its output-grid sample count."""
+    the body this path follows after each separation); returns its output-grid sample count.
+
+    ``work`` (``work_size`` floats) and ``hints`` (2 integers) are the flight's scratch, given by
+    the block loop: the step loop itself never creates an array (it is compiled without
+    reference counting, ``jit(step=True)``)."""
     seg = 0
     p = fp[i, 0]
     n_seg = int(p.n_segments)
@@ -128,29 +151,44 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     pending_ignition = False  # an upper stage's motor waits for its ignition (inhibits checked then)
     ign_code = 0
     ce, se = math.cos(p.elevation_rad), math.sin(p.elevation_rad)
-    rail = np.array([ce * math.sin(p.azimuth_rad), ce * math.cos(p.azimuth_rad), se])
-    downrange = np.array([math.sin(p.azimuth_rad), math.cos(p.azimuth_rad)])
-    grav = np.empty(2)
+    n_terms = noise_knob.shape[0]
+    o = 0
+    rail, o = work[o:o + 3], o + 3
+    downrange, o = work[o:o + 2], o + 2
+    grav, o = work[o:o + 2], o + 2
+    ring, o = work[o:o + GUST_RING], o + GUST_RING
+    gstate, o = work[o:o + 3], o + 3
+    walk, o = work[o:o + n_terms], o + n_terms
+    walk_next, o = work[o:o + n_terms], o + n_terms
+    kn, o = work[o:o + KNOBS], o + KNOBS
+    y, o = work[o:o + STATE_SIZE], o + STATE_SIZE
+    y1, o = work[o:o + STATE_SIZE], o + STATE_SIZE
+    yi, o = work[o:o + STATE_SIZE], o + STATE_SIZE
+    err, o = work[o:o + (STATE_SIZE if adaptive else 0)], o + STATE_SIZE
+    k, o = work[o:o + (END + 1) * STATE_SIZE].reshape((END + 1, STATE_SIZE)), o + (END + 1) * STATE_SIZE
+    aux, o = work[o:o + AUX], o + AUX
+    aux1, o = work[o:o + AUX], o + AUX
+    deploy_t, o = work[o:o + dev.shape[0]], o + dev.shape[0]  # +inf: not triggered; NaN: failed
+    s_dep = work[o:o + dev.shape[0]]
+    rail[0], rail[1], rail[2] = ce * math.sin(p.azimuth_rad), ce * math.cos(p.azimuth_rad), se
+    downrange[0], downrange[1] = math.sin(p.azimuth_rad), math.cos(p.azimuth_rad)
     grav[0], grav[1] = gravity_coefficients(p.latitude_deg)
-    ring, gstate = np.zeros(GUST_RING), np.zeros(3)
+    ring[:] = 0.0
+    gstate[:] = 0.0
     if p.gusts != 0.0:
         gust_start(ring, gstate, p.key)
     env = (layers[i], si[S_PROFILE], wind_tables[wind_index[i]], ring, gstate)
-    n_terms = noise_knob.shape[0]
-    walk, walk_next = np.zeros(n_terms), np.zeros(n_terms)
-    kn = np.empty(KNOBS)
-    y = np.zeros(STATE_SIZE)
-    y[BX:BZ + 1] = rail
-    y1, yi = np.empty(STATE_SIZE), np.empty(STATE_SIZE)
-    err = np.empty(STATE_SIZE if adaptive else 0)
-    k = np.zeros((END + 1, STATE_SIZE))  # rows: the six stages, then the step's end
-    aux, aux1 = np.empty(AUX), np.empty(AUX)
-    hints = np.zeros(2, np.int64)  # the last Mach and alpha brackets (table searches start there)
-    deploy_t = np.full(dev.shape[0], math.inf)  # +inf: not triggered yet; NaN: a failed device
+    walk[:] = 0.0
+    walk_next[:] = 0.0
+    y[:] = 0.0
+    y[BX], y[BX + 1], y[BZ] = rail[0], rail[1], rail[2]
+    k[:, :] = 0.0  # rows: the six stages, then the step's end
+    hints[:] = 0  # the last Mach and alpha brackets (table searches start there)
+    wind_noisy = _wind_noisy(noise_knob)  # else the reference wind's components once, here
+    _base_knobs(p, kn)
+    kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
     for d in range(dev.shape[0]):
-        if dev[d, DEV_FAILED] != 0.0:
-            deploy_t[d] = math.nan
-    s_dep = np.empty(dev.shape[0])
+        deploy_t[d] = math.nan if dev[d, DEV_FAILED] != 0.0 else math.inf
     phase = RAIL
     t = 0.0
     counter = np.uint64(0)
@@ -177,7 +215,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             h = min(h, te - t)
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
         _base_knobs(p, kn)
-        _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word)
+        _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word,
+               wind_noisy)
         # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
         # stage 0 at (t, y); stages 1..S-1 at (t + c_i h, y_i); then, only when an event must be
         # located, row END at the step's end (t + h, y1) for the Hermite interpolant.
@@ -187,13 +226,13 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         while True:
             if s == 0:
                 ts = t
-                yi[:] = y
+                _copy(y, yi)
             elif s < stages:
                 ts = t + C[s] * h
                 stage_state(y, k, s, h, rows, yi)
             else:
                 ts = t + h
-                yi[:] = y1
+                _copy(y1, yi)
             _rhs(phase, ts, yi, k[s], aux if s == 0 else aux1, p, kn, env, vehicle, model, burning, grav,
                  rail, deploy_t, dev, hints, s == 0)
             if s == 0:
@@ -212,7 +251,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                     v2 = max(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2, 1.0)
                     drag_rate = math.sqrt((ax * ax + ay * ay + az * az) / v2)
             if s == stages - 1:
-                y1[:] = y
+                _copy(y, y1)
                 solution(y, k, h, rows, extrapolate, y1, err)
                 if adaptive:
                     norm = error_norm_1d(err, y, y1, rows, STATE_SIZE, sf[F_RTOL], sf[F_ATOL])
@@ -236,7 +275,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         if rejected:
             continue
         counter += np.uint64(1)
-        walk[:] = walk_next
+        _copy(walk_next, walk)
         t_new = t + h
         # -- events -------------------------------------------------------------------------------
         if _diverged(y1, rows):
@@ -384,10 +423,13 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
 def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
                config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps,
                samples, counts):
+    size = work_size(noise_knob.shape[0], devices.shape[1])
     for b in prange(stop - start):
+        work = np.empty(size)
+        hints = np.zeros(2, np.int64)
         counts[b] = fly_one(start + b, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
                             fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word,
-                            events, status, steps, samples)
+                            events, status, steps, samples, work, hints)
 
 
 fly_block = jit(_fly_block, parallel=True)  # local runs: threads over the block's flights

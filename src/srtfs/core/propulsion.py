@@ -129,17 +129,21 @@ def consumed_mass_kg(t_s: np.ndarray, flow_time_s: np.ndarray, flow_kgps: np.nda
 
 
 # -- the scalar model the kernel evaluates ---------------------------------------------------------
-@jit
+@jit(step=True)
 def solid_motor(tau_s, burn_time_scale, time_s, thrust_n, impulse_fraction, propellant_kg, total_impulse_ns):
     """(thrust per unit thrust_scale, propellant left, mass flow) of a solid motor at unscaled
     time tau = t / s_b: F0(tau) / s_b; m_p (1 - f(tau)); m_p F0(tau) / (s_b I_total)."""
+    if tau_s > time_s[time_s.shape[0] - 1]:  # burnt out: no thrust, nothing left, no flow
+        return 0.0, 0.0, 0.0
+    if tau_s < time_s[0]:  # not lit yet: the full grain
+        return 0.0, propellant_kg, 0.0
     f0 = interp_outside(tau_s, time_s, thrust_n, 0.0, 0.0)
     burned = interp_outside(tau_s, time_s, impulse_fraction, 0.0, 1.0)
     flow = propellant_kg * f0 / (burn_time_scale * total_impulse_ns) if total_impulse_ns > 0.0 else 0.0
     return f0 / burn_time_scale, propellant_kg * (1.0 - burned), flow
 
 
-@jit
+@jit(step=True)
 def flow_table(tau_s, burn_time_scale, time_s, flow_kgps, cumulative_kg, mass_kg):
     """(mass left, mass flow) of a hybrid's oxidizer or fuel: the table's consumption scaled to
     the loaded mass, its time stretched by s_b (empty table: nothing burns)."""

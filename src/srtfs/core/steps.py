@@ -79,9 +79,20 @@ def _base_knobs(p, kn):
 
 
 @jit(inline="always")
-def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
+def _wind_noisy(knob):
+    """Whether a noise term moves the reference wind's speed or direction (then its east and
+    north components are formed every step)."""
+    for k in range(knob.shape[0]):
+        if knob[k] == K_WIND_SPEED or knob[k] == K_WIND_DIRECTION:
+            return True
+    return False
+
+
+@jit(inline="always")
+def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, wind_noisy):
     """This step's knob values: the flight's values plus each noise term's draw for step
-    ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ)."""
+    ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ); the wind's
+    components follow a noisy speed or direction (else they keep the flight's)."""
     for k in range(knob.shape[0]):
         if process[k] == P_UNIFORM:
             kn[knob[k]] += scale[k] * (2.0 * rng.uniform(key, word[k], counter) - 1.0)
@@ -90,7 +101,8 @@ def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word):
         else:
             kn[knob[k]] += walk[k]
             walk_next[k] = walk[k] + scale[k] * math.sqrt(h) * rng.normal(key, word[k], counter)
-    kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
+    if wind_noisy:
+        kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
 
 
 @jit(inline="always")
@@ -128,7 +140,7 @@ def _canopy_step(drag_rate, dt, descent_dt):
     return h
 
 
-@jit
+@jit(step=True)
 def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
     """The output-grid values of one sample (TRAJECTORY_VARS order) into samples[b, :, j]."""
     if j >= cap:
@@ -180,7 +192,7 @@ def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, tr
     return False
 
 
-@jit
+@jit(step=True)
 def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
     """The vehicle of a flight's segment entered at t (a stack, or a body after separation):
     its configuration's tables and its motor's ignition time (a separated body that tumbles

@@ -14,7 +14,7 @@ import numpy as np
 from srtfs.core._jit import jit
 
 
-@jit
+@jit(step=True)
 def bracket(x, xs):
     """The last index j with xs[j] <= x (0 when x < xs[0]); binary search."""
     lo, hi = 0, xs.shape[0] - 1
@@ -48,7 +48,7 @@ def bracket_near(x, xs, j):
     return j
 
 
-@jit
+@jit(step=True)
 def interp(x, xs, ys):
     """Linear interpolation of ys(xs) at x; the end values beyond the ends."""
     n = xs.shape[0]
@@ -60,7 +60,7 @@ def interp(x, xs, ys):
     return ys[j] + (ys[j + 1] - ys[j]) * (x - xs[j]) / (xs[j + 1] - xs[j])
 
 
-@jit
+@jit(step=True)
 def interp_outside(x, xs, ys, left, right):
     """``interp`` with ``left`` before the first knot and ``right`` after the last."""
     if x < xs[0]:
@@ -70,7 +70,7 @@ def interp_outside(x, xs, ys, left, right):
     return interp(x, xs, ys)
 
 
-@jit
+@jit(step=True)
 def bilinear(table, xs, ys, x, y):
     """Bilinear interpolation of table (X, Y) at (x, y), clamped at the axis ends; Y = 1 or
     X = 1 reduce to one axis."""

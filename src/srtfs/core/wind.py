@@ -77,7 +77,7 @@ def profile_factor(profile, height_agl_m, reference_height_m, exponent, roughnes
     return 1.0
 
 
-@jit
+@jit(step=True)
 def table_wind(height_m, table):
     """(east, north, turbulence intensity) of a wind table (4, P): height, east, north,
     intensity rows; linear per component, constant beyond the ends (NaN intensity: none given)."""
@@ -91,7 +91,7 @@ def pink_step(white, previous1, previous2):
     return white - _A1 * previous1 - _A2 * previous2
 
 
-@jit
+@jit(step=True)
 def gust_start(ring, state, key):
     """A flight's gust series from its key: the filter run over the first GUST_DROP raw samples
     (discarded); ``state`` = [x_(n-1), x_(n-2), samples drawn]."""
@@ -104,7 +104,7 @@ def gust_start(ring, state, key):
     ring[:] = np.nan
 
 
-@jit
+@jit(step=True)
 def _gust_draw(ring, state, key, upto):
     """Draw the series up to sample index ``upto`` (unit variance, into the ring)."""
     word = rng.stream_word_gust()
@@ -118,7 +118,7 @@ def _gust_draw(ring, state, key, upto):
     state[0], state[1], state[2] = x1, x2, float(drawn)
 
 
-@jit
+@jit(step=True)
 def gust_at(t_s, ring, state, key):
     """The flight's unit-variance gust at time t: linear between its 20 Hz samples (sample k at
     k / 20 s). Times only move forward by less than the ring between calls."""
