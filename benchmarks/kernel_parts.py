@@ -22,7 +22,7 @@ import numpy as np
 
 from srtfs.core import engine, kernel
 from srtfs.core._jit import jit
-from srtfs.core.dynamics import BX, KNOBS, STATE_SIZE, VU, WX, air, motor_state
+from srtfs.core.dynamics import AIR_MEMO, BX, KNOBS, STATE_SIZE, VU, WX, air, motor_state
 from srtfs.core.gravity import gravity_coefficients
 from srtfs.core.integrate import solution, stage_state
 from srtfs.core.phases import ASCENT, CANOPY
@@ -30,8 +30,11 @@ from srtfs.core.wind import GUST_RING, gust_start
 
 
 @jit
-def _setup(i, fp, devices, layers, wind_tables, wind_index, si):
-    p = fp[i]
+def _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f, si, noise_knob,
+           noise_process, noise_scale, noise_word):
+    """Flight i's set-up as ``kernel.fly_one`` does it: rail axis, gravity, gusts, the flight's
+    remembered powers, its vehicle (first segment) and this step's knob values."""
+    p = fp[i, 0]
     ce, se = math.cos(p.elevation_rad), math.sin(p.elevation_rad)
     rail = np.array([ce * math.sin(p.azimuth_rad), ce * math.cos(p.azimuth_rad), se])
     grav = np.empty(2)
@@ -39,25 +42,26 @@ def _setup(i, fp, devices, layers, wind_tables, wind_index, si):
     ring, gstate = np.zeros(GUST_RING), np.zeros(3)
     if p.gusts != 0.0:
         gust_start(ring, gstate, p.key)
-    return rail, grav, ring, gstate
+    memo = np.full(AIR_MEMO, np.nan)
+    env = (layers[i], si[kernel.S_PROFILE], wind_tables[wind_index[i]], ring, gstate, memo)
+    vehicle = kernel._segment(p, 0.0, 0.0, motors, oxs, fus, aeros, config_f, si)
+    kn = np.empty(KNOBS)
+    n = noise_knob.shape[0]
+    kernel._base_knobs(p, kn)
+    kernel._noise(kn, np.zeros(n), np.zeros(n), p.key, np.uint64(0), 0.01, noise_knob, noise_process,
+                  noise_scale, noise_word, True)
+    return p, rail, grav, env, vehicle, kn
 
 
 @jit
 def rhs_loop(reps, phase, t0, y0, burning, i, fp, devices, triggers, layers, wind_tables, wind_index,
-             motor, ox, fu, aero, sf, si, noise_knob, noise_process, noise_scale, noise_word):
+             motors, oxs, fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` right-hand sides of ``phase`` (every 5th with the derived outputs, as stage 0);
     returns a checksum."""
-    p = fp[i]
+    p, rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus,
+                                             aeros, config_f, si, noise_knob, noise_process, noise_scale,
+                                             noise_word)
     dev = devices[i]
-    rail, grav, ring, gstate = _setup(i, fp, devices, layers, wind_tables, wind_index, si)
-    env = (layers[i], si[kernel.S_PROFILE], wind_tables[wind_index[i]], ring, gstate)
-    tb = sf[kernel.F_CURVE_END] * p.burn_time_scale
-    vehicle = (motor, ox, fu, si[kernel.S_KIND], sf[kernel.F_IMPULSE], aero, tb)
-    kn = np.empty(KNOBS)
-    walk, walk_next = np.zeros(noise_knob.shape[0]), np.zeros(noise_knob.shape[0])
-    kernel._base_knobs(p, kn)
-    kernel._noise(kn, walk, walk_next, p.key, np.uint64(0), 0.01, noise_knob, noise_process, noise_scale,
-                  noise_word)
     deploy_t = np.full(dev.shape[0], math.inf)
     if phase == CANOPY:
         deploy_t[0] = 0.5 * t0  # the first device open for a while
@@ -72,28 +76,25 @@ def rhs_loop(reps, phase, t0, y0, burning, i, fp, devices, triggers, layers, win
 
 
 @jit
-def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero,
-             sf, si, noise_knob, noise_process, noise_scale, noise_word):
+def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus,
+             aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` calls of one shared piece of both right-hand sides: the air (atmosphere, gravity,
     wind and gusts: ``what`` = 0) or the motor's state (thrust, mass, CG, inertia: 1)."""
-    p = fp[i]
-    rail, grav, ring, gstate = _setup(i, fp, devices, layers, wind_tables, wind_index, si)
-    lay, profile, table = layers[i], si[kernel.S_PROFILE], wind_tables[wind_index[i]]
-    kn = np.empty(KNOBS)
-    walk, walk_next = np.zeros(noise_knob.shape[0]), np.zeros(noise_knob.shape[0])
-    kernel._base_knobs(p, kn)
-    kernel._noise(kn, walk, walk_next, p.key, np.uint64(0), 0.01, noise_knob, noise_process, noise_scale,
-                  noise_word)
-    burning = t0 < sf[kernel.F_CURVE_END] * p.burn_time_scale
+    p, rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus,
+                                             aeros, config_f, si, noise_knob, noise_process, noise_scale,
+                                             noise_word)
+    lay, profile, table, ring, gstate, memo = env
+    motor, ox, fu, kind, impulse, aero, tb, t_ign, burnt = vehicle
+    burning = t0 < tb
     acc = 0.0
     for r in range(reps):
         t = t0 + 1e-7 * (r % 1000)
         if what == 0:
-            rho, a, g, we, wn = air(t, z, p, kn, lay, profile, table, ring, gstate, grav)
+            rho, a, g, we, wn = air(t, z + 1e-4 * (r % 1000), p, kn, lay, profile, table, ring, gstate, grav,
+                                    memo)
             acc += rho + we
         else:
-            thrust, m, x_cg, inertia, flow = motor_state(t, p, motor, ox, fu, si[kernel.S_KIND],
-                                                         sf[kernel.F_IMPULSE], kn[0], burning)
+            thrust, m, x_cg, inertia, flow = motor_state(t, p, motor, ox, fu, kind, impulse, kn[0], burning)
             acc += m + thrust
     return acc
 
@@ -101,7 +102,7 @@ def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, w
 @jit
 def noise_loop(reps, i, fp, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` steps' knob values: the flight's, plus each noise term's draw."""
-    p = fp[i]
+    p = fp[i, 0]
     kn = np.empty(KNOBS)
     n = noise_knob.shape[0]
     walk, walk_next = np.zeros(n), np.zeros(n)
@@ -109,7 +110,7 @@ def noise_loop(reps, i, fp, noise_knob, noise_process, noise_scale, noise_word):
     for r in range(reps):
         kernel._base_knobs(p, kn)
         kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
-                      noise_word)
+                      noise_word, True)
         walk[:] = walk_next
         acc += kn[0]
     return acc
@@ -147,14 +148,14 @@ def _state(phase: int) -> np.ndarray:
 
 def _packed(veh, params, settings, keys, noise):
     """The kernel's arguments as ``engine.fly`` packs them (its own private helpers)."""
-    fp = engine._flight_records(params, keys, veh)
+    fp = engine._flight_records([params], keys, veh)
     devices, layers = engine._devices(params), engine._layers(params)
     triggers = np.array([engine.TRIGGER_CODES[t] for t in veh.device_triggers], np.int64)
     wind_tables = engine._wind_tables(veh)
     wind_index = np.asarray(params.wind_table_index, float).astype(np.int64)
-    motor, ox, fu, aero = engine._shared(veh)
+    motors, oxs, fus, aeros, config_f = engine._configurations([veh])
     sf, si = engine._settings(veh, settings)
-    return (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, sf, si,
+    return (fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f, sf, si,
             *engine._noise(tuple(noise)))
 
 
@@ -173,8 +174,8 @@ def measure(veh, params, settings, keys, noise, reps: int = 200_000) -> dict:
     """ns per call of each part for flight 0 of the batch (compiles the loops the first time)."""
     t0 = time.perf_counter()
     a = _packed(veh, params, settings, keys, noise)
-    fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, sf, si = a[:12]
-    noise_arrays = a[12:]
+    fp = a[0]
+    noise_arrays = a[13:]
     rest = (0, *a)
     out = {
         "rhs_body_boost_ns": _ns(rhs_loop, reps, ASCENT, 1.0, _state(ASCENT), True, *rest),
@@ -186,7 +187,7 @@ def measure(veh, params, settings, keys, noise, reps: int = 200_000) -> dict:
         "noise_per_step_ns": _ns(noise_loop, reps, 0, fp, *noise_arrays),
         "stage_sums_body_per_step_ns": _ns(stages_loop, reps, _state(ASCENT), STATE_SIZE),
         "stage_sums_canopy_per_step_ns": _ns(stages_loop, reps, _state(CANOPY), 6),
-        "noise_terms": len(noise), "gusts": bool(fp["gusts"][0]),
+        "noise_terms": len(noise), "gusts": bool(fp["gusts"][0, 0]),
     }
     out["wall_incl_compile_s"] = time.perf_counter() - t0
     return out

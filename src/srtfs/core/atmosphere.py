@@ -38,6 +38,7 @@ from srtfs.core.constants import (
     US76_LAPSE_K_PER_M,
     US76_TOP_M,
 )
+from srtfs.core.powers import MEMO, power
 
 G_OVER_R = G0_MPS2 / R_AIR  # K/m, g0 M0 / R* = 0.034163195
 GAMMA_R = GAMMA_AIR * R_AIR
@@ -70,12 +71,24 @@ def pressure_in_layer(p_base, t_base, lapse, dh):
     return p_base * math.exp(-G_OVER_R * dh / t_base)
 
 
+PRESSURE_MEMO = 3 + MEMO  # the layer, 1 / T_b, the exponent, then ``powers.power``'s memo
+
+
 @jit(step=True)
-def layer_tp(h_m, base_h, lapse, base_t, base_p):
-    """(T, p) at geopotential height h_m in a layered atmosphere (per-layer arrays)."""
+def layer_tp(h_m, base_h, lapse, base_t, base_p, memo):
+    """(T, p) at geopotential height h_m in a layered atmosphere (per-layer arrays). ``memo``
+    (``PRESSURE_MEMO`` floats, or empty) remembers the flight's layer, its 1 / T_b and exponent
+    and the last pressure ratio, so a gradient layer's p_b (T / T_b)^(-g0 / (R L)) costs no
+    division."""
     i = layer_index(h_m, base_h)
     dh = h_m - base_h[i]
-    return base_t[i] + lapse[i] * dh, pressure_in_layer(base_p[i], base_t[i], lapse[i], dh)
+    t = base_t[i] + lapse[i] * dh
+    if lapse[i] == 0.0 or memo.shape[0] != PRESSURE_MEMO:
+        return t, pressure_in_layer(base_p[i], base_t[i], lapse[i], dh)
+    if memo[0] != i:  # a new layer: its constants, and nothing remembered of its powers
+        memo[0], memo[1], memo[2] = i, 1.0 / base_t[i], -G_OVER_R / lapse[i]
+        memo[3:] = math.nan
+    return t, base_p[i] * power(t * memo[1], memo[2], memo[3:])
 
 
 @jit(inline="always")
@@ -86,11 +99,12 @@ def saturation_pressure_pa(t_k):
 
 
 @jit(step=True)
-def air_state(z_msl_m, base_h, lapse, base_t, base_p, mixing_ratio, temperature_offset_k):
+def air_state(z_msl_m, base_h, lapse, base_t, base_p, mixing_ratio, temperature_offset_k, memo):
     """(T, p, rho, a) at a geometric altitude: the layers' T and p; ``temperature_offset_k``
     added to T after the pressure (it moves rho and a only); a vapour mixing ratio makes the
-    density moist, its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]."""
-    t, p = layer_tp(geopotential(z_msl_m), base_h, lapse, base_t, base_p)
+    density moist, its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]. ``memo``:
+    ``layer_tp``'s (empty: ``math.pow`` every time)."""
+    t, p = layer_tp(geopotential(z_msl_m), base_h, lapse, base_t, base_p, memo)
     t = t + temperature_offset_k
     rho = p / (R_AIR * t)
     if mixing_ratio != 0.0:
@@ -138,7 +152,7 @@ class Layers(NamedTuple):
 def _state_many(z, col, base_h, lapse, base_t, base_p, mixing, offset, out):
     for i in range(z.shape[0]):
         c = col[i]
-        t, p, rho, a = air_state(z[i], base_h, lapse, base_t[c], base_p[c], mixing[i], offset[i])
+        t, p, rho, a = air_state(z[i], base_h, lapse, base_t[c], base_p[c], mixing[i], offset[i], np.empty(0))
         out[0, i], out[1, i], out[2, i], out[3, i] = t, p, rho, a
 
 
@@ -146,7 +160,7 @@ def _state_many(z, col, base_h, lapse, base_t, base_p, mixing, offset, out):
 def _tp_many(h, col, base_h, lapse, base_t, base_p, out):
     for i in range(h.shape[0]):
         c = col[i]
-        out[0, i], out[1, i] = layer_tp(h[i], base_h, lapse, base_t[c], base_p[c])
+        out[0, i], out[1, i] = layer_tp(h[i], base_h, lapse, base_t[c], base_p[c], np.empty(0))
 
 
 def _flights(layers: Layers, *values):

@@ -21,9 +21,10 @@ import math
 import numpy as np
 
 from srtfs.core._jit import jit
-from srtfs.core.atmosphere import air_state
+from srtfs.core.atmosphere import PRESSURE_MEMO, air_state
 from srtfs.core.gravity import gravity_at
 from srtfs.core.mass import about_cg, add_part
+from srtfs.core.powers import MEMO
 from srtfs.core.propulsion import flow_table, solid_motor
 from srtfs.core.tables import bracket_near, interp_outside
 from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
@@ -31,6 +32,7 @@ from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
 STATE_SIZE = 12
 E, N, U, VE, VN, VU, BX, BY, BZ, WX, WY, WZ = range(STATE_SIZE)
 CANOPY_ROWS = 6
+AIR_MEMO = PRESSURE_MEMO + MEMO  # a flight's remembered powers (``air``)
 
 # the step's knob values (kn): configured value plus this step's noise, in records.KNOB_SLOTS order
 K_THRUST, K_CD, K_CN, K_DENSITY, K_TEMPERATURE, K_WIND_SPEED, K_WIND_DIRECTION = range(7)
@@ -122,7 +124,7 @@ def coefficients(aero, mach, alpha_deg, power_on, hints):
 
 
 @jit(inline="always")
-def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
+def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key, memo):
     """Wind (east, north) at height z and time t: the mean profile (or table) times the gust
     factor 1 + I x(t), I the local level's turbulence intensity (the flight's where none)."""
     if profile == TABLE:
@@ -130,7 +132,8 @@ def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
         if math.isnan(intensity):
             intensity = p.turbulence_intensity
     else:
-        f = profile_factor(profile, z_agl_m, p.wind_reference_height_m, p.wind_exponent, p.wind_roughness_m)
+        f = profile_factor(profile, z_agl_m, p.wind_reference_height_m, p.wind_exponent, p.wind_roughness_m,
+                           memo)
         east, north, intensity = kn[K_WIND_EAST] * f, kn[K_WIND_NORTH] * f, p.turbulence_intensity
     if p.gusts != 0.0 and intensity != 0.0:
         factor = 1.0 + intensity * gust_at(t_s, gust_ring, gust_state, key)
@@ -139,13 +142,14 @@ def wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, key):
 
 
 @jit(inline="always")
-def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav):
-    """(rho, speed of sound, gravity, wind east, wind north) at height z AGL."""
+def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav, memo):
+    """(rho, speed of sound, gravity, wind east, wind north) at height z AGL; ``memo``
+    (``AIR_MEMO``) the flight's remembered pressure ratio and wind-profile power."""
     alt = p.site_elevation_m + z_agl_m
     _, _, rho, a = air_state(alt, layers[0], layers[1], layers[2], layers[3], p.mixing_ratio,
-                             kn[K_TEMPERATURE])
+                             kn[K_TEMPERATURE], memo[0:PRESSURE_MEMO])
     g = gravity_at(grav[0], grav[1], alt)
-    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key)
+    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key, memo[PRESSURE_MEMO:AIR_MEMO])
     return rho * kn[K_DENSITY], a, g, we, wn
 
 
@@ -153,10 +157,13 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
 def surroundings(t_s, y, p, kn, env, vehicle, burning, grav):
     """What every phase's right-hand side starts from: the air (rho, a), gravity, the motor's
     state (thrust, mass, x_cg, inertia, mass flow) and the air-relative velocity."""
-    layers, profile, table, gust_ring, gust_state = env
-    motor, ox, fu, kind, impulse, aero, tb, t_ign = vehicle
-    rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav)
-    motor_now = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
+    layers, profile, table, gust_ring, gust_state, memo = env
+    motor, ox, fu, kind, impulse, aero, tb, t_ign, burnt = vehicle
+    rho, a, g, we, wn = air(t_s, y[U], p, kn, layers, profile, table, gust_ring, gust_state, grav, memo)
+    if kind == SOLID and t_s > tb >= t_ign:  # a burnt-out solid motor: the segment's constant state
+        motor_now = burnt
+    else:
+        motor_now = motor_state(t_s - t_ign, p, motor, ox, fu, kind, impulse, kn[K_THRUST], burning)
     return rho, a, g, y[VE] - we, y[VN] - wn, y[VU], motor_now
 
 
@@ -240,7 +247,7 @@ def deployed_area(t_s, deploy_t, devices):
         if not since >= 0.0:
             continue
         inflation = devices[d, 4]
-        area += devices[d, 0] * (min(since / inflation, 1.0) if inflation > 0.0 else 1.0)
+        area += devices[d, 0] if since >= inflation else devices[d, 0] * (since / inflation)
     return area
 
 

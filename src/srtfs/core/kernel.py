@@ -24,6 +24,7 @@ from srtfs.core._jit import jit, prange
 from srtfs.core.dynamics import (
     A_MACH,
     A_QDYN,
+    AIR_MEMO,
     AUX,
     BX,
     BZ,
@@ -121,7 +122,7 @@ def _copy(src, dst):
 @jit(inline="always")
 def work_size(n_terms, n_devices):
     """Floats of scratch ``fly_one`` needs: its state, stage and knob arrays, carved at its start."""
-    return 3 + 2 + 2 + GUST_RING + 3 + 2 * n_terms + KNOBS + 4 * STATE_SIZE + (END + 1) * STATE_SIZE \
+    return 3 + 2 + 2 + GUST_RING + 3 + AIR_MEMO + 2 * n_terms + KNOBS + 4 * STATE_SIZE + (END + 1) * STATE_SIZE \
         + 2 * AUX + 2 * n_devices
 
 
@@ -158,6 +159,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     grav, o = work[o:o + 2], o + 2
     ring, o = work[o:o + GUST_RING], o + GUST_RING
     gstate, o = work[o:o + 3], o + 3
+    memo, o = work[o:o + AIR_MEMO], o + AIR_MEMO
     walk, o = work[o:o + n_terms], o + n_terms
     walk_next, o = work[o:o + n_terms], o + n_terms
     kn, o = work[o:o + KNOBS], o + KNOBS
@@ -177,7 +179,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     gstate[:] = 0.0
     if p.gusts != 0.0:
         gust_start(ring, gstate, p.key)
-    env = (layers[i], si[S_PROFILE], wind_tables[wind_index[i]], ring, gstate)
+    memo[:] = math.nan  # nothing remembered yet
+    env = (layers[i], si[S_PROFILE], wind_tables[wind_index[i]], ring, gstate, memo)
     walk[:] = 0.0
     walk_next[:] = 0.0
     y[:] = 0.0
@@ -363,7 +366,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             ign_code = _inhibited(p, y1)
             if ign_code != 0:
                 vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5], -math.inf,
-                           math.inf)
+                           math.inf, vehicle[8])
                 tb, burnout_done = -math.inf, True
             else:
                 ev[I_IGNITION] = t_ign
@@ -382,7 +385,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                 ign_code = _inhibited(p, y1)
                 if ign_code != 0:
                     vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5],
-                               -math.inf, math.inf)
+                               -math.inf, math.inf, vehicle[8])
                     tb, burnout_done = -math.inf, True
                 else:
                     ev[I_IGNITION] = t_ign

@@ -6,8 +6,8 @@ stream ``SeedSequence(seed).spawn(n)[i]`` would give it. A draw is then a pure f
 pseudorandom number generators") over the key and a counter, so the numbers for step *n* of
 flight *i* never depend on how many other flights share the arrays, on the chunking, on the
 thread or on the worker that flies them. Uniforms are mapped to normals through the inverse
-normal CDF (``ndtri``: Acklam's rational approximation polished by one Halley step on
-``erfc``, relative error below 1e-15 over (0, 1)).
+normal CDF (``ndtri``: Wichura's AS 241, relative error about 1e-16 over (0, 1), no logarithm
+in the central 85 %).
 
 The scalar functions (``uniform``, ``normal``) are what the kernel calls per step; ``uniforms``
 and ``normals`` are the same functions over arrays, for the once-per-flight dispersion draws.
@@ -76,16 +76,33 @@ def uniform(key, stream_word_, counter):
     return (float(random_word(key, stream_word_, counter) >> S11) + 0.5) * INV_2_53
 
 
-# Acklam's coefficients (P. J. Acklam, "An algorithm for computing the inverse normal
-# cumulative distribution function", 2003; relative error 1.15e-9 before refinement).
-_A = (-3.969683028665376e01, 2.209460984245205e02, -2.759285104469687e02,
-      1.383577518672690e02, -3.066479806614716e01, 2.506628277459239e00)
-_B = (-5.447609879822406e01, 1.615858368580409e02, -1.556989798598866e02,
-      6.680131188771972e01, -1.328068155288572e01)
-_C = (-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e00,
-      -2.549732539343734e00, 4.374664141464968e00, 2.938163982698783e00)
-_D = (7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e00, 3.754408661907416e00)
-_SQRT_2PI = math.sqrt(2.0 * math.pi)
+# Wichura's AS 241 (PPND16), "The percentage points of the normal distribution", Applied
+# Statistics 37 (1988) 477-484: relative error about 1e-16; the central 85 % of (0, 1) is one
+# rational function (no logarithm). The coefficients as in CPython's statistics.NormalDist.
+_A = (3.3871328727963666080e0, 1.3314166789178437745e2, 1.9715909503065514427e3,
+      1.3731693765509461125e4, 4.5921953931549871457e4, 6.7265770927008700853e4,
+      3.3430575583588128105e4, 2.5090809287301226727e3)
+_B = (1.0, 4.2313330701600911252e1, 6.8718700749205790830e2, 5.3941960214247511077e3,
+      2.1213794301586595867e4, 3.9307895800092710610e4, 2.8729085735721942674e4,
+      5.2264952788528545610e3)
+_C = (1.42343711074968357734e0, 4.63033784615654529590e0, 5.76949722146069140550e0,
+      3.64784832476320460504e0, 1.27045825245236838258e0, 2.41780725177450611770e-1,
+      2.27238449892691845833e-2, 7.74545014278341407640e-4)
+_D = (1.0, 2.05319162663775882187e0, 1.67638483018380384940e0, 6.89767334985100004550e-1,
+      1.48103976427480074590e-1, 1.51986665636164571966e-2, 5.47593808499534494600e-4,
+      1.05075007164441684324e-9)
+_E = (6.65790464350110377720e0, 5.46378491116411436990e0, 1.78482653991729133580e0,
+      2.96560571828504891230e-1, 2.65321895265761230930e-2, 1.24266094738807843860e-3,
+      2.71155556874348757815e-5, 2.01033439929228813265e-7)
+_F = (1.0, 5.99832206555887937690e-1, 1.36929880922735805310e-1, 1.48753612908506148525e-2,
+      7.86869131145613259100e-4, 1.84631831751005468180e-5, 1.42151175831644588870e-7,
+      2.04426310338993978564e-15)
+
+
+@jit(inline="always")
+def _poly7(c, x):
+    """c[0] + c[1] x + ... + c[7] x^7 (Horner)."""
+    return ((((((c[7] * x + c[6]) * x + c[5]) * x + c[4]) * x + c[3]) * x + c[2]) * x + c[1]) * x + c[0]
 
 
 @jit(inline="always")
@@ -97,27 +114,16 @@ def ndtri(p):
         if p == 1.0:
             return math.inf
         return math.nan
-    a, b, c, d = _A, _B, _C, _D
-    if p < 0.02425:
-        q = math.sqrt(-2.0 * math.log(p))
-        x = ((((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-             / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0))
-    elif p > 1.0 - 0.02425:
-        q = math.sqrt(-2.0 * math.log(1.0 - p))
-        x = -((((((c[0] * q + c[1]) * q + c[2]) * q + c[3]) * q + c[4]) * q + c[5])
-              / ((((d[0] * q + d[1]) * q + d[2]) * q + d[3]) * q + 1.0))
+    q = p - 0.5
+    if abs(q) <= 0.425:
+        r = 0.180625 - q * q
+        return q * _poly7(_A, r) / _poly7(_B, r)
+    r = math.sqrt(-math.log(p if q < 0.0 else 1.0 - p))
+    if r <= 5.0:
+        x = _poly7(_C, r - 1.6) / _poly7(_D, r - 1.6)
     else:
-        q = p - 0.5
-        r = q * q
-        x = ((((((a[0] * r + a[1]) * r + a[2]) * r + a[3]) * r + a[4]) * r + a[5]) * q
-             / (((((b[0] * r + b[1]) * r + b[2]) * r + b[3]) * r + b[4]) * r + 1.0))
-    # one Halley step on Phi(x) - p (Phi from erfc: accurate in both tails)
-    if x < 0.0:
-        e = 0.5 * math.erfc(-x / math.sqrt(2.0)) - p
-    else:  # Phi(x) - p = (1 - p) - Q(x), without the cancellation near p = 1
-        e = (1.0 - p) - 0.5 * math.erfc(x / math.sqrt(2.0))
-    u = e * _SQRT_2PI * math.exp(0.5 * x * x)
-    return x - u / (1.0 + 0.5 * x * u)
+        x = _poly7(_E, r - 5.0) / _poly7(_F, r - 5.0)
+    return -x if q < 0.0 else x
 
 
 @jit(inline="always")

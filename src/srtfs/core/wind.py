@@ -16,6 +16,7 @@ import numpy as np
 from srtfs.core import rng
 from srtfs.core._jit import arg, jit
 from srtfs.core.constants import VON_KARMAN
+from srtfs.core.powers import power
 from srtfs.core.tables import interp, interp_array
 
 # Stationary standard deviation of the raw 2-pole, alpha = 5/3 Kasdin output for w ~ N(0, 1):
@@ -41,6 +42,7 @@ def kasdin_coefficients(alpha=PINK_ALPHA, poles=PINK_POLES) -> np.ndarray:
 
 
 _A1, _A2 = (float(c) for c in kasdin_coefficients()[1:])
+_NO_MEMO = np.empty(0)  # the array APIs: every power from math.pow
 
 
 # -- the scalar model -----------------------------------------------------------------------------
@@ -52,10 +54,10 @@ def wind_from(speed_mps, direction_from_deg):
 
 
 @jit(inline="always")
-def power_law_factor(height_agl_m, reference_height_m, exponent):
-    """(z / z_ref)^exponent; 0 at or below the ground."""
+def power_law_factor(height_agl_m, reference_height_m, exponent, memo):
+    """(z / z_ref)^exponent; 0 at or below the ground (``memo``: ``powers.power``'s, or empty)."""
     if height_agl_m > 0.0:
-        return math.exp(math.log(height_agl_m / reference_height_m) * exponent)
+        return power(height_agl_m / reference_height_m, exponent, memo)
     return 0.0
 
 
@@ -68,10 +70,10 @@ def log_law_factor(height_agl_m, reference_height_m, roughness_length_m):
 
 
 @jit(inline="always")
-def profile_factor(profile, height_agl_m, reference_height_m, exponent, roughness_length_m):
+def profile_factor(profile, height_agl_m, reference_height_m, exponent, roughness_length_m, memo):
     """U(z) / U_ref of an analytic profile (constant, power law, log law)."""
     if profile == POWER_LAW:
-        return power_law_factor(height_agl_m, reference_height_m, exponent)
+        return power_law_factor(height_agl_m, reference_height_m, exponent, memo)
     if profile == LOG_LAW:
         return log_law_factor(height_agl_m, reference_height_m, roughness_length_m)
     return 1.0
@@ -159,8 +161,8 @@ def _factor_array(fn, z, a, b):
 
 def power_law_speed(height_agl_m, speed_ref_mps, reference_height_m, exponent):
     """U_ref (z / z_ref)^exponent; 0 at or below the ground."""
-    return np.asarray(speed_ref_mps, float) * _factor_array(power_law_factor, height_agl_m,
-                                                            reference_height_m, exponent)
+    return np.asarray(speed_ref_mps, float) * _factor_array(
+        lambda z, ref, e: power_law_factor(z, ref, e, _NO_MEMO), height_agl_m, reference_height_m, exponent)
 
 
 def log_law_speed(height_agl_m, speed_ref_mps, reference_height_m, roughness_length_m):
