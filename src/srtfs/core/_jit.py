@@ -123,11 +123,17 @@ def engine_label() -> str:
     return f"srtfs-kernel {ENGINE_VERSION} (source {SOURCE_DIGEST}, numba {numba.__version__})"
 
 
+PARALLEL_CHUNK = 4  # flights a thread takes at a time from a block (flights differ in length)
+
+
 def set_threads(threads: int) -> int:
-    """Threads the parallel kernel may use (clamped to numba's pool); returns the number set."""
+    """Threads the parallel kernel may use (clamped to numba's pool); returns the number set.
+    The block's flights are handed out ``PARALLEL_CHUNK`` at a time rather than split in equal
+    halves up front, so a thread that drew short flights takes more of them."""
     n = max(1, min(int(threads), numba.config.NUMBA_NUM_THREADS))
     if not DISABLED:
         numba.set_num_threads(n)
+        numba.set_parallel_chunksize(PARALLEL_CHUNK)
     return n
 
 

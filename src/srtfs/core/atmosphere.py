@@ -52,7 +52,7 @@ def geopotential(z_m):
     return R0_M * z_m / (R0_M + z_m)
 
 
-@jit(step=True)
+@jit(step=True, inline="always")
 def layer_index(h_m, base_h):
     """The layer holding geopotential height h: the last base at or below it (0 below the first).
     Bases past the profile may be padded with +inf."""
@@ -74,7 +74,7 @@ def pressure_in_layer(p_base, t_base, lapse, dh):
 PRESSURE_MEMO = 3 + MEMO  # the layer, 1 / T_b, the exponent, then ``powers.power``'s memo
 
 
-@jit(step=True)
+@jit(step=True, inline="always")
 def layer_tp(h_m, base_h, lapse, base_t, base_p, memo):
     """(T, p) at geopotential height h_m in a layered atmosphere (per-layer arrays). ``memo``
     (``PRESSURE_MEMO`` floats, or empty) remembers the flight's layer, its 1 / T_b and exponent

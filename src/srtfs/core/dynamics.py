@@ -177,11 +177,12 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
     airspeed = math.sqrt(speed2)
     bx, by, bz = y[BX], y[BY], y[BZ]
     ux, uy, uz = rx, ry, rz  # the relative wind the angle of attack is taken from
+    u_norm = airspeed
     if model == PLANAR:  # its component in the rail's vertical plane (normal (cos az, -sin az, 0))
         nx, ny = math.cos(p.azimuth_rad), -math.sin(p.azimuth_rad)
         across = ux * nx + uy * ny
         ux, uy = ux - across * nx, uy - across * ny
-    u_norm = math.sqrt(ux * ux + uy * uy + uz * uz)
+        u_norm = math.sqrt(ux * ux + uy * uy + uz * uz)
     cos_a = 1.0
     if u_norm > 0.0 and not on_rail:
         ux, uy, uz = ux / u_norm, uy / u_norm, uz / u_norm

@@ -439,23 +439,24 @@ fly_block = jit(_fly_block, parallel=True)  # local runs: threads over the block
 fly_block_serial = jit(_fly_block)  # Dask workers and other threads: no nested thread pool
 
 
-@jit
+@jit(step=True)
 def merge_history(samples, counts, rows, kept_row, traj, count, total, total_sq, minimum, maximum):
     """Fold a block's samples into the streamed sums, in flight order; copy kept flights' rows
-    (``kept_row`` ≥ 0) into ``traj`` (K, V, T) float32."""
+    (``kept_row`` ≥ 0) into ``traj`` (K, V, T) float32. Each variable's row is swept along
+    time (contiguous, vectorised); a (variable, sample) sum still adds the flights in order."""
     for b in range(counts.shape[0]):
         n = counts[b]
         s = samples[b]
         for j in range(n):
             count[j] += 1
-            for v in range(rows):
-                x = s[v, j]
-                total[v, j] += x
-                total_sq[v, j] += x * x
-                if x < minimum[v, j]:
-                    minimum[v, j] = x
-                if x > maximum[v, j]:
-                    maximum[v, j] = x
+        for v in range(rows):
+            sv, tv, qv, lo, hi = s[v], total[v], total_sq[v], minimum[v], maximum[v]
+            for j in range(n):
+                x = sv[j]
+                tv[j] += x
+                qv[j] += x * x
+                lo[j] = min(lo[j], x)
+                hi[j] = max(hi[j], x)
         r = kept_row[b]
         if r >= 0:
             for v in range(rows):
