@@ -126,7 +126,7 @@ def ndtri(p):
     return -x if q < 0.0 else x
 
 
-@jit(inline="always")
+@jit(step=True)
 def normal(key, stream_word_, counter):
     """A standard normal number: ``ndtri`` of ``uniform``."""
     return ndtri(uniform(key, stream_word_, counter))
