@@ -76,7 +76,7 @@ def hermite(y0, f0, y1, f1, h, s):
             + (-2.0 * s3 + 3.0 * s2) * y1 + (s3 - s2) * h * f1)
 
 
-@jit(inline="always")
+@jit(step=True)
 def hermite_root(g0, d0, g1, d1, h):
     """Fraction s ∈ [0, 1] where the cubic Hermite of g (values g0, g1, slopes d0, d1 per unit
     time, step h) changes sign, by bisection (g0 and g1 of opposite signs, or g1 = 0): 50
