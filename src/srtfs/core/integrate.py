@@ -35,14 +35,12 @@ def stages_needed(adaptive: bool, extrapolate: bool) -> int:
 
 @jit(inline="always")
 def stage_state(y, k, i, h, rows, out):
-    """out = y + Σ_j (h A[i, j]) k[j] over the first ``rows`` rows: the state of stage i (rows
-    innermost, so the sums vectorise)."""
+    """out = y + h Σ_j A[i, j] k[j] over the first ``rows`` rows: the state of stage i."""
     for r in range(rows):
-        out[r] = y[r]
-    for j in range(i):
-        c = h * A[i, j]
-        for r in range(rows):
-            out[r] += c * k[j, r]
+        acc = 0.0
+        for j in range(i):
+            acc += A[i, j] * k[j, r]
+        out[r] = y[r] + h * acc
 
 
 @jit(inline="always")
@@ -50,21 +48,19 @@ def solution(y, k, h, rows, extrapolate, out, err):
     """The step's solution into ``out`` (4th order, or the 5th with ``extrapolate``) and, when
     ``err`` has rows, the error estimate y5 − y4 (needs the 6th stage)."""
     with_err = err.shape[0] > 0
-    b = B5 if extrapolate else B4
     for r in range(rows):
-        out[r] = y[r]
-    for j in range(6):
-        c = h * b[j]
-        if c != 0.0:
-            for r in range(rows):
-                out[r] += c * k[j, r]
-    if with_err:
-        for r in range(rows):
-            err[r] = 0.0
-        for j in range(6):
-            c = h * (B5[j] - B4[j])
-            for r in range(rows):
-                err[r] += c * k[j, r]
+        s4 = 0.0
+        for j in range(5):
+            s4 += B4[j] * k[j, r]
+        if with_err or extrapolate:
+            s5 = 0.0
+            for j in range(6):
+                s5 += B5[j] * k[j, r]
+            if with_err:
+                err[r] = h * s5 - h * s4
+            out[r] = y[r] + h * (s5 if extrapolate else s4)
+        else:
+            out[r] = y[r] + h * s4
 
 
 @jit(inline="always")
