@@ -99,12 +99,13 @@ def saturation_pressure_pa(t_k):
 
 
 @jit(step=True)
-def air_state(z_msl_m, base_h, lapse, base_t, base_p, mixing_ratio, temperature_offset_k, memo):
-    """(T, p, rho, a) at a geometric altitude: the layers' T and p; ``temperature_offset_k``
-    added to T after the pressure (it moves rho and a only); a vapour mixing ratio makes the
-    density moist, its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]. ``memo``:
-    ``layer_tp``'s (empty: ``math.pow`` every time)."""
-    t, p = layer_tp(geopotential(z_msl_m), base_h, lapse, base_t, base_p, memo)
+def air_state(z_msl_m, layers, mixing_ratio, temperature_offset_k, memo):
+    """(T, p, rho, a) at a geometric altitude: the layers' T and p (``layers`` (4, L): base
+    heights, lapse rates, base temperatures and pressures); ``temperature_offset_k`` added to T
+    after the pressure (it moves rho and a only); a vapour mixing ratio makes the density moist,
+    its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]. ``memo``: ``layer_tp``'s
+    (empty: ``math.pow`` every time)."""
+    t, p = layer_tp(geopotential(z_msl_m), layers[0], layers[1], layers[2], layers[3], memo)
     t = t + temperature_offset_k
     rho = p / (R_AIR * t)
     if mixing_ratio != 0.0:
@@ -152,7 +153,9 @@ class Layers(NamedTuple):
 def _state_many(z, col, base_h, lapse, base_t, base_p, mixing, offset, out):
     for i in range(z.shape[0]):
         c = col[i]
-        t, p, rho, a = air_state(z[i], base_h, lapse, base_t[c], base_p[c], mixing[i], offset[i], np.empty(0))
+        table = np.empty((4, base_h.shape[0]))
+        table[0], table[1], table[2], table[3] = base_h, lapse, base_t[c], base_p[c]
+        t, p, rho, a = air_state(z[i], table, mixing[i], offset[i], np.empty(0))
         out[0, i], out[1, i], out[2, i], out[3, i] = t, p, rho, a
 
 

@@ -146,8 +146,7 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
     """(rho, speed of sound, gravity, wind east, wind north) at height z AGL; ``memo``
     (``AIR_MEMO``) the flight's remembered pressure ratio and wind-profile power."""
     alt = p.site_elevation_m + z_agl_m
-    _, _, rho, a = air_state(alt, layers[0], layers[1], layers[2], layers[3], p.mixing_ratio,
-                             kn[K_TEMPERATURE], memo[0:PRESSURE_MEMO])
+    _, _, rho, a = air_state(alt, layers, p.mixing_ratio, kn[K_TEMPERATURE], memo[0:PRESSURE_MEMO])
     g = gravity_at(grav[0], grav[1], alt)
     we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key, memo[PRESSURE_MEMO:AIR_MEMO])
     return rho * kn[K_DENSITY], a, g, we, wn

@@ -25,9 +25,11 @@ def power(x, n, memo):
     """x ** n for x > 0, through ``memo`` (see the module); memo of size 0: ``math.pow``."""
     if memo.shape[0] == MEMO and n == memo[2]:
         e = (x - memo[0]) * memo[1]
-        if abs(e) < NEAR and abs(n * e) < NEAR_LOG:
-            lg = n * e * (1.0 - e * (0.5 - e * (1.0 / 3.0 - e * (0.25 - e * 0.2))))  # n log(1 + e)
-            return memo[3] * (1.0 + lg * (1.0 + lg * (0.5 + lg * (1.0 / 6.0 + lg * (1.0 / 24.0 + lg / 120.0)))))
+        if abs(e) < NEAR and abs(n * e) < NEAR_LOG:  # both series in Estrin's form (short chains)
+            e2 = e * e
+            lg = n * e * ((1.0 - 0.5 * e) + e2 * ((1.0 / 3.0 - 0.25 * e) + 0.2 * e2))  # n log(1 + e)
+            l2 = lg * lg
+            return memo[3] * ((1.0 + lg) + l2 * ((0.5 + lg / 6.0) + l2 * (1.0 / 24.0 + lg / 120.0)))
     value = math.pow(x, n)
     if memo.shape[0] == MEMO:
         memo[0], memo[1], memo[2], memo[3] = x, 1.0 / x, n, value
