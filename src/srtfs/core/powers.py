@@ -5,7 +5,7 @@ The five stages of a step and the next step's first stage evaluate the pressure 
 a few parts in 10^5. ``power`` remembers the last power it computed with ``math.pow`` (``MEMO``
 floats of the flight's scratch: base, its reciprocal, exponent, result) and takes a base within
 ``NEAR`` of that one from x ** n = m (1 + e) ** n = m exp(n log(1 + e)), both series to the
-fifth order: with |e| < 5e-4 and |n e| < 0.01 the truncation is below 1e-18 of the result, under
+fifth order: with |e| < 5e-4 and |n e| < 2.5e-3 the truncation is below 1e-18 of the result, under
 the rounding of ``math.pow`` itself. An empty memo (the array APIs) always calls ``math.pow``.
 """
 
@@ -17,7 +17,7 @@ from srtfs.core._jit import jit
 
 MEMO = 4  # base, 1 / base, exponent, power
 NEAR = 5e-4  # |x / base - 1| taken from the series
-NEAR_LOG = 0.01  # |n (x / base - 1)| taken from the series
+NEAR_LOG = 2.5e-3  # |n (x / base - 1)| taken from the series
 
 
 @jit(inline="always")
