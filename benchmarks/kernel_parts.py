@@ -50,7 +50,7 @@ def _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, conf
     kernel._base_knobs(p, kn)
     kernel._noise(kn, np.zeros(n), np.zeros(n), p.key, np.uint64(0), 0.01, noise_knob, noise_process,
                   noise_scale, noise_word, True)
-    return p, rail, grav, env, vehicle, kn
+    return rail, grav, env, vehicle, kn
 
 
 @jit
@@ -58,9 +58,9 @@ def rhs_loop(reps, phase, t0, y0, burning, i, fp, devices, triggers, layers, win
              motors, oxs, fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` right-hand sides of ``phase`` (every 5th with the derived outputs, as stage 0);
     returns a checksum."""
-    p, rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus,
-                                             aeros, config_f, si, noise_knob, noise_process, noise_scale,
-                                             noise_word)
+    p = fp[i, 0]
+    rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
+                                          config_f, si, noise_knob, noise_process, noise_scale, noise_word)
     dev = devices[i]
     deploy_t = np.full(dev.shape[0], math.inf)
     if phase == CANOPY:
@@ -80,9 +80,9 @@ def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, w
              aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` calls of one shared piece of both right-hand sides: the air (atmosphere, gravity,
     wind and gusts: ``what`` = 0) or the motor's state (thrust, mass, CG, inertia: 1)."""
-    p, rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus,
-                                             aeros, config_f, si, noise_knob, noise_process, noise_scale,
-                                             noise_word)
+    p = fp[i, 0]
+    rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
+                                          config_f, si, noise_knob, noise_process, noise_scale, noise_word)
     lay, profile, table, ring, gstate, memo = env
     motor, ox, fu, kind, impulse, aero, tb, t_ign, burnt = vehicle
     burning = t0 < tb

@@ -107,7 +107,9 @@ def jit(fn=None, *, step=False, **options):
     it is given but never creates one: it is compiled without numba's reference counting (each
     array view would otherwise cost an atomic increment and decrement of a count shared by all
     the flights and threads reading the same table) and with ``STEP_FASTMATH``. Functions
-    inlined into it (``inline="always"``) are compiled with its flags."""
+    inlined into it (``inline="always"``) are compiled with its flags. A ``step`` function
+    returns scalars only: an array view it returned would not be counted, and a counting
+    caller would release it once too often."""
     opts = {"cache": True, "error_model": "numpy", "nogil": True}
     if step:
         opts["_nrt"] = False

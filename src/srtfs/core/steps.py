@@ -194,21 +194,29 @@ def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, tr
 
 
 @jit(step=True)
-def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
-    """The vehicle of a flight's segment entered at t (a stack, or a body after separation):
-    its configuration's tables and its motor's ignition time (a separated body that tumbles
-    keeps the motor it had; an upper stage ignites its delay after separation, or at its time),
-    and its motor state once burnt out (``dynamics.surroundings``)."""
+def _segment_state(p, t_s, t_ign_before, motors, oxs, fus, config_f):
+    """(configuration, ignition time, burnout time, motor state once burnt out) of the segment
+    entered at t: a separated body that tumbles keeps the motor it had; an upper stage ignites
+    its delay after separation, or at its time. Scalars only: a ``step`` function never hands
+    an array to its caller."""
     c = int(p.config_index)
     if p.point_mass != 0.0 or t_s == 0.0:
         t_ign = t_ign_before
     else:
         t_ign = p.ignition_time_s if not math.isnan(p.ignition_time_s) else t_s + p.ignition_delay_s
-    aero = (aeros[0][c], aeros[1][c], aeros[2][c], aeros[3][c], aeros[4][c], aeros[5][c], aeros[6][c])
     tb = t_ign + config_f[c, 1] * p.burn_time_scale
-    kind, impulse = int(config_f[c, 2]), config_f[c, 0]
-    burnt = motor_state(math.inf, p, motors[c], oxs[c], fus[c], kind, impulse, 1.0, False)
-    return (motors[c], oxs[c], fus[c], kind, impulse, aero, tb, t_ign, burnt)
+    burnt = motor_state(math.inf, p, motors[c], oxs[c], fus[c], int(config_f[c, 2]), config_f[c, 0], 1.0, False)
+    return c, t_ign, tb, burnt
+
+
+@jit(inline="always")
+def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
+    """The vehicle of a flight's segment entered at t (a stack, or a body after separation):
+    its configuration's tables, its motor's ignition and burnout times and its motor state once
+    burnt out (``dynamics.surroundings``); the views are taken here, in the caller."""
+    c, t_ign, tb, burnt = _segment_state(p, t_s, t_ign_before, motors, oxs, fus, config_f)
+    aero = (aeros[0][c], aeros[1][c], aeros[2][c], aeros[3][c], aeros[4][c], aeros[5][c], aeros[6][c])
+    return (motors[c], oxs[c], fus[c], int(config_f[c, 2]), config_f[c, 0], aero, tb, t_ign, burnt)
 
 
 @jit(inline="always")
