@@ -9,7 +9,6 @@ its rows on the config instead, and its flights fly those.
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import ndtr, ndtri
 
 from srtfs.config import Config, get_path
 from srtfs.core import rng
@@ -23,6 +22,8 @@ def draw(dist, nominal: float, u: np.ndarray) -> np.ndarray:
     """Values of one dispersion (a resolved ``srtfs.config.Dispersion``) at uniforms u."""
     kind = dist.distribution
     mean = nominal if dist.mean is None else dist.mean
+    if kind in ("normal", "truncated_normal"):
+        from scipy.special import ndtr, ndtri  # only batches with a normal pay scipy's import
     if kind == "normal":
         return mean + dist.sigma * ndtri(u)
     if kind == "choice":
