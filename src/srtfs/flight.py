@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from srtfs.config import Config, get_path
+from srtfs.config.paths import in_schema
 from srtfs.core import atmosphere, propulsion
 from srtfs.core.engine import Settings
 from srtfs.core.vehicle import FlightParams, Vehicle, broadcast_params
@@ -136,6 +137,8 @@ def build_vehicle(cfg: Config, profiles=None) -> Vehicle:
 
 
 def _nominal(cfg: Config, path: str):
+    if not in_schema(path):  # e.g. recovery.<name>.failed: a per-flight draw, never a field
+        return None
     try:
         return get_path(cfg, path)
     except ConfigError:

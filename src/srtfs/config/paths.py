@@ -108,6 +108,12 @@ def schema_paths(cfg=None) -> list[str]:
     return list(walk(Config, ""))
 
 
+def in_schema(dotted: str) -> bool:
+    """Whether a dotted path names a field of the schema (recovery devices and stages by any
+    name): ``get_path`` of a path outside it raises, with a did-you-mean list that costs time."""
+    return _schema_walk(dotted) is not None
+
+
 def _unknown(dotted: str, candidates: list[str]) -> ConfigError:
     close = difflib.get_close_matches(dotted, candidates, n=3, cutoff=0.5)
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
