@@ -96,8 +96,14 @@ def convert(value: Any, marker: Unit) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, str)):
         raise UnitMismatch(f"{expected}, got {value!r}")
     if isinstance(value, str):
-        quantity = _parse(value, expected)
-        result = _to_si(quantity, marker, expected, value)
+        from srtfs.formats.units import memo_key, remember, remembered
+
+        key = memo_key(value, marker.unit, marker.delta)
+        result = remembered(key)  # converted before: no need to import pint
+        if result is None:
+            result = _to_si(_parse(value, expected), marker, expected, value)
+            if math.isfinite(result):
+                remember(key, result)
     else:
         result = float(value)
     if not math.isfinite(result):
