@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 
 import typer
@@ -32,16 +33,35 @@ def _register() -> None:
             return
 
 
+# The console script's process ends with its command: a young generation this size spares it
+# most of the full collections that walk every object numba and pydantic create while starting.
+PROCESS_GC_THRESHOLD = (10_000, 10, 10)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console entry point: run the app, map srtfs errors to one line and an exit code."""
+    """Console entry point: run the app, map srtfs errors to one line and an exit code.
+
+    Called without ``argv`` (the ``srtfs`` console script), the process ends with the command:
+    the garbage collector runs less often while it starts, and what is left is frozen before the
+    interpreter exits, so its exit does not walk every object again (≈ 0.3 s of a one-flight
+    ``srtfs run``; docs/performance.md). Nothing else changes: files are closed by the commands
+    themselves, and atexit handlers and finalizers still run.
+    """
     from srtfs.cli.app import err_console, run_app
 
-    _register()
-    argv = argv if argv is not None else sys.argv[1:]
-    if _UNAVAILABLE and "--debug" not in argv:
-        err_console.print(f"error: {_UNAVAILABLE[0]}", markup=False)
-        return 1
-    return run_app(argv)
+    process = argv is None
+    if process:
+        gc.set_threshold(*PROCESS_GC_THRESHOLD)
+    try:
+        _register()
+        argv = argv if argv is not None else sys.argv[1:]
+        if _UNAVAILABLE and "--debug" not in argv:
+            err_console.print(f"error: {_UNAVAILABLE[0]}", markup=False)
+            return 1
+        return run_app(argv)
+    finally:
+        if process:
+            gc.freeze()
 
 
 _register()
