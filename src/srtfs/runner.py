@@ -31,7 +31,7 @@ import numpy as np
 from srtfs import geo
 from srtfs.config import Config, load_config_text, quantity_unit
 from srtfs.core._jit import engine_label
-from srtfs.core.records import ChunkResult
+from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design
@@ -52,6 +52,9 @@ from srtfs.store.writer import check_seed
 MAX_CHUNK = 5000
 MIN_CHUNK = 250
 UNTIL_CHUNK = 1000  # while converging, chunks hold at most this many flights (SPEC §7)
+# ``simulate`` holds a batch's store in memory when its kept trajectories take at most this
+# (float32, every variable, at the longest output grid); a larger one goes to a temporary file.
+MEMORY_STORE_MAX_BYTES = 512 * 2**20
 
 
 def auto_chunk_size(flights: int) -> int:
@@ -137,7 +140,8 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
 
 
 def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None,
-              force: bool = False, workers: int = 1):
+              force: bool = False, workers: int = 1, memory: bool = False):
+    """The writer of a new store at ``out`` (held in memory and named ``out`` if ``memory``)."""
     if cfg is None:
         raise RunError("run needs a config (or resume=True)")
     flights = int(flights or cfg.simulation.flights)
@@ -165,16 +169,20 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     sim = cfg.simulation
     est = budget.estimate(flights, keep, budget.samples_bound(sim.max_time, sim.output_dt),
                           len(names), chunk_size, workers)
-    budget.check(out, est, flights, keep, force)
-    writer = StoreWriter.create(
-        out, config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
+    budget.check(out, est, flights, keep, force, disk=not memory)
+    layout = dict(
+        config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
         keep_trajectories=keep, param_names=names + weather_paths(cfg) + failure_paths(cfg),
         param_units=units,
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
-        overwrite=overwrite, resizable=until is not None,
+        resizable=until is not None,
         attrs={"engine": engine_label(), "model": cfg.simulation.model},
         bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )
+    if memory:
+        writer = StoreWriter.in_memory(str(out), **layout)
+    else:
+        writer = StoreWriter.create(out, overwrite=overwrite, **layout)
     if sobol:
         writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))
         writer.write_dataset("design/unit_rows", design.unit_design(len(inputs), base, seed), "1")
@@ -197,6 +205,14 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         only = writer.missing_flights()
     else:
         writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
+    _fly_into(writer, cfg, only, workers, scheduler, on_progress, until)
+    return out
+
+
+def _fly_into(writer, cfg: Config, only, workers: int, scheduler, on_progress, until,
+              memory: bool = False) -> None:
+    """Fly the store's missing flights (``only``, or all), write them, finalize and close it."""
+    out = writer.path
     flights, seed, chunk_size = writer.flights, writer.seed, writer.chunk_size
     site = _site(cfg)
     keep = writer.keep_trajectories
@@ -234,6 +250,9 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         complete = True
     except (KeyboardInterrupt, WorkerLost) as exc:
         why = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
+        if memory:
+            raise RunError(f"{why} after {writer.done_flights} of {writer.flights} flights "
+                           "(srtfs.simulate keeps no store to resume)") from None
         raise RunError(
             f"{why}: {writer.done_flights} of {writer.flights} flights are saved in {out}; "
             f"`srtfs run CONFIG -o {out} --resume` flies the rest"
@@ -242,7 +261,6 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         with _signals_deferred():
             writer.finalize(complete=complete)
             writer.close()
-    return out
 
 
 def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> None:
@@ -290,12 +308,30 @@ def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> N
         )
 
 
+def _fits_in_memory(cfg: Config, flights: int | None) -> bool:
+    """Whether a ``simulate`` batch keeps its store in memory: its kept trajectories, at their
+    longest (max_time / output_dt samples), take at most ``MEMORY_STORE_MAX_BYTES``."""
+    sim = cfg.simulation
+    keep = _keep(cfg, max(2, int(flights or sim.flights)))  # a Sobol design keeps at most N rows
+    samples = budget.samples_bound(sim.max_time, sim.output_dt)
+    return keep * samples * len(TRAJECTORY_VARS) * 4 <= MEMORY_STORE_MAX_BYTES
+
+
 def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):
     """Fly a batch and return its results (``srtfs.store.Results``) without naming a file.
 
-    The store lives in a temporary folder that is removed when the results are closed or
-    collected (or when the run fails): nothing is left behind.
+    A batch whose kept trajectories fit in ``MEMORY_STORE_MAX_BYTES`` is held in memory (the
+    store's own writer and reader on in-memory datasets: ``srtfs.store.memory``; its ``path``
+    is ``<memory>/NAME.h5``, no file). A larger one goes to a store in a temporary folder that
+    is removed when the results are closed or collected (or when the run fails). Either way
+    nothing is left behind, and the results are the same.
     """
+    if _fits_in_memory(cfg, flights):
+        label = Path("<memory>") / f"{cfg.name or 'srtfs'}.h5"
+        threads = default_workers() if workers is None else max(1, int(workers))
+        writer = _open_new(cfg, label, flights, seed, False, workers=threads, memory=True)
+        _fly_into(writer, cfg, None, threads, None, None, None, memory=True)
+        return writer.results()
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
     try:
         path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,

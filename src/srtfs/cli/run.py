@@ -188,9 +188,12 @@ def _resume_safely(resume: bool, out: Path, fly):
 
 def _all_failed(path: Path) -> None:
     """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
+    from srtfs.store import any_succeeded, open_results
+
+    if any_succeeded(path):
+        return
     from srtfs.analysis.stats import failure_breakdown
     from srtfs.errors import RunError
-    from srtfs.store import open_results
 
     res = open_results(path)
     if not res.ok.any():

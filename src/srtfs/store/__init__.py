@@ -6,7 +6,8 @@ Layout, attributes and resume semantics: docs/store.md.
 from __future__ import annotations
 
 from srtfs.store.layout import FORMAT, FORMAT_VERSION
-from srtfs.store.reader import Results, TrajectoryArray, open_results
+from srtfs.store.reader import Results, TrajectoryArray, any_succeeded, open_results
 from srtfs.store.writer import StoreWriter
 
-__all__ = ["FORMAT", "FORMAT_VERSION", "Results", "StoreWriter", "TrajectoryArray", "open_results"]
+__all__ = ["FORMAT", "FORMAT_VERSION", "Results", "StoreWriter", "TrajectoryArray", "any_succeeded",
+           "open_results"]

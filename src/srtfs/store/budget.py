@@ -74,13 +74,15 @@ def human(n_bytes: float) -> str:
     raise AssertionError  # unreachable
 
 
-def check(out: Path, est: Estimate, flights: int, keep: int, force: bool) -> None:
-    """InputError (exit 2) when the run would not fit on the disk or in memory, unless forced."""
+def check(out: Path, est: Estimate, flights: int, keep: int, force: bool,
+          disk: bool = True) -> None:
+    """InputError (exit 2) when the run would not fit on the disk (a store held in memory:
+    ``disk=False``) or in memory, unless forced."""
     if force:
         return
     folder = Path(out).parent if str(Path(out).parent) else Path(".")
     try:
-        free = shutil.disk_usage(folder).free
+        free = shutil.disk_usage(folder).free if disk else None
     except OSError:
         free = None
     what = (f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples")

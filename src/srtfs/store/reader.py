@@ -31,6 +31,7 @@ from srtfs.store.layout import (
     open_file,
     plain,
 )
+from srtfs.store.memory import MemoryDataset, is_group
 
 READ_ERRORS = (OSError, ValueError, RuntimeError, TypeError, MemoryError, OverflowError)
 VERIFY_MAX_BYTES = 1 << 30  # trajectories up to this stored size are checked when opened
@@ -83,11 +84,12 @@ class TrajectoryArray:
     """A (K, T) float32 trajectory dataset, read on access: slice it, or ``np.asarray`` it."""
 
     def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str,
-                 owner=None, group: str = "trajectories"):
+                 owner=None, group: str = "trajectories", source=None):
         self.path, self.var, self.shape, self.units = path, var, shape, units
         self.group = group  # "trajectories/<body>" for a separated body
         self.dtype = np.dtype(np.float32)
         self._owner = owner  # keeps a temporary store's folder alive while this array is
+        self._source = source  # the dataset itself, for a store held in memory
 
     ndim = property(lambda self: len(self.shape))
     size = property(lambda self: int(np.prod(self.shape)))
@@ -96,6 +98,8 @@ class TrajectoryArray:
         return self.shape[0]
 
     def __getitem__(self, key) -> np.ndarray:
+        if self._source is not None:
+            return self._source[key]
         f = open_file(self.path, "r")
         with f:
             try:
@@ -138,9 +142,10 @@ class _Trajectories(Mapping):
 class Results:
     """A results store, read: events, params, status, history, attributes; lazy trajectories."""
 
-    def __init__(self, path):
+    def __init__(self, path, _memory=None):
         self.path = pathlib.Path(path)
-        f = open_file(self.path, "r")
+        self._memory = _memory  # an in-memory store (``in_memory``) instead of the file
+        f = open_file(self.path, "r") if _memory is None else _memory
         with f:
             try:
                 check_format(f, self.path)
@@ -192,7 +197,7 @@ class Results:
         self.time_s = group["time_s"][()]
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
-                                 str(group[var].attrs.get("units", "")))
+                                 str(group[var].attrs.get("units", "")), source=in_memory(group[var]))
             for var in TRAJECTORY_VARS if var in group and not _is_group(group[var])
         })
         if _history_written(f):
@@ -223,6 +228,12 @@ class Results:
         if name not in self._bodies:
             raise KeyError(f"no body named {name!r} (bodies: {', '.join(self._bodies)})")
         return BodyView(self, name, self._bodies[name])
+
+    @classmethod
+    def in_memory(cls, f, label) -> Results:
+        """The results of a store held in memory (``srtfs.store.memory``): read by the same code
+        as a file's; trajectories are read from memory, nothing is ever written."""
+        return cls(label, _memory=f)
 
     @property
     def design(self) -> str:
@@ -273,7 +284,10 @@ class Results:
 
         Skipped for trajectories stored in more than ``max_bytes`` (reading them all would
         cost more than the command itself); a damaged chunk is still reported when read.
+        Results held in memory (``srtfs.simulate``) have no checksums to read.
         """
+        if self._memory is not None:
+            return
         f = open_file(self.path, "r")
         with f:
             try:
@@ -331,9 +345,7 @@ def _history_from_sums(f, samples: int) -> dict:
 
 
 def _is_group(item) -> bool:
-    import h5py
-
-    return isinstance(item, h5py.Group)
+    return is_group(item)
 
 
 def _convergence(group) -> dict:
@@ -350,6 +362,21 @@ def _convergence(group) -> dict:
     return {**{k: plain(v) for k, v in group.attrs.items()}, "statistics": rows,
             "rounds": {"flights": rounds["flights"][()].tolist(),
                        "half_width": rounds["half_width"][()].tolist()}}
+
+
+def in_memory(dataset):
+    """``dataset`` when it belongs to a store held in memory (read from it directly), else None."""
+    return dataset if isinstance(dataset, MemoryDataset) else None
+
+
+def any_succeeded(path) -> bool:
+    """Whether a flight of the store at ``path`` succeeded, reading /events/status only (a
+    cheap check after a run); False too when it cannot be read (``open_results`` says why)."""
+    try:
+        with open_file(path, "r") as f:
+            return bool(np.any(f["events/status"][()] == STATUS_OK))
+    except Exception:  # noqa: BLE001 - anything unreadable is left to open_results
+        return False
 
 
 def open_results(path) -> Results:

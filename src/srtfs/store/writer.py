@@ -32,8 +32,9 @@ from srtfs.store.layout import (
     store_error,
 )
 from srtfs.store.lock import OutputLock
+from srtfs.store.memory import is_dataset, is_group
+from srtfs.store.rows import sort_rows, write_rows
 
-MAX_RUNS = 8  # contiguous index runs written slice by slice; more scattered → one bulk write
 MAX_SEED = 2**63 - 1  # stored as a signed 64-bit HDF5 attribute
 
 
@@ -42,43 +43,6 @@ def check_seed(seed) -> int:
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed <= MAX_SEED:
         raise InputError(f"seed: expected a whole number from 0 to {MAX_SEED} (2**63 - 1), got {seed!r}")
     return int(seed)
-
-
-def _runs(index: np.ndarray) -> list[tuple[int, int, int]]:
-    """(start, stop, offset) of the contiguous runs of a sorted unique index array."""
-    breaks = np.flatnonzero(np.diff(index) != 1) + 1
-    starts = np.concatenate([[0], breaks])
-    stops = np.concatenate([breaks, [index.size]])
-    return [(int(index[a]), int(index[b - 1]) + 1, int(a)) for a, b in zip(starts, stops, strict=True)]
-
-
-def _write_rows(ds: h5py.Dataset, index: np.ndarray, values: np.ndarray) -> None:
-    """ds[index] = values along axis 0 (index sorted, unique), a few h5py calls whatever n."""
-    if values.size == 0:
-        return
-    width = values.shape[1] if values.ndim == 2 else None
-    runs = _runs(index)
-    if len(runs) <= MAX_RUNS:
-        for start, stop, offset in runs:
-            block = values[offset : offset + stop - start]
-            if width is None:
-                ds[start:stop] = block
-            else:
-                ds[start:stop, :width] = block
-    elif width is None:  # scattered scalars: read-modify-write the bounding range
-        lo, hi = int(index[0]), int(index[-1]) + 1
-        span = ds[lo:hi]
-        span[index - lo] = values
-        ds[lo:hi] = span
-    else:
-        ds[index, :width] = values
-
-
-def _sort(index) -> tuple[np.ndarray, np.ndarray]:
-    """(sorted index, the order that sorts it): h5py writes need increasing indices."""
-    index = np.asarray(index, np.int64)
-    order = np.argsort(index, kind="stable")
-    return index[order], order
 
 
 def _skeleton(
@@ -106,6 +70,20 @@ def _skeleton(
     create_history(f)
     accumulators.create(f)
     f.flush()
+
+
+def _fill_empty(group, stat: str, data: np.ndarray) -> bool:
+    """Fill in place a /history dataset the skeleton left empty (shape (0,)); False when it holds
+    data already (a resumed store: it is written whole again instead) or cannot be resized."""
+    try:
+        ds = group.get(stat)
+        if not is_dataset(ds) or ds.shape != (0,):
+            return False
+        ds.resize(data.shape)
+        ds[:] = data
+    except Exception:  # noqa: BLE001 - a damaged dataset: replaced by the caller
+        return False
+    return True
 
 
 def _readable(f: h5py.File, path) -> None:
@@ -136,14 +114,11 @@ class StoreWriter:
 
     # -- opening -------------------------------------------------------------------------
     @classmethod
-    def create(
-        cls, path, *, config_yaml: str, seed: int, flights: int, keep_trajectories: int,
-        param_names: list[str], site: dict, output_dt_s: float, chunk_size: int,
-        overwrite: bool = False, param_units: dict[str, str] | None = None,
-        resizable: bool = False, attrs: dict | None = None, bodies: list[str] | None = None,
-    ) -> StoreWriter:
+    def create(cls, path, *, overwrite: bool = False, **layout) -> StoreWriter:
         """Write the skeleton of a new store (every flight 'not flown yet').
 
+        ``layout``: config_yaml, seed, flights, keep_trajectories, param_names, site,
+        output_dt_s, chunk_size, and optionally param_units, attrs and (see ``_filled``):
         ``resizable``: per-flight datasets that ``truncate`` can shorten (a ``--until`` run).
         ``bodies``: the bodies of a multi-stage flight, top stage first (the top stage is the
         store's own /events and /trajectories; the others get /events/<body>, ...).
@@ -154,7 +129,7 @@ class StoreWriter:
         from srtfs.formats.files import kind
 
         path = pathlib.Path(path)
-        seed = check_seed(seed)
+        layout["seed"] = check_seed(layout["seed"])
         what = kind(path)
         if what == "a folder":
             raise store_error(path, "is a folder, not a results file")
@@ -172,18 +147,7 @@ class StoreWriter:
             except OSError as exc:
                 raise store_error(path, f"cannot create the results store ({exc})") from None
             try:
-                _skeleton(
-                    f, config_yaml=config_yaml, seed=seed, flights=int(flights),
-                    rows=max(0, min(int(keep_trajectories), int(flights))),
-                    param_names=param_names, param_units=param_units or {}, site=site,
-                    output_dt_s=output_dt_s, chunk_size=chunk_size, resizable=resizable,
-                )
-                f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
-                f.attrs["bodies"] = json.dumps(list(bodies or ["rocket"]))
-                writer = cls(f, path, lock)
-                for name in (bodies or [])[1:]:
-                    writer._body_groups(name, resizable)
-                f.flush()
+                writer = cls._filled(f, path, lock, **layout)
                 os.replace(tmp, path)
             except BaseException:
                 f.close()
@@ -193,6 +157,42 @@ class StoreWriter:
             lock.release()
             raise
         return writer
+
+    @classmethod
+    def in_memory(cls, label: str, **layout) -> StoreWriter:
+        """The same store held in memory (``srtfs.store.memory``; ``srtfs.simulate``), named
+        ``label`` in messages; ``layout`` as for ``create``. ``results()`` reads it back."""
+        from srtfs.store.memory import MemoryFile
+
+        layout["seed"] = check_seed(layout["seed"])
+        return cls._filled(MemoryFile(label), pathlib.Path(label), None, **layout)
+
+    @classmethod
+    def _filled(cls, f, path, lock, *, config_yaml: str, seed: int, flights: int,
+                keep_trajectories: int, param_names: list[str], site: dict, output_dt_s: float,
+                chunk_size: int, param_units: dict[str, str] | None = None,
+                resizable: bool = False, attrs: dict | None = None,
+                bodies: list[str] | None = None) -> StoreWriter:
+        """The writer of an open, empty file ``f`` once its skeleton is written."""
+        _skeleton(
+            f, config_yaml=config_yaml, seed=seed, flights=int(flights),
+            rows=max(0, min(int(keep_trajectories), int(flights))),
+            param_names=param_names, param_units=param_units or {}, site=site,
+            output_dt_s=output_dt_s, chunk_size=chunk_size, resizable=resizable,
+        )
+        f.attrs.update(attrs or {})  # e.g. engine and model (SPEC §7)
+        f.attrs["bodies"] = json.dumps(list(bodies or ["rocket"]))
+        writer = cls(f, path, lock)
+        for name in (bodies or [])[1:]:
+            writer._body_groups(name, resizable)
+        f.flush()
+        return writer
+
+    def results(self):
+        """The ``Results`` of an in-memory store (``in_memory``), once finalized."""
+        from srtfs.store.reader import Results
+
+        return Results.in_memory(self._file, self.path)
 
     @classmethod
     def resume(cls, path, *, flights: int | None = None, seed: int | None = None,
@@ -310,12 +310,12 @@ class StoreWriter:
         samples = max((np.shape(v)[1] for v in body.trajectories.values()), default=0)
         self._grow_body(body.name, samples)
         for var, values in body.trajectories.items():
-            _write_rows(f["trajectories"][body.name][var], rows,
+            write_rows(f["trajectories"][body.name][var], rows,
                         np.asarray(values, np.float32)[row_order])
         events = f["events"][body.name]
         for name, values in body.events.items():
-            _write_rows(events[name], index, np.asarray(values, np.float64)[order])
-        _write_rows(events["status"], index, np.asarray(body.status, np.int8)[order])
+            write_rows(events[name], index, np.asarray(values, np.float64)[order])
+        write_rows(events["status"], index, np.asarray(body.status, np.int8)[order])
 
     def _check(self, chunk: ChunkResult) -> None:
         if not np.isclose(chunk.output_dt_s, self.output_dt_s, rtol=1e-12, atol=0.0):
@@ -361,18 +361,18 @@ class StoreWriter:
         if not restage and np.any(f["events/status"][np.sort(chunk.flights)] != STATUS_NOT_FLOWN):
             raise ValueError(f"chunk {chunk.chunk} is already merged into the stored history")
         self._grow(max(chunk.samples, chunk.history.samples))
-        rows, order = _sort(chunk.kept_rows)
+        rows, order = sort_rows(chunk.kept_rows)
         for var, values in chunk.trajectories.items():
-            _write_rows(f["trajectories"][var], rows, np.asarray(values, np.float32)[order])
-        index, order = _sort(chunk.flights)
+            write_rows(f["trajectories"][var], rows, np.asarray(values, np.float32)[order])
+        index, order = sort_rows(chunk.flights)
         for name, values in chunk.params.items():
             if name not in f["params"]:
                 create_param(f["params"], name, self.flights,
                              rows=flight_rows(self.chunk_size, self.flights))
             ds = f["params"][name]
-            _write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
+            write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
         for name, values in chunk.events.items():
-            _write_rows(f["events"][name], index, np.asarray(values, np.float64)[order])
+            write_rows(f["events"][name], index, np.asarray(values, np.float64)[order])
         for body in chunk.bodies.values():
             self._write_body(body, rows, np.argsort(np.asarray(chunk.kept_rows), kind="stable"),
                              index, order)
@@ -380,7 +380,7 @@ class StoreWriter:
             accumulators.stage(f, int(chunk.chunk), accumulators.as_float(chunk.history))
         # Status last: a flight counts as flown once everything else of its chunk is stored;
         # only then are its history sums folded (a resume can discard an unfolded chunk).
-        _write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
+        write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
         f.flush()
         accumulators.fold(f)
         f.flush()
@@ -400,11 +400,13 @@ class StoreWriter:
         for v, var in enumerate(TRAJECTORY_VARS):
             group = f["history"][var]
             for stat, values in stats.items():
+                data = values if stat == "count" else values[v]
+                if _fill_empty(group, stat, data):
+                    continue
                 units = group[stat].attrs.get("units", "") if stat in group else ""
                 if stat in group:
                     del group[stat]  # written whole again: a damaged old one is never read
-                ds = create_history_stat(group, stat, units, samples)
-                ds[:] = values if stat == "count" else values[v]
+                create_history_stat(group, stat, units, samples)[:] = data
         f.attrs["complete"] = bool(complete)
         f.flush()
 
@@ -432,7 +434,7 @@ class StoreWriter:
         """(events, status) of every stored flight (status -1 where not flown yet)."""
         group = self._file["events"]
         events = {name: ds[()] for name, ds in group.items()
-                  if name != "status" and isinstance(ds, h5py.Dataset)}
+                  if name != "status" and is_dataset(ds)}
         return events, group["status"][()]
 
     def write_convergence(self, rows: list[dict], history: dict, attrs: dict) -> None:
@@ -466,13 +468,13 @@ class StoreWriter:
         rows = min(self.keep_trajectories, flights)
         for group in ("events", "params"):
             for ds in f[group].values():
-                if isinstance(ds, h5py.Group):  # a separated body's events
+                if is_group(ds):  # a separated body's events
                     for sub in ds.values():
                         sub.resize((flights,))
                 else:
                     ds.resize((flights,))
         top = f["trajectories"]
-        for group in [top, *(g for g in top.values() if isinstance(g, h5py.Group))]:
+        for group in [top, *(g for g in top.values() if is_group(g))]:
             for var in TRAJECTORY_VARS:
                 ds = group[var]
                 ds.resize((rows, ds.shape[1]))
