@@ -42,6 +42,8 @@ def machine() -> dict:
     info = {"cpus": os.cpu_count(), "platform": platform.platform(),
             "processor": platform.processor() or platform.machine(),
             "python": sys.version.split()[0], "load_average_1_5_15": load_average(),
+            "python_dont_write_bytecode": bool(os.environ.get("PYTHONDONTWRITEBYTECODE")),
+            "srtfs_bytecode": "compiled before timing processes (common.compile_sources)",
             "measured_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     for name in ("srtfs", "numpy", "numba", "llvmlite", "rocketpy"):
         try:
@@ -56,9 +58,26 @@ def peak_rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+_COMPILED: list[bool] = []
+
+
+def compile_sources() -> None:
+    """Compile srtfs's own modules (``src/``) to bytecode once, as any installed srtfs has them:
+    where Python may not write bytecode (``PYTHONDONTWRITEBYTECODE=1``, as in some sandboxes)
+    an editable install has none, and every process would compile each srtfs module it
+    imports again (≈ 0.15–0.2 s of a one-flight ``srtfs run``; docs/performance.md)."""
+    if not _COMPILED:
+        import compileall
+
+        compileall.compile_dir(str(REPO / "src"), quiet=1)
+        _COMPILED.append(True)
+
+
 def timed_process(cmd: list[str], env: dict | None = None, cwd: str | Path | None = None) -> dict:
     """Run one whole process: wall, user and system seconds, its own peak RSS (the child is
-    reaped by ``os.wait4``, so the rusage is its own), the output; raises on failure."""
+    reaped by ``os.wait4``, so the rusage is its own), the output; raises on failure. srtfs's
+    modules are compiled to bytecode first (``compile_sources``)."""
+    compile_sources()
     full_env = dict(os.environ, **(env or {}))
     with tempfile.TemporaryFile("w+") as out, tempfile.TemporaryFile("w+") as err:
         t0 = time.perf_counter()

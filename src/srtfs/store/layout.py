@@ -15,6 +15,7 @@ from srtfs.core.records import (
     TRAJECTORY_UNITS,
 )
 from srtfs.errors import StoreError
+from srtfs.store.memory import MemoryDataset
 
 FORMAT = "srtfs"
 FORMAT_VERSION = 2  # 2: every dataset chunked with Fletcher-32 checksums; 1 still read
@@ -172,6 +173,20 @@ def create_history_stat(sub: h5py.Group, stat: str, units: str, samples: int = 0
     )
     ds.attrs["units"] = COUNT_UNITS if is_count else units
     return ds
+
+
+def fill_empty_history(group, stat: str, data: np.ndarray) -> bool:
+    """Fill in place a /history dataset the skeleton left empty (shape (0,)); False when it holds
+    data already (a resumed store: it is written whole again instead) or cannot be resized."""
+    try:
+        ds = group.get(stat)
+        if not isinstance(ds, (h5py.Dataset, MemoryDataset)) or ds.shape != (0,):
+            return False
+        ds.resize(data.shape)
+        ds[:] = data
+    except Exception:  # noqa: BLE001 - a damaged dataset: replaced by the caller
+        return False
+    return True
 
 
 def create_history(f: h5py.File) -> None:

@@ -26,6 +26,7 @@ from srtfs.store.layout import (
     create_param,
     create_time,
     create_trajectories,
+    fill_empty_history,
     flight_rows,
     open_file,
     plain,
@@ -70,20 +71,6 @@ def _skeleton(
     create_history(f)
     accumulators.create(f)
     f.flush()
-
-
-def _fill_empty(group, stat: str, data: np.ndarray) -> bool:
-    """Fill in place a /history dataset the skeleton left empty (shape (0,)); False when it holds
-    data already (a resumed store: it is written whole again instead) or cannot be resized."""
-    try:
-        ds = group.get(stat)
-        if not is_dataset(ds) or ds.shape != (0,):
-            return False
-        ds.resize(data.shape)
-        ds[:] = data
-    except Exception:  # noqa: BLE001 - a damaged dataset: replaced by the caller
-        return False
-    return True
 
 
 def _readable(f: h5py.File, path) -> None:
@@ -309,9 +296,9 @@ class StoreWriter:
         self._body_groups(body.name)
         samples = max((np.shape(v)[1] for v in body.trajectories.values()), default=0)
         self._grow_body(body.name, samples)
+        group = f["trajectories"][body.name]
         for var, values in body.trajectories.items():
-            write_rows(f["trajectories"][body.name][var], rows,
-                        np.asarray(values, np.float32)[row_order])
+            write_rows(group[var], rows, np.asarray(values, np.float32)[row_order])
         events = f["events"][body.name]
         for name, values in body.events.items():
             write_rows(events[name], index, np.asarray(values, np.float64)[order])
@@ -362,17 +349,19 @@ class StoreWriter:
             raise ValueError(f"chunk {chunk.chunk} is already merged into the stored history")
         self._grow(max(chunk.samples, chunk.history.samples))
         rows, order = sort_rows(chunk.kept_rows)
+        group = f["trajectories"]  # each group opened once: h5py's lookups cost ~0.1 ms
         for var, values in chunk.trajectories.items():
-            write_rows(f["trajectories"][var], rows, np.asarray(values, np.float32)[order])
+            write_rows(group[var], rows, np.asarray(values, np.float32)[order])
         index, order = sort_rows(chunk.flights)
+        group = f["params"]
         for name, values in chunk.params.items():
-            if name not in f["params"]:
-                create_param(f["params"], name, self.flights,
-                             rows=flight_rows(self.chunk_size, self.flights))
-            ds = f["params"][name]
+            if name not in group:
+                create_param(group, name, self.flights, rows=flight_rows(self.chunk_size, self.flights))
+            ds = group[name]
             write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
+        group = f["events"]
         for name, values in chunk.events.items():
-            write_rows(f["events"][name], index, np.asarray(values, np.float64)[order])
+            write_rows(group[name], index, np.asarray(values, np.float64)[order])
         for body in chunk.bodies.values():
             self._write_body(body, rows, np.argsort(np.asarray(chunk.kept_rows), kind="stable"),
                              index, order)
@@ -401,7 +390,7 @@ class StoreWriter:
             group = f["history"][var]
             for stat, values in stats.items():
                 data = values if stat == "count" else values[v]
-                if _fill_empty(group, stat, data):
+                if fill_empty_history(group, stat, data):
                     continue
                 units = group[stat].attrs.get("units", "") if stat in group else ""
                 if stat in group:
