@@ -112,7 +112,7 @@ def _process_cases(cfg: Path, repeats: int, full: bool, quick: bool, tmp: Path) 
     if not quick:
         print("  srtfs sweep, 20 points x 50 flights ...", flush=True)
         got = repeat_process([SRTFS, "sweep", str(cfg), *SWEEP_VARY, "--flights", "50", "--workers",
-                              "2", "-o", str(tmp / "sweep.h5"), "--json"], repeats)
+                              "2", "-o", str(tmp / "sweep.h5"), "--overwrite", "--json"], repeats)
         points = json.loads(got["stdout_last"] or "{}")
         cases["sweep_20x50"] = dict(got, flights=1000, workers=2,
                                     points=len(points.get("points", [])) or None)

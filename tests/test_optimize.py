@@ -205,3 +205,17 @@ def test_optimize_command_json(tiny_cfg, evaluator, tmp_path, capsys, monkeypatc
 def test_optimize_usage_errors_exit_2(tiny_cfg, capsys, args):
     assert main(["optimize", str(tiny_cfg.source_path), *args]) == 2
     assert "Traceback" not in capsys.readouterr().err
+
+
+EXAMPLE = pathlib.Path(__file__).parents[1] / "configs" / "example.yaml"
+
+
+def test_elevation_search_keeps_the_elevation_dispersion_valid():
+    """The example disperses launch.elevation normally with σ 0.5 deg (a ±5σ band of 2.5 deg):
+    a candidate above 87.5 deg would draw past 90 deg, so the search stops there; the example's
+    own optimize then runs (it failed on its first batch at 90 deg before)."""
+    cfg = srtfs.load_config(EXAMPLE)
+    assert opt.feasible_elevations(cfg, (80.0, 90.0)) == pytest.approx((80.0, 87.5), abs=1e-6)
+    assert opt.feasible_elevations(cfg, (70.0, 85.0)) == pytest.approx((70.0, 85.0))
+    with pytest.raises(InputError, match="launch.elevation"):
+        opt.feasible_elevations(cfg, (88.0, 90.0))

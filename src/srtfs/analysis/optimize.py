@@ -178,6 +178,33 @@ def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int):
                       "initial_simplex": np.array(simplex)})
 
 
+def feasible_elevations(cfg, elevation_deg) -> tuple[float, float]:
+    """The searched elevation range, shrunk so that the config's ``launch.elevation`` dispersion,
+    centred on each candidate, never draws outside the key's valid range (0, 90] deg: with the
+    example's normal of σ 0.5 deg (a ±5σ band) the search stops at 87.5 deg. A dispersion with
+    its own mean or bounds does not follow the candidate and leaves the range as it is."""
+    from srtfs.config.plausible import key_range
+    from srtfs.config.uncertainty import _support
+
+    lo, hi = (float(v) for v in elevation_deg)
+    spec = cfg.uncertainty.dispersions.get("launch.elevation")
+    if spec is None or spec.mean is not None or spec.mode is not None or spec.low is not None:
+        return lo, hi
+    nominal = float(cfg.launch.elevation)
+    support = _support(spec, nominal)
+    if support is None:
+        return lo, hi
+    below, above = nominal - support[0], support[1] - nominal
+    valid = key_range(cfg, "launch.elevation")
+    new_lo = max(lo, valid.low + below + (1e-9 if valid.low_open else 0.0))
+    new_hi = min(hi, valid.high - above - (1e-9 if valid.high_open else 0.0))
+    if new_lo > new_hi:
+        raise InputError(f"uncertainty.dispersions.launch.elevation: its {support[2]} "
+                         f"({below + above:g} deg wide) leaves no elevation in [{lo:g}, {hi:g}] deg "
+                         f"whose draws stay in {valid.text('deg')}")
+    return new_lo, new_hi
+
+
 def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=(0.0, 360.0),
              flights: int | None = None, seed: int | None = None, workers: int | None = 1, *,
              azimuth_step_deg: float = 30.0, refine_evaluations: int = REFINE_EVALUATIONS,
@@ -188,6 +215,7 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         flights = int(flights or min(cfg.simulation.flights, DEFAULT_FLIGHTS))
         seed = int(cfg.simulation.seed if seed is None else seed)
         evaluator = LandingEvaluator(cfg, flights, seed, workers)
+    elevation_deg = feasible_elevations(cfg, elevation_deg)
     scores: dict[tuple[float, float], tuple[float, dict]] = {}
 
     def value(elev: float, azim: float) -> float:
