@@ -57,7 +57,10 @@ def _memo_path() -> Path | None:
     digest = _digest()
     if digest is None:
         return None
-    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    try:
+        base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    except RuntimeError:  # no home folder: no memo
+        return None
     return base / "srtfs" / f"units-{digest}.json"
 
 
