@@ -151,11 +151,13 @@ class Layers(NamedTuple):
 
 @jit
 def _state_many(z, col, base_h, lapse, base_t, base_p, mixing, offset, out):
+    table = np.empty((4, base_h.shape[0]))  # air_state's (4, L) layers; rows 2, 3 per column
+    table[0], table[1] = base_h, lapse
+    no_memo = np.empty(0)
     for i in range(z.shape[0]):
         c = col[i]
-        table = np.empty((4, base_h.shape[0]))
-        table[0], table[1], table[2], table[3] = base_h, lapse, base_t[c], base_p[c]
-        t, p, rho, a = air_state(z[i], table, mixing[i], offset[i], np.empty(0))
+        table[2], table[3] = base_t[c], base_p[c]
+        t, p, rho, a = air_state(z[i], table, mixing[i], offset[i], no_memo)
         out[0, i], out[1, i], out[2, i], out[3, i] = t, p, rho, a
 
 

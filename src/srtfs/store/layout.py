@@ -15,7 +15,7 @@ from srtfs.core.records import (
     TRAJECTORY_UNITS,
 )
 from srtfs.errors import StoreError
-from srtfs.store.memory import MemoryDataset
+from srtfs.store.memory import is_dataset
 
 FORMAT = "srtfs"
 FORMAT_VERSION = 2  # 2: every dataset chunked with Fletcher-32 checksums; 1 still read
@@ -180,7 +180,7 @@ def fill_empty_history(group, stat: str, data: np.ndarray) -> bool:
     data already (a resumed store: it is written whole again instead) or cannot be resized."""
     try:
         ds = group.get(stat)
-        if not isinstance(ds, (h5py.Dataset, MemoryDataset)) or ds.shape != (0,):
+        if not is_dataset(ds) or ds.shape != (0,):
             return False
         ds.resize(data.shape)
         ds[:] = data

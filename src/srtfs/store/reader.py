@@ -62,9 +62,9 @@ def _check_shapes(f, path) -> None:
     """Every dataset has the shape the root attributes give (a damaged shape is named)."""
     flights = int(f.attrs["flights"])
     samples = f["trajectories/time_s"].shape
-    expected = {f"events/{n}": (flights,) for n, d in f["events"].items() if not _is_group(d)}
+    expected = {f"events/{n}": (flights,) for n, d in f["events"].items() if not is_group(d)}
     for body, group in f["events"].items():  # a separated body's events (multi-stage)
-        if _is_group(group):
+        if is_group(group):
             expected.update({f"events/{body}/{n}": (flights,) for n in group})
     expected.update({f"params/{n}": (flights,) for n in f["params"]})
     if bool(f.attrs.get("complete", False)) or _history_written(f):
@@ -183,13 +183,13 @@ class Results:
         _check_shapes(f, self.path)
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
-        datasets = {n: d for n, d in events.items() if n != "status" and not _is_group(d)}
+        datasets = {n: d for n, d in events.items() if n != "status" and not is_group(d)}
         self.events = {name: ds[()] for name, ds in datasets.items()}
         self.units = {f"events/{n}": str(d.attrs.get("units", "")) for n, d in datasets.items()}
         self.units["events/status"] = str(events["status"].attrs.get("units", ""))
         self._bodies = read_bodies(f, self.path,
                                    body_names(self.attrs, [n for n, d in events.items()
-                                                           if _is_group(d)]))
+                                                           if is_group(d)]))
         self.params = {name: ds[()] for name, ds in f["params"].items()}
         self.units.update({f"params/{n}": str(d.attrs.get("units", ""))
                            for n, d in f["params"].items()})
@@ -198,7 +198,7 @@ class Results:
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
                                  str(group[var].attrs.get("units", "")), source=in_memory(group[var]))
-            for var in TRAJECTORY_VARS if var in group and not _is_group(group[var])
+            for var in TRAJECTORY_VARS if var in group and not is_group(group[var])
         })
         if _history_written(f):
             self.history = {
@@ -342,10 +342,6 @@ def _history_from_sums(f, samples: int) -> dict:
     stats = accumulators.merged(f, samples).statistics()
     return {var: {stat: (stats[stat] if stat == "count" else stats[stat][v]) for stat in HISTORY_STATS}
             for v, var in enumerate(TRAJECTORY_VARS)}
-
-
-def _is_group(item) -> bool:
-    return is_group(item)
 
 
 def _convergence(group) -> dict:
