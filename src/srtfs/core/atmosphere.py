@@ -146,7 +146,7 @@ class Layers(NamedTuple):
         size = self.base_h_m.shape[0]
         t = np.broadcast_to(np.asarray(self.base_t_k, float).reshape(size, -1), (size, n)).T
         p = np.broadcast_to(np.asarray(self.base_p_pa, float).reshape(size, -1), (size, n)).T
-        return np.ascontiguousarray(t), np.ascontiguousarray(p)
+        return np.array(t, order="C"), np.array(p, order="C")  # copies, writable (see _flights)
 
 
 @jit
@@ -175,10 +175,12 @@ def _flights(layers: Layers, *values):
     n = per_flight[0] if per_flight else 1
     arrays = [np.asarray(v, dtype=float) for v in values]
     shape = np.broadcast_shapes(*(a.shape for a in arrays), (n,) if per_flight else ())
-    flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1) for a in arrays]
+    # np.array copies: a broadcast view of one element passes as contiguous but is read-only,
+    # which numba types (and compiles) apart from a writable array
+    flat = [np.array(np.broadcast_to(a, shape), order="C").reshape(-1) for a in arrays]
     cols = np.broadcast_to(np.arange(n), shape) if per_flight else np.zeros(shape, np.int64)
     base_t, base_p = layers.columns(n)
-    return shape, flat, np.ascontiguousarray(cols).reshape(-1).astype(np.int64), base_t, base_p
+    return shape, flat, np.array(cols, np.int64, order="C").reshape(-1), base_t, base_p
 
 
 def _evaluate(h_m, layers: Layers) -> tuple[np.ndarray, np.ndarray]:

@@ -430,7 +430,9 @@ def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_ind
     for b in prange(stop - start):
         work = np.empty(size)
         hints = np.zeros(2, np.int64)
-        counts[b] = fly_one(start + b, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
+        # int64 indices: the parallel loop's own index is unsigned in the compiled loop body and
+        # signed where the loop is typed, and each would compile fly_one once more (≈ 30 s).
+        counts[b] = fly_one(np.int64(start + b), np.int64(b), fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
                             fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word,
                             events, status, steps, samples, work, hints)
 
