@@ -49,7 +49,7 @@ def _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, conf
     n = noise_knob.shape[0]
     kernel._base_knobs(p, kn)
     kernel._noise(kn, np.zeros(n), np.zeros(n), p.key, np.uint64(0), 0.01, noise_knob, noise_process,
-                  noise_scale, noise_word, True)
+                  noise_scale, noise_word, True, True, False)
     return rail, grav, env, vehicle, kn
 
 
@@ -110,7 +110,7 @@ def noise_loop(reps, i, fp, noise_knob, noise_process, noise_scale, noise_word):
     for r in range(reps):
         kernel._base_knobs(p, kn)
         kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
-                      noise_word, True)
+                      noise_word, True, True, False)
         walk[:] = walk_next
         acc += kn[0]
     return acc

@@ -29,22 +29,24 @@ SEED = 3
 
 
 @jit
-def _draw_flights(keys, walk, counters, h, knob, process, scale, word, out):
+def _draw_flights(keys, walk, counters, h, knob, process, scale, word, out, burning, canopy):
     """The kernel's per-step noise of each flight (its knob offsets); advances the walks."""
     for i in range(keys.shape[0]):
         kn = np.zeros(KNOBS)
         nxt = walk[:, i].copy()
-        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word, True)
+        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word, True,
+                      burning, canopy)
         for k in range(knob.shape[0]):
             out[k, i] = kn[knob[k]]
         walk[:, i] = nxt
 
 
-def draw(terms, keys, walk, counters, h):
-    """Offsets (T, n) of ``terms`` for flights ``keys`` at step ``counters`` (n,)."""
+def draw(terms, keys, walk, counters, h, burning=True, canopy=False):
+    """Offsets (T, n) of ``terms`` for flights ``keys`` at step ``counters`` (n,), in a step
+    of a burn (``burning``) or under canopy (``canopy``)."""
     out = np.empty((len(terms), keys.size))
     _draw_flights(keys, walk, np.asarray(counters, np.uint64), np.asarray(h, float),
-                  *engine._noise(tuple(terms)), out)
+                  *engine._noise(tuple(terms)), out, burning, canopy)
     return out
 
 
@@ -128,6 +130,24 @@ def test_reproducible_for_a_flight_whatever_the_batch():
     counters = np.arange(100, dtype=np.uint64) % 30
     mixed = draw(terms[:2], keys, np.zeros((2, 100)), counters, np.full(100, 0.01))
     np.testing.assert_array_equal(mixed[:, 45], big[45 % 30, :2, 45])
+
+
+def test_idle_knobs_are_not_drawn_and_the_others_keep_their_draws():
+    """Thrust outside a burn and the normal force under canopy act on nothing: their memoryless
+    terms add nothing there, every other term draws what it draws in a burn, and a Wiener walk
+    on thrust moves on through a coast (its value at the next ignition is the same)."""
+    terms = [NoiseTerm("thrust_scale", "gaussian", 0.01), NoiseTerm("cn_scale", "uniform", 0.02),
+             NoiseTerm("cd_scale", "gaussian", 0.05), NoiseTerm("thrust_scale", "wiener", 0.1)]
+    keys = rng.flight_keys(SEED, np.arange(50))
+    counters, h = np.full(50, 7, np.uint64), np.full(50, 0.01)
+    walk = np.random.default_rng(1).normal(size=(4, 50))
+    burn_walk, idle_walk = walk.copy(), walk.copy()
+    burn = draw(terms, keys, burn_walk, counters, h)
+    idle = draw(terms, keys, idle_walk, counters, h, burning=False, canopy=True)
+    np.testing.assert_array_equal(idle[:2], 0.0)
+    assert np.all(burn[:2] != 0.0)
+    np.testing.assert_array_equal(idle[2:], burn[2:])
+    np.testing.assert_array_equal(idle_walk, burn_walk)
 
 
 def test_config_noise_to_terms():

@@ -107,10 +107,11 @@ def air_state(z_msl_m, layers, mixing_ratio, temperature_offset_k, memo):
     (empty: ``math.pow`` every time)."""
     t, p = layer_tp(geopotential(z_msl_m), layers[0], layers[1], layers[2], layers[3], memo)
     t = t + temperature_offset_k
-    rho = p / (R_AIR * t)
+    inv_t = 1.0 / t
+    rho = p * inv_t * (1.0 / R_AIR)
     if mixing_ratio != 0.0:
         e = min(mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio), saturation_pressure_pa(t))
-        rho = rho - e * MOIST_K / t
+        rho = rho - e * MOIST_K * inv_t
     return t, p, rho, math.sqrt(GAMMA_R * t)
 
 

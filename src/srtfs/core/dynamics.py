@@ -189,13 +189,14 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
     # the angle itself only where a table has an alpha axis or the output grid asks for it
     alpha_deg = math.degrees(math.acos(cos_a)) if want_aux or aero[1].shape[0] > 1 else 0.0
     mach = airspeed / a
+    half_rho_v_s = 0.5 * rho * airspeed * p.ref_area_m2
     qdyn = 0.5 * rho * speed2
-    qs = qdyn * p.ref_area_m2
+    qs = half_rho_v_s * airspeed
     cd, cna, x_cp, c0, c1, c2 = coefficients(aero, mach, alpha_deg, burning and t_s < tb, hints)
     cd *= kn[K_CD]
     cna *= kn[K_CN]
     inv_m = 1.0 / m
-    drag = qs * cd * inv_m / max(airspeed, 1e-9)  # drag / (m V)
+    drag = half_rho_v_s * cd * inv_m  # drag / (m V) = ½ ρ V S CD / m
     ft = thrust * inv_m
     ax = -drag * rx + ft * bx
     ay = -drag * ry + ft * by
@@ -220,7 +221,7 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
             dsum = cna * arm * arm
         else:
             dsum = c2 - 2.0 * x_cg * c1 + x_cg * x_cg * c0
-        damp = 0.5 * rho * airspeed * p.ref_area_m2 * dsum + flow * (p.nozzle_x_m - x_cg) ** 2
+        damp = half_rho_v_s * dsum + flow * (p.nozzle_x_m - x_cg) ** 2
         moment = qs * cna * arm if u_norm > 0.0 else 0.0
         wx, wy, wz = y[WX], y[WY], y[WZ]
         inv_i = 1.0 / inertia

@@ -145,6 +145,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     ev[:] = math.nan
     cap = samples.shape[2]
     dt, descent_dt, output_dt, max_time = sf[F_DT], sf[F_DESCENT_DT], sf[F_OUTPUT_DT], sf[F_MAX_TIME]
+    inv_dt, inv_descent, inv_output = 1.0 / dt, 1.0 / descent_dt, 1.0 / output_dt
     adaptive, extrapolate, model = si[S_ADAPTIVE] != 0, si[S_EXTRAPOLATE] != 0, si[S_MODEL]
     stages = 6 if adaptive or extrapolate else 5
     vehicle = _segment(p, 0.0, 0.0, motors, oxs, fus, aeros, config_f, si)
@@ -207,9 +208,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         h_nom = _canopy_step(drag_rate, dt, descent_dt) if phase == CANOPY else dt
         if adaptive:
             h = h_adapt if not math.isnan(h_adapt) else h_nom
-        else:
-            h = (math.floor(t / h_nom + 1e-7) + 1.0) * h_nom - t
-        grid_next = (math.floor(t / output_dt + 1e-9) + 1.0) * output_dt  # steps end on the grid
+        else:  # (reciprocals of the two usual steps kept: no division on the step's chain)
+            per_h = inv_dt if h_nom == dt else inv_descent if h_nom == descent_dt else 1.0 / h_nom
+            h = (math.floor(t * per_h + 1e-7) + 1.0) * h_nom - t
+        grid_next = (math.floor(t * inv_output + 1e-9) + 1.0) * output_dt  # steps end on the grid
         h = min(h, grid_next - t)
         t_other = t_ign if pending_ignition else _sep_time(p, tb) if seg < n_seg - 1 else math.nan
         te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
@@ -219,13 +221,16 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
         _base_knobs(p, kn)
         _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word,
-               wind_noisy)
+               wind_noisy, burning, phase == CANOPY)
         # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
         # stage 0 at (t, y); stages 1..S-1 at (t + c_i h, y_i); then, only when an event must be
         # located, row END at the step's end (t + h, y1) for the Hermite interpolant.
         s = 0
         need_end = False
         rejected = False
+        pos = t * inv_output
+        j_grid = int(round(pos))
+        on_grid = abs(pos - j_grid) < 1e-6 and j_grid > last_j  # this step starts on the output grid
         while True:
             if s == 0:
                 ts = t
@@ -237,18 +242,16 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                 ts = t + h
                 _copy(y1, yi)
             _rhs(phase, ts, yi, k[s], aux if s == 0 else aux1, p, kn, env, vehicle, model, burning, grav,
-                 rail, deploy_t, dev, hints, s == 0)
+                 rail, deploy_t, dev, hints, s == 0 and on_grid)  # (the angle of attack: recorded only)
             if s == 0:
                 if phase != CANOPY:  # maxima of boost and coast: a canopy's opening shock is not modelled
                     peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)
                     peak_a2 = max(peak_a2, k[0, VE] ** 2 + k[0, VN] ** 2 + k[0, VU] ** 2)
                     peak_mach, peak_q = max(peak_mach, aux[A_MACH]), max(peak_q, aux[A_QDYN])
-                pos = t / output_dt
-                j = int(round(pos))
-                if abs(pos - j) < 1e-6 and j > last_j:
-                    for jj in range(last_j + 1, j + 1):  # (no gap in practice: steps end on the grid)
+                if on_grid:
+                    for jj in range(last_j + 1, j_grid + 1):  # (no gap in practice: steps end on the grid)
                         _record(samples, b, jj, cap, y, k[0], aux, phase, downrange)
-                    last_j = j
+                    last_j = j_grid
                 if phase == CANOPY:  # drag rate |a + g| / |v| sets the next step under canopy
                     ax, ay, az = k[0, VE], k[0, VN], k[0, VU] + 9.80665
                     v2 = max(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2, 1.0)

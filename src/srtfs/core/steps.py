@@ -90,11 +90,17 @@ def _wind_noisy(knob):
 
 
 @jit(inline="always")
-def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, wind_noisy):
+def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, wind_noisy, burning, canopy):
     """This step's knob values: the flight's values plus each noise term's draw for step
     ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ); the wind's
-    components follow a noisy speed or direction (else they keep the flight's)."""
+    components follow a noisy speed or direction (else they keep the flight's).
+
+    A draw is a pure function of (flight, term, step), so a memoryless term whose knob does not
+    act in this step is not drawn: thrust outside a burn (no thrust to scale), the normal force
+    under canopy (a point mass). A Wiener term always moves (its walk carries on)."""
     for k in range(knob.shape[0]):
+        if process[k] != P_WIENER and ((knob[k] == K_THRUST and not burning) or (knob[k] == K_CN and canopy)):
+            continue
         if process[k] == P_UNIFORM:
             kn[knob[k]] += scale[k] * (2.0 * rng.uniform(key, word[k], counter) - 1.0)
         elif process[k] == P_GAUSSIAN:
