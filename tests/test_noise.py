@@ -136,18 +136,21 @@ def test_idle_knobs_are_not_drawn_and_the_others_keep_their_draws():
     """Thrust outside a burn and the normal force under canopy act on nothing: their memoryless
     terms add nothing there, every other term draws what it draws in a burn, and a Wiener walk
     on thrust moves on through a coast (its value at the next ignition is the same)."""
-    terms = [NoiseTerm("thrust_scale", "gaussian", 0.01), NoiseTerm("cn_scale", "uniform", 0.02),
-             NoiseTerm("cd_scale", "gaussian", 0.05), NoiseTerm("thrust_scale", "wiener", 0.1)]
     keys = rng.flight_keys(SEED, np.arange(50))
     counters, h = np.full(50, 7, np.uint64), np.full(50, 0.01)
-    walk = np.random.default_rng(1).normal(size=(4, 50))
-    burn_walk, idle_walk = walk.copy(), walk.copy()
-    burn = draw(terms, keys, burn_walk, counters, h)
-    idle = draw(terms, keys, idle_walk, counters, h, burning=False, canopy=True)
-    np.testing.assert_array_equal(idle[:2], 0.0)
-    assert np.all(burn[:2] != 0.0)
-    np.testing.assert_array_equal(idle[2:], burn[2:])
-    np.testing.assert_array_equal(idle_walk, burn_walk)
+    for terms, idle_rows in (
+            ([NoiseTerm("thrust_scale", "gaussian", 0.01), NoiseTerm("cn_scale", "uniform", 0.02),
+              NoiseTerm("cd_scale", "gaussian", 0.05), NoiseTerm("density_scale", "wiener", 0.002)], 2),
+            ([NoiseTerm("thrust_scale", "wiener", 0.1)], 0)):
+        walk = np.random.default_rng(1).normal(size=(len(terms), 50))
+        burn_walk, idle_walk = walk.copy(), walk.copy()
+        burn = draw(terms, keys, burn_walk, counters, h)
+        idle = draw(terms, keys, idle_walk, counters, h, burning=False, canopy=True)
+        np.testing.assert_array_equal(idle[:idle_rows], 0.0)
+        assert np.all(burn[:idle_rows] != 0.0)
+        np.testing.assert_array_equal(idle[idle_rows:], burn[idle_rows:])
+        np.testing.assert_array_equal(idle_walk, burn_walk)
+        assert not np.array_equal(burn_walk, walk)
 
 
 def test_config_noise_to_terms():
