@@ -67,3 +67,23 @@ def test_remembered_pressure_follows_a_climb_and_a_descent():
     plain = np.array([atmosphere.pressure_in_layer(base_p[i], base_t[i], lapse[i], h - base_h[i])
                       for h in heights[::7] for i in [atmosphere.layer_index(h, base_h)]])
     np.testing.assert_allclose(got, plain, rtol=1.2e-14)
+
+
+def test_remembered_saturation_cap_changes_no_density():
+    """The memo's saturation pressure only skips a cap that cannot bind: along a climb to 30 km
+    and back (a moist flight's vapour pressure reaches saturation aloft and the cap binds), with
+    temperature offsets, rho with the memo equals rho without it. Tolerance: the pressure
+    memo's rounding (1.2e-14, the test above); a cap skipped where it binds would be off by the
+    excess vapour's share of rho (1e-5 and more for 0.1 % over saturation)."""
+    layers = np.vstack([STANDARD_LAYERS.base_h_m, STANDARD_LAYERS.lapse_k_per_m, STANDARD_LAYERS.base_t_k,
+                        STANDARD_LAYERS.base_p_pa])
+    heights = np.concatenate([np.arange(0.0, 30_000.0, 1.7), np.arange(30_000.0, 0.0, -2.3)])[::5]
+    capped = 0
+    for mixing, offset in ((0.003, 0.0), (0.001, -15.0), (0.008, 10.0)):  # unsaturated at the ground
+        memo = np.full(atmosphere.STATE_MEMO, np.nan)
+        got = np.array([atmosphere.air_state(z, layers, mixing, offset, memo) for z in heights])
+        plain = np.array([atmosphere.air_state(z, layers, mixing, offset, np.empty(0)) for z in heights])
+        np.testing.assert_allclose(got[:, 2], plain[:, 2], rtol=1.2e-14, atol=0.0)
+        vapour = mixing * plain[:, 1] / (atmosphere.EPSILON_VAPOUR + mixing)
+        capped += int(np.sum(vapour > [atmosphere.saturation_pressure_pa(t) for t in plain[:, 0]]))
+    assert capped > 100  # the cap did bind on the way

@@ -98,19 +98,34 @@ def saturation_pressure_pa(t_k):
     return BUCK_E0_PA * math.exp((BUCK_A - t_c / BUCK_B_C) * t_c / (BUCK_C_C + t_c))
 
 
+STATE_MEMO = PRESSURE_MEMO + 2  # ``layer_tp``'s, then a temperature T_s and its saturation pressure
+SATURATION_MARGIN_K = 2.0  # T_s is taken this far below the temperature it is computed at
+
+
 @jit(step=True)
 def air_state(z_msl_m, layers, mixing_ratio, temperature_offset_k, memo):
     """(T, p, rho, a) at a geometric altitude: the layers' T and p (``layers`` (4, L): base
     heights, lapse rates, base temperatures and pressures); ``temperature_offset_k`` added to T
     after the pressure (it moves rho and a only); a vapour mixing ratio makes the density moist,
-    its vapour pressure w p / (0.622 + w) capped at saturation [CIPM]. ``memo``: ``layer_tp``'s
-    (empty: ``math.pow`` every time)."""
-    t, p = layer_tp(geopotential(z_msl_m), layers[0], layers[1], layers[2], layers[3], memo)
+    its vapour pressure w p / (0.622 + w) capped at saturation [CIPM].
+
+    ``memo`` (``STATE_MEMO`` floats, or empty: ``math.pow`` and the saturation pressure every
+    time) holds ``layer_tp``'s and a saturation pressure e_s(T_s) at a T_s below T: e_s rises
+    with T, so a vapour pressure at or under e_s(T_s) is under e_s(T) wherever T ≥ T_s and the
+    cap need not be evaluated (the result is the same to the last bit)."""
+    remember = memo.shape[0] == STATE_MEMO
+    t, p = layer_tp(geopotential(z_msl_m), layers[0], layers[1], layers[2], layers[3],
+                    memo[0:PRESSURE_MEMO] if remember else memo)
     t = t + temperature_offset_k
     inv_t = 1.0 / t
     rho = p * inv_t * (1.0 / R_AIR)
     if mixing_ratio != 0.0:
-        e = min(mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio), saturation_pressure_pa(t))
+        e = mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio)
+        if not (remember and t >= memo[PRESSURE_MEMO] and e <= memo[PRESSURE_MEMO + 1]):
+            e = min(e, saturation_pressure_pa(t))
+            if remember:  # (NaN at first: the comparisons above fail, the cap is evaluated)
+                t_s = t - SATURATION_MARGIN_K
+                memo[PRESSURE_MEMO], memo[PRESSURE_MEMO + 1] = t_s, saturation_pressure_pa(t_s)
         rho = rho - e * MOIST_K * inv_t
     return t, p, rho, math.sqrt(GAMMA_R * t)
 

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from srtfs.core._jit import jit
-from srtfs.core.atmosphere import PRESSURE_MEMO, air_state
+from srtfs.core.atmosphere import STATE_MEMO, air_state
 from srtfs.core.gravity import gravity_at
 from srtfs.core.mass import about_cg, add_part
 from srtfs.core.powers import MEMO
@@ -32,7 +32,7 @@ from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
 STATE_SIZE = 12
 E, N, U, VE, VN, VU, BX, BY, BZ, WX, WY, WZ = range(STATE_SIZE)
 CANOPY_ROWS = 6
-AIR_MEMO = PRESSURE_MEMO + MEMO  # a flight's remembered powers (``air``)
+AIR_MEMO = STATE_MEMO + MEMO  # a flight's remembered powers and saturation pressure (``air``)
 
 # the step's knob values (kn): configured value plus this step's noise, in records.KNOB_SLOTS order
 K_THRUST, K_CD, K_CN, K_DENSITY, K_TEMPERATURE, K_WIND_SPEED, K_WIND_DIRECTION = range(7)
@@ -146,9 +146,9 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
     """(rho, speed of sound, gravity, wind east, wind north) at height z AGL; ``memo``
     (``AIR_MEMO``) the flight's remembered pressure ratio and wind-profile power."""
     alt = p.site_elevation_m + z_agl_m
-    _, _, rho, a = air_state(alt, layers, p.mixing_ratio, kn[K_TEMPERATURE], memo[0:PRESSURE_MEMO])
+    _, _, rho, a = air_state(alt, layers, p.mixing_ratio, kn[K_TEMPERATURE], memo[0:STATE_MEMO])
     g = gravity_at(grav[0], grav[1], alt)
-    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key, memo[PRESSURE_MEMO:AIR_MEMO])
+    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key, memo[STATE_MEMO:AIR_MEMO])
     return rho * kn[K_DENSITY], a, g, we, wn
 
 
