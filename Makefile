@@ -6,9 +6,9 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test lint bench clean fuzz
 
+# uv installs in seconds what pip takes most of a minute for; pip is the fallback
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	# uv installs in seconds what pip takes most of a minute for; pip is the fallback
 	$(BIN)/python -m pip install -q uv && $(BIN)/uv pip install -q --python $(BIN)/python -e ".[test,dask]" \
 	  || $(BIN)/python -m pip install -q -e ".[test,dask]"
 	touch $(STAMP)
