@@ -97,11 +97,12 @@ SUSTAINER_N, SUSTAINER_S, SUSTAINER_DRY_KG, SUSTAINER_PROP_KG = 800.0, 3.0, 8.0,
 SEPARATION_DELAY_S, IGNITION_DELAY_S = 0.999, 0.5
 
 
-def two_stage(n=1, settings=None, seed=1, body="sustainer", cd=0.0, **over):
+def two_stage(n=1, settings=None, seed=1, body="sustainer", cd=0.0, remake=None, **over):
     """A vertical two-stage flight (drag-free by default): configuration 0 the stack (the
     booster's motor burning, the sustainer's unburnt propellant carried as dry mass), 1 the
     sustainer (its motor ignites IGNITION_DELAY_S after separation), 2 the separated booster (a
-    point mass); separation SEPARATION_DELAY_S after the booster's burnout."""
+    point mass); separation SEPARATION_DELAY_S after the booster's burnout. ``remake``: a function
+    of the three vehicles returning the three to fly."""
     from srtfs.core.phases import SEP_BURNOUT
 
     booster = vehicle(thrust=step_thrust(BOOSTER_N, BOOSTER_S), cd=cd)
@@ -115,5 +116,5 @@ def two_stage(n=1, settings=None, seed=1, body="sustainer", cd=0.0, **over):
     lower = params(n, dry_mass_kg=BOOSTER_DRY_KG, propellant_mass_kg=BOOSTER_PROP_KG, config_index=2.0,
                    point_mass=1.0, **base)
     segments = [stack, upper if body == "sustainer" else lower]
-    return fly([booster, sustainer, booster], segments, settings or Settings(), flight_keys(seed, np.arange(n)),
-               (), np.arange(n))
+    vehicles = [booster, sustainer, booster] if remake is None else remake([booster, sustainer, booster])
+    return fly(vehicles, segments, settings or Settings(), flight_keys(seed, np.arange(n)), (), np.arange(n))

@@ -109,3 +109,25 @@ def test_inhibited_ignition_keeps_the_sustainer_unlit(ref):
     np.testing.assert_allclose(res.events["apogee_time_s"][0], t_apo, rtol=0, atol=5e-4)
     failed = fk.two_stage(ignition_failed=1.0, **VACUUM)
     assert failed.status[0] == 8 and np.isnan(failed.events["ignition_time_s"][0])
+
+
+def test_aero_tables_of_different_lengths_across_configurations():
+    """The configurations' tables are padded to the longest Mach axis by repeating its last
+    knot: a stack flying past the end of its shorter table holds its last value, as it does on
+    a table of the longer axis with the same values (the padding's zero spacing gives a weight
+    of 0, not 0/0). Tolerance: a constant table interpolated with other weights, rounding only."""
+    from dataclasses import replace
+
+    def on_axis(veh, mach):
+        mach = np.asarray(mach, float)
+        col = lambda v: np.full((mach.size, 1), float(v))  # noqa: E731
+        return replace(veh, aero_mach=mach, cd_power_off=col(0.4), cd_power_on=col(0.4),
+                       cn_alpha_per_rad=col(10.0), cp_m=col(2.6))
+
+    long_axis = np.array([0.0, 0.5, 1.0, 2.0, 5.0])
+    short = fk.two_stage(cd=0.4, remake=lambda v: [on_axis(v[0], [0.0, 0.1]), on_axis(v[1], long_axis),
+                                                    on_axis(v[2], long_axis)])
+    same = fk.two_stage(cd=0.4, remake=lambda v: [on_axis(x, long_axis) for x in v])
+    assert short.status[0] == 0 and same.status[0] == 0
+    assert same.events["max_mach"][0] > 0.3  # past the short table's end (Mach 0.1)
+    np.testing.assert_allclose(short.events["apogee_agl_m"], same.events["apogee_agl_m"], rtol=1e-12)

@@ -72,15 +72,16 @@ def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, bur
 
 
 @jit(step=True)
-def _axis(x, xs, hint):
+def _axis(x, xs, per_step, hint):
     """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket,
-    searched from the index ``hint`` found last time)."""
+    searched from the index ``hint`` found last time); ``per_step`` the axis's reciprocal
+    spacings (0 where a padded axis repeats its last knot: the weight is then 0)."""
     n = xs.shape[0]
     if n == 1:
         return 0, 0.0
     xc = min(max(x, xs[0]), xs[n - 1])
     i = min(bracket_near(xc, xs, hint), n - 2)
-    return i, (xc - xs[i]) / (xs[i + 1] - xs[i])
+    return i, (xc - xs[i]) * per_step[i]
 
 
 @jit(step=True)
@@ -97,7 +98,7 @@ def _at(table, i, wx, j, wy):
 def drag_coefficient(aero, mach, hints):
     """Power-off CD at Mach and zero angle of attack (a body under canopy)."""
     mach_axis, cd_off = aero[0], aero[2]
-    i, wx = _axis(mach, mach_axis, hints[0])
+    i, wx = _axis(mach, mach_axis, aero[7], hints[0])
     hints[0] = i
     return _at(cd_off, i, wx, 0, 0.0)
 
@@ -105,11 +106,12 @@ def drag_coefficient(aero, mach, hints):
 @jit(inline="always")
 def coefficients(aero, mach, alpha_deg, power_on, hints):
     """(CD, CN_alpha /rad, x_cp m, damping sums c0, c1, c2 or NaN) at Mach and |alpha|: the
-    tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M));
+    tables of ``aero`` = (mach axis, alpha axis, CD off, CD on, CN_alpha, CP, damping (3, M), the
+    two axes' reciprocal spacings);
     ``hints`` holds the flight's last Mach and alpha brackets."""
-    mach_axis, alpha_axis, cd_off, cd_on, cna_t, cp_t, damp = aero
-    i, wx = _axis(mach, mach_axis, hints[0])
-    j, wy = _axis(abs(alpha_deg), alpha_axis, hints[1])
+    mach_axis, alpha_axis, cd_off, cd_on, cna_t, cp_t, damp, per_mach, per_alpha = aero
+    i, wx = _axis(mach, mach_axis, per_mach, hints[0])
+    j, wy = _axis(abs(alpha_deg), alpha_axis, per_alpha, hints[1])
     hints[0], hints[1] = i, j
     cd = _at(cd_on if power_on else cd_off, i, wx, j, wy)
     cna = _at(cna_t, i, wx, j, wy)

@@ -127,6 +127,16 @@ def _pad_axis(axis: np.ndarray, size: int) -> np.ndarray:
     return np.concatenate([axis, np.full(size - axis.size, axis[-1])]) if axis.size else np.zeros(size)
 
 
+def _per_spacing(axes: np.ndarray) -> np.ndarray:
+    """1 / (x[i+1] - x[i]) of each padded axis (C, n): a table weight without a division; 0
+    where a padded axis repeats its last knot (and in the last column), so a value clamped
+    there takes the knot's own entry."""
+    out = np.zeros(axes.shape)
+    step = np.diff(axes, axis=1)
+    np.divide(1.0, step, out=out[:, :-1], where=step > 0.0)
+    return out
+
+
 def _pad_rows(table: np.ndarray, size: int, axis: int) -> np.ndarray:
     """A table continued along ``axis`` by repeating its last entry."""
     table = np.asarray(table, float)
@@ -167,11 +177,13 @@ def _configurations(vehicles: list[Vehicle]):
     n_mach = max(a[0].size for a in aeros)
     n_alpha = max(a[1].size for a in aeros)
     n_damp = n_mach if any(a[6].shape[1] for a in aeros) else 0
+    mach_axes, alpha_axes = c([_pad_axis(a[0], n_mach) for a in aeros]), c([_pad_axis(a[1], n_alpha) for a in aeros])
     packed = (
-        c([_pad_axis(a[0], n_mach) for a in aeros]), c([_pad_axis(a[1], n_alpha) for a in aeros]),
+        mach_axes, alpha_axes,
         *(c([_pad_rows(_pad_rows(a[k], n_mach, 0), n_alpha, 1) for a in aeros]) for k in range(2, 6)),
         c([_pad_rows(a[6] if a[6].shape[1] else np.zeros((3, 0)), n_damp, 1) if n_damp else np.zeros((3, 0))
            for a in aeros]),
+        _per_spacing(mach_axes), _per_spacing(alpha_axes),
     )
     return motor, flows[0], flows[1], packed, np.array(config_f, float)
 

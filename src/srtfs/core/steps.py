@@ -221,7 +221,8 @@ def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
     its configuration's tables, its motor's ignition and burnout times and its motor state once
     burnt out (``dynamics.surroundings``); the views are taken here, in the caller."""
     c, t_ign, tb, burnt = _segment_state(p, t_s, t_ign_before, motors, oxs, fus, config_f)
-    aero = (aeros[0][c], aeros[1][c], aeros[2][c], aeros[3][c], aeros[4][c], aeros[5][c], aeros[6][c])
+    aero = (aeros[0][c], aeros[1][c], aeros[2][c], aeros[3][c], aeros[4][c], aeros[5][c], aeros[6][c],
+            aeros[7][c], aeros[8][c])
     return (motors[c], oxs[c], fus[c], int(config_f[c, 2]), config_f[c, 0], aero, tb, t_ign, burnt)
 
 
