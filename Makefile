@@ -6,11 +6,14 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test lint bench clean fuzz
 
-# uv installs in seconds what pip takes most of a minute for; pip is the fallback
+# uv installs in seconds what pip takes most of a minute for; pip is the fallback. Bytecode is
+# compiled at install (uv does not by default, and with PYTHONDONTWRITEBYTECODE set, as in many
+# CI images, every srtfs process would otherwise compile numba's and numpy's sources anew: 2 s).
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q uv && $(BIN)/uv pip install -q --python $(BIN)/python -e ".[test,dask]" \
-	  || $(BIN)/python -m pip install -q -e ".[test,dask]"
+	$(BIN)/python -m pip install -q uv && $(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python \
+	  -e ".[test,dask]" || $(BIN)/python -m pip install -q -e ".[test,dask]"
+	$(BIN)/python -m compileall -q src > /dev/null
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -27,7 +30,7 @@ test: lint
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
-	$(BIN)/uv pip install -q --python $(BIN)/python -e ".[bench]" || $(BIN)/python -m pip install -q -e ".[bench]"
+	$(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python -e ".[bench]" || $(BIN)/python -m pip install -q -e ".[bench]"
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
