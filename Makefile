@@ -6,14 +6,17 @@ STAMP := $(VENV)/.installed
 
 .PHONY: run test lint bench clean fuzz
 
-# uv installs in seconds what pip takes most of a minute for; pip is the fallback. Bytecode is
-# compiled at install (uv does not by default, and with PYTHONDONTWRITEBYTECODE set, as in many
-# CI images, every srtfs process would otherwise compile numba's and numpy's sources anew: 2 s).
+# Python may write bytecode into .venv and src/ here: with PYTHONDONTWRITEBYTECODE set (as in
+# many CI images) and uv's install, which compiles none, every srtfs process would compile the
+# sources of numba, numpy, pydantic... anew (2 s of a 4 s one-flight run). Each module is then
+# compiled once, at its first import; compiling all of site-packages at install costs 23 s.
+unexport PYTHONDONTWRITEBYTECODE
+
+# uv installs in seconds what pip takes most of a minute for; pip is the fallback
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
-	$(BIN)/python -m pip install -q uv && $(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python \
-	  -e ".[test,dask]" || $(BIN)/python -m pip install -q -e ".[test,dask]"
-	$(BIN)/python -m compileall -q src > /dev/null
+	$(BIN)/python -m pip install -q uv && $(BIN)/uv pip install -q --python $(BIN)/python -e ".[test,dask]" \
+	  || $(BIN)/python -m pip install -q -e ".[test,dask]"
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -30,7 +33,7 @@ test: lint
 	$(BIN)/python -m pytest
 
 bench: $(STAMP)
-	$(BIN)/uv pip install -q --compile-bytecode --python $(BIN)/python -e ".[bench]" || $(BIN)/python -m pip install -q -e ".[bench]"
+	$(BIN)/uv pip install -q --python $(BIN)/python -e ".[bench]" || $(BIN)/python -m pip install -q -e ".[bench]"
 	$(BIN)/python benchmarks/run_all.py
 
 clean:
