@@ -314,3 +314,19 @@ def test_scattered_flight_indices(tmp_path):
     assert len(np.flatnonzero(np.diff(np.sort(chunks[0].kept_rows)) != 1)) > 8
     write_all(tmp_path / "scattered.h5", batch, chunks, 50)
     check_round_trip(tmp_path / "scattered.h5", batch)
+
+
+def test_a_killed_writers_skeleton_is_removed_by_the_next_writer(tmp_path):
+    """A writer killed while writing its skeleton leaves `.OUT.h5.partial-PID` beside the
+    store; the next writer of that store (which holds the lock, so no live writer owns one)
+    deletes it, and leaves other stores' files alone (a name with glob characters included)."""
+    batch = Batch(1, 6, 2, 5)
+    path = tmp_path / "out[1].h5"
+    stale = [tmp_path / ".out[1].h5.partial-4242", tmp_path / ".out[1].h5.partial-1"]
+    others = [tmp_path / ".out1.h5.partial-4242", tmp_path / ".other.h5.partial-4242"]
+    for p in stale + others:
+        p.write_bytes(b"half a skeleton")
+    create(path, batch, 3).close()
+    assert [p.exists() for p in stale] == [False, False]
+    assert [p.exists() for p in others] == [True, True]
+    assert not list(tmp_path.glob(".out[[]1].h5.partial-*"))

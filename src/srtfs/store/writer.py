@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import datetime
+import glob
 import json
 import os
 import pathlib
@@ -128,6 +129,8 @@ class StoreWriter:
         try:
             if path.exists() and not overwrite:
                 raise StoreError(f"{path} exists; use --overwrite or --resume")
+            for stale in path.parent.glob(f".{glob.escape(path.name)}.partial-*"):
+                stale.unlink(missing_ok=True)  # a killed writer's skeleton: only the lock holder writes one
             tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
             try:
                 f = h5py.File(tmp, "w")
