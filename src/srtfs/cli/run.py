@@ -208,7 +208,7 @@ def _compile_notice() -> None:
     from srtfs.core import engine
 
     if engine.needs_compiling():
-        err_console.print("compiling the flight engine (first run only; about a minute)", markup=False)
+        err_console.print("compiling the flight engine (first run only; a minute or two)", markup=False)
 
 
 def _sobol_flights(cfg, asked: int, quiet: bool) -> int:
