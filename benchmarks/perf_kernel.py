@@ -82,7 +82,8 @@ def main(config: str, seconds: float, flights: int) -> str:
     if shutil.which("perf") is None:
         print("perf_kernel: skipped: Linux perf is not installed")
         return ""
-    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="srtfs-perf-")  # compile: inspectable code
+    cache = tempfile.mkdtemp(prefix="srtfs-perf-")
+    os.environ["NUMBA_CACHE_DIR"] = cache  # an empty cache: compiled here, so inspectable
     sys.path.insert(0, str(HERE))
     import kernelrun
 
@@ -111,6 +112,8 @@ def main(config: str, seconds: float, flights: int) -> str:
     (HERE / "results" / "perf_kernel.txt").write_text(
         f"# .venv/bin/python benchmarks/perf_kernel.py --config {config} --seconds {seconds}\n{text}\n")
     perf_map.unlink(missing_ok=True)
+    shutil.rmtree(cache, ignore_errors=True)
+    shutil.rmtree(data.parent, ignore_errors=True)
     return text
 
 
