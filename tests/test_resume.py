@@ -123,3 +123,28 @@ def test_resume_keeps_the_stored_seed(setup, tmp_path):
 def test_resume_of_a_missing_store(tmp_path, capsys):
     assert main(["run", "-o", str(tmp_path / "none.h5"), "--resume"]) == 2
     assert "no such results file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("stored", ["srtfs-kernel 1 (source 0123456789ab, numba 0.60.0)", None])
+def test_resume_by_another_kernel_is_said_and_recorded(setup, tmp_path, capsys, stored):
+    """A store begun by another kernel (an srtfs upgraded between the interruption and the
+    resume) is completed, with one warning naming both kernels and the resuming one recorded in
+    ``engine_resumed``; the same kernel resumes silently."""
+    from srtfs.core._jit import engine_label
+
+    cfg_path, _ = setup
+    out = tmp_path / "part.h5"
+    writer = StoreWriter.create(
+        out, config_yaml=load_config(cfg_path).resolved_yaml(), seed=7, flights=2 * CHUNK, keep_trajectories=0,
+        param_names=[], site={"latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
+        output_dt_s=0.2, chunk_size=CHUNK, attrs={"engine": stored or engine_label()})
+    writer.close()
+    assert main(["run", "-o", str(out), "--resume", "--quiet"]) == 0
+    warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
+    attrs = srtfs.open_results(out).attrs
+    assert attrs["complete"]
+    if stored:
+        assert len(warned) == 1 and stored in warned[0] and engine_label() in warned[0], warned
+        assert attrs["engine"] == stored and attrs["engine_resumed"] == engine_label()
+    else:
+        assert warned == [] and "engine_resumed" not in attrs

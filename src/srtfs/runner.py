@@ -22,6 +22,7 @@ import signal
 import tempfile
 import threading
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -136,6 +137,11 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
             writer.close()
             raise InputError(f"{out}: --resume keeps the stored {name} ({stored}); got {asked}")
     cfg = load_config_text(writer.config_yaml, base_dir=out.parent, source_name=str(out))
+    flown_by, now = writer.attrs.get("engine"), engine_label()
+    if flown_by and flown_by != now:  # two kernels' flights in one store: said, and recorded
+        writer.set_attrs(engine_resumed=now)
+        warnings.warn(f"{out}: its flights so far were flown by {flown_by}; the rest are flown by {now} "
+                      "(attribute engine_resumed); fly it again for one kernel's flights", stacklevel=2)
     return writer, cfg
 
 
