@@ -27,3 +27,17 @@ def test_dask_equals_local(tmp_path, cluster):
     assert [k for k in a if a[k] != b[k]] == []
     assert srtfs.open_results(remote).attrs["complete"]
 
+
+
+def test_a_worker_with_another_kernel_is_refused(tmp_path, cluster, monkeypatch):
+    """Workers whose flight kernel differs from this process's (another srtfs, numba or numpy
+    installed there) would mix two kernels' flights in one store: the run stops before flying,
+    naming a worker and both kernels, and before any store is opened."""
+    from srtfs.errors import RunError
+    from srtfs.montecarlo import executors
+
+    monkeypatch.setattr(executors, "engine_label", lambda: "srtfs-kernel 0 (source 000000000000, numba 0.0)")
+    with pytest.raises(RunError, match=r"worker tcp://127\.0\.0\.1:\d+ runs srtfs-kernel \d+ .*this srtfs runs "
+                                       r"srtfs-kernel 0 .*\(2 differ\)"):
+        srtfs.run(config(flights=8, chunk_size=4), tmp_path / "dask.h5", scheduler=cluster.scheduler_address)
+    assert list(tmp_path.iterdir()) == []

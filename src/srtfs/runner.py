@@ -43,7 +43,7 @@ from srtfs.montecarlo.dispersions import (
     failure_paths,
     weather_paths,
 )
-from srtfs.montecarlo.executors import WorkerLost, default_workers, execute
+from srtfs.montecarlo.executors import WorkerLost, check_cluster, default_workers, execute
 from srtfs.store import StoreWriter, budget, open_results
 from srtfs.store.writer import check_seed
 
@@ -206,6 +206,8 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
     workers = default_workers() if workers is None else max(1, int(workers))
+    if scheduler:  # before any store is opened: a refused cluster changes no file
+        check_cluster(scheduler)
     if resume:
         writer, cfg = _open_resumed(out, flights, seed)
         only = writer.missing_flights()

@@ -4,7 +4,8 @@ Local runs fly one chunk at a time, its flights spread over ``workers`` threads 
 parallel loop (threads, not processes: no start-up, no pickling, one compiled engine; measured
 in docs/performance.md). A Dask cluster gets at most ``2 × workers`` chunks at once, so memory
 stays flat however many flights the batch has; chunks come back in the order they finish and
-the store places them by flight index, so the order does not matter.
+the store places them by flight index, so the order does not matter. Every worker must run the
+kernel this process runs (the same srtfs, numba and numpy): a store holds one kernel's flights.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import itertools
 import os
 from collections.abc import Iterable, Iterator
 
-from srtfs.core._jit import set_threads
+from srtfs.core._jit import engine_label, set_threads
 from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.montecarlo.chunk import ChunkTask, fly_chunk
@@ -38,15 +39,43 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
         yield fly_chunk(task)
 
 
-def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
+def _worker_kernel() -> str:
+    """The flight kernel a Dask worker runs (called there by ``client.run``)."""
+    from srtfs.core import _jit
+
+    return _jit.engine_label()
+
+
+def _client(address: str):
     try:
-        from distributed import Client, KilledWorker, as_completed
+        from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
     try:
-        client = Client(address, timeout="10s")
+        return Client(address, timeout="10s")
     except OSError as exc:
         raise RunError(f"--scheduler {address}: cannot reach the Dask scheduler ({exc})") from None
+
+
+def check_cluster(address: str) -> None:
+    """Before a store is opened: the scheduler answers and every worker runs this process's
+    flight kernel (a store holds one kernel's flights), else a one-line error."""
+    client = _client(address)
+    try:
+        here = engine_label()
+        other = {w: k for w, k in client.run(_worker_kernel).items() if k != here}
+    finally:
+        client.close()
+    if other:
+        worker, kernel = sorted(other.items())[0]
+        raise RunError(f"--scheduler {address}: worker {worker} runs {kernel}, this srtfs runs {here}; "
+                       f"install the same srtfs, numba and numpy on every worker ({len(other)} differ)")
+
+
+def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
+    client = _client(address)
+    from distributed import KilledWorker, as_completed
+
     try:
         workers = max(1, len(client.scheduler_info().get("workers", {})))
         tasks = iter(tasks)
