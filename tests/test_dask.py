@@ -28,7 +28,6 @@ def test_dask_equals_local(tmp_path, cluster):
     assert srtfs.open_results(remote).attrs["complete"]
 
 
-
 def test_a_worker_with_another_kernel_is_refused(tmp_path, cluster, monkeypatch):
     """Workers whose flight kernel differs from this process's (another srtfs, numba or numpy
     installed there) would mix two kernels' flights in one store: the run stops before flying,

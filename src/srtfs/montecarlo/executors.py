@@ -40,7 +40,8 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
 
 
 def _worker_kernel() -> str:
-    """The flight kernel a Dask worker runs (called there by ``client.run``)."""
+    """The flight kernel a Dask worker runs (called there by ``client.run``, which ships this
+    function by name: ``engine_label`` is looked up in the worker's own srtfs)."""
     from srtfs.core import _jit
 
     return _jit.engine_label()
