@@ -94,9 +94,12 @@ DISABLED = bool(_numba_config.DISABLE_JIT)
 prange = numba.prange
 
 
-# Floating-point freedoms of the step loop: fused multiply-adds, reciprocals, signless zeros.
-# Never "nnan"/"ninf" (the kernel tests for NaN and inf) nor "reassoc" (sums keep their order).
-STEP_FASTMATH = frozenset({"contract", "arcp", "nsz"})
+# No floating-point freedoms (fastmath), not even fused multiply-adds ("contract"), reciprocals
+# ("arcp") or signless zeros ("nsz"): with them LLVM decides where to fuse or reciprocate by the
+# code around each operation, so the same source compiled into another caller or another
+# specialization (a Dask worker's read-only arrays, a serial block) gave other last bits, and a
+# store was no longer the same whatever the workers. Strict IEEE arithmetic is a function of the
+# source alone (docs/performance.md: ≈ 0–10 % of a step).
 
 
 def jit(fn=None, *, step=False, **options):
@@ -106,14 +109,13 @@ def jit(fn=None, *, step=False, **options):
     ``step=True`` marks a function of the kernel's step loop that reads and writes the arrays
     it is given but never creates one: it is compiled without numba's reference counting (each
     array view would otherwise cost an atomic increment and decrement of a count shared by all
-    the flights and threads reading the same table) and with ``STEP_FASTMATH``. Functions
-    inlined into it (``inline="always"``) are compiled with its flags. A ``step`` function
+    the flights and threads reading the same table). Functions inlined into it
+    (``inline="always"``) are compiled with its flags. A ``step`` function
     returns scalars only: an array view it returned would not be counted, and a counting
     caller would release it once too often."""
     opts = {"cache": True, "error_model": "numpy", "nogil": True}
     if step:
         opts["_nrt"] = False
-        opts["fastmath"] = set(STEP_FASTMATH)
     opts.update(options)
     if fn is None:
         return lambda f: numba.njit(**opts)(f)
