@@ -177,6 +177,25 @@ def test_kernel_step_functions_match_the_oracle():
     np.testing.assert_allclose(out, [Y5_ORACLE], rtol=0, atol=1e-13)
 
 
+def test_kernel_stage_sums_are_the_tableau_rows():
+    # stage_state and solution write the tableau's sums out stage by stage: each must equal
+    # y + h Σ_j A[i, j] k[j] (and the B4/B5 rows) of Fehlberg's table, on arbitrary stages.
+    rng = np.random.default_rng(11)
+    rows, h = 12, 0.037
+    y = rng.normal(size=rows)
+    k = rng.normal(size=(7, rows))
+    out = np.empty(rows)
+    for i in range(1, 6):
+        integrate.stage_state(y, k, i, h, rows, out)
+        np.testing.assert_allclose(out, y + h * (integrate.A[i, :i] @ k[:i]), rtol=1e-14, atol=1e-15)
+    err = np.empty(rows)
+    integrate.solution(y, k, h, rows, False, out, err)
+    np.testing.assert_allclose(out, y + h * (integrate.B4 @ k[:6]), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(err, h * ((integrate.B5 - integrate.B4) @ k[:6]), rtol=1e-12, atol=1e-15)
+    integrate.solution(y, k, h, 6, True, out, np.empty(0))  # only the first rows are written
+    np.testing.assert_allclose(out[:6], y[:6] + h * (integrate.B5 @ k[:6, :6]), rtol=1e-14, atol=1e-15)
+
+
 # -- adaptive step control ---------------------------------------------------------------------
 def test_error_norm_is_scaled_rms_per_flight():
     # HNW eq. (4.11): sqrt(mean((err_i / (atol + rtol max(|y0_i|, |y1_i|)))²)) per column.

@@ -33,14 +33,38 @@ def stages_needed(adaptive: bool, extrapolate: bool) -> int:
     return 6 if adaptive or extrapolate else 5
 
 
+# The tableau's entries as module floats: numba compiles them into the machine code, and the
+# sums below are written out stage by stage (no loop over j with a run-time trip count; the
+# rows' sums are independent chains the processor overlaps). Each sum adds left to right, as
+# Σ_j from j = 0 would; the zero entries (A[i, 1] of i ≥ 3 aside, B4[1], B4[5], B5[1]) drop out.
+A10 = float(A[1, 0])
+A20, A21 = float(A[2, 0]), float(A[2, 1])
+A30, A31, A32 = float(A[3, 0]), float(A[3, 1]), float(A[3, 2])
+A40, A41, A42, A43 = (float(v) for v in A[4, :4])
+A50, A51, A52, A53, A54 = (float(v) for v in A[5, :5])
+B40, B42, B43, B44 = float(B4[0]), float(B4[2]), float(B4[3]), float(B4[4])
+B50, B52, B53, B54, B55 = float(B5[0]), float(B5[2]), float(B5[3]), float(B5[4]), float(B5[5])
+
+
 @jit(inline="always")
 def stage_state(y, k, i, h, rows, out):
-    """out = y + h Σ_j A[i, j] k[j] over the first ``rows`` rows: the state of stage i."""
-    for r in range(rows):
-        acc = 0.0
-        for j in range(i):
-            acc += A[i, j] * k[j, r]
-        out[r] = y[r] + h * acc
+    """out = y + h Σ_j A[i, j] k[j] over the first ``rows`` rows: the state of stage i (1..5)."""
+    if i == 1:
+        for r in range(rows):
+            out[r] = y[r] + h * (A10 * k[0, r])
+    elif i == 2:
+        for r in range(rows):
+            out[r] = y[r] + h * (A20 * k[0, r] + A21 * k[1, r])
+    elif i == 3:
+        for r in range(rows):
+            out[r] = y[r] + h * (A30 * k[0, r] + A31 * k[1, r] + A32 * k[2, r])
+    elif i == 4:
+        for r in range(rows):
+            out[r] = y[r] + h * (A40 * k[0, r] + A41 * k[1, r] + A42 * k[2, r] + A43 * k[3, r])
+    else:
+        for r in range(rows):
+            out[r] = y[r] + h * (A50 * k[0, r] + A51 * k[1, r] + A52 * k[2, r] + A53 * k[3, r]
+                                 + A54 * k[4, r])
 
 
 @jit(inline="always")
@@ -49,13 +73,9 @@ def solution(y, k, h, rows, extrapolate, out, err):
     ``err`` has rows, the error estimate y5 − y4 (needs the 6th stage)."""
     with_err = err.shape[0] > 0
     for r in range(rows):
-        s4 = 0.0
-        for j in range(5):
-            s4 += B4[j] * k[j, r]
+        s4 = B40 * k[0, r] + B42 * k[2, r] + B43 * k[3, r] + B44 * k[4, r]
         if with_err or extrapolate:
-            s5 = 0.0
-            for j in range(6):
-                s5 += B5[j] * k[j, r]
+            s5 = B50 * k[0, r] + B52 * k[2, r] + B53 * k[3, r] + B54 * k[4, r] + B55 * k[5, r]
             if with_err:
                 err[r] = h * s5 - h * s4
             out[r] = y[r] + h * (s5 if extrapolate else s4)
