@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from srtfs.core._jit import jit
-from srtfs.core.tables import bilinear
+from srtfs.core.tables import axis_weight, per_spacing, table_at
 
 
 def lookup(
@@ -21,7 +21,7 @@ def lookup(
     alpha_deg: np.ndarray,
 ) -> np.ndarray:
     """Bilinear interpolation of ``table`` (M, A) at (mach, |alpha_deg|), clamped at the axis ends
-    (``tables.bilinear``, what the kernel calls, at every point).
+    (``tables.axis_weight`` and ``table_at``, what the kernel calls, at every point).
 
     ``mach_axis`` (M,) and ``alpha_axis_deg`` (A,) increase; A = 1 is a pure Mach table
     (``np.interp``). ``mach`` and ``alpha_deg`` are (N,), one value per flight. Returns (N,).
@@ -31,15 +31,17 @@ def lookup(
     ys = np.ascontiguousarray(alpha_axis_deg, dtype=float)
     mach, alpha = np.broadcast_arrays(np.asarray(mach, float), np.abs(np.asarray(alpha_deg, float)))
     out = np.empty(mach.shape)
-    _lookup_many(table, xs, ys, np.ascontiguousarray(mach).reshape(-1),
+    _lookup_many(table, xs, ys, per_spacing(xs), per_spacing(ys), np.ascontiguousarray(mach).reshape(-1),
                  np.ascontiguousarray(alpha).reshape(-1), out.reshape(-1))
     return out
 
 
 @jit
-def _lookup_many(table, xs, ys, mach, alpha, out):
-    for i in range(mach.shape[0]):
-        out[i] = bilinear(table, xs, ys, mach[i], alpha[i])
+def _lookup_many(table, xs, ys, per_x, per_y, mach, alpha, out):
+    for k in range(mach.shape[0]):
+        i, wx = axis_weight(mach[k], xs, per_x, 0)
+        j, wy = axis_weight(alpha[k], ys, per_y, 0)
+        out[k] = table_at(table, i, wx, j, wy)
 
 
 @jit

@@ -26,7 +26,7 @@ from srtfs.core.gravity import gravity_at
 from srtfs.core.mass import about_cg, add_part
 from srtfs.core.powers import MEMO
 from srtfs.core.propulsion import flow_table, solid_motor
-from srtfs.core.tables import bracket_near, interp_outside
+from srtfs.core.tables import axis_weight, interp_outside, table_at
 from srtfs.core.wind import TABLE, gust_at, profile_factor, table_wind
 
 STATE_SIZE = 12
@@ -71,36 +71,13 @@ def motor_state(t_s, p, motor, ox, fu, kind, total_impulse_ns, thrust_scale, bur
     return unit * thrust_scale, m, x_cg, inertia, flow
 
 
-@jit(step=True)
-def _axis(x, xs, per_step, hint):
-    """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket,
-    searched from the index ``hint`` found last time); ``per_step`` the axis's reciprocal
-    spacings (0 where a padded axis repeats its last knot: the weight is then 0)."""
-    n = xs.shape[0]
-    if n == 1:
-        return 0, 0.0
-    xc = min(max(x, xs[0]), xs[n - 1])
-    i = min(bracket_near(xc, xs, hint), n - 2)
-    return i, (xc - xs[i]) * per_step[i]
-
-
-@jit(step=True)
-def _at(table, i, wx, j, wy):
-    nx, ny = table.shape
-    i1 = i + 1 if nx > 1 else i
-    j1 = j + 1 if ny > 1 else j
-    low = (1.0 - wx) * table[i, j] + wx * table[i1, j]
-    high = (1.0 - wx) * table[i, j1] + wx * table[i1, j1]
-    return (1.0 - wy) * low + wy * high
-
-
 @jit(inline="always")
 def drag_coefficient(aero, mach, hints):
     """Power-off CD at Mach and zero angle of attack (a body under canopy)."""
     mach_axis, cd_off = aero[0], aero[2]
-    i, wx = _axis(mach, mach_axis, aero[7], hints[0])
+    i, wx = axis_weight(mach, mach_axis, aero[7], hints[0])
     hints[0] = i
-    return _at(cd_off, i, wx, 0, 0.0)
+    return table_at(cd_off, i, wx, 0, 0.0)
 
 
 @jit(inline="always")
@@ -110,12 +87,12 @@ def coefficients(aero, mach, alpha_deg, power_on, hints):
     two axes' reciprocal spacings);
     ``hints`` holds the flight's last Mach and alpha brackets."""
     mach_axis, alpha_axis, cd_off, cd_on, cna_t, cp_t, damp, per_mach, per_alpha = aero
-    i, wx = _axis(mach, mach_axis, per_mach, hints[0])
-    j, wy = _axis(abs(alpha_deg), alpha_axis, per_alpha, hints[1])
+    i, wx = axis_weight(mach, mach_axis, per_mach, hints[0])
+    j, wy = axis_weight(abs(alpha_deg), alpha_axis, per_alpha, hints[1])
     hints[0], hints[1] = i, j
-    cd = _at(cd_on if power_on else cd_off, i, wx, j, wy)
-    cna = _at(cna_t, i, wx, j, wy)
-    x_cp = _at(cp_t, i, wx, j, wy)
+    cd = table_at(cd_on if power_on else cd_off, i, wx, j, wy)
+    cna = table_at(cna_t, i, wx, j, wy)
+    x_cp = table_at(cp_t, i, wx, j, wy)
     if damp.shape[1] == 0:
         return cd, cna, x_cp, math.nan, math.nan, math.nan
     i1 = i + 1 if damp.shape[1] > 1 else i
@@ -186,7 +163,8 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
         u_norm = math.sqrt(ux * ux + uy * uy + uz * uz)
     cos_a = 1.0
     if u_norm > 0.0 and not on_rail:
-        ux, uy, uz = ux / u_norm, uy / u_norm, uz / u_norm
+        inv_u = 1.0 / u_norm
+        ux, uy, uz = ux * inv_u, uy * inv_u, uz * inv_u
         cos_a = min(max(bx * ux + by * uy + bz * uz, -1.0), 1.0)
     # the angle itself only where a table has an alpha axis or the output grid asks for it
     alpha_deg = math.degrees(math.acos(cos_a)) if want_aux or aero[1].shape[0] > 1 else 0.0
@@ -239,7 +217,7 @@ def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, r
     aux[A_THRUST], aux[A_MASS] = thrust, m
 
 
-@jit(step=True)
+@jit(step=True, inline="always")
 def deployed_area(t_s, deploy_t, devices):
     """Σ Cd·A (m²) of the open devices at t, each growing linearly over its inflation time;
     ``deploy_t`` (D,) is +inf until a device is triggered (NaN: it failed); devices (D, 6) rows as
@@ -265,7 +243,7 @@ def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devic
     mach = airspeed / a
     cd_body = drag_coefficient(aero, mach, hints)
     cda = deployed_area(t_s, deploy_t, devices) + cd_body * kn[K_CD] * p.ref_area_m2
-    k = rho * cda * airspeed * 0.5 / m
+    k = rho * cda * airspeed * (0.5 / m)  # (the mass's division off the chain from the state)
     out[E], out[N], out[U] = y[VE], y[VN], y[VU]
     out[VE], out[VN], out[VU] = -k * rx, -k * ry, -k * rz - g
     aux[A_MACH], aux[A_QDYN], aux[A_ALPHA], aux[A_THRUST], aux[A_MASS] = mach, 0.5 * rho * speed2, 0.0, thrust, m

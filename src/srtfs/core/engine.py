@@ -19,6 +19,7 @@ import numpy as np
 from srtfs.core import _jit, kernel, rng, steps
 from srtfs.core.phases import DEVICE_FIELDS, TRIGGER_CODES
 from srtfs.core.records import EVENT_NAMES, KNOB_SLOTS, TRAJECTORY_VARS, HistoryAccumulator
+from srtfs.core.tables import per_spacing
 from srtfs.core.vehicle import DEVICE_ARRAYS, FLIGHT_DTYPE, SCALAR_FIELDS, FlightParams, Vehicle
 from srtfs.core.wind import PROFILE_CODES, wind_from
 
@@ -127,16 +128,6 @@ def _pad_axis(axis: np.ndarray, size: int) -> np.ndarray:
     return np.concatenate([axis, np.full(size - axis.size, axis[-1])]) if axis.size else np.zeros(size)
 
 
-def _per_spacing(axes: np.ndarray) -> np.ndarray:
-    """1 / (x[i+1] - x[i]) of each padded axis (C, n): a table weight without a division; 0
-    where a padded axis repeats its last knot (and in the last column), so a value clamped
-    there takes the knot's own entry."""
-    out = np.zeros(axes.shape)
-    step = np.diff(axes, axis=1)
-    np.divide(1.0, step, out=out[:, :-1], where=step > 0.0)
-    return out
-
-
 def _pad_rows(table: np.ndarray, size: int, axis: int) -> np.ndarray:
     """A table continued along ``axis`` by repeating its last entry."""
     table = np.asarray(table, float)
@@ -183,7 +174,7 @@ def _configurations(vehicles: list[Vehicle]):
         *(c([_pad_rows(_pad_rows(a[k], n_mach, 0), n_alpha, 1) for a in aeros]) for k in range(2, 6)),
         c([_pad_rows(a[6] if a[6].shape[1] else np.zeros((3, 0)), n_damp, 1) if n_damp else np.zeros((3, 0))
            for a in aeros]),
-        _per_spacing(mach_axes), _per_spacing(alpha_axes),
+        per_spacing(mach_axes), per_spacing(alpha_axes),
     )
     return motor, flows[0], flows[1], packed, np.array(config_f, float)
 

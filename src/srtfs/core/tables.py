@@ -3,6 +3,8 @@
 ``interp(x, xs, ys)`` is linear between knots, holds the end values outside (or ``left`` /
 ``right`` when given), and at a repeated knot (a step in the table) takes the later value,
 exactly as ``numpy.interp``. ``bracket`` is the shared search: the last knot at or below x.
+``axis_weight`` and ``table_at`` are the bilinear lookup of a two-axis table (the aero tables),
+in the kernel and in the array API alike.
 """
 
 from __future__ import annotations
@@ -70,23 +72,38 @@ def interp_outside(x, xs, ys, left, right):
     return interp(x, xs, ys)
 
 
+def per_spacing(axis) -> np.ndarray:
+    """1 / (x[i+1] - x[i]) of an increasing axis (..., n), the last entry 0: a table weight
+    without a division. 0 also where an axis repeats a knot (a padded axis), so a value
+    clamped there takes the knot's own entry."""
+    axis = np.asarray(axis, dtype=float)
+    out = np.zeros(axis.shape)
+    step = np.diff(axis, axis=-1)
+    np.divide(1.0, step, out=out[..., :-1], where=step > 0.0)
+    return out
+
+
 @jit(step=True)
-def bilinear(table, xs, ys, x, y):
-    """Bilinear interpolation of table (X, Y) at (x, y), clamped at the axis ends; Y = 1 or
-    X = 1 reduce to one axis."""
+def axis_weight(x, xs, per_step, hint):
+    """(index, weight) of x on an increasing axis, clamped at its ends (one table bracket,
+    searched from the index ``hint`` found last time); ``per_step`` the axis's ``per_spacing``."""
+    n = xs.shape[0]
+    if n == 1:
+        return 0, 0.0
+    xc = min(max(x, xs[0]), xs[n - 1])
+    i = min(bracket_near(xc, xs, hint), n - 2)
+    return i, (xc - xs[i]) * per_step[i]
+
+
+@jit(step=True)
+def table_at(table, i, wx, j, wy):
+    """Bilinear interpolation of table (X, Y) in cell (i, j) at weights (wx, wy) (``axis_weight``);
+    X = 1 or Y = 1 reduce to one axis."""
     nx, ny = table.shape
-    if ny == 1:
-        return interp(x, xs, table[:, 0])
-    yc = min(max(y, ys[0]), ys[ny - 1])
-    j = min(bracket(yc, ys), ny - 2)
-    wy = (yc - ys[j]) / (ys[j + 1] - ys[j])
-    if nx == 1:
-        return (1.0 - wy) * table[0, j] + wy * table[0, j + 1]
-    xc = min(max(x, xs[0]), xs[nx - 1])
-    i = min(bracket(xc, xs), nx - 2)
-    wx = (xc - xs[i]) / (xs[i + 1] - xs[i])
-    low = (1.0 - wx) * table[i, j] + wx * table[i + 1, j]
-    high = (1.0 - wx) * table[i, j + 1] + wx * table[i + 1, j + 1]
+    i1 = i + 1 if nx > 1 else i
+    j1 = j + 1 if ny > 1 else j
+    low = (1.0 - wx) * table[i, j] + wx * table[i1, j]
+    high = (1.0 - wx) * table[i, j1] + wx * table[i1, j1]
     return (1.0 - wy) * low + wy * high
 
 
