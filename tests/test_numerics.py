@@ -65,8 +65,18 @@ def test_remembered_pressure_follows_a_climb_and_a_descent():
     memo = np.full(PRESSURE_MEMO, np.nan)
     got = np.array([layer_tp(h, base_h, lapse, base_t, base_p, memo)[1] for h in heights[::7]])
     plain = np.array([atmosphere.pressure_in_layer(base_p[i], base_t[i], lapse[i], h - base_h[i])
-                      for h in heights[::7] for i in [atmosphere.layer_index(h, base_h)]])
+                      for h in heights[::7] for i in [atmosphere.layer_index(h, base_h, 0)]])
     np.testing.assert_allclose(got, plain, rtol=1.2e-14)
+
+
+def test_layer_search_from_any_start_finds_the_last_base_below():
+    """layer_index searched from the flight's last layer (up or down, padded +inf bases beyond
+    the profile) gives the last base at or below h, 0 below the first: np.searchsorted's answer."""
+    base_h = np.concatenate([np.sort(np.random.default_rng(5).uniform(0.0, 30_000.0, 40)), [np.inf] * 3])
+    for h in np.random.default_rng(6).uniform(-1_000.0, 40_000.0, 300):
+        expected = max(int(np.searchsorted(base_h, h, side="right")) - 1, 0)
+        for start in (0, 7, 39, 42, -3, 99):
+            assert atmosphere.layer_index(h, base_h, start) == expected, (h, start)
 
 
 def test_remembered_saturation_cap_changes_no_density():

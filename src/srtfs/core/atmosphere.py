@@ -53,12 +53,15 @@ def geopotential(z_m):
 
 
 @jit(step=True, inline="always")
-def layer_index(h_m, base_h):
-    """The layer holding geopotential height h: the last base at or below it (0 below the first).
-    Bases past the profile may be padded with +inf."""
-    i = 0
+def layer_index(h_m, base_h, start):
+    """The layer holding geopotential height h: the last base at or below it (0 below the first),
+    searched from layer ``start`` (the flight's last: a sounding's many levels cost a step or
+    two). Bases past the profile may be padded with +inf."""
+    i = min(max(start, 0), base_h.shape[0] - 1)
     while i + 1 < base_h.shape[0] and base_h[i + 1] <= h_m:
         i += 1
+    while i > 0 and base_h[i] > h_m:
+        i -= 1
     return i
 
 
@@ -80,7 +83,7 @@ def layer_tp(h_m, base_h, lapse, base_t, base_p, memo):
     (``PRESSURE_MEMO`` floats, or empty) remembers the flight's layer, its 1 / T_b and exponent
     and the last pressure ratio, so a gradient layer's p_b (T / T_b)^(-g0 / (R L)) costs no
     division."""
-    i = layer_index(h_m, base_h)
+    i = layer_index(h_m, base_h, int(memo[0]) if memo.shape[0] == PRESSURE_MEMO and memo[0] >= 0.0 else 0)
     dh = h_m - base_h[i]
     t = base_t[i] + lapse[i] * dh
     if lapse[i] == 0.0 or memo.shape[0] != PRESSURE_MEMO:
@@ -102,7 +105,7 @@ STATE_MEMO = PRESSURE_MEMO + 2  # ``layer_tp``'s, then a temperature T_s and its
 SATURATION_MARGIN_K = 2.0  # T_s is taken this far below the temperature it is computed at
 
 
-@jit(step=True)
+@jit(step=True, inline="always")
 def air_state(z_msl_m, layers, mixing_ratio, temperature_offset_k, memo):
     """(T, p, rho, a) at a geometric altitude: the layers' T and p (``layers`` (4, L): base
     heights, lapse rates, base temperatures and pressures); ``temperature_offset_k`` added to T
@@ -120,7 +123,7 @@ def air_state(z_msl_m, layers, mixing_ratio, temperature_offset_k, memo):
     inv_t = 1.0 / t
     rho = p * inv_t * (1.0 / R_AIR)
     if mixing_ratio != 0.0:
-        e = mixing_ratio * p / (EPSILON_VAPOUR + mixing_ratio)
+        e = p * (mixing_ratio / (EPSILON_VAPOUR + mixing_ratio))  # (the fraction: no division after p)
         if not (remember and t >= memo[PRESSURE_MEMO] and e <= memo[PRESSURE_MEMO + 1]):
             e = min(e, saturation_pressure_pa(t))
             if remember:  # (NaN at first: the comparisons above fail, the cap is evaluated)

@@ -30,11 +30,14 @@ def gravity_coefficients(latitude_deg):
     return gamma, 2.0 / WGS84_A_M * (1.0 + WGS84_F + WGS84_M - 2.0 * WGS84_F * sin2)
 
 
+QUADRATIC_PER_M2 = 3.0 / (WGS84_A_M * WGS84_A_M)  # the 3 h^2 / a^2 term's coefficient
+
+
 @jit(inline="always")
 def gravity_at(gamma, linear, altitude_msl_m):
     """g(h) = gamma (1 - linear h + 3 h^2 / a^2), TR8350.2 eq. (4-3)."""
     h = altitude_msl_m
-    return gamma * (1.0 - linear * h + 3.0 * h * h / (WGS84_A_M * WGS84_A_M))
+    return gamma * (1.0 - linear * h + h * h * QUADRATIC_PER_M2)
 
 
 @jit

@@ -18,6 +18,9 @@ from srtfs.core._jit import jit
 MEMO = 4  # base, 1 / base, exponent, power
 NEAR = 5e-4  # |x / base - 1| taken from the series
 NEAR_LOG = 2.5e-3  # |n (x / base - 1)| taken from the series
+# the series' coefficients 1/3, 1/6, 1/24, 1/120 as products (a division by a constant is not
+# turned into a product under strict IEEE arithmetic, and would lie on the step's chain)
+THIRD, SIXTH, TWENTY_FOURTH, HUNDRED_TWENTIETH = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0
 
 
 @jit(inline="always")
@@ -27,9 +30,9 @@ def power(x, n, memo):
         e = (x - memo[0]) * memo[1]
         if abs(e) < NEAR and abs(n * e) < NEAR_LOG:  # both series in Estrin's form (short chains)
             e2 = e * e
-            lg = n * e * ((1.0 - 0.5 * e) + e2 * ((1.0 / 3.0 - 0.25 * e) + 0.2 * e2))  # n log(1 + e)
+            lg = n * e * ((1.0 - 0.5 * e) + e2 * ((THIRD - 0.25 * e) + 0.2 * e2))  # n log(1 + e)
             l2 = lg * lg
-            return memo[3] * ((1.0 + lg) + l2 * ((0.5 + lg / 6.0) + l2 * (1.0 / 24.0 + lg / 120.0)))
+            return memo[3] * ((1.0 + lg) + l2 * ((0.5 + lg * SIXTH) + l2 * (TWENTY_FOURTH + lg * HUNDRED_TWENTIETH)))
     value = math.pow(x, n)
     if memo.shape[0] == MEMO:
         memo[0], memo[1], memo[2], memo[3] = x, 1.0 / x, n, value
