@@ -36,9 +36,15 @@ def setup(tmp_path_factory):
     return cfg_path, ref
 
 
+def _sigint_default():
+    # a suite started with SIGINT ignored (``nohup … &``) would hand that on to the run, and
+    # Python keeps an inherited SIG_IGN: the run must take Ctrl-C as a user's terminal gives it
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(cfg_path, out, workers):
     return subprocess.Popen([*CLI, "run", str(cfg_path), "-o", str(out), "--workers", str(workers)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_sigint_default)
 
 
 def wait_for_a_chunk(proc) -> str:
