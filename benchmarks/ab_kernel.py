@@ -1,13 +1,16 @@
-"""The kernel's CPU per step, this checkout's ``src`` against another's, interleaved.
+"""The kernel's CPU per step, this checkout's ``src`` against another's, in one process.
 
-On a machine whose speed drifts by tens of percent between runs minutes apart, a change to
-the kernel is only measured by flying both versions alternately, each in a fresh process
-(``kernelrun.fly_paths``: one chunk of a config, one thread, after a one-flight warm-up), and
-comparing their minima and medians. The other checkout's engine compiles on its first run
-(its own cache folder: the digest covers its sources).
+This machine's speed drifts by tens of percent within minutes, so two kernels are only
+compared by flying them in turn, a fraction of a second each, many times over. The other
+checkout's package is copied under the name ``srtfs_before`` (its imports renamed) so both
+kernels live in one process; each round flies the same flights (one chunk of a config, one
+thread) with one version, then the other (the order alternating), and the ratio of each
+round's CPU times is one paired sample. The median of those ratios is the change; the minima
+of each version's times are printed beside it. The other checkout's engine compiles on its
+first use (its own cache folder: the digest covers its sources).
 
     git worktree add /tmp/before <commit>
-    .venv/bin/python benchmarks/ab_kernel.py --before /tmp/before/src [--repeats 6] [--flights 300]
+    .venv/bin/python benchmarks/ab_kernel.py --before /tmp/before/src [--rounds 30] [--flights 40]
 
 Writes ``results/ab_kernel.json``.
 """
@@ -15,60 +18,96 @@ Writes ``results/ab_kernel.json``.
 from __future__ import annotations
 
 import argparse
-import json
+import importlib
+import re
+import shutil
 import statistics
-import subprocess
 import sys
+import tempfile
+import time
 from pathlib import Path
 
-from common import CALISTO, EXAMPLE, HERE, REPO, machine, write_result
+import numpy as np
 
-CODE = ("import json, sys; sys.path.insert(0, sys.argv[3]); import kernelrun; "
-        "print(json.dumps(kernelrun.fly_paths(sys.argv[1], int(sys.argv[2]), 7)))")
+from common import CALISTO, EXAMPLE, REPO, machine, write_result
 
-
-def _fly(src: Path, config: Path, flights: int) -> dict:
-    """One fresh process flying ``flights`` of ``config`` with the srtfs of ``src``."""
-    env = {"PATH": "/usr/bin:/bin", "PYTHONPATH": str(src), "HOME": str(Path.home())}
-    out = subprocess.run([sys.executable, "-c", CODE, str(config), str(flights), str(HERE)],
-                         capture_output=True, text=True, env=env, check=False)
-    if out.returncode:
-        raise SystemExit(f"ab_kernel: {src} on {config.name} failed: {out.stderr.strip().splitlines()[-1]}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+NAME = re.compile(r"\bsrtfs(?=[.\s]|$)", re.M)
 
 
-def main(before: str, repeats: int = 6, flights: int = 300, configs: tuple[Path, ...] = (CALISTO, EXAMPLE)) -> dict:
-    trees = {"before": Path(before).resolve(), "this": REPO / "src"}
-    for src in trees.values():  # compile (or load) each engine before timing
-        _fly(src, configs[0], 1)
-    runs = {c.name: {t: [] for t in trees} for c in configs}
-    for r in range(repeats):
-        order = list(trees) if r % 2 == 0 else list(trees)[::-1]
-        for c in configs:
-            for t in order:
-                ns = 1000.0 * _fly(trees[t], c, flights)["us_per_step"]
-                runs[c.name][t].append(ns)
-                print(f"  {r} {c.name:14s} {t:6s} {ns:6.0f} ns/step", flush=True)
-    summary = {}
-    for name, by in runs.items():
-        row = {t: {"min_ns": min(v), "median_ns": statistics.median(v)} for t, v in by.items()}
-        row["this_over_before_min"] = row["this"]["min_ns"] / row["before"]["min_ns"]
-        row["this_over_before_median"] = row["this"]["median_ns"] / row["before"]["median_ns"]
-        summary[name] = row
-        print(f"  {name:14s} before {row['before']['min_ns']:.0f} / {row['before']['median_ns']:.0f}, "
-              f"this {row['this']['min_ns']:.0f} / {row['this']['median_ns']:.0f} ns/step (min / median); "
-              f"this/before {row['this_over_before_min']:.3f} / {row['this_over_before_median']:.3f}")
-    out = {"benchmark": "ab_kernel", "machine": machine(), "before": str(trees["before"]),
-           "command": f".venv/bin/python benchmarks/ab_kernel.py --before {before} --repeats {repeats} "
-                      f"--flights {flights}",
-           "flights": flights, "repeats": repeats, "runs_ns_per_step": runs, "summary": summary}
+def _renamed_copy(src: Path) -> Path:
+    """``src/srtfs`` copied to a temporary folder as the package ``srtfs_before``."""
+    folder = Path(tempfile.mkdtemp(prefix="srtfs-ab-"))
+    target = folder / "srtfs_before"
+    shutil.copytree(src / "srtfs", target, ignore=shutil.ignore_patterns("__pycache__"))
+    for path in target.rglob("*.py"):
+        text = path.read_text()
+        path.write_text(NAME.sub("srtfs_before", text))
+    return folder
+
+
+def _flyer(pkg: str, config: Path, flights: int):
+    """A function flying ``flights`` of ``config`` with package ``pkg``: (CPU s, steps)."""
+    mod = {n: importlib.import_module(f"{pkg}.{n}") for n in
+           ("config", "core.engine", "core.rng", "core._jit", "flight", "montecarlo.dispersions",
+            "montecarlo.noise", "stacks")}
+    mod["core._jit"].set_threads(1)
+    cfg = mod["config"].load_config(config)
+    keys = mod["core.rng"].flight_keys(7, np.arange(flights))
+    values = mod["montecarlo.dispersions"].sample(cfg, keys)
+    paths = mod["stacks"].body_paths(cfg, flights, values, None)
+    settings, terms = mod["flight"].build_settings(cfg), mod["montecarlo.noise"].noise_terms(cfg)
+    kept = np.arange(min(flights, 20))
+
+    def fly():
+        c0 = time.process_time()
+        steps = sum(int(mod["core.engine"].fly(p.vehicles, p.segments, settings, keys, terms, kept).steps.sum())
+                    for p in paths)
+        return time.process_time() - c0, steps
+
+    return fly
+
+
+def main(before: str, rounds: int = 30, flights: int = 40, configs: tuple[Path, ...] = (CALISTO, EXAMPLE)) -> dict:
+    copy = _renamed_copy(Path(before).resolve())
+    sys.path.insert(0, str(copy))
+    sys.path.insert(0, str(REPO / "src"))
+    summary, runs = {}, {}
+    try:
+        for config in configs:
+            fly = {"this": _flyer("srtfs", config, flights), "before": _flyer("srtfs_before", config, flights)}
+            for f in fly.values():  # compile (or load) and warm up each engine
+                f()
+            times = {"this": [], "before": []}
+            steps = {}
+            for r in range(rounds):
+                for name in (("this", "before") if r % 2 == 0 else ("before", "this")):
+                    cpu, steps[name] = fly[name]()
+                    times[name].append(cpu)
+            if steps["this"] != steps["before"]:
+                print(f"  note: {config.name}: the versions take {steps['this']} and {steps['before']} steps")
+            ns = {k: [1e9 * t / steps[k] for t in v] for k, v in times.items()}
+            ratios = [a / b for a, b in zip(ns["this"], ns["before"], strict=True)]
+            row = {"this_min_ns": min(ns["this"]), "before_min_ns": min(ns["before"]),
+                   "this_median_ns": statistics.median(ns["this"]), "before_median_ns": statistics.median(ns["before"]),
+                   "median_paired_ratio": statistics.median(ratios),
+                   "paired_ratio_quartiles": [float(q) for q in np.percentile(ratios, [25, 75])],
+                   "steps": steps}
+            summary[config.name], runs[config.name] = row, ns
+            print(f"  {config.name:14s} this/before {row['median_paired_ratio']:.3f} (median of {rounds} paired rounds, "
+                  f"quartiles {row['paired_ratio_quartiles'][0]:.3f}-{row['paired_ratio_quartiles'][1]:.3f}); "
+                  f"min {row['before_min_ns']:.0f} -> {row['this_min_ns']:.0f} ns/step", flush=True)
+    finally:
+        shutil.rmtree(copy, ignore_errors=True)
+    out = {"benchmark": "ab_kernel", "machine": machine(), "before": str(Path(before).resolve()),
+           "command": f".venv/bin/python benchmarks/ab_kernel.py --before {before} --rounds {rounds} --flights {flights}",
+           "flights": flights, "rounds": rounds, "ns_per_step": runs, "summary": summary}
     return write_result("ab_kernel", out)
 
 
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--before", required=True, help="the other checkout's src folder")
-    parser.add_argument("--repeats", type=int, default=6, help="runs of each version and config")
-    parser.add_argument("--flights", type=int, default=300, help="flights per run")
+    parser.add_argument("--rounds", type=int, default=30, help="paired rounds per config")
+    parser.add_argument("--flights", type=int, default=40, help="flights per round")
     args = parser.parse_args()
-    main(args.before, args.repeats, args.flights)
+    main(args.before, args.rounds, args.flights)
