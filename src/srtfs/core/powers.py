@@ -3,10 +3,14 @@
 The five stages of a step and the next step's first stage evaluate the pressure ratio
 (T / T_b) ** (-g0 / (R L)) and the power-law wind (z / z_ref) ** alpha at bases that differ by
 a few parts in 10^5. ``power`` remembers the last power it computed with ``math.pow`` (``MEMO``
-floats of the flight's scratch: base, its reciprocal, exponent, result) and takes a base within
-``NEAR`` of that one from x ** n = m (1 + e) ** n = m exp(n log(1 + e)), both series to the
-fifth order: with |e| < 5e-4 and |n e| < 2.5e-3 the truncation is below 1e-18 of the result, under
-the rounding of ``math.pow`` itself. An empty memo (the array APIs) always calls ``math.pow``.
+floats of the flight's scratch: base, its reciprocal, exponent, result, and the binomial
+coefficients C(n, 2) … C(n, 6) of that exponent) and takes a base within ``NEAR`` of that one
+from the binomial series x ** n = m (1 + e) ** n = m Σ_k C(n, k) e^k to the sixth order. With
+|e| < 5e-4 and |n e| < 2.5e-3 the first term left out, |C(n, 7) e^7| ≤ (|n e| + 6 |e|)^7 / 7!, is
+below 4e-20 of the result, far under the rounding of ``math.pow`` itself. The polynomial is
+summed in Estrin's form (three short chains joined by e² and e⁴), so it lies on the step's chain
+for about as long as two multiplications and adds per pair. An empty memo (the array APIs)
+always calls ``math.pow``.
 """
 
 from __future__ import annotations
@@ -15,12 +19,9 @@ import math
 
 from srtfs.core._jit import jit
 
-MEMO = 4  # base, 1 / base, exponent, power
+MEMO = 9  # base, 1 / base, exponent, power, C(n, 2) .. C(n, 6)
 NEAR = 5e-4  # |x / base - 1| taken from the series
 NEAR_LOG = 2.5e-3  # |n (x / base - 1)| taken from the series
-# the series' coefficients 1/3, 1/6, 1/24, 1/120 as products (a division by a constant is not
-# turned into a product under strict IEEE arithmetic, and would lie on the step's chain)
-THIRD, SIXTH, TWENTY_FOURTH, HUNDRED_TWENTIETH = 1.0 / 3.0, 1.0 / 6.0, 1.0 / 24.0, 1.0 / 120.0
 
 
 @jit(inline="always")
@@ -28,12 +29,16 @@ def power(x, n, memo):
     """x ** n for x > 0, through ``memo`` (see the module); memo of size 0: ``math.pow``."""
     if memo.shape[0] == MEMO and n == memo[2]:
         e = (x - memo[0]) * memo[1]
-        if abs(e) < NEAR and abs(n * e) < NEAR_LOG:  # both series in Estrin's form (short chains)
+        if abs(e) < NEAR and abs(n * e) < NEAR_LOG:
             e2 = e * e
-            lg = n * e * ((1.0 - 0.5 * e) + e2 * ((THIRD - 0.25 * e) + 0.2 * e2))  # n log(1 + e)
-            l2 = lg * lg
-            return memo[3] * ((1.0 + lg) + l2 * ((0.5 + lg * SIXTH) + l2 * (TWENTY_FOURTH + lg * HUNDRED_TWENTIETH)))
+            q = (n + memo[4] * e) + e2 * ((memo[5] + memo[6] * e) + e2 * (memo[7] + memo[8] * e))
+            return memo[3] * (1.0 + e * q)
     value = math.pow(x, n)
     if memo.shape[0] == MEMO:
+        if n != memo[2]:  # a new exponent: its binomial coefficients C(n, k) = C(n, k-1) (n - k + 1) / k
+            c = n
+            for k in range(2, 7):
+                c = c * (n - (k - 1)) / k
+                memo[2 + k] = c
         memo[0], memo[1], memo[2], memo[3] = x, 1.0 / x, n, value
     return value
