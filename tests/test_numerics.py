@@ -18,7 +18,7 @@ from scipy.special import ndtri as scipy_ndtri
 
 from srtfs.core import atmosphere, rng
 from srtfs.core.atmosphere import PRESSURE_MEMO, STANDARD_LAYERS, layer_tp
-from srtfs.core.powers import MEMO, NEAR, power
+from srtfs.core.powers import MEMO, NEAR_MAX, power, window
 
 
 def test_ndtri_matches_scipy_to_rounding():
@@ -40,13 +40,29 @@ def test_ndtri_ends():
     assert rng.ndtri(0.5) == 0.0
 
 
-@settings(max_examples=300, deadline=None)
-@given(base=st.floats(0.05, 20.0), n=st.floats(-8.0, 8.0), rel=st.floats(-2.0 * NEAR, 2.0 * NEAR))
+@settings(max_examples=400, deadline=None)
+@given(base=st.floats(0.05, 20.0), n=st.floats(-40.0, 40.0), rel=st.floats(-2.0 * NEAR_MAX, 2.0 * NEAR_MAX))
 def test_power_from_a_remembered_power_is_math_pow(base, n, rel):
     memo = np.full(MEMO, np.nan)
     np.testing.assert_allclose(power(base, n, memo), math.pow(base, n), rtol=1e-15)
-    x = base * (1.0 + rel)  # inside NEAR: the series; outside: math.pow again
+    x = base * (1.0 + rel)  # inside the window: the series; outside: math.pow again
     np.testing.assert_allclose(power(x, n, memo), math.pow(x, n), rtol=6e-16)
+
+
+def test_power_at_the_edges_of_its_window():
+    """Just inside the window, where the series' truncation is largest: the US76 layers'
+    pressure exponents g0 / (R L) and a 1/7 wind law agree with ``math.pow`` to its rounding
+    (2.7 ulp), and a wider exponent has a narrower window."""
+    lapses = STANDARD_LAYERS.lapse_k_per_m[STANDARD_LAYERS.lapse_k_per_m != 0.0]
+    exponents = [*(-atmosphere.G_OVER_R / lapses), 1.0 / 7.0, 0.143, 2.0]
+    for n in exponents:
+        memo = np.full(MEMO, np.nan)
+        power(0.8, n, memo)
+        edge = memo[9] * (1.0 - 1e-9)
+        assert 1e-4 < edge <= NEAR_MAX
+        for x in (0.8 * (1.0 + edge), 0.8 * (1.0 - edge)):
+            np.testing.assert_allclose(power(x, n, memo), math.pow(x, n), rtol=6e-16)
+    assert window(-34.16, 1.0) < window(5.2559, 1.0)
 
 
 def test_power_without_memo_is_math_pow():
