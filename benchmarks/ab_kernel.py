@@ -75,8 +75,11 @@ def main(before: str, rounds: int = 30, flights: int = 40, configs: tuple[Path, 
     try:
         for config in configs:
             fly = {"this": _flyer("srtfs", config, flights), "before": _flyer("srtfs_before", config, flights)}
-            for f in fly.values():  # compile (or load) and warm up each engine
+            for name, f in fly.items():  # compile (or load) and warm up each engine
+                t0 = time.perf_counter()
                 f()
+                print(f"  {config.name:14s} {name:6s} first call (compile or cache load) {time.perf_counter() - t0:.1f} s",
+                      flush=True)
             times = {"this": [], "before": []}
             steps = {}
             for r in range(rounds):

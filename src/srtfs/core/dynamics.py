@@ -146,10 +146,11 @@ def surroundings(t_s, y, p, kn, env, vehicle, burning, grav):
 
 
 @jit(inline="always")
-def body(t_s, y, out, aux, on_rail, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux):
-    """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``."""
+def body(t_s, y, out, aux, on_rail, p, kn, vehicle, model, burning, around, rail, hints, want_aux):
+    """Rail and free flight of the body: dy/dt (12) into ``out``; derived values into ``aux``;
+    ``around`` what ``surroundings`` gives at (t, y)."""
     aero, tb = vehicle[5], vehicle[6]
-    rho, a, g, rx, ry, rz, motor_now = surroundings(t_s, y, p, kn, env, vehicle, burning, grav)
+    rho, a, g, rx, ry, rz, motor_now = around
     thrust, m, x_cg, inertia, flow = motor_now
     speed2 = rx * rx + ry * ry + rz * rz
     airspeed = math.sqrt(speed2)
@@ -233,9 +234,10 @@ def deployed_area(t_s, deploy_t, devices):
 
 
 @jit(inline="always")
-def canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, devices, hints):
-    """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``."""
-    rho, a, g, rx, ry, rz, motor_now = surroundings(t_s, y, p, kn, env, vehicle, burning, grav)
+def canopy(t_s, y, out, aux, p, kn, vehicle, around, deploy_t, devices, hints):
+    """Point mass under canopy with the full wind vector: dy/dt rows 0..5 into ``out``;
+    ``around`` what ``surroundings`` gives at (t, y)."""
+    rho, a, g, rx, ry, rz, motor_now = around
     thrust, m = motor_now[0], motor_now[1]
     aero = vehicle[5]
     speed2 = rx * rx + ry * ry + rz * rz

@@ -37,6 +37,7 @@ from srtfs.core.dynamics import (
     body,
     canopy,
     motor_state,
+    surroundings,
 )
 from srtfs.core.phases import (
     CANOPY,
@@ -66,10 +67,13 @@ PROCESS_CODES = {"gaussian": P_GAUSSIAN, "uniform": P_UNIFORM, "wiener": P_WIENE
 @jit(inline="always")
 def _rhs(phase, t_s, y, out, aux, p, kn, env, vehicle, model, burning, grav, rail, deploy_t, dev, hints,
          want_aux):
+    """The phase's right-hand side at (t, y); the air, gravity and motor it starts from are
+    evaluated once, ahead of the phase's branch (one inlined copy of them in the kernel)."""
+    around = surroundings(t_s, y, p, kn, env, vehicle, burning, grav)
     if phase == CANOPY:
-        canopy(t_s, y, out, aux, p, kn, env, vehicle, burning, grav, deploy_t, dev, hints)
+        canopy(t_s, y, out, aux, p, kn, vehicle, around, deploy_t, dev, hints)
     else:
-        body(t_s, y, out, aux, phase == RAIL, p, kn, env, vehicle, model, burning, grav, rail, hints, want_aux)
+        body(t_s, y, out, aux, phase == RAIL, p, kn, vehicle, model, burning, around, rail, hints, want_aux)
 
 
 @jit(inline="always")
