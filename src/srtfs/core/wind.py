@@ -28,6 +28,8 @@ PINK_POLES = 2  # OpenRocket's choice (Niskanen 2009)
 GUST_SAMPLE_RATE_HZ = 20.0  # OpenRocket's gust sampling rate (Niskanen 2009)
 GUST_DROP = 10  # the filter's first outputs are discarded (PHYSICS.md §4)
 GUST_RING = 32  # samples a flight keeps (1.6 s at 20 Hz: far more than one step spans)
+RING_MASK = GUST_RING - 1  # k % GUST_RING for k ≥ 0 (GUST_RING a power of two)
+assert GUST_RING & RING_MASK == 0
 
 PROFILE_CODES = {"constant": 0, "power_law": 1, "log_law": 2, "table": 3}
 CONSTANT, POWER_LAW, LOG_LAW, TABLE = 0, 1, 2, 3
@@ -120,7 +122,7 @@ def _gust_draw(ring, state, key, upto):
     state[0], state[1], state[2] = x1, x2, float(drawn)
 
 
-@jit(step=True)
+@jit(step=True, inline="always")
 def gust_at(t_s, ring, state, key):
     """The flight's unit-variance gust at time t: linear between its 20 Hz samples (sample k at
     k / 20 s). Times only move forward by less than the ring between calls."""
@@ -131,7 +133,7 @@ def gust_at(t_s, ring, state, key):
     if k + 1 >= state[2]:
         _gust_draw(ring, state, key, k + 1)
     frac = pos - k
-    return ring[k % GUST_RING] * (1.0 - frac) + ring[(k + 1) % GUST_RING] * frac
+    return ring[k & RING_MASK] * (1.0 - frac) + ring[(k + 1) & RING_MASK] * frac  # (k ≥ 0)
 
 
 @jit
