@@ -105,13 +105,16 @@ def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, win
     for k in range(knob.shape[0]):
         if process[k] != P_WIENER and ((knob[k] == K_THRUST and not burning) or (knob[k] == K_CN and canopy)):
             continue
+        u = rng.uniform(key, word[k], counter)  # (a normal is ndtri of it: ``rng.normal``, inlined once)
         if process[k] == P_UNIFORM:
-            kn[knob[k]] += scale[k] * (2.0 * rng.uniform(key, word[k], counter) - 1.0)
-        elif process[k] == P_GAUSSIAN:
-            kn[knob[k]] += scale[k] * rng.normal(key, word[k], counter)
+            kn[knob[k]] += scale[k] * (2.0 * u - 1.0)
         else:
-            kn[knob[k]] += walk[k]
-            walk_next[k] = walk[k] + scale[k] * math.sqrt(h) * rng.normal(key, word[k], counter)
+            z = rng.ndtri(u)
+            if process[k] == P_GAUSSIAN:
+                kn[knob[k]] += scale[k] * z
+            else:
+                kn[knob[k]] += walk[k]
+                walk_next[k] = walk[k] + scale[k] * math.sqrt(h) * z
     if wind_noisy:
         kn[K_WIND_EAST], kn[K_WIND_NORTH] = wind_from(kn[K_WIND_SPEED], kn[K_WIND_DIRECTION])
 
