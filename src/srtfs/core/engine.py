@@ -26,6 +26,20 @@ from srtfs.core.wind import PROFILE_CODES, wind_from
 MODELS = {"planar": 0, "5dof": 1}
 KNOB_CODES = {name: slot for slot, name in enumerate(KNOB_SLOTS)}
 BLOCK = 256  # flights per parallel block (the unit of the in-order merge)
+_LOCAL = threading.local()  # ``flies_local_runs``: this thread flies a local run's chunks
+
+
+def flies_local_runs() -> None:
+    """Mark the calling thread as the one flying a local run's chunks (``executors.run_serial``'s
+    helper): ``fly`` there uses the parallel block loop, as on the main thread."""
+    _LOCAL.flies = True
+
+
+def parallel_here() -> bool:
+    """Whether ``fly`` may spread a block over numba's threads from this thread: the main thread
+    or a local run's flying thread; any other (a Dask worker's, a user's) flies its blocks
+    serially, with no nested thread pool."""
+    return threading.current_thread() is threading.main_thread() or getattr(_LOCAL, "flies", False)
 FIRST_CAP = 1024  # output samples a block starts with (grown from the flights it has seen)
 
 
@@ -242,8 +256,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     variables = len(TRAJECTORY_VARS)
     traj = np.full((kept.size, variables, FIRST_CAP), np.nan, np.float32)
     hist = HistoryAccumulator.empty(FIRST_CAP)
-    parallel = threading.current_thread() is threading.main_thread()
-    block_fn = kernel.fly_block if parallel else kernel.fly_block_serial
+    block_fn = kernel.fly_block if parallel_here() else kernel.fly_block_serial
     most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
     cap = None
     args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, config_f, sf, si,

@@ -2,7 +2,7 @@
 
 Local runs fly one chunk at a time, its flights spread over ``workers`` threads by the kernel's
 parallel loop (threads, not processes: no start-up, no pickling, one compiled engine; measured
-in docs/performance.md). A Dask cluster gets at most ``2 × workers`` chunks at once, so memory
+in docs/performance.md), on a helper thread one chunk ahead of the caller's store writes. A Dask cluster gets at most ``2 × workers`` chunks at once, so memory
 stays flat however many flights the batch has; chunks come back in the order they finish and
 the store places them by flight index, so the order does not matter. Every worker must run the
 kernel this process runs (the same srtfs, numba and numpy): a store holds one kernel's flights.
@@ -13,8 +13,10 @@ from __future__ import annotations
 import itertools
 import os
 from collections.abc import Iterable, Iterator
+from concurrent.futures import ThreadPoolExecutor
 
 from srtfs.core._jit import engine_label, set_threads
+from srtfs.core.engine import flies_local_runs
 from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.montecarlo.chunk import ChunkTask, fly_chunk
@@ -31,12 +33,35 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkResult]:
-    """Chunks one after the other in this process; each chunk's flights on ``threads`` threads
-    (the kernel's parallel loop: no process start-up, no second copy of the compiled engine)."""
+def _flying_thread(threads: int) -> None:
+    """The helper thread's set-up: the parallel block loop on ``threads`` threads (numba's
+    thread count is per calling thread)."""
+    flies_local_runs()
     set_threads(threads)
-    for task in tasks:
-        yield fly_chunk(task)
+
+
+def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkResult]:
+    """Chunks one after the other in this process, in order; each chunk's flights on ``threads``
+    threads (the kernel's parallel loop: no process start-up, no second copy of the compiled
+    engine). The chunks fly on one helper thread, one ahead of the caller: while the caller
+    stores a chunk (the kept trajectories' compression is most of a store's write), the next
+    one flies (the kernel releases the GIL). Closing the iterator (an interruption) lets the
+    chunk in flight finish, as a kernel cannot be stopped mid-chunk, and drops it."""
+    set_threads(threads)
+    tasks = iter(tasks)
+    first = next(tasks, None)
+    if first is None:
+        return
+    with ThreadPoolExecutor(1, thread_name_prefix="srtfs-fly", initializer=_flying_thread, initargs=(threads,)) as pool:
+        ahead = pool.submit(fly_chunk, first)
+        try:
+            for task in tasks:
+                done = ahead.result()
+                ahead = pool.submit(fly_chunk, task)
+                yield done
+            yield ahead.result()
+        finally:
+            ahead.cancel()
 
 
 def _worker_kernel() -> str:
