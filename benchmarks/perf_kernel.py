@@ -9,9 +9,14 @@ inlined into their caller (the right-hand sides into ``fly_one``) count as the c
 ``pow``/``exp`` and OpenBLAS's threads are named by perf from their own libraries.
 
     .venv/bin/python benchmarks/perf_kernel.py [--config configs/example.yaml] [--seconds 20]
+                                               [--annotate 12]
 
 Needs Linux perf (``perf`` on the PATH; software sampling is enough). Prints the top of the
-report; writes ``results/perf_kernel.txt``.
+report; writes ``results/perf_kernel.txt``. ``--annotate N`` also reads the engine functions'
+machine code from this process's memory, disassembles it (``objdump``) beside the samples'
+addresses and writes the N hottest 64-instruction windows of each hot function, instruction by
+instruction with its samples, to ``results/perf_kernel_annotated.txt`` (inlined code has no
+names: read the window's arithmetic against the source).
 """
 
 from __future__ import annotations
@@ -78,7 +83,40 @@ def _write_map(functions: list[tuple[int, str]]) -> Path:
     return path
 
 
-def main(config: str, seconds: float, flights: int) -> str:
+def _annotate(functions: list[tuple[int, str]], data: Path, windows: int) -> str:
+    """The hottest instruction windows of the engine functions holding ≥ 1 % of the samples."""
+    import collections
+    import ctypes
+
+    script = subprocess.run(["perf", "script", "-i", str(data), "-F", "ip"], capture_output=True, text=True,
+                            check=False).stdout
+    ips = collections.Counter(int(w, 16) for w in script.split() if w.strip())
+    total = max(sum(ips.values()), 1)
+    out = []
+    maps = [tuple(int(x, 16) for x in line.split()[0].split("-")) for line in Path("/proc/self/maps").read_text().splitlines()]
+    for n, (addr, sym) in enumerate(functions):
+        end = functions[n + 1][0] if n + 1 < len(functions) else addr + 65536
+        end = min([end] + [hi for lo, hi in maps if lo <= addr < hi])  # never past the code's mapping
+        hits = sum(c for ip, c in ips.items() if addr <= ip < end)
+        if hits < 0.01 * total:
+            continue
+        code = Path(tempfile.mkdtemp(prefix="srtfs-perf-code-")) / "code.bin"
+        code.write_bytes(ctypes.string_at(addr, end - addr))  # the JIT's code, read in place
+        dump = subprocess.run(["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={addr:#x}",
+                               str(code)], capture_output=True, text=True, check=False).stdout
+        shutil.rmtree(code.parent, ignore_errors=True)
+        rows = [(int(m.group(1), 16), m.group(2)) for m in
+                (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", line) for line in dump.splitlines()) if m]
+        counts = [ips.get(a, 0) for a, _ in rows]
+        starts = sorted(range(0, len(rows), 64), key=lambda i: -sum(counts[i:i + 64]))[:windows]
+        out.append(f"== {_readable(sym)}: {100 * hits / total:.1f} % of the samples")
+        for i in sorted(starts):
+            out.append(f"-- window at {rows[i][0]:#x}: {100 * sum(counts[i:i + 64]) / total:.1f} %")
+            out += [f"{counts[k]:6d}  {rows[k][1]}" for k in range(i, min(i + 64, len(rows)))]
+    return "\n".join(out)
+
+
+def main(config: str, seconds: float, flights: int, annotate: int = 0) -> str:
     if shutil.which("perf") is None:
         print("perf_kernel: skipped: Linux perf is not installed")
         return ""
@@ -109,6 +147,8 @@ def main(config: str, seconds: float, flights: int) -> str:
     text = "\n".join(line for line in report.splitlines() if line and not line.startswith("#"))
     print(text)
     (HERE / "results").mkdir(exist_ok=True)
+    if annotate:
+        (HERE / "results" / "perf_kernel_annotated.txt").write_text(_annotate(_engine_functions(), data, annotate))
     (HERE / "results" / "perf_kernel.txt").write_text(
         f"# .venv/bin/python benchmarks/perf_kernel.py --config {config} --seconds {seconds}\n{text}\n")
     perf_map.unlink(missing_ok=True)
@@ -122,5 +162,6 @@ if __name__ == "__main__":
     parser.add_argument("--config", default=str(HERE.parent / "configs" / "example.yaml"))
     parser.add_argument("--seconds", type=float, default=20.0, help="how long perf samples")
     parser.add_argument("--flights", type=int, default=200, help="flights per batch flown meanwhile")
+    parser.add_argument("--annotate", type=int, default=0, help="hottest instruction windows per function")
     args = parser.parse_args()
-    main(args.config, args.seconds, args.flights)
+    main(args.config, args.seconds, args.flights, args.annotate)
