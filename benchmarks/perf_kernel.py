@@ -128,7 +128,8 @@ def main(config: str, seconds: float, flights: int, annotate: int = 0) -> str:
     t0 = time.perf_counter()
     kernelrun.fly_paths(config, 2, 7)
     print(f"perf_kernel: engine compiled in {time.perf_counter() - t0:.0f} s", flush=True)
-    perf_map = _write_map(_engine_functions())
+    functions = _engine_functions()  # (before the flights below: code they load is not inspectable)
+    perf_map = _write_map(functions)
     stop = threading.Event()
 
     def fly():
@@ -148,7 +149,7 @@ def main(config: str, seconds: float, flights: int, annotate: int = 0) -> str:
     print(text)
     (HERE / "results").mkdir(exist_ok=True)
     if annotate:
-        (HERE / "results" / "perf_kernel_annotated.txt").write_text(_annotate(_engine_functions(), data, annotate))
+        (HERE / "results" / "perf_kernel_annotated.txt").write_text(_annotate(functions, data, annotate))
     (HERE / "results" / "perf_kernel.txt").write_text(
         f"# .venv/bin/python benchmarks/perf_kernel.py --config {config} --seconds {seconds}\n{text}\n")
     perf_map.unlink(missing_ok=True)
