@@ -49,9 +49,16 @@ def test_the_caller_stores_while_the_next_chunk_flies(recorded):
     assert [r[0] for r in recorded] == [0, 1] and not _flying_threads()
 
 
-def test_other_threads_fly_serially():
+def test_other_threads_fly_serially(recorded):
+    # a thread of the user's (or a Dask worker's) flies serially, and so does a run it starts
     out = []
-    worker = threading.Thread(target=lambda: out.append(engine.parallel_here()))
+
+    def user_thread():
+        out.append(engine.parallel_here())
+        out.append(list(executors.run_serial(range(2), 1)))
+
+    worker = threading.Thread(target=user_thread)
     worker.start()
     worker.join()
-    assert out == [False] and engine.parallel_here()  # (the test runs on the main thread)
+    assert out == [False, [0, 1]] and engine.parallel_here()  # (the test runs on the main thread)
+    assert [parallel for *_, parallel in recorded] == [False, False]

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
 from srtfs.core._jit import engine_label, set_threads
-from srtfs.core.engine import flies_local_runs
+from srtfs.core.engine import flies_local_runs, parallel_here
 from srtfs.core.records import ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.montecarlo.chunk import ChunkTask, fly_chunk
@@ -33,10 +33,12 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
-def _flying_thread(threads: int) -> None:
+def _flying_thread(threads: int, parallel: bool) -> None:
     """The helper thread's set-up: the parallel block loop on ``threads`` threads (numba's
-    thread count is per calling thread)."""
-    flies_local_runs()
+    thread count is per calling thread) when the run was started on the main thread; a run
+    started on another thread (a user's, a Dask worker's) flies serially, as it would there."""
+    if parallel:
+        flies_local_runs()
     set_threads(threads)
 
 
@@ -52,7 +54,9 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
     first = next(tasks, None)
     if first is None:
         return
-    with ThreadPoolExecutor(1, thread_name_prefix="srtfs-fly", initializer=_flying_thread, initargs=(threads,)) as pool:
+    parallel = parallel_here()
+    with ThreadPoolExecutor(1, thread_name_prefix="srtfs-fly", initializer=_flying_thread,
+                            initargs=(threads, parallel)) as pool:
         ahead = pool.submit(fly_chunk, first)
         try:
             for task in tasks:
