@@ -278,10 +278,10 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
             samples, counts = run(start, stop, cap)
         longest = int(counts.max())
         cap = max(cap or 0, min(most, int(1.25 * longest) + 64))
-        if longest > hist.samples:
-            hist = hist.grown(max(longest, 2 * hist.samples))
+        if longest > hist.samples:  # grown to the blocks' buffer width (the longest flight's + 25 %)
+            hist = hist.grown(max(longest, cap))
         if longest > traj.shape[2]:
-            grown = np.full(traj.shape[:2] + (max(longest, 2 * traj.shape[2]),), np.nan, np.float32)
+            grown = np.full(traj.shape[:2] + (max(longest, cap),), np.nan, np.float32)
             grown[:, :, :traj.shape[2]] = traj
             traj = grown
         width = samples.shape[2]
