@@ -38,9 +38,10 @@ def lookup(
 
 @jit
 def _lookup_many(table, xs, ys, per_x, per_y, mach, alpha, out):
+    i = j = 0  # each point's brackets searched from the last point's, as along a flight
     for k in range(mach.shape[0]):
-        i, wx = axis_weight(mach[k], xs, per_x, 0)
-        j, wy = axis_weight(alpha[k], ys, per_y, 0)
+        i, wx = axis_weight(mach[k], xs, per_x, i)
+        j, wy = axis_weight(alpha[k], ys, per_y, j)
         out[k] = table_at(table, i, wx, j, wy)
 
 
