@@ -6,8 +6,10 @@ checkout's package is copied under the name ``srtfs_before`` (its imports rename
 kernels live in one process; each round flies the same flights (one chunk of a config, one
 thread) with one version, then the other (the order alternating), and the ratio of each
 round's CPU times is one paired sample. The median of those ratios is the change; the minima
-of each version's times are printed beside it. The other checkout's engine compiles on its
-first use (its own cache folder: the digest covers its sources).
+of each version's times are printed beside it. Both engines are compiled afresh in this
+process, into an empty cache folder (a minute or so each): with one side loaded from numba's
+cache and the other compiled in the process, one checkout against itself (an A/A run) gave
+1.08 (Calisto) and 1.05 (the example); with both compiled here, 1.003 and 1.000.
 
     git worktree add /tmp/before <commit>
     .venv/bin/python benchmarks/ab_kernel.py --before /tmp/before/src [--rounds 30] [--flights 40]
@@ -18,7 +20,7 @@ Writes ``results/ab_kernel.json``.
 from __future__ import annotations
 
 import argparse
-import importlib
+import os
 import re
 import shutil
 import statistics
@@ -30,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from common import CALISTO, EXAMPLE, REPO, machine, write_result
+from kernelrun import flyer
 
 NAME = re.compile(r"\bsrtfs(?=[.\s]|$)", re.M)
 
@@ -45,36 +48,15 @@ def _renamed_copy(src: Path) -> Path:
     return folder
 
 
-def _flyer(pkg: str, config: Path, flights: int):
-    """A function flying ``flights`` of ``config`` with package ``pkg``: (CPU s, steps)."""
-    mod = {n: importlib.import_module(f"{pkg}.{n}") for n in
-           ("config", "core.engine", "core.rng", "core._jit", "flight", "montecarlo.dispersions",
-            "montecarlo.noise", "stacks")}
-    mod["core._jit"].set_threads(1)
-    cfg = mod["config"].load_config(config)
-    keys = mod["core.rng"].flight_keys(7, np.arange(flights))
-    values = mod["montecarlo.dispersions"].sample(cfg, keys)
-    paths = mod["stacks"].body_paths(cfg, flights, values, None)
-    settings, terms = mod["flight"].build_settings(cfg), mod["montecarlo.noise"].noise_terms(cfg)
-    kept = np.arange(min(flights, 20))
-
-    def fly():
-        c0 = time.process_time()
-        steps = sum(int(mod["core.engine"].fly(p.vehicles, p.segments, settings, keys, terms, kept).steps.sum())
-                    for p in paths)
-        return time.process_time() - c0, steps
-
-    return fly
-
-
 def main(before: str, rounds: int = 30, flights: int = 40, configs: tuple[Path, ...] = (CALISTO, EXAMPLE)) -> dict:
     copy = _renamed_copy(Path(before).resolve())
+    os.environ["NUMBA_CACHE_DIR"] = str(copy / "numba-cache")  # both compiled here (see above)
     sys.path.insert(0, str(copy))
     sys.path.insert(0, str(REPO / "src"))
     summary, runs = {}, {}
     try:
         for config in configs:
-            fly = {"this": _flyer("srtfs", config, flights), "before": _flyer("srtfs_before", config, flights)}
+            fly = {"this": flyer(str(config), flights, 7, 20), "before": flyer(str(config), flights, 7, 20, "srtfs_before")}
             for name, f in fly.items():  # compile (or load) and warm up each engine
                 t0 = time.perf_counter()
                 f()
@@ -84,7 +66,7 @@ def main(before: str, rounds: int = 30, flights: int = 40, configs: tuple[Path, 
             steps = {}
             for r in range(rounds):
                 for name in (("this", "before") if r % 2 == 0 else ("before", "this")):
-                    cpu, steps[name] = fly[name]()
+                    cpu, steps[name], _ = fly[name]()
                     times[name].append(cpu)
             if steps["this"] != steps["before"]:
                 print(f"  note: {config.name}: the versions take {steps['this']} and {steps['before']} steps")
