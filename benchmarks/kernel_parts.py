@@ -1,13 +1,21 @@
 """Where a kernel step's time goes: compiled loops over the kernel's own parts, one flight.
 
-Each loop sets flight ``i`` up as ``kernel.fly_one`` does and calls one part ``reps`` times at
-a fixed, realistic state (the time moved by 1e-7 s a call so nothing is hoisted): the
+Each loop sets flight ``i`` up as ``kernel.fly_one`` does and calls one part ``reps`` times
+from a realistic state, each call's input moved by the last call's output (a dependent chain,
+as the stages of a step are; the time moves by 1e-7 s a call, so nothing is hoisted): the
 right-hand side of the body in boost and in coast and under canopy (``kernel._rhs``, which
-inlines ``dynamics.body``/``canopy``), the two pieces both share (``dynamics.air``: atmosphere,
-gravity, wind and gusts; ``dynamics.motor_state``), the per-step noise draws (``kernel._noise``), one RKF45
-stage sum and solution (``integrate``). ``bench_engine.py`` compares 5 right-hand sides plus
-these per step with the kernel's measured time per step; the rest is the step's control
-(step size, time events, event tests, output samples, maxima).
+inlines ``dynamics.body``/``canopy``), the two pieces both share (``dynamics.air``:
+atmosphere, gravity, wind and gusts; ``dynamics.motor_state``), the per-step noise draws
+(``kernel._noise``), one RKF45 stage sum and solution (``integrate``). The loops are compiled
+as the step loop is (``jit(step=True)``: no reference counting of the array views; with it
+every call paid atomic increments that the kernel does not, and a canopy right-hand side
+timed 240 ns against the kernel's 340 ns for a whole step of five). ``bench_engine.py``
+compares 5 right-hand sides plus these per step with the kernel's measured time per step;
+the rest is the step's control (step size, time events, event tests, output samples, maxima).
+
+``*_two_flights_ns``: the same right-hand-side chain for two flights at once, their calls
+alternating (ns per right-hand side): what flying two flights interleaved on one thread would
+gain if the processor overlapped one flight's dependency chain with the other's.
 
 The loops are compiled once into the engine's cache folder (``NUMBA_CACHE_DIR``); the first
 run after an engine change compiles them (≈ 20–60 s).
@@ -22,7 +30,7 @@ import numpy as np
 
 from srtfs.core import engine, kernel
 from srtfs.core._jit import jit
-from srtfs.core.dynamics import AIR_MEMO, BX, KNOBS, STATE_SIZE, VU, WX, air, motor_state
+from srtfs.core.dynamics import AIR_MEMO, BX, KNOBS, STATE_SIZE, VU, WX, U, air, motor_state
 from srtfs.core.gravity import gravity_coefficients
 from srtfs.core.integrate import solution, stage_state
 from srtfs.core.phases import ASCENT, CANOPY
@@ -53,25 +61,57 @@ def _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, conf
     return rail, grav, env, vehicle, kn
 
 
+@jit(step=True)
+def _rhs_chain(reps, lanes, phase, t0, burning, p, rail, grav, env0, env1, vehicle, kn, model, deploy_t, dev,
+               hints, y, out, aux):
+    """``reps`` rounds of ``lanes`` (1 or 2) flights' right-hand sides, each from the state its
+    last one moved (y += 1e-6 s · dy/dt; every 5th with the derived outputs, as stage 0)."""
+    for r in range(reps):
+        for lane in range(lanes):
+            env = env0 if lane == 0 else env1
+            yl, ol = y[lane], out[lane]
+            for q in range(yl.shape[0]):
+                yl[q] += 1e-6 * ol[q]
+            kernel._rhs(phase, t0 + 1e-7 * r, yl, ol, aux[lane], p, kn, env, vehicle, model, burning, grav, rail,
+                        deploy_t, dev, hints[lane], r % 5 == 0)
+    return y[0, VU] + y[lanes - 1, VU]
+
+
 @jit
-def rhs_loop(reps, phase, t0, y0, burning, i, fp, devices, triggers, layers, wind_tables, wind_index,
+def rhs_loop(reps, lanes, phase, t0, y0, burning, i, fp, devices, triggers, layers, wind_tables, wind_index,
              motors, oxs, fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word):
-    """``reps`` right-hand sides of ``phase`` (every 5th with the derived outputs, as stage 0);
-    returns a checksum."""
+    """``reps`` right-hand sides of ``phase`` per flight, ``lanes`` flights (the second 3 m
+    higher, with its own remembered powers and table brackets); returns a checksum."""
     p = fp[i, 0]
-    rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
-                                          config_f, si, noise_knob, noise_process, noise_scale, noise_word)
+    rail, grav, env0, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
+                                           config_f, si, noise_knob, noise_process, noise_scale, noise_word)
+    env1 = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f, si, noise_knob,
+                  noise_process, noise_scale, noise_word)[2]
     dev = devices[i]
     deploy_t = np.full(dev.shape[0], math.inf)
     if phase == CANOPY:
         deploy_t[0] = 0.5 * t0  # the first device open for a while
-    hints = np.zeros(2, np.int64)
-    out, aux = np.empty(STATE_SIZE), np.empty(5)
+    y = np.empty((2, STATE_SIZE))
+    y[0], y[1] = y0, y0
+    y[1, U] += 3.0
+    return _rhs_chain(reps, lanes, phase, t0, burning, p, rail, grav, env0, env1, vehicle, kn, si[kernel.S_MODEL],
+                      deploy_t, dev, np.zeros((2, 2), np.int64), y, np.zeros((2, STATE_SIZE)), np.empty((2, 5)))
+
+
+@jit(step=True)
+def _env_chain(reps, what, t0, z, p, kn, lay, profile, table, ring, gstate, memo, grav, vehicle):
+    motor, ox, fu, kind, impulse, aero, tb, t_ign, burnt = vehicle
+    burning = t0 < tb
     acc = 0.0
     for r in range(reps):
-        kernel._rhs(phase, t0 + 1e-7 * (r % 1000), y0, out, aux, p, kn, env, vehicle, si[kernel.S_MODEL],
-                    burning, grav, rail, deploy_t, dev, hints, r % 5 == 0)
-        acc += out[VU]
+        t = t0 + 1e-7 * r + 1e-12 * acc
+        if what == 0:
+            rho, a, g, we, wn = air(t, z + 1e-4 * (r % 1000) + 1e-9 * acc, p, kn, lay, profile, table, ring, gstate,
+                                    grav, memo)
+            acc = rho + we
+        else:
+            thrust, m, x_cg, inertia, flow = motor_state(t, p, motor, ox, fu, kind, impulse, kn[0], burning)
+            acc = m + 1e-3 * thrust
     return acc
 
 
@@ -84,36 +124,39 @@ def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, w
     rail, grav, env, vehicle, kn = _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
                                           config_f, si, noise_knob, noise_process, noise_scale, noise_word)
     lay, profile, table, ring, gstate, memo = env
-    motor, ox, fu, kind, impulse, aero, tb, t_ign, burnt = vehicle
-    burning = t0 < tb
+    return _env_chain(reps, what, t0, z, p, kn, lay, profile, table, ring, gstate, memo, grav, vehicle)
+
+
+@jit(step=True)
+def _noise_chain(reps, p, kn, walk, walk_next, noise_knob, noise_process, noise_scale, noise_word):
     acc = 0.0
     for r in range(reps):
-        t = t0 + 1e-7 * (r % 1000)
-        if what == 0:
-            rho, a, g, we, wn = air(t, z + 1e-4 * (r % 1000), p, kn, lay, profile, table, ring, gstate, grav,
-                                    memo)
-            acc += rho + we
-        else:
-            thrust, m, x_cg, inertia, flow = motor_state(t, p, motor, ox, fu, kind, impulse, kn[0], burning)
-            acc += m + thrust
+        kernel._base_knobs(p, kn)
+        kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
+                      noise_word, True, True, False)
+        for q in range(walk.shape[0]):
+            walk[q] = walk_next[q]
+        acc += kn[0]
     return acc
 
 
 @jit
 def noise_loop(reps, i, fp, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` steps' knob values: the flight's, plus each noise term's draw."""
-    p = fp[i, 0]
-    kn = np.empty(KNOBS)
     n = noise_knob.shape[0]
-    walk, walk_next = np.zeros(n), np.zeros(n)
-    acc = 0.0
+    return _noise_chain(reps, fp[i, 0], np.empty(KNOBS), np.zeros(n), np.zeros(n), noise_knob, noise_process,
+                        noise_scale, noise_word)
+
+
+@jit(step=True)
+def _stages_chain(reps, y0, rows, k, yi, y1, err):
     for r in range(reps):
-        kernel._base_knobs(p, kn)
-        kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
-                      noise_word, True, True, False)
-        walk[:] = walk_next
-        acc += kn[0]
-    return acc
+        h = 0.01 + 1e-12 * (r % 7)
+        for s in range(1, 5):
+            stage_state(y0, k, s, h, rows, yi)
+        solution(y0, k, h, rows, False, y1, err)
+        y0[0] = y1[0] - 1e-3 * yi[1]  # the next step starts from this one's solution
+    return y0[0]
 
 
 @jit
@@ -123,15 +166,7 @@ def stages_loop(reps, y0, rows):
     for s in range(7):
         for r in range(STATE_SIZE):
             k[s, r] = 1e-3 * (s + 1) + 1e-4 * r
-    yi, y1, err = np.empty(STATE_SIZE), np.empty(STATE_SIZE), np.empty(0)
-    acc = 0.0
-    for r in range(reps):
-        h = 0.01 + 1e-12 * (r % 7)
-        for s in range(1, 5):
-            stage_state(y0, k, s, h, rows, yi)
-        solution(y0, k, h, rows, False, y1, err)
-        acc += y1[0] + yi[1]
-    return acc
+    return _stages_chain(reps, y0.copy(), rows, k, np.empty(STATE_SIZE), np.empty(STATE_SIZE), np.empty(0))
 
 
 def _state(phase: int) -> np.ndarray:
@@ -178,9 +213,11 @@ def measure(veh, params, settings, keys, noise, reps: int = 200_000) -> dict:
     noise_arrays = a[13:]
     rest = (0, *a)
     out = {
-        "rhs_body_boost_ns": _ns(rhs_loop, reps, ASCENT, 1.0, _state(ASCENT), True, *rest),
-        "rhs_body_coast_ns": _ns(rhs_loop, reps, ASCENT, 15.0, _state(ASCENT), False, *rest),
-        "rhs_canopy_ns": _ns(rhs_loop, reps, CANOPY, 100.0, _state(CANOPY), False, *rest),
+        "rhs_body_boost_ns": _ns(rhs_loop, reps, 1, ASCENT, 1.0, _state(ASCENT), True, *rest),
+        "rhs_body_coast_ns": _ns(rhs_loop, reps, 1, ASCENT, 15.0, _state(ASCENT), False, *rest),
+        "rhs_canopy_ns": _ns(rhs_loop, reps, 1, CANOPY, 100.0, _state(CANOPY), False, *rest),
+        "rhs_body_coast_two_flights_ns": _ns(rhs_loop, reps, 2, ASCENT, 15.0, _state(ASCENT), False, *rest) / 2,
+        "rhs_canopy_two_flights_ns": _ns(rhs_loop, reps, 2, CANOPY, 100.0, _state(CANOPY), False, *rest) / 2,
         "air_ns": _ns(env_loop, reps, 0, 15.0, 1500.0, *rest),
         "motor_state_boost_ns": _ns(env_loop, reps, 1, 1.0, 1500.0, *rest),
         "motor_state_after_burnout_ns": _ns(env_loop, reps, 1, 15.0, 1500.0, *rest),
