@@ -14,8 +14,9 @@ inlined into their caller (the right-hand sides into ``fly_one``) count as the c
 Needs Linux perf (``perf`` on the PATH; software sampling is enough). Prints the top of the
 report; writes ``results/perf_kernel.txt``. ``--annotate N`` also reads the engine functions'
 machine code from this process's memory, disassembles it (``objdump``) beside the samples'
-addresses and writes the N hottest 64-instruction windows of each hot function, instruction by
-instruction with its samples, to ``results/perf_kernel_annotated.txt`` (inlined code has no
+addresses and writes each hot function's size and the bytes of code that hold 90 % and 99 % of
+its samples (the hot loop's footprint), then its N hottest 64-instruction windows, instruction
+by instruction with its samples, to ``results/perf_kernel_annotated.txt`` (inlined code has no
 names: read the window's arithmetic against the source).
 """
 
@@ -83,6 +84,23 @@ def _write_map(functions: list[tuple[int, str]]) -> Path:
     return path
 
 
+def _footprint(ips, lo: int, hi: int, share: float) -> int:
+    """Bytes of code (64-byte lines, hottest first) that hold ``share`` of the samples in
+    [lo, hi): the hot loop's size against the instruction cache (32 KB on this machine)."""
+    import collections
+
+    lines = collections.Counter()
+    for ip, c in ips.items():
+        if lo <= ip < hi:
+            lines[ip // 64] += c
+    need, got, n = share * sum(lines.values()), 0, 0
+    for _, c in lines.most_common():
+        if got >= need:
+            break
+        got, n = got + c, n + 1
+    return 64 * n
+
+
 def _annotate(functions: list[tuple[int, str]], data: Path, windows: int) -> str:
     """The hottest instruction windows of the engine functions holding ≥ 1 % of the samples."""
     import collections
@@ -109,7 +127,9 @@ def _annotate(functions: list[tuple[int, str]], data: Path, windows: int) -> str
                 (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", line) for line in dump.splitlines()) if m]
         counts = [ips.get(a, 0) for a, _ in rows]
         starts = sorted(range(0, len(rows), 64), key=lambda i: -sum(counts[i:i + 64]))[:windows]
-        out.append(f"== {_readable(sym)}: {100 * hits / total:.1f} % of the samples")
+        out.append(f"== {_readable(sym)}: {100 * hits / total:.1f} % of the samples; "
+                   f"{end - addr} bytes of code, {_footprint(ips, addr, end, 0.9)} bytes hold 90 % of its samples, "
+                   f"{_footprint(ips, addr, end, 0.99)} bytes 99 %")
         for i in sorted(starts):
             out.append(f"-- window at {rows[i][0]:#x}: {100 * sum(counts[i:i + 64]) / total:.1f} %")
             out += [f"{counts[k]:6d}  {rows[k][1]}" for k in range(i, min(i + 64, len(rows)))]
