@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 import srtfs
@@ -40,3 +42,23 @@ def test_a_worker_with_another_kernel_is_refused(tmp_path, cluster, monkeypatch)
                                        r"srtfs-kernel 0 .*\(2 differ\)"):
         srtfs.run(config(flights=8, chunk_size=4), tmp_path / "dask.h5", scheduler=cluster.scheduler_address)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_run_holds_one_connection(tmp_path, cluster, monkeypatch):
+    """The kernel check and every round of a run in rounds (``--until``) share one connection
+    to the scheduler, which is closed when the run ends."""
+    from srtfs.analysis.convergence import Until
+
+    made = []
+
+    class Counting(distributed.Client):
+        def __init__(self, *args, **kwargs):
+            super().__init__(*args, **kwargs)
+            made.append(self)
+
+    monkeypatch.setattr(distributed, "Client", Counting)
+    out = srtfs.run(config(flights=24, chunk_size=4), tmp_path / "rounds.h5", scheduler=cluster.scheduler_address,
+                    workers=1, until=Until(["apogee_agl_m.mean:1e-9%"]))
+    rounds = srtfs.open_results(out).attrs.get("convergence_rounds")
+    assert rounds and len(json.loads(rounds)["flights"]) >= 3  # flown in several rounds
+    assert len(made) == 1 and made[0].status == "closed"

@@ -43,7 +43,7 @@ from srtfs.montecarlo.dispersions import (
     failure_paths,
     weather_paths,
 )
-from srtfs.montecarlo.executors import WorkerLost, check_cluster, default_workers, execute
+from srtfs.montecarlo.executors import WorkerLost, check_cluster, cluster, default_workers, execute
 from srtfs.store import StoreWriter, budget, open_results
 from srtfs.store.writer import check_seed
 
@@ -206,18 +206,19 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
     workers = default_workers() if workers is None else max(1, int(workers))
-    if scheduler:  # before any store is opened: a refused cluster changes no file
-        check_cluster(scheduler)
-    if resume:
-        writer, cfg = _open_resumed(out, flights, seed)
-        only = writer.missing_flights()
-    else:
-        writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
-    _fly_into(writer, cfg, only, workers, scheduler, on_progress, until)
+    with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
+        if client is not None:  # before any store is opened: a refused cluster changes no file
+            check_cluster(client, scheduler)
+        if resume:
+            writer, cfg = _open_resumed(out, flights, seed)
+            only = writer.missing_flights()
+        else:
+            writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
+        _fly_into(writer, cfg, only, workers, client, on_progress, until)
     return out
 
 
-def _fly_into(writer, cfg: Config, only, workers: int, scheduler, on_progress, until,
+def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, until,
               memory: bool = False) -> None:
     """Fly the store's missing flights (``only``, or all), write them, finalize and close it."""
     out = writer.path
@@ -235,7 +236,7 @@ def _fly_into(writer, cfg: Config, only, workers: int, scheduler, on_progress, u
     complete = False
 
     def fly(batch):
-        chunks = execute(batch, workers, scheduler)
+        chunks = execute(batch, workers, client)
         try:
             for chunk in chunks:
                 with _signals_deferred():

@@ -6,10 +6,12 @@ in docs/performance.md), on a helper thread one chunk ahead of the caller's stor
 stays flat however many flights the batch has; chunks come back in the order they finish and
 the store places them by flight index, so the order does not matter. Every worker must run the
 kernel this process runs (the same srtfs, numba and numpy): a store holds one kernel's flights.
+A run holds one connection to the scheduler (``cluster``) for its check and all its rounds.
 """
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import os
 from collections.abc import Iterable, Iterator
@@ -76,42 +78,48 @@ def _worker_kernel() -> str:
     return _jit.engine_label()
 
 
-def _client(address: str):
+@contextlib.contextmanager
+def cluster(address: str):
+    """One connection to the Dask scheduler at ``address`` for a whole run: its kernel check
+    and every round of chunks (``run --until`` flies in rounds). Not made the session's default
+    Dask client, so a Python caller's own Dask work is not sent there."""
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
     try:
-        return Client(address, timeout="10s")
+        client = Client(address, timeout="10s", set_as_default=False)
     except OSError as exc:
         raise RunError(f"--scheduler {address}: cannot reach the Dask scheduler ({exc})") from None
-
-
-def check_cluster(address: str) -> None:
-    """Before a store is opened: the scheduler answers and every worker runs this process's
-    flight kernel (a store holds one kernel's flights), else a one-line error."""
-    client = _client(address)
     try:
-        here = engine_label()
-        other = {w: k for w, k in client.run(_worker_kernel).items() if k != here}
+        yield client
     finally:
         client.close()
+
+
+def check_cluster(client, address: str) -> None:
+    """Before a store is opened: every worker runs this process's flight kernel (a store holds
+    one kernel's flights), else a one-line error."""
+    here = engine_label()
+    other = {w: k for w, k in client.run(_worker_kernel).items() if k != here}
     if other:
         worker, kernel = sorted(other.items())[0]
         raise RunError(f"--scheduler {address}: worker {worker} runs {kernel}, this srtfs runs {here}; "
                        f"install the same srtfs, numba and numpy on every worker ({len(other)} differ)")
 
 
-def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
-    client = _client(address)
+def run_dask(tasks: Iterable[ChunkTask], client) -> Iterator[ChunkResult]:
+    """The tasks on the cluster of ``client`` (``cluster``), at most 2 chunks per worker at once."""
     from distributed import KilledWorker, as_completed
 
+    workers = max(1, len(client.scheduler_info().get("workers", {})))
+    tasks = iter(tasks)
+    first = [client.submit(fly_chunk, t, pure=False) for t in itertools.islice(tasks, 2 * workers)]
+    seq = as_completed(first, loop=client.loop)
+    pending = set(first)
     try:
-        workers = max(1, len(client.scheduler_info().get("workers", {})))
-        tasks = iter(tasks)
-        first = [client.submit(fly_chunk, t, pure=False) for t in itertools.islice(tasks, 2 * workers)]
-        seq = as_completed(first)
         for fut in seq:
+            pending.discard(fut)
             try:
                 result = fut.result()
             except KilledWorker:
@@ -119,15 +127,16 @@ def run_dask(tasks: Iterable[ChunkTask], address: str) -> Iterator[ChunkResult]:
             yield result
             task = next(tasks, None)
             if task is not None:
-                seq.add(client.submit(fly_chunk, task, pure=False))
-    finally:
-        client.close()
+                nxt = client.submit(fly_chunk, task, pure=False)
+                pending.add(nxt)
+                seq.add(nxt)
+    finally:  # an interrupted run leaves nothing flying for the connection that stays open
+        client.cancel(list(pending))
 
 
-def execute(
-    tasks: list[ChunkTask], workers: int = 1, scheduler: str | None = None
-) -> Iterator[ChunkResult]:
-    """Fly the tasks on the chosen executor; chunks come back in the order they finish."""
-    if scheduler:
-        return run_dask(tasks, scheduler)
+def execute(tasks: list[ChunkTask], workers: int = 1, client=None) -> Iterator[ChunkResult]:
+    """Fly the tasks on the chosen executor (a Dask ``client``, else local threads); chunks come
+    back in the order they finish."""
+    if client is not None:
+        return run_dask(tasks, client)
     return run_serial(tasks, workers)
