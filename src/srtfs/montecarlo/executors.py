@@ -116,22 +116,15 @@ def run_dask(tasks: Iterable[ChunkTask], client) -> Iterator[ChunkResult]:
     tasks = iter(tasks)
     first = [client.submit(fly_chunk, t, pure=False) for t in itertools.islice(tasks, 2 * workers)]
     seq = as_completed(first, loop=client.loop)
-    pending = set(first)
-    try:
-        for fut in seq:
-            pending.discard(fut)
-            try:
-                result = fut.result()
-            except KilledWorker:
-                raise WorkerLost("a worker process died (killed or out of memory)") from None
-            yield result
-            task = next(tasks, None)
-            if task is not None:
-                nxt = client.submit(fly_chunk, task, pure=False)
-                pending.add(nxt)
-                seq.add(nxt)
-    finally:  # an interrupted run leaves nothing flying for the connection that stays open
-        client.cancel(list(pending))
+    for fut in seq:  # (an interrupted run's chunks in flight are dropped when ``cluster`` closes)
+        try:
+            result = fut.result()
+        except KilledWorker:
+            raise WorkerLost("a worker process died (killed or out of memory)") from None
+        yield result
+        task = next(tasks, None)
+        if task is not None:
+            seq.add(client.submit(fly_chunk, task, pure=False))
 
 
 def execute(tasks: list[ChunkTask], workers: int = 1, client=None) -> Iterator[ChunkResult]:
