@@ -11,6 +11,14 @@ instructions per cycle, i.e. whether a step waits on latency or is bound by the 
 instructions.
 
     .venv/bin/python benchmarks/count_kernel.py [--config benchmarks/configs/calisto.yaml] [--flights 2]
+                                                [--annotate]
+
+``--annotate`` also counts each instruction (``--dump-instr=yes``), reads the hottest
+function's machine code from the process (the kernel's ``fly_one``: JIT code has no symbols)
+and writes ``results/count_kernel_annotated.txt``: the instructions by kind (moves,
+multiplications, branches, ...), the groups of instructions that run equally often (a group
+that runs once per right-hand side, once per step, once per state row, ...) and every
+instruction with its count.
 
 Needs valgrind (``valgrind`` and ``callgrind_control`` on the PATH); ≈ 30 s. Loads the engine
 from the cache (compiles it first, in a plain process, when the cache is cold). Python's hash
@@ -36,8 +44,9 @@ from common import CALISTO, machine, write_result
 HERE = Path(__file__).resolve().parent
 
 
-def _inner(config: str, flights: int) -> None:
-    """Run under valgrind: load the engine, then count one chunk's flights."""
+def _inner(config: str, flights: int, dump: str | None) -> None:
+    """Run under valgrind: load the engine, then count one chunk's flights; with ``dump`` (a
+    folder) write this process's anonymous executable mappings there (the JIT's code)."""
     sys.path.insert(0, str(HERE))
     import kernelrun
 
@@ -47,9 +56,73 @@ def _inner(config: str, flights: int) -> None:
     _, steps, _ = fly()
     subprocess.run(["callgrind_control", "-i", "off", str(os.getpid())], capture_output=True, check=False)
     print(f"steps {steps}", flush=True)
+    if dump:
+        import ctypes
+
+        for line in Path("/proc/self/maps").read_text().splitlines():
+            fields = line.split()
+            if "x" in fields[1] and len(fields) < 6:  # executable, no file behind it
+                lo, hi = (int(v, 16) for v in fields[0].split("-"))
+                if hi - lo < 64 << 20:
+                    (Path(dump) / f"{lo:x}.bin").write_bytes(ctypes.string_at(lo, hi - lo))
 
 
-def main(config: str = str(CALISTO), flights: int = 2) -> dict:
+def _annotated(out: Path, dump: Path, steps: int) -> str:
+    """The hottest function's instructions by kind, by how often they run, and one by one."""
+    import collections
+
+    costs: dict[str, collections.Counter] = collections.defaultdict(collections.Counter)
+    fn, addr, after_call = "", 0, False
+    for line in out.read_text().splitlines():
+        if line.startswith("fn="):  # "fn=(id) name" the first time, "fn=(id)" after
+            fn = line[3:].split(")")[0] + ")" if line.startswith("fn=(") else line[3:]
+            continue
+        if line.startswith("calls="):
+            after_call = True  # the next cost line is the call's inclusive cost, not its own
+            continue
+        m = re.match(r"^(0x[0-9a-f]+|[+-]\d+|\*)\s+\S+\s+(\d+)", line)
+        if not m:
+            continue
+        pos = m.group(1)
+        addr = int(pos, 16) if pos.startswith("0x") else addr + int(pos) if pos[0] in "+-" else addr
+        if after_call:
+            after_call = False
+            continue
+        costs[fn][addr] += int(m.group(2))
+    name, counts = max(costs.items(), key=lambda kv: sum(kv[1].values()))
+    start = min(counts)
+    code = [(int(p.stem, 16), p) for p in dump.glob("*.bin")]
+    base, path = max(((b, p) for b, p in code if b <= start), default=(None, None))
+    if path is None:
+        return f"no machine code found for {name}"
+    listing = subprocess.run(["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={base:#x}",
+                              str(path)], capture_output=True, text=True, check=False).stdout
+    rows = [(int(m.group(1), 16), m.group(2).strip()) for m in
+            (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", ln) for ln in listing.splitlines()) if m]
+    text = dict(rows)
+    total = sum(counts.values())
+    kinds = collections.Counter()
+    for a, c in counts.items():
+        kinds[(text.get(a, "?").split() or ["?"])[0]] += c
+    groups = collections.Counter()
+    sizes = collections.Counter()
+    for c in counts.values():
+        groups[c] += c
+        sizes[c] += 1
+    end = max(counts)
+    lines = [f"# {name}: {total:,} instructions, {total / steps:.0f} a step ({steps:,} steps)",
+             "", "## by kind (share of the function's instructions)"]
+    lines += [f"{k:12s} {v / steps:8.1f} a step  {100 * v / total:5.1f} %" for k, v in kinds.most_common(25)]
+    lines += ["", "## groups that run equally often: executions (per step), instructions in the group, "
+              "their share"]
+    lines += [f"{c:10,d} ({c / steps:6.3f} a step)  {sizes[c]:5d} instructions  {100 * v / total:5.1f} %"
+              for c, v in groups.most_common(25)]
+    lines += ["", "## every instruction: count, address, instruction"]
+    lines += [f"{counts.get(a, 0):10d} {a:x} {ins}" for a, ins in rows if start <= a <= end]
+    return "\n".join(lines)
+
+
+def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -> dict:
     if shutil.which("valgrind") is None or shutil.which("callgrind_control") is None:
         print("count_kernel: skipped: valgrind is not installed")
         return {}
@@ -59,14 +132,19 @@ def main(config: str = str(CALISTO), flights: int = 2) -> dict:
     kernelrun.fly_paths(config, 1, 1)  # a warm cache (compiles here when it is cold)
     folder = Path(tempfile.mkdtemp(prefix="srtfs-count-"))
     out = folder / "callgrind.out"
+    extra = ["--dump-instr=yes"] if annotate else []
+    inner = ["--dump", str(folder)] if annotate else []
     t0 = time.perf_counter()
-    run = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", "--smc-check=all-non-file",
+    run = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", "--smc-check=all-non-file", *extra,
                           f"--callgrind-out-file={out}", sys.executable, __file__, "--inner", "--config", config,
-                          "--flights", str(flights)], capture_output=True, text=True, check=False,
+                          "--flights", str(flights), *inner], capture_output=True, text=True, check=False,
                          env=dict(os.environ, PYTHONHASHSEED="0"))
     wall = time.perf_counter() - t0
     got = re.search(r"^steps (\d+)", run.stdout, re.M)
     totals = re.search(r"^totals: (\d+)", out.read_text(), re.M) if out.exists() else None
+    if got and totals and annotate:
+        (HERE / "results").mkdir(exist_ok=True)
+        (HERE / "results" / "count_kernel_annotated.txt").write_text(_annotated(out, folder, int(got.group(1))))
     shutil.rmtree(folder, ignore_errors=True)
     if not (got and totals):
         print(f"count_kernel: failed (exit {run.returncode}): {run.stderr.strip().splitlines()[-1:]}")
@@ -74,7 +152,8 @@ def main(config: str = str(CALISTO), flights: int = 2) -> dict:
     steps, instructions = int(got.group(1)), int(totals.group(1))
     result = {"config": config, "flights": flights, "steps": steps, "instructions": instructions,
               "instructions_per_step": instructions / steps, "valgrind_wall_s": wall, "machine": machine(),
-              "command": f".venv/bin/python benchmarks/count_kernel.py --config {config} --flights {flights}"}
+              "command": f".venv/bin/python benchmarks/count_kernel.py --config {config} --flights {flights}"
+                         + (" --annotate" if annotate else "")}
     print(f"count_kernel: {Path(config).name}: {instructions / steps:.0f} instructions a step "
           f"({instructions:,} for {steps:,} steps of {flights} flights; {wall:.0f} s under valgrind)")
     write_result("count_kernel", result)
@@ -85,9 +164,11 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--config", default=str(CALISTO))
     parser.add_argument("--flights", type=int, default=2)
+    parser.add_argument("--annotate", action="store_true", help="count each instruction of the kernel too")
     parser.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--dump", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.inner:
-        _inner(args.config, args.flights)
+        _inner(args.config, args.flights, args.dump)
     else:
-        main(args.config, args.flights)
+        main(args.config, args.flights, args.annotate)
