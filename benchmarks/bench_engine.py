@@ -220,7 +220,19 @@ def main(quick: bool = False) -> dict:
             print(f"  {name:<10} parts (ns): " + ", ".join(
                 f"{k.removesuffix('_ns')} {v:.0f}" for k, v in got["parts"].items() if k.endswith("_ns")),
                 flush=True)
-    if not quick:
+    if not quick:  # instructions per step (count_kernel.py; skipped without valgrind)
+        import count_kernel
+
+        for name, cfg in (("calisto", CALISTO), ("example", EXAMPLE)):
+            got = count_kernel.main(str(cfg))
+            if got:
+                rows = [r for r in out["cases"][name]["rows"] if r["threads"] == 1]
+                ns = rows[-1]["cpu_ns_per_step"]  # the largest N
+                out.setdefault("instructions", {})[name] = {
+                    "instructions_per_step": got["instructions_per_step"], "cpu_ns_per_step": ns,
+                    "instructions_per_ns": got["instructions_per_step"] / ns}
+                print(f"  {name:<10} {got['instructions_per_step']:.0f} instructions a step: "
+                      f"{got['instructions_per_step'] / ns:.1f} per ns of CPU", flush=True)
         out["phase_split"] = _phase_split(out["cases"]["calisto"]["rows"])
         ps = out["phase_split"]
         print(f"  calisto: a body step (dt) costs {ps['body_step_ns']:.0f} ns, a canopy step "
