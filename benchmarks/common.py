@@ -11,7 +11,9 @@ import json
 import math
 import os
 import platform
+import re
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
@@ -204,3 +206,18 @@ def step_split(events: dict, dt_s: float, descent_dt_s: float) -> tuple[int, int
         else:
             ascent += math.ceil(t_land / dt_s - 1e-9)
     return ascent, canopy, skipped
+
+
+def disassemble(code: bytes, base: int) -> list[tuple[int, str]]:
+    """(address, instruction) of x86-64 machine code that starts at address ``base``
+    (``objdump`` of the raw bytes): what ``perf_kernel.py`` and ``count_kernel.py`` read the
+    JIT's code with."""
+    folder = Path(tempfile.mkdtemp(prefix="srtfs-code-"))
+    try:
+        (folder / "code.bin").write_bytes(code)
+        listing = subprocess.run(["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={base:#x}",
+                                  str(folder / "code.bin")], capture_output=True, text=True, check=False).stdout
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+    return [(int(m.group(1), 16), m.group(2).strip()) for m in
+            (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", line) for line in listing.splitlines()) if m]

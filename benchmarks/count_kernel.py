@@ -39,7 +39,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from common import CALISTO, machine, write_result
+from common import CALISTO, disassemble, machine, write_result
 
 HERE = Path(__file__).resolve().parent
 
@@ -95,10 +95,7 @@ def _annotated(out: Path, dump: Path, steps: int) -> str:
     base, path = max(((b, p) for b, p in code if b <= start), default=(None, None))
     if path is None:
         return f"no machine code found for {name}"
-    listing = subprocess.run(["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={base:#x}",
-                              str(path)], capture_output=True, text=True, check=False).stdout
-    rows = [(int(m.group(1), 16), m.group(2).strip()) for m in
-            (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", ln) for ln in listing.splitlines()) if m]
+    rows = disassemble(path.read_bytes(), base)
     text = dict(rows)
     total = sum(counts.values())
     kinds = collections.Counter()

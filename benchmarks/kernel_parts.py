@@ -9,7 +9,7 @@ atmosphere, gravity, wind and gusts; ``dynamics.motor_state``), the per-step noi
 (``kernel._noise``), one RKF45 stage sum and solution (``integrate``). The loops are compiled
 as the step loop is (``jit(step=True)``: no reference counting of the array views; with it
 every call paid atomic increments that the kernel does not, and a canopy right-hand side
-timed 240 ns against the kernel's 340 ns for a whole step of five). ``bench_engine.py``
+timed 218 ns against the kernel's 341 ns for a whole step of five). ``bench_engine.py``
 compares 5 right-hand sides plus these per step with the kernel's measured time per step;
 the rest is the step's control (step size, time events, event tests, output samples, maxima).
 
@@ -134,8 +134,7 @@ def _noise_chain(reps, p, kn, walk, walk_next, noise_knob, noise_process, noise_
         kernel._base_knobs(p, kn)
         kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
                       noise_word, True, True, False)
-        for q in range(walk.shape[0]):
-            walk[q] = walk_next[q]
+        kernel._copy(walk_next, walk)
         acc += kn[0]
     return acc
 

@@ -33,6 +33,8 @@ import threading
 import time
 from pathlib import Path
 
+from common import disassemble  # benchmarks/common.py (this folder is on sys.path)
+
 HERE = Path(__file__).resolve().parent
 DEFINE = re.compile(r'^define [^@]*@"?([^"(\s]+)"?\(', re.M)
 
@@ -118,13 +120,7 @@ def _annotate(functions: list[tuple[int, str]], data: Path, windows: int) -> str
         hits = sum(c for ip, c in ips.items() if addr <= ip < end)
         if hits < 0.01 * total:
             continue
-        code = Path(tempfile.mkdtemp(prefix="srtfs-perf-code-")) / "code.bin"
-        code.write_bytes(ctypes.string_at(addr, end - addr))  # the JIT's code, read in place
-        dump = subprocess.run(["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", f"--adjust-vma={addr:#x}",
-                               str(code)], capture_output=True, text=True, check=False).stdout
-        shutil.rmtree(code.parent, ignore_errors=True)
-        rows = [(int(m.group(1), 16), m.group(2)) for m in
-                (re.match(r"\s*([0-9a-f]+):\s+(?:[0-9a-f]{2} )+\s*(.*)", line) for line in dump.splitlines()) if m]
+        rows = disassemble(ctypes.string_at(addr, end - addr), addr)  # the JIT's code, read in place
         counts = [ips.get(a, 0) for a, _ in rows]
         starts = sorted(range(0, len(rows), 64), key=lambda i: -sum(counts[i:i + 64]))[:windows]
         out.append(f"== {_readable(sym)}: {100 * hits / total:.1f} % of the samples; "
