@@ -49,14 +49,14 @@ def _setup(i, fp, layers, wind_tables, wind_index, motors, oxs, fus, aeros, conf
     grav[0], grav[1] = gravity_coefficients(p.latitude_deg)
     ring, gstate = np.zeros(GUST_RING), np.zeros(3)
     if p.gusts != 0.0:
-        gust_start(ring, gstate, p.key)
+        gust_start(ring, gstate, p.gust_key)
     memo = np.full(AIR_MEMO, np.nan)
     env = (layers[i], si[kernel.S_PROFILE], wind_tables[wind_index[i]], ring, gstate, memo)
     vehicle = kernel._segment(p, 0.0, 0.0, motors, oxs, fus, aeros, config_f, si)
     kn = np.empty(KNOBS)
     n = noise_knob.shape[0]
     kernel._base_knobs(p, kn)
-    kernel._noise(kn, np.zeros(n), np.zeros(n), p.key, np.uint64(0), 0.01, noise_knob, noise_process,
+    kernel._noise(kn, np.zeros(n), np.zeros(n), np.full(n, p.key), np.uint64(0), 0.01, noise_knob, noise_process,
                   noise_scale, noise_word, True, True, False)
     return rail, grav, env, vehicle, kn
 
@@ -128,11 +128,11 @@ def env_loop(reps, what, t0, z, i, fp, devices, triggers, layers, wind_tables, w
 
 
 @jit(step=True)
-def _noise_chain(reps, p, kn, walk, walk_next, noise_knob, noise_process, noise_scale, noise_word):
+def _noise_chain(reps, p, kn, walk, walk_next, keys, noise_knob, noise_process, noise_scale, noise_word):
     acc = 0.0
     for r in range(reps):
         kernel._base_knobs(p, kn)
-        kernel._noise(kn, walk, walk_next, p.key, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
+        kernel._noise(kn, walk, walk_next, keys, np.uint64(r), 0.01, noise_knob, noise_process, noise_scale,
                       noise_word, True, True, False)
         kernel._copy(walk_next, walk)
         acc += kn[0]
@@ -143,8 +143,8 @@ def _noise_chain(reps, p, kn, walk, walk_next, noise_knob, noise_process, noise_
 def noise_loop(reps, i, fp, noise_knob, noise_process, noise_scale, noise_word):
     """``reps`` steps' knob values: the flight's, plus each noise term's draw."""
     n = noise_knob.shape[0]
-    return _noise_chain(reps, fp[i, 0], np.empty(KNOBS), np.zeros(n), np.zeros(n), noise_knob, noise_process,
-                        noise_scale, noise_word)
+    return _noise_chain(reps, fp[i, 0], np.empty(KNOBS), np.zeros(n), np.zeros(n), np.full(n, fp[i, 0].key),
+                        noise_knob, noise_process, noise_scale, noise_word)
 
 
 @jit(step=True)
@@ -182,7 +182,7 @@ def _state(phase: int) -> np.ndarray:
 
 def _packed(veh, params, settings, keys, noise):
     """The kernel's arguments as ``engine.fly`` packs them (its own private helpers)."""
-    fp = engine._flight_records([params], keys, veh)
+    fp = engine._flight_records([params], keys, veh, keys)
     devices, layers = engine._devices(params), engine._layers(params)
     triggers = np.array([engine.TRIGGER_CODES[t] for t in veh.device_triggers], np.int64)
     wind_tables = engine._wind_tables(veh)

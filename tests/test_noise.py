@@ -34,7 +34,8 @@ def _draw_flights(keys, walk, counters, h, knob, process, scale, word, out, burn
     for i in range(keys.shape[0]):
         kn = np.zeros(KNOBS)
         nxt = walk[:, i].copy()
-        kernel._noise(kn, walk[:, i].copy(), nxt, keys[i], counters[i], h[i], knob, process, scale, word, True,
+        term_keys = np.full(knob.shape[0], keys[i])  # every term from the flight's own key
+        kernel._noise(kn, walk[:, i].copy(), nxt, term_keys, counters[i], h[i], knob, process, scale, word, True,
                       burning, canopy)
         for k in range(knob.shape[0]):
             out[k, i] = kn[knob[k]]

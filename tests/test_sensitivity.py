@@ -41,9 +41,17 @@ def test_design_blocks_are_saltelli_matrices():
     assert np.all((rows > 0.0) & (rows < 1.0))
 
 
-def test_noise_column_shares_keys_like_a_design_column():
+def test_a_random_source_column_takes_b_keys_for_that_source_only():
+    out = blocks(10, ["x", "noise.motor.thrust_scale", "gusts"])
+    assert [(b.start, b.key_start, b.source, b.source_start) for b in out] == [
+        (0, 0, None, 0), (10, 0, None, 0), (20, 0, "noise.motor.thrust_scale", 40), (30, 0, "gusts", 40),
+        (40, 40, None, 0)]
+
+
+def test_the_single_noise_column_of_earlier_stores_flies_b_keys():
     out = blocks(10, ["x", "noise"])
-    assert [(b.start, b.key_start) for b in out] == [(0, 0), (10, 0), (20, 30), (30, 30)]
+    assert [(b.start, b.key_start, b.source) for b in out] == [(0, 0, None), (10, 0, None), (20, 30, None),
+                                                               (30, 30, None)]
 
 
 def test_linear_model_indices_inside_their_intervals():

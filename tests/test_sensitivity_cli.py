@@ -51,7 +51,7 @@ def stores(tmp_path_factory):
 def test_sobol_store_records_its_design(stores):
     res, _ = stores
     names = json.loads(res.attrs["design_inputs"])
-    assert names == ["motor.thrust_scale", "rocket.dry_mass", "wind.direction", "noise"]
+    assert names == ["motor.thrust_scale", "rocket.dry_mass", "wind.direction", "gusts"]
     n = res.attrs["design_base_samples"]
     assert n == 117 and res.flights == n * (len(names) + 2) >= 700  # rounded up
     dm = res.params["rocket.dry_mass"]
@@ -68,7 +68,7 @@ def test_sobol_indices_of_a_real_store(stores):
     assert apogee["motor.thrust_scale"]["sobol_total"] > 0.3
     assert apogee["rocket.dry_mass"]["sobol_total"] > 0.15
     assert apogee["wind.direction"]["sobol_total"] < 0.05
-    assert apogee["noise"]["sobol_total"] < 0.02 and apogee["noise"]["src"] is None
+    assert apogee["gusts"]["sobol_total"] < 0.02 and apogee["gusts"]["src"] is None
     for e in apogee.values():
         lo, hi = e["sobol_total_ci"]
         assert lo <= e["sobol_total"] <= hi
@@ -85,7 +85,7 @@ def test_regression_shares_of_a_random_store(stores):
     shares = {k: v["share"] for k, v in apogee["inputs"].items() if v["share"] is not None}
     assert max(shares, key=shares.get) == "motor.thrust_scale"
     assert sum(shares.values()) == pytest.approx(apogee["r2"], abs=0.05)
-    assert apogee["inputs"]["noise"] == {"src": None, "share": None, "sobol_first": None,
+    assert apogee["inputs"]["gusts"] == {"src": None, "share": None, "sobol_first": None,
                                          "sobol_total": None}
     assert any("residual" in note for note in out["notes"])
 

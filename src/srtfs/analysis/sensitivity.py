@@ -8,8 +8,10 @@
   Regression cannot attribute per-step noise (it has no per-flight value): it is in 1 - R².
 * A store flown with ``uncertainty.design: sobol``: first-order and total Sobol indices,
   S_i = V[E(Y|X_i)]/V(Y) and S_Ti = E[V(Y|X_~i)]/V(Y), from SALib's Saltelli (2010) and
-  Jansen estimators, with bootstrap confidence intervals (SALib's ``conf_level``). Per-step
-  noise and turbulence are one input, ``noise`` (``montecarlo/design.py``).
+  Jansen estimators, with bootstrap confidence intervals (SALib's ``conf_level``). Each
+  per-step noise term (``noise.<path>``) and the gust series (``gusts``) is an input of its
+  own, as are the weather draws and failure flags (``montecarlo/design.py``); stores of
+  earlier versions have one input ``noise`` for every random source.
 
 ``share`` is SRC² from a random store and the first-order index from a Sobol store.
 """
@@ -25,12 +27,13 @@ import yaml
 from srtfs.analysis.stats import event_values
 from srtfs.core.records import EVENT_UNITS
 from srtfs.errors import InputError
+from srtfs.montecarlo.design import NOISE_INPUT, is_source
+from srtfs.montecarlo.noise import GUSTS, NOISE_PREFIX
 
 DEFAULT_TARGETS: tuple[str, ...] = ("apogee_agl_m", "landing_distance_m", "landing_east_m",
                                     "landing_north_m", "max_mach", "max_acceleration_mps2")
 TARGETS: tuple[str, ...] = (*EVENT_UNITS, "landing_distance_m")
 LOW_R2 = 0.7  # below this, a linear model leaves too much unexplained to rank inputs by SRC²
-NOISE_INPUT = "noise"
 
 
 def check_targets(targets) -> tuple[str, ...]:
@@ -72,14 +75,20 @@ def sobol_indices(names: list[str], y_interleaved: np.ndarray, level: float = 0.
                    float(res["ST_conf"][i])) for i, name in enumerate(names)}
 
 
-def _noisy(config_yaml: str) -> bool:
+def _random_sources(config_yaml: str) -> list[str]:
+    """The noise terms and gusts of a random store's flights (``noise.random_sources``, read
+    from the store's config text)."""
     try:
         data = yaml.safe_load(config_yaml) or {}
     except yaml.YAMLError:
-        return False
+        return []
     unc = data.get("uncertainty") or {}
-    ti = (data.get("wind") or {}).get("turbulence_intensity") or 0.0
-    return bool(unc.get("noise")) or float(ti) > 0.0
+    try:
+        ti = float((data.get("wind") or {}).get("turbulence_intensity") or 0.0)
+    except (TypeError, ValueError):
+        ti = 1.0  # written with a unit: the loader accepted it above 0
+    gusty = ti > 0.0 or "wind.turbulence_intensity" in (unc.get("dispersions") or {})
+    return [NOISE_PREFIX + path for path in sorted(unc.get("noise") or {})] + ([GUSTS] if gusty else [])
 
 
 def _entry(src_i=None, share=None, first=None, total=None) -> dict:
@@ -113,7 +122,8 @@ def sensitivity(results, targets=None, level: float = 0.95, resamples: int = 100
     x = np.column_stack([np.asarray(results.params[k], float) for k in inputs])
     sobol = results.design == "sobol"
     names = json.loads(results.attrs["design_inputs"]) if sobol else None
-    noisy = (NOISE_INPUT in names) if sobol else _noisy(results.config_yaml)
+    sources = [n for n in names if is_source(n) or n == NOISE_INPUT] if sobol else \
+        _random_sources(results.config_yaml)
     out = {"flights": int(status.size), "design": results.design, "level": level,
            "base_samples": int(results.attrs["design_base_samples"]) if sobol else None,
            "targets": {}, "notes": []}
@@ -129,20 +139,20 @@ def sensitivity(results, targets=None, level: float = 0.95, resamples: int = 100
             entry["base_samples_used"] = used
         for i, name in enumerate(inputs):
             c = float(coef[i]) if np.isfinite(coef[i]) else None
-            if indices:
+            if indices and name in indices:
                 s = indices[name]
                 entry["inputs"][name] = _entry(c, s[0], s[:2], s[2:])
-            else:
+            else:  # a random store, too few flights, or a draw outside an earlier store's design
                 entry["inputs"][name] = _entry(c, c * c if c is not None else None)
-        if noisy:
-            s = indices.get(NOISE_INPUT) if indices else None
-            entry["inputs"][NOISE_INPUT] = _entry(None, s[0], s[:2], s[2:]) if s else _entry()
+        for name in sources:  # no per-flight value: Sobol indices only
+            s = indices.get(name) if indices else None
+            entry["inputs"][name] = _entry(None, s[0], s[:2], s[2:]) if s else _entry()
         out["targets"][target] = entry
-    out["notes"] = _notes(out, noisy, sobol)
+    out["notes"] = _notes(out, bool(sources), sobol, NOISE_INPUT in sources)
     return out
 
 
-def _notes(out: dict, noisy: bool, sobol: bool) -> list[str]:
+def _notes(out: dict, noisy: bool, sobol: bool, lumped: bool) -> list[str]:
     notes = []
     low = [t for t, e in out["targets"].items() if e["low_r2"]]
     if low:
@@ -152,9 +162,9 @@ def _notes(out: dict, noisy: bool, sobol: bool) -> list[str]:
     if noisy and not sobol:
         notes.append("per-step noise and turbulence have no per-flight value: regression cannot "
                      "attribute them; their variance is in the residual 1 - R²")
-    if noisy and sobol:
-        notes.append("'noise' is every per-step noise term and the gust series together "
-                     "(one random stream per flight drives them all)")
+    if lumped:
+        notes.append("'noise' is every per-step noise term, the gust series and the failures together "
+                     "(a store of an earlier version: one random stream per flight drives them all)")
     dead = [t for t, e in out["targets"].items() if e["r2"] is None or not np.isfinite(e["r2"])]
     if dead:
         notes.append(f"no spread (or too few flights) to analyse for {', '.join(dead)}")

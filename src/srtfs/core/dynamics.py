@@ -127,7 +127,8 @@ def air(t_s, z_agl_m, p, kn, layers, profile, table, gust_ring, gust_state, grav
     alt = p.site_elevation_m + z_agl_m
     _, _, rho, a = air_state(alt, layers, p.mixing_ratio, kn[K_TEMPERATURE], memo[0:STATE_MEMO])
     g = gravity_at(grav[0], grav[1], alt)
-    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.key, memo[STATE_MEMO:AIR_MEMO])
+    we, wn = wind_at(t_s, z_agl_m, p, kn, profile, table, gust_ring, gust_state, p.gust_key,
+                     memo[STATE_MEMO:AIR_MEMO])
     return rho * kn[K_DENSITY], a, g, we, wn
 
 

@@ -83,7 +83,8 @@ class FlownBatch:
     steps: np.ndarray | None = None  # (N,) integration steps each flight took
 
 
-def _flight_records(segments: list[FlightParams], keys: np.ndarray, veh: Vehicle) -> np.ndarray:
+def _flight_records(segments: list[FlightParams], keys: np.ndarray, veh: Vehicle,
+                    gust_keys: np.ndarray) -> np.ndarray:
     """(N, S) records: flight i's segment s (a one-stage flight has one)."""
     n = segments[0].size
     fp = np.zeros((n, len(segments)), FLIGHT_DTYPE)
@@ -93,6 +94,7 @@ def _flight_records(segments: list[FlightParams], keys: np.ndarray, veh: Vehicle
         for name in SCALAR_FIELDS:
             fp[name][:, s] = getattr(p, name)
         fp["key"][:, s] = np.asarray(keys, np.uint64)
+        fp["gust_key"][:, s] = np.asarray(gust_keys, np.uint64)
         fp["gusts"][:, s] = (p.turbulence_intensity > 0.0) | table_ti
     fp["n_segments"] = len(segments)
     return fp.view(np.recarray) if _jit.DISABLED else fp  # plain Python reads fields as attributes
@@ -228,8 +230,13 @@ def needs_compiling() -> bool:
 
 
 def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams], settings: Settings,
-        keys: np.ndarray, noise: tuple[NoiseTerm, ...] = (), kept: np.ndarray | None = None) -> FlownBatch:
+        keys: np.ndarray, noise: tuple[NoiseTerm, ...] = (), kept: np.ndarray | None = None,
+        noise_keys: np.ndarray | None = None, gust_keys: np.ndarray | None = None) -> FlownBatch:
     """Fly N flights (the columns of ``params``) from the rail to the ground.
+
+    ``keys`` (N,) are the flights' random-stream keys; each noise term and the gust series draw
+    from them unless ``noise_keys`` (N, terms) or ``gust_keys`` (N,) say otherwise (a Sobol
+    design's column for one of them flies another row's stream: ``montecarlo.design``).
 
     A multi-stage path gives a list of segments (``params``: the stack first, then the body the
     path follows after each separation, each segment's ``config_index`` naming its entry of the
@@ -240,7 +247,11 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     body_params, body = segments[-1], vehicles[int(np.asarray(segments[-1].config_index).flat[0])]
     n = segments[0].size
     kept = np.arange(0) if kept is None else np.asarray(kept, np.int64)
-    fp = _flight_records(segments, keys, vehicles[0])
+    keys = np.asarray(keys, np.uint64)
+    fp = _flight_records(segments, keys, vehicles[0], keys if gust_keys is None else gust_keys)
+    if noise_keys is None:
+        noise_keys = np.repeat(keys[:, None], len(noise), axis=1)
+    noise_keys = np.ascontiguousarray(noise_keys, np.uint64).reshape(n, len(noise))
     devices, layers = _devices(body_params), _layers(segments[0])
     triggers = np.array([TRIGGER_CODES[t] for t in body.device_triggers], np.int64)
     wind_tables = _wind_tables(vehicles[0])
@@ -260,7 +271,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
     cap = None
     args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, config_f, sf, si,
-            *noise_arrays, events, status, steps)
+            *noise_arrays, noise_keys, events, status, steps)
 
     def run(start, stop, size):
         samples = np.empty((stop - start, variables, size))

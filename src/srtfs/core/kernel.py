@@ -128,8 +128,8 @@ def work_size(n_terms, n_devices):
 
 @jit(step=True)
 def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros, config_f,
-            sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps, samples, work,
-            hints):
+            sf, si, noise_knob, noise_process, noise_scale, noise_word, noise_keys, events, status, steps, samples,
+            work, hints):
     """Fly flight path i (block row b) to the ground: segment after segment (the stack, then
     the body this path follows after each separation); returns its output-grid sample count.
 
@@ -154,6 +154,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     ign_code = 0
     ce, se = math.cos(p.elevation_rad), math.sin(p.elevation_rad)
     n_terms = noise_knob.shape[0]
+    term_keys = noise_keys[i]  # the key each noise term draws from
     o = 0
     rail, o = work[o:o + 3], o + 3
     downrange, o = work[o:o + 2], o + 2
@@ -179,7 +180,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     ring[:] = 0.0
     gstate[:] = 0.0
     if p.gusts != 0.0:
-        gust_start(ring, gstate, p.key)
+        gust_start(ring, gstate, p.gust_key)
     memo[:] = math.nan  # nothing remembered yet
     env = (layers[i], si[S_PROFILE], wind_tables[wind_index[i]], ring, gstate, memo)
     walk[:] = 0.0
@@ -220,7 +221,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             h = min(h, te - t)
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
         _base_knobs(p, kn)
-        _noise(kn, walk, walk_next, p.key, counter, h, noise_knob, noise_process, noise_scale, noise_word,
+        _noise(kn, walk, walk_next, term_keys, counter, h, noise_knob, noise_process, noise_scale, noise_word,
                wind_noisy, burning, phase == CANOPY)
         # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
         # stage 0 at (t, y); stages 1..S-1 at (t + c_i h, y_i); then, only when an event must be
@@ -427,8 +428,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
 
 
 def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs, fus, aeros,
-               config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, events, status, steps,
-               samples, counts):
+               config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word, noise_keys, events, status,
+               steps, samples, counts):
     size = work_size(noise_knob.shape[0], devices.shape[1])
     for b in prange(stop - start):
         work = np.empty(size)
@@ -437,7 +438,7 @@ def _fly_block(start, stop, fp, devices, triggers, layers, wind_tables, wind_ind
         # signed where the loop is typed, and each would compile fly_one once more (≈ 30 s).
         counts[b] = fly_one(np.int64(start + b), np.int64(b), fp, devices, triggers, layers, wind_tables, wind_index, motors, oxs,
                             fus, aeros, config_f, sf, si, noise_knob, noise_process, noise_scale, noise_word,
-                            events, status, steps, samples, work, hints)
+                            noise_keys, events, status, steps, samples, work, hints)
 
 
 fly_block = jit(_fly_block, parallel=True)  # local runs: threads over the block's flights

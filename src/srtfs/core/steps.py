@@ -94,10 +94,11 @@ def _wind_noisy(knob):
 
 
 @jit(inline="always")
-def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, wind_noisy, burning, canopy):
+def _noise(kn, walk, walk_next, keys, counter, h, knob, process, scale, word, wind_noisy, burning, canopy):
     """This step's knob values: the flight's values plus each noise term's draw for step
     ``counter`` (a Wiener term holds its walk through the step, then moves σ √h ξ); the wind's
-    components follow a noisy speed or direction (else they keep the flight's).
+    components follow a noisy speed or direction (else they keep the flight's). Term k draws
+    from ``keys[k]``: the flight's own key, but for a Sobol design's column of that term.
 
     A draw is a pure function of (flight, term, step), so a memoryless term whose knob does not
     act in this step is not drawn: thrust outside a burn (no thrust to scale), the normal force
@@ -105,7 +106,7 @@ def _noise(kn, walk, walk_next, key, counter, h, knob, process, scale, word, win
     for k in range(knob.shape[0]):
         if process[k] != P_WIENER and ((knob[k] == K_THRUST and not burning) or (knob[k] == K_CN and canopy)):
             continue
-        u = rng.uniform(key, word[k], counter)  # (a normal is ndtri of it: ``rng.normal``, inlined once)
+        u = rng.uniform(keys[k], word[k], counter)  # (a normal is ndtri of it: ``rng.normal``, inlined once)
         if process[k] == P_UNIFORM:
             kn[knob[k]] += scale[k] * (2.0 * u - 1.0)
         else:

@@ -127,9 +127,11 @@ class FlightParams:
 DEVICE_ARRAYS = ("cd_area_m2", "deploy_delay_s", "deploy_altitude_m", "deploy_time_s", "inflation_time_s",
                  "device_failed")
 SCALAR_FIELDS = tuple(f.name for f in fields(FlightParams) if f.name not in DEVICE_ARRAYS + ("layers",))
-# The kernel's per-flight record: every scalar field, the flight's key and whether it has gusts.
+# The kernel's per-flight record: every scalar field, whether it has gusts, the flight's key and
+# the key its gust series is drawn from (the flight's own, but for a Sobol design's ``gusts`` column).
 FLIGHT_DTYPE = np.dtype([(name, np.float64) for name in SCALAR_FIELDS]
-                        + [("gusts", np.float64), ("n_segments", np.float64), ("key", np.uint64)])
+                        + [("gusts", np.float64), ("n_segments", np.float64), ("key", np.uint64),
+                           ("gust_key", np.uint64)])
 
 
 _DEFAULTS = {  # fields a caller may leave out

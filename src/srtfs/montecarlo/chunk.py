@@ -11,7 +11,7 @@ from srtfs.core import engine, rng
 from srtfs.core.records import BodyResult, ChunkResult
 from srtfs.flight import build_settings, check_dispersible
 from srtfs.montecarlo import dispersions, weather
-from srtfs.montecarlo.noise import noise_terms
+from srtfs.montecarlo.noise import noise_terms, source_keys
 from srtfs.stacks import body_paths
 
 
@@ -25,6 +25,9 @@ class ChunkTask:
     start: int
     stop: int
     keep_trajectories: int
+    # (random source, first flight index): that source draws from those flights' keys (a Sobol
+    # design's AB rows of a noise term or of the gusts, ``design.py``); the rest draw from the flights' own
+    other_keys: tuple[tuple[str, int], ...] = ()
 
     @property
     def flights(self) -> np.ndarray:
@@ -43,8 +46,10 @@ def fly_chunk(task: ChunkTask) -> ChunkResult:
         profiles = (fw.profiles, fw.index)
     kept = np.flatnonzero(flights < task.keep_trajectories)
     settings, noise = build_settings(cfg), noise_terms(cfg)
+    noise_keys, gust_keys = source_keys(cfg, task.seed, keys, task.other_keys)
     paths = body_paths(cfg, flights.size, values, profiles)  # the top stage first
-    flown = [engine.fly(path.vehicles, path.segments, settings, keys, noise, kept) for path in paths]
+    flown = [engine.fly(path.vehicles, path.segments, settings, keys, noise, kept, noise_keys, gust_keys)
+             for path in paths]
     top = flown[0]
     bodies = {path.name: BodyResult(path.name, f.status, f.events, f.trajectories)
               for path, f in zip(paths[1:], flown[1:], strict=True)}

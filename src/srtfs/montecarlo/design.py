@@ -1,20 +1,26 @@
-"""A Sobol (Saltelli) design over the dispersions: which values each flight flies, and with
-which random-stream key, so that variance-based sensitivity indices can be estimated.
+"""A Sobol (Saltelli) design over a flight's random inputs: which values each flight flies, and
+with which random-stream keys, so that variance-based sensitivity indices can be estimated.
 
-The design has D columns: one per dispersed key (sorted), plus one column ``noise`` when the
-flights have per-step noise or turbulence. SALib's ``sample.sobol`` (scrambled Sobol'
-sequence, Saltelli 2010, no second-order rows) gives N·(D+2) rows in unit uniforms; each
-dispersion maps its column through its inverse CDF (``dispersions.draw``).
+The design has D columns, each one input:
 
-The store holds the rows in blocks of N flights: block 0 is the matrix A, blocks 1..D are
-AB_i (A with column i taken from B), block D+1 is B. Flight ``k·N + j`` is row ``j`` of
-block ``k``; ``store_order`` turns that into SALib's interleaved order.
+- every dispersed key (sorted), mapped from its unit column through its inverse CDF
+  (``dispersions.draw``);
+- the per-flight weather draws of a launch window or ``member: all`` (``launch.time``,
+  ``atmosphere.member``) and every failure flag (``recovery.<name>.failed``,
+  ``stages.<name>.ignition.failed``), mapped as their random draws map their uniforms;
+- every per-step noise term (``noise.<config path>``) and the gust series (``gusts``): random
+  sources with no per-flight value. Such a column's value is *which random stream* the source
+  draws from: rows of A and B fly their own flights' keys, and a row of AB_i flies A's key for
+  every source but source i, which draws from B's (``noise.source_keys``).
 
-The ``noise`` column is not a number: it is which random stream a flight flies with. The
-engine draws all of a flight's per-step noise and its gust series from one key (the key of
-a flight index), so A rows and B rows use their own keys, every AB_i (i a dispersion) uses
-A's key of the same row, and AB_noise uses B's. The per-step noise terms and the turbulence
-therefore count as one input together (``noise``): one key drives them all.
+SALib's ``sample.sobol`` (scrambled Sobol' sequence, Saltelli 2010, no second-order rows) gives
+N·(D+2) rows in unit uniforms. The store holds them in blocks of N flights: block 0 is the
+matrix A, blocks 1..D are AB_i (A with column i taken from B), block D+1 is B. Flight
+``k·N + j`` is row ``j`` of block ``k``; ``store_order`` turns that into SALib's order.
+
+Stores written before each source had its own column have one column ``noise`` for all of
+them (and draw the failures from the flight's key): its AB rows fly B's keys for everything
+random; they are flown and read as they were written.
 """
 
 from __future__ import annotations
@@ -28,27 +34,29 @@ import numpy as np
 from srtfs.config import Config, get_path
 from srtfs.core.records import ChunkResult
 from srtfs.errors import ConfigError
+from srtfs.montecarlo import dispersions
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.dispersions import draw
+from srtfs.montecarlo.noise import GUSTS, NOISE_PREFIX, random_sources
 
-NOISE_INPUT = "noise"
+NOISE_INPUT = "noise"  # the single column of every random source, in stores of earlier versions
 U_EPS = 1e-12  # Sobol points may touch 0; inverse CDFs need the open interval
 
 
-def has_noise(cfg: Config) -> bool:
-    """Whether a flight has random inputs besides its dispersions (per-step noise, gusts)."""
-    ti = cfg.wind.turbulence_intensity or 0.0
-    return bool(cfg.uncertainty.noise) or ti > 0.0 or "wind.turbulence_intensity" in cfg.uncertainty.dispersions
+def is_source(name: str) -> bool:
+    """Whether a design column is a random source (a stream, no value): a noise term or the gusts."""
+    return name == GUSTS or name.startswith(NOISE_PREFIX)
 
 
 def inputs(cfg: Config) -> list[str]:
-    """The design's columns: the dispersed keys (sorted), then ``noise`` where there is any."""
+    """The design's columns: the dispersed keys (sorted), the per-flight weather draws, the
+    failure flags, the noise terms and the gusts (each where there is any)."""
     names = sorted(cfg.uncertainty.dispersions)
     if not names:
         where = str(cfg.source_path) if cfg.source_path else None
         raise ConfigError(where, "uncertainty.design",
                           "'sobol' needs at least one entry under uncertainty.dispersions (nothing is dispersed)")
-    return names + ([NOISE_INPUT] if has_noise(cfg) else [])
+    return names + dispersions.weather_inputs(cfg) + dispersions.failure_paths(cfg) + random_sources(cfg)
 
 
 def base_samples(flights: int, columns: int) -> int:
@@ -78,11 +86,14 @@ def store_order(values: np.ndarray, n: int, columns: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class Block:
-    """Rows [start, stop) of the store, flown with the keys of flights [key_start, ...)."""
+    """Rows [start, stop) of the store, flown with the keys of flights [key_start, ...); the
+    random ``source`` (if any) draws from the keys of flights [source_start, ...) instead."""
 
     start: int
     stop: int
     key_start: int
+    source: str | None = None
+    source_start: int = 0
 
 
 def blocks(n: int, names: list[str]) -> list[Block]:
@@ -91,16 +102,26 @@ def blocks(n: int, names: list[str]) -> list[Block]:
     b_start = (d + 1) * n
     out = [Block(0, n, 0)]
     for i, name in enumerate(names, start=1):
-        out.append(Block(i * n, (i + 1) * n, b_start if name == NOISE_INPUT else 0))
+        if is_source(name):
+            out.append(Block(i * n, (i + 1) * n, 0, name, b_start))
+        else:  # (the single column of earlier stores: all of B's streams)
+            out.append(Block(i * n, (i + 1) * n, b_start if name == NOISE_INPUT else 0))
     out.append(Block(b_start, b_start + n, b_start))
     return out
 
 
 def values(cfg: Config, names: list[str], unit_rows: np.ndarray) -> dict[str, np.ndarray]:
-    """{dotted path: (n,) values} of design rows (n, D) through each dispersion's inverse CDF."""
+    """{dotted path: (n,) values} of design rows (n, D): each dispersion through its inverse
+    CDF, the weather draws and failure flags as their random draws map a uniform."""
     disp = cfg.uncertainty.dispersions
-    return {path: draw(disp[path], get_path(cfg, path), unit_rows[:, i])
-            for i, path in enumerate(names) if path != NOISE_INPUT}
+    column = {name: unit_rows[:, i] for i, name in enumerate(names)}
+    out = {path: draw(disp[path], get_path(cfg, path), column[path]) for path in names if path in disp}
+    out.update(dispersions.weather_values(cfg, unit_rows.shape[0], column.get(dispersions.MEMBER_PATH),
+                                          column.get(dispersions.TIME_PATH)))
+    for path, probability in dispersions.failure_probabilities(cfg).items():
+        if path in column:
+            out[path] = dispersions.draw_failures(probability, column[path])
+    return out
 
 
 def with_rows(cfg: Config, rows: dict[str, np.ndarray]) -> Config:
@@ -127,9 +148,10 @@ def tasks(cfg: Config, seed: int, names: list[str], unit_rows: np.ndarray, chunk
             key0 = block.key_start + (start - block.start)
             shifts[chunk] = start - key0
             task_cfg = with_rows(cfg, values(cfg, names, unit_rows[start:stop]))
+            other = ((block.source, block.source_start + (start - block.start)),) if block.source else ()
             # trajectories only where the keys' flights are the rows' own (block A)
             out.append(ChunkTask(task_cfg, seed, chunk, key0, key0 + stop - start,
-                                 keep if key0 == start else 0))
+                                 keep if key0 == start else 0, other))
     return out, shifts
 
 

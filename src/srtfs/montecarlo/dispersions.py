@@ -60,19 +60,40 @@ def weather_paths(cfg: Config) -> list[str]:
     return [MEMBER_PATH, TIME_PATH]
 
 
+def weather_inputs(cfg: Config) -> list[str]:
+    """The weather draws that vary between flights (a Sobol design's columns): the member of
+    ``member: all`` over several members, the time of a launch window."""
+    atm = cfg.atmosphere
+    if not atm.per_flight_weather:
+        return []
+    out, fc = [], atm.forecast_data
+    if atm.member == "all" and fc is not None and len(fc.members) > 1:
+        out.append(MEMBER_PATH)
+    if isinstance(atm.time, list):
+        out.append(TIME_PATH)
+    return sorted(out)
+
+
 def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     """Per-flight ``atmosphere.member`` and ``launch.time`` for a launch window or
-    ``member: all``, each from the flight's own stream (uniform over the members in file
-    order; uniform over the window's whole minutes, so flights share profiles); {} for a
+    ``member: all``, each from the flight's own stream; {} for a single profile."""
+    if not weather_paths(cfg):
+        return {}
+    return weather_values(cfg, np.asarray(keys).size, _uniforms(keys, MEMBER_PATH), _uniforms(keys, TIME_PATH))
+
+
+def weather_values(cfg: Config, n: int, u_member, u_time) -> dict[str, np.ndarray]:
+    """``atmosphere.member`` and ``launch.time`` of n flights from their uniforms: uniform over
+    the members in file order, uniform over the window's whole minutes (so flights share
+    profiles); a uniform that is None (no such draw) gives the first member or minute. {} for a
     single profile."""
     if not weather_paths(cfg):
         return {}
     from srtfs.formats.forecast import utc_time
 
     atm, fc = cfg.atmosphere, cfg.atmosphere.forecast_data
-    n = np.asarray(keys).size
     if atm.member == "all":
-        u = _uniforms(keys, MEMBER_PATH)
+        u = np.zeros(n) if u_member is None else np.asarray(u_member, float)
         count = fc.members.size
         member = fc.members[np.minimum((u * count).astype(np.int64), count - 1)].astype(float)
     else:
@@ -80,8 +101,8 @@ def weather_draws(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     if isinstance(atm.time, list):
         start, end = (float(utc_time(t).astype("int64")) for t in atm.time)
         minutes = np.floor((end - start) / 60.0) + 1.0  # whole minutes, both ends included
-        time_s = start + 60.0 * np.minimum(np.floor(_uniforms(keys, TIME_PATH) * minutes),
-                                           minutes - 1.0)
+        u = np.zeros(n) if u_time is None else np.asarray(u_time, float)
+        time_s = start + 60.0 * np.minimum(np.floor(u * minutes), minutes - 1.0)
     else:
         time_s = np.full(n, float(utc_time(atm.time).astype("int64")))
     return {MEMBER_PATH: member, TIME_PATH: time_s}
@@ -136,7 +157,8 @@ def sample(cfg: Config, keys: np.ndarray) -> dict[str, np.ndarray]:
     rows = cfg.uncertainty._design_values
     if rows is not None:  # a Sobol design's rows for this chunk, in flight order
         out = {path: np.asarray(rows[path], float)[: np.size(keys)] for path in sorted(rows)}
-        out.update(failure_draws(cfg, keys))
+        for path, flags in failure_draws(cfg, keys).items():  # not a column in earlier stores
+            out.setdefault(path, flags)
         return out
     out = {}
     for path, dist in sorted(cfg.uncertainty.dispersions.items()):
