@@ -21,7 +21,10 @@ that runs once per right-hand side, once per step, once per state row, ...) and 
 instruction with its count.
 
 Needs valgrind (``valgrind`` and ``callgrind_control`` on the PATH); ≈ 30 s. Loads the engine
-from the cache (compiles it first, in a plain process, when the cache is cold). Python's hash
+from the cache (compiles it first, in a plain process, when the cache is cold), the machine
+code compiled for this machine's CPU: valgrind shows programs a CPU of its own, so the process
+under it is given the host's (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``); it warns when it
+compiled anything there. Python's collector is off while counting. Python's hash
 seed is fixed (``PYTHONHASHSEED=0``): so the same code gives the same count to the
 instruction (with a random seed two counts differed by 1.2 %). Writes
 ``results/count_kernel.json``.
@@ -30,6 +33,7 @@ instruction (with a random seed two counts differed by 1.2 %). Writes
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import re
 import shutil
@@ -52,10 +56,14 @@ def _inner(config: str, flights: int, dump: str | None) -> None:
 
     fly = kernelrun.flyer(config, flights, 1, 100)
     fly()  # the engine's load, the chunk's arrays: not counted
+    gc.collect()  # no collection inside the counted flights (when one runs depends on the history)
+    gc.disable()
     subprocess.run(["callgrind_control", "-i", "on", str(os.getpid())], capture_output=True, check=False)
     _, steps, _ = fly()
     subprocess.run(["callgrind_control", "-i", "off", str(os.getpid())], capture_output=True, check=False)
+    gc.enable()
     print(f"steps {steps}", flush=True)
+    print(f"compiled {_compiled_here()}", flush=True)
     if dump:
         import ctypes
 
@@ -65,6 +73,24 @@ def _inner(config: str, flights: int, dump: str | None) -> None:
                 lo, hi = (int(v, 16) for v in fields[0].split("-"))
                 if hi - lo < 64 << 20:
                     (Path(dump) / f"{lo:x}.bin").write_bytes(ctypes.string_at(lo, hi - lo))
+
+
+def _host_target() -> dict[str, str]:
+    """numba's compile target of this machine, for the process under valgrind: valgrind shows
+    programs a CPU of its own ("haswell" with fewer features here), so numba there would miss
+    the engine's cached machine code (kept per CPU), compile it for that CPU and count code
+    no user runs. With the host's name and features the cached code is what is counted."""
+    from llvmlite import binding
+
+    return {"NUMBA_CPU_NAME": binding.get_host_cpu_name(),
+            "NUMBA_CPU_FEATURES": binding.get_host_cpu_features().flatten()}
+
+
+def _compiled_here() -> int:
+    """How many of the kernel's functions this process compiled instead of loading them."""
+    from srtfs.core import kernel
+
+    return sum(len(f.stats.cache_misses) for f in (kernel.fly_block, kernel.fly_block_serial, kernel.merge_history))
 
 
 def _annotated(out: Path, dump: Path, steps: int) -> str:
@@ -135,7 +161,7 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
     run = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", "--smc-check=all-non-file", *extra,
                           f"--callgrind-out-file={out}", sys.executable, __file__, "--inner", "--config", config,
                           "--flights", str(flights), *inner], capture_output=True, text=True, check=False,
-                         env=dict(os.environ, PYTHONHASHSEED="0"))
+                         env=dict(os.environ, PYTHONHASHSEED="0", **_host_target()))
     wall = time.perf_counter() - t0
     got = re.search(r"^steps (\d+)", run.stdout, re.M)
     totals = re.search(r"^totals: (\d+)", out.read_text(), re.M) if out.exists() else None
@@ -147,6 +173,10 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
         print(f"count_kernel: failed (exit {run.returncode}): {run.stderr.strip().splitlines()[-1:]}")
         return {}
     steps, instructions = int(got.group(1)), int(totals.group(1))
+    compiled = re.search(r"^compiled (\d+)", run.stdout, re.M)
+    if compiled and int(compiled.group(1)):
+        print("count_kernel: warning: the engine was compiled under valgrind (not loaded from the cache): "
+              "the count is of that code")
     result = {"config": config, "flights": flights, "steps": steps, "instructions": instructions,
               "instructions_per_step": instructions / steps, "valgrind_wall_s": wall, "machine": machine(),
               "command": f".venv/bin/python benchmarks/count_kernel.py --config {config} --flights {flights}"
