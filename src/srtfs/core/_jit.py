@@ -12,13 +12,19 @@ installs, clusters: point it at a writable shared folder), else
 folder. The variable is then set to that folder, so processes this one starts use it too.
 ``NUMBA_DISABLE_JIT=1`` runs every function as plain Python (debugging; thousands of times
 slower).
+
+Each process marks its folder as used (its modification time); a process that creates a new
+folder (the first run after an upgrade or a change to the core) deletes the engine folders
+beside it that no process has used for ``STALE_DAYS`` days, so upgrades do not pile up caches.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import shutil
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -60,6 +66,34 @@ def _writable(folder: Path) -> bool:
         return False
 
 
+STALE_DAYS = 30  # an engine folder no process used for this long is deleted by a new one
+
+
+def prune(folder: Path, days: float = STALE_DAYS) -> list[Path]:
+    """Delete the other ``srtfs-engine-*`` folders beside ``folder`` that no process has used
+    for ``days`` days (best effort: a folder that cannot be read or deleted stays); returns
+    those deleted."""
+    cutoff = time.time() - days * 86400.0
+    gone = []
+    for other in folder.parent.glob("srtfs-engine-*"):
+        try:
+            if other != folder and other.is_dir() and not other.is_symlink() and other.stat().st_mtime < cutoff:
+                shutil.rmtree(other)
+                gone.append(other)
+        except OSError:
+            pass
+    return gone
+
+
+def _mark_used(folder: Path, created: bool) -> None:
+    try:
+        os.utime(folder)
+        if created:
+            prune(folder)
+    except OSError:  # a read-only shared cache: nothing to mark
+        pass
+
+
 def _cache_dir() -> Path:
     name = f"srtfs-engine-{SOURCE_DIGEST}"
     user = os.environ.get("NUMBA_CACHE_DIR")
@@ -72,7 +106,9 @@ def _cache_dir() -> Path:
         candidates = [base / "srtfs" / name]
     candidates.append(Path(tempfile.gettempdir()) / f"srtfs-engine-{SOURCE_DIGEST}")
     for folder in candidates:
+        created = not folder.exists()
         if _writable(folder):
+            _mark_used(folder, created)
             return folder
     return candidates[-1]
 
