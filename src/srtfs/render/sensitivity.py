@@ -9,7 +9,7 @@ from rich.text import Text
 
 from srtfs.render.tables import _label, _table, _with_unit, fmt
 
-BAR_WIDTH = 20  # characters of the share bar in the table
+BAR_WIDTH = 10  # characters of a share of 1 in the table's bar
 
 
 def _bar(value) -> str:
@@ -37,20 +37,23 @@ def sensitivity_tables(out: dict, ranked) -> Group:
         title = f"{_with_unit(label, unit)}: linear fit R² = {fmt(r2, 3)}"
         if entry["low_r2"]:
             title += " (low: the linear shares are not to be trusted)"
-        table = _table(title)
-        table.add_column("input", no_wrap=True)
-        table.add_column("SRC", justify="right")
-        table.add_column("share", justify="right")
-        if sobol:
-            for col in ("S first", "S total"):
-                table.add_column(f"{col} ±{100 * out['level']:g} %", justify="right", no_wrap=True)
-        table.add_column("", no_wrap=True)
+        rows = []
         for name, e in ranked(entry):
             row = [name, fmt(e["src"], 3), fmt(e["share"], 3)]
             if sobol:
                 row += [_pm(e["sobol_first"], e.get("sobol_first_ci")),
                         _pm(e["sobol_total"], e.get("sobol_total_ci"))]
-            row.append(_bar(e["sobol_total"] if sobol else e["share"]))
+            rows.append(row + [_bar(e["sobol_total"] if sobol else e["share"])])
+        heads = ["SRC", "share"] + ([f"{c} ±{100 * out['level']:g} %" for c in ("S first", "S total")] if sobol else [])
+        table = _table(title)
+        # the numbers are never cut (a CI log is 80 columns wide): a long input name folds onto
+        # a second line and the bar gives way first
+        table.add_column("input", overflow="fold", min_width=min(24, max(len(r[0]) for r in rows)))
+        for k, head in enumerate(heads, start=1):
+            table.add_column(head, justify="right", no_wrap=True,
+                             min_width=max([len(head)] + [len(r[k]) for r in rows]))
+        table.add_column("", overflow="crop", max_width=BAR_WIDTH)
+        for row in rows:
             table.add_row(*row)
         parts.append(table)
     for note in out.get("notes", []):
