@@ -85,6 +85,16 @@ def test_the_command_line_imports_no_engine_until_a_command_needs_it():
     assert json.loads(out.replace("'", '"')) == []
 
 
+def test_the_results_commands_analysis_imports_no_engine():
+    """`srtfs stats`, `cep` and `sensitivity` read a store: their analysis needs no numba (its
+    import alone is ≈ 1.4 s of a process)."""
+    code = ("import sys, srtfs.analysis.sensitivity, srtfs.analysis.stats, srtfs.analysis.cep; "
+            "print(sorted(m for m in ('numba', 'srtfs.core.engine') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                         check=True).stdout
+    assert json.loads(out.replace("'", '"')) == []
+
+
 def test_the_console_script_runs_and_exits_as_before(tmp_path):
     """The process mode of ``main()`` (GC thresholds, frozen at exit) changes no outcome."""
     srtfs_bin = pathlib.Path(sys.executable).with_name("srtfs")

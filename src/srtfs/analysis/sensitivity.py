@@ -27,8 +27,7 @@ import yaml
 from srtfs.analysis.stats import event_values
 from srtfs.core.records import EVENT_UNITS
 from srtfs.errors import InputError
-from srtfs.montecarlo.design import NOISE_INPUT, is_source
-from srtfs.montecarlo.noise import GUSTS, NOISE_PREFIX
+from srtfs.montecarlo.sources import GUSTS, NOISE_INPUT, NOISE_PREFIX, is_source
 
 DEFAULT_TARGETS: tuple[str, ...] = ("apogee_agl_m", "landing_distance_m", "landing_east_m",
                                     "landing_north_m", "max_mach", "max_acceleration_mps2")

@@ -37,15 +37,10 @@ from srtfs.errors import ConfigError
 from srtfs.montecarlo import dispersions
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.dispersions import draw
-from srtfs.montecarlo.noise import GUSTS, NOISE_PREFIX, random_sources
+from srtfs.montecarlo.noise import random_sources
+from srtfs.montecarlo.sources import NOISE_INPUT, is_source
 
-NOISE_INPUT = "noise"  # the single column of every random source, in stores of earlier versions
 U_EPS = 1e-12  # Sobol points may touch 0; inverse CDFs need the open interval
-
-
-def is_source(name: str) -> bool:
-    """Whether a design column is a random source (a stream, no value): a noise term or the gusts."""
-    return name == GUSTS or name.startswith(NOISE_PREFIX)
 
 
 def inputs(cfg: Config) -> list[str]:

@@ -12,10 +12,9 @@ from srtfs.config import Config
 from srtfs.core import rng
 from srtfs.core.engine import NoiseTerm
 from srtfs.core.records import NOISE_PATHS
+from srtfs.montecarlo.sources import GUSTS, NOISE_PREFIX
 
 KNOB_OF_PATH = NOISE_PATHS
-NOISE_PREFIX = "noise."
-GUSTS = "gusts"
 
 
 def noise_terms(cfg: Config) -> tuple[NoiseTerm, ...]:
