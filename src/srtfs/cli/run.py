@@ -219,8 +219,8 @@ def _sobol_flights(cfg, asked: int, quiet: bool) -> int:
     n = design.base_samples(asked, len(inputs))
     total = n * (len(inputs) + 2)
     if total != asked and not quiet:
-        err_console.print(f"note: a Sobol design over {len(inputs)} inputs flies N·(D+2) = "
-                          f"{n}·{len(inputs) + 2} = {total} flights (asked {asked})", markup=False)
+        err_console.print(f"note: a Sobol design over {len(inputs)} inputs ({', '.join(inputs)}) flies "
+                          f"N·(D+2) = {n}·{len(inputs) + 2} = {total} flights (asked {asked})", markup=False)
     return total
 
 
