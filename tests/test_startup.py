@@ -77,22 +77,22 @@ def test_formats_names_are_imported_on_first_use():
         srtfs.formats.read_nothing  # noqa: B018
 
 
+def _loaded_by(modules: str, watched: tuple[str, ...]) -> list[str]:
+    """Which of ``watched`` a fresh interpreter has imported after ``import <modules>``."""
+    code = f"import sys, json, {modules}; print(json.dumps(sorted(m for m in {watched!r} if m in sys.modules)))"
+    return json.loads(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                                     check=True).stdout)
+
+
 def test_the_command_line_imports_no_engine_until_a_command_needs_it():
-    code = ("import sys, srtfs.cli; print(sorted(m for m in ('numba', 'pint', 'h5py', 'scipy', "
-            "'pyproj', 'matplotlib', 'dask') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         check=True).stdout
-    assert json.loads(out.replace("'", '"')) == []
+    assert _loaded_by("srtfs.cli", ("numba", "pint", "h5py", "scipy", "pyproj", "matplotlib", "dask")) == []
 
 
 def test_the_results_commands_analysis_imports_no_engine():
     """`srtfs stats`, `cep` and `sensitivity` read a store: their analysis needs no numba (its
     import alone is ≈ 1.4 s of a process)."""
-    code = ("import sys, srtfs.analysis.sensitivity, srtfs.analysis.stats, srtfs.analysis.cep; "
-            "print(sorted(m for m in ('numba', 'srtfs.core.engine') if m in sys.modules))")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
-                         check=True).stdout
-    assert json.loads(out.replace("'", '"')) == []
+    modules = "srtfs.analysis.sensitivity, srtfs.analysis.stats, srtfs.analysis.cep"
+    assert _loaded_by(modules, ("numba", "srtfs.core.engine")) == []
 
 
 def test_the_console_script_runs_and_exits_as_before(tmp_path):
