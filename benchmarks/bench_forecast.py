@@ -23,13 +23,13 @@ from pathlib import Path
 
 import yaml
 
-from fresh import in_fresh_process  # benchmarks/fresh.py (this folder is on sys.path)
+from common import below, write_result  # benchmarks/common.py (this folder is on sys.path)
+from fresh import in_fresh_process
 from kernelrun import fly_paths
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
 CONFIG = REPO / "configs" / "example.yaml"
-RESULT = HERE / "results" / "forecast.json"
 TARGET_RATIO = 1.3
 SEED = 2017
 
@@ -71,11 +71,9 @@ def main(flights: int = 300) -> dict:
     out = {"benchmark": "forecast", "flights": flights, "load_average": os.getloadavg(),
            "results": [{"case": k, "flights": flights, **v} for k, v in rows.items()],
            "per_step_ratio": ratio,
-           "targets": [{"target": "forecast-driven cost per step < 1.3x constant wind",
-                        "value": ratio, "met": ratio < TARGET_RATIO}]}
-    RESULT.parent.mkdir(exist_ok=True)
-    RESULT.write_text(json.dumps(out, indent=2))
-    return out
+           "targets": {"forecast_cost_per_step": below("forecast-driven cost per step < 1.3x constant wind",
+                                                       ratio, TARGET_RATIO, "x")}}
+    return write_result("forecast", out)
 
 
 if __name__ == "__main__":

@@ -297,7 +297,7 @@ def main(flights: int = 200, sigma_deg: float = 30.0) -> dict:
     result = {"benchmark": "rocketpy_landing", "measured": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
               "versions": {"rocketpy": version("rocketpy"), "srtfs": srtfs.__version__,
                            "numpy": np.__version__, "python": sys.version.split()[0]},
-              "targets": {"apogee_pct": APOGEE_TARGET_PCT,
+              "limits": {"apogee_pct": APOGEE_TARGET_PCT,
                           "landing_pct_of_drift": LANDING_TARGET_PCT_OF_DRIFT}}
     print("rocketpy_landing: in plane ...", flush=True)
     result["in_plane"] = in_plane()

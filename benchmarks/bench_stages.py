@@ -24,12 +24,12 @@ import tempfile
 import time
 from pathlib import Path
 
-from fresh import in_fresh_process  # benchmarks/fresh.py (this folder is on sys.path)
+from common import below, write_result  # benchmarks/common.py (this folder is on sys.path)
+from fresh import in_fresh_process
 from kernelrun import fly_paths
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-RESULT = HERE / "results" / "stages.json"
 CONFIGS = {"one_stage": REPO / "configs" / "example.yaml", "two_stage": REPO / "configs" / "two_stage.yaml"}
 TARGET_RATIO = 2.5
 SEED = 2026
@@ -61,16 +61,13 @@ def main(flights: int = 500, full: bool = False) -> dict:
         "benchmark": "stages", "flights": flights, "load_average": os.getloadavg(), "results": [
             {"case": k, "flights": flights, **v} for k, v in rows.items()],
         "per_step_ratio": ratio,
-        "targets": [{"target": "two-stage cost per step <= 2.5x one-stage", "value": ratio,
-                     "met": ratio <= TARGET_RATIO}],
+        "targets": {"two_stage_cost_per_step": below("two-stage cost per step <= 2.5x one-stage", ratio,
+                                                     TARGET_RATIO, "x", inclusive=True)},
     }
     if full:
-        seconds = _safety_seconds(10000)
-        out["targets"].append({"target": "srtfs safety on 10,000 flights < 2 s", "value": seconds,
-                               "met": seconds < 2.0})
-    RESULT.parent.mkdir(exist_ok=True)
-    RESULT.write_text(json.dumps(out, indent=2))
-    return out
+        out["targets"]["safety_10000_under_2s"] = below("srtfs safety on 10,000 flights < 2 s",
+                                                        _safety_seconds(10000), 2.0)
+    return write_result("stages", out)
 
 
 if __name__ == "__main__":

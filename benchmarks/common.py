@@ -122,9 +122,9 @@ def _short(arg: str) -> str:
     return arg
 
 
-def below(name: str, value: float, limit: float, unit: str = "s") -> dict:
-    """A ``value < limit`` target: met or missed, and by how much."""
-    met = value < limit
+def below(name: str, value: float, limit: float, unit: str = "s", inclusive: bool = False) -> dict:
+    """A ``value < limit`` target (``value <= limit`` if ``inclusive``): met or missed, and by how much."""
+    met = value <= limit if inclusive else value < limit
     margin = (f"{limit - value:.3g} {unit} under ({100 * (1 - value / limit):.0f} % below the limit)"
               if met else f"missed by {value - limit:.3g} {unit} ({100 * (value / limit - 1):.0f} % over)")
     return {"target": name, "value": value, "limit": limit, "unit": unit, "met": met, "margin": margin}

@@ -44,15 +44,9 @@ def _rows(name: str, result: dict) -> list[str]:
         secs = r.get("median_s", r.get("seconds", float("nan")))
         rss = max(r.get("peak_rss_mb", 0.0), r.get("main_rss_mb", 0.0), r.get("worker_rss_mb", 0.0))
         lines.append(f"{name:<12} {what:<44} {secs:9.2f} s {r['flights_per_s']:9.1f} /s {rss:8.0f} MB")
-    targets = result.get("targets", {})
-    if isinstance(targets, list):  # [{"target": text, "value": x, "met": bool}, ...]
-        targets = {t.get("target", str(k)): t for k, t in enumerate(targets)}
-    for target, verdict in targets.items():
-        if not isinstance(verdict, dict) or "met" not in verdict:  # a limit, not a verdict
-            lines.append(f"{name:<12} target {target}: {verdict}")
-            continue
-        margin = verdict.get("margin", f"value {verdict['value']:.4g}" if "value" in verdict else "")
-        lines.append(f"{name:<12} target {target}: {'met' if verdict['met'] else 'MISSED'} ({margin})")
+    for target, verdict in result.get("targets", {}).items():
+        lines.append(f"{name:<12} target {target}: {'met' if verdict['met'] else 'MISSED'} "
+                     f"({verdict['margin']})")
     if not lines:
         for key, value in result.items():
             if isinstance(value, (int, float)) and not isinstance(value, bool):
