@@ -76,16 +76,13 @@ def sobol_indices(names: list[str], y_interleaved: np.ndarray, level: float = 0.
 
 def _random_sources(config_yaml: str) -> list[str]:
     """The noise terms and gusts of a random store's flights (``noise.random_sources``, read
-    from the store's config text)."""
+    from the store's config text, which holds SI numbers: ``Config.resolved_yaml``)."""
     try:
         data = yaml.safe_load(config_yaml) or {}
     except yaml.YAMLError:
         return []
     unc = data.get("uncertainty") or {}
-    try:
-        ti = float((data.get("wind") or {}).get("turbulence_intensity") or 0.0)
-    except (TypeError, ValueError):
-        ti = 1.0  # written with a unit: the loader accepted it above 0
+    ti = float((data.get("wind") or {}).get("turbulence_intensity") or 0.0)
     gusty = ti > 0.0 or "wind.turbulence_intensity" in (unc.get("dispersions") or {})
     return [NOISE_PREFIX + path for path in sorted(unc.get("noise") or {})] + ([GUSTS] if gusty else [])
 

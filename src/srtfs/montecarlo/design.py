@@ -36,7 +36,6 @@ from srtfs.core.records import ChunkResult
 from srtfs.errors import ConfigError
 from srtfs.montecarlo import dispersions
 from srtfs.montecarlo.chunk import ChunkTask
-from srtfs.montecarlo.dispersions import draw
 from srtfs.montecarlo.noise import random_sources
 from srtfs.montecarlo.sources import NOISE_INPUT, is_source
 
@@ -110,7 +109,7 @@ def values(cfg: Config, names: list[str], unit_rows: np.ndarray) -> dict[str, np
     CDF, the weather draws and failure flags as their random draws map a uniform."""
     disp = cfg.uncertainty.dispersions
     column = {name: unit_rows[:, i] for i, name in enumerate(names)}
-    out = {path: draw(disp[path], get_path(cfg, path), column[path]) for path in names if path in disp}
+    out = {path: dispersions.draw(disp[path], get_path(cfg, path), column[path]) for path in names if path in disp}
     out.update(dispersions.weather_values(cfg, unit_rows.shape[0], column.get(dispersions.MEMBER_PATH),
                                           column.get(dispersions.TIME_PATH)))
     for path, probability in dispersions.failure_probabilities(cfg).items():
