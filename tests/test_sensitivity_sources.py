@@ -157,3 +157,27 @@ def test_weather_draws_are_columns_of_their_own(tmp_path):
     assert np.all(res.status == 0)
     entry = sensitivity(res, ["landing_distance_m"])["targets"]["landing_distance_m"]["inputs"]
     assert entry["atmosphere.member"]["sobol_total"] is not None
+
+
+def test_a_random_store_lists_the_gusts_of_wind_levels(tmp_path):
+    # turbulence given only on the wind's levels: the store records its random sources when it
+    # is made, so the gust series is listed (a store of an earlier version, without the
+    # attribute, falls back to its config text and sees only wind.turbulence_intensity)
+    import h5py
+
+    data = yaml.safe_load(TINY.read_text())
+    data["uncertainty"]["noise"] = {"motor.thrust_scale": {"process": "gaussian", "sigma": 0.002}}
+    data["wind"] = {"levels": {"table": [["0 m", "6 m/s", "90 deg", 0.1], ["1000 m", "8 m/s", "100 deg", 0.1]]}}
+    cfg = load_config_text(yaml.safe_dump(data), base_dir=TINY.parent, source_name=str(TINY))
+    assert (cfg.wind.turbulence_intensity or 0.0) == 0.0
+    path = run(cfg, tmp_path / "r.h5", flights=24, workers=1)
+    sources = ["noise.motor.thrust_scale", "gusts"]
+    res = srtfs.open_results(path)
+    assert json.loads(res.attrs["random_sources"]) == sources
+    inputs = sensitivity(res, ["landing_distance_m"])["targets"]["landing_distance_m"]["inputs"]
+    assert [name for name in inputs if name in sources] == sources
+    assert inputs["gusts"]["share"] is None and inputs["gusts"]["src"] is None
+    with h5py.File(path, "r+") as f:  # as an earlier version wrote it
+        del f.attrs["random_sources"]
+    inputs = sensitivity(srtfs.open_results(path), ["landing_distance_m"])["targets"]["landing_distance_m"]
+    assert "noise.motor.thrust_scale" in inputs["inputs"] and "gusts" not in inputs["inputs"]

@@ -35,7 +35,7 @@ from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
-from srtfs.montecarlo import design
+from srtfs.montecarlo import design, noise
 from srtfs.montecarlo.chunk import ChunkTask
 from srtfs.montecarlo.dispersions import (
     FAILED_UNITS,
@@ -192,8 +192,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     if sobol:
         writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))
         writer.write_dataset("design/unit_rows", design.unit_design(len(inputs), base, seed), "1")
-    else:
-        writer.set_attrs(design="random")
+    else:  # the sources without a per-flight value, for ``srtfs sensitivity`` to list
+        writer.set_attrs(design="random", random_sources=json.dumps(noise.random_sources(cfg)))
     if until is not None:
         writer.set_attrs(until=json.dumps(until.specs), until_level=until.level, until_cap=flights)
     return writer

@@ -74,9 +74,14 @@ def sobol_indices(names: list[str], y_interleaved: np.ndarray, level: float = 0.
                    float(res["ST_conf"][i])) for i, name in enumerate(names)}
 
 
-def _random_sources(config_yaml: str) -> list[str]:
-    """The noise terms and gusts of a random store's flights (``noise.random_sources``, read
-    from the store's config text, which holds SI numbers: ``Config.resolved_yaml``)."""
+def _random_sources(results) -> list[str]:
+    """The noise terms and gusts of a random store's flights: its ``random_sources`` attribute
+    (``noise.random_sources``, written when the store was made). A store of an earlier version
+    has none; its config text (SI numbers, ``Config.resolved_yaml``) gives its noise terms and
+    a gust series of ``wind.turbulence_intensity``, not one given only on wind levels."""
+    if "random_sources" in results.attrs:
+        return list(json.loads(results.attrs["random_sources"]))
+    config_yaml = results.config_yaml
     try:
         data = yaml.safe_load(config_yaml) or {}
     except yaml.YAMLError:
@@ -119,7 +124,7 @@ def sensitivity(results, targets=None, level: float = 0.95, resamples: int = 100
     sobol = results.design == "sobol"
     names = json.loads(results.attrs["design_inputs"]) if sobol else None
     sources = [n for n in names if is_source(n) or n == NOISE_INPUT] if sobol else \
-        _random_sources(results.config_yaml)
+        _random_sources(results)
     out = {"flights": int(status.size), "design": results.design, "level": level,
            "base_samples": int(results.attrs["design_base_samples"]) if sobol else None,
            "targets": {}, "notes": []}
