@@ -201,6 +201,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     drag_rate = math.inf
     apogee_done, burnout_done = False, False
     last_j = -1
+    te = -math.inf  # the next time event (none searched yet)
     peak_v2 = peak_mach = peak_a2 = peak_q = -math.inf
     code = ST_TIMEOUT
     while phase != DONE:
@@ -214,9 +215,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             h = (math.floor(t * per_h + 1e-7) + 1.0) * h_nom - t
         grid_next = (math.floor(t * inv_output + 1e-9) + 1.0) * output_dt  # steps end on the grid
         h = min(h, grid_next - t)
-        t_other = t_ign if pending_ignition else _sep_time(p, tb) if seg < n_seg - 1 else math.nan
-        te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
-                              t_other)
+        if te <= t + TIME_TOL_S:  # reached, or an event moved the times (te = -inf): search again
+            t_other = t_ign if pending_ignition else _sep_time(p, tb) if seg < n_seg - 1 else math.nan
+            te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
+                                  t_other)
         if te - t > TIME_TOL_S:
             h = min(h, te - t)
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
@@ -229,6 +231,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         s = 0
         need_end = False
         rejected = False
+        blown = False
         pos = t * inv_output
         j_grid = int(round(pos))
         on_grid = abs(pos - j_grid) < 1e-6 and j_grid > last_j  # this step starts on the output grid
@@ -266,7 +269,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                     if not (norm <= 1.0 or h < 1e-6):
                         rejected = True  # the same counter, walk and time again, a smaller step
                         break
-                if _diverged(y1, rows):
+                blown = _diverged(y1, rows)
+                if blown:
                     break
                 sep_alt = p.separation_altitude_m if seg < n_seg - 1 and \
                     p.separation_trigger == SEP_ALTITUDE else math.inf
@@ -285,7 +289,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         _copy(walk_next, walk)
         t_new = t + h
         # -- events -------------------------------------------------------------------------------
-        if _diverged(y1, rows):
+        if blown:
             code, phase = ST_NAN, DONE
             break
         f1 = k[END]
@@ -354,19 +358,21 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             y1[WX:] = 0.0
         if apo_c and s_apo <= s_sw + 1e-12:
             apogee_done = True
+            te = -math.inf
             ev[I_APO_T] = t + s_apo * h
             ev[I_APO_Z], ev[I_APO_E], ev[I_APO_N] = apo_z, apo_e, apo_n
         if phase != CANOPY and not burnout_done and t_new >= tb - TIME_TOL_S:
-            burnout_done = True
+            burnout_done, te = True, -math.inf
             ev[I_BURNOUT] = tb  # (the last motor's burnout on a multi-stage path)
         for d in range(dev.shape[0]):
             if s_dep[d] < math.inf and s_dep[d] <= s_sw + 1e-12:
                 deploy_t[d] = t_new + (dev[d, DEV_DELAY] if triggers[d] == TRIG_ALTITUDE else 0.0)
+                te = -math.inf
                 drag_rate = math.inf
                 if phase != CANOPY:
                     phase = CANOPY
         if pending_ignition and t_new >= t_ign - TIME_TOL_S:  # the upper stage's ignition, if allowed
-            pending_ignition = False
+            pending_ignition, te = False, -math.inf
             ign_code = _inhibited(p, y1)
             if ign_code != 0:
                 vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5], -math.inf,
@@ -377,7 +383,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         if s_sep < math.inf and s_sep <= s_sw + 1e-12:  # into the next segment's body
             if math.isnan(ev[I_SEPARATION]):
                 ev[I_SEPARATION] = t_new
-            seg += 1
+            seg, te = seg + 1, -math.inf
             p = fp[i, seg]
             n_dev = dev.shape[0] if seg == n_seg - 1 else 0
             vehicle = _segment(p, t_new, t_ign, motors, oxs, fus, aeros, config_f, si)
