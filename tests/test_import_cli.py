@@ -182,3 +182,32 @@ def test_gzip_design_and_old_style_file(tmp_path):
     old = srtfs.import_ork(DATA / "openrocket_15_style.ork", tmp_path / "c", motors_dir=MOTORS)
     np.testing.assert_allclose(old.config.rocket.diameter, 0.05)  # 'auto' from the nose
     assert "overridden to 0.5 kg for it and its subcomponents" in old.notes_path.read_text()
+
+
+def test_an_import_changes_no_file_without_overwrite(tmp_path, capsys):
+    # an edited config survives a second import; the same import again changes nothing and
+    # passes; --overwrite replaces it; a failing import leaves no folder behind
+    out = tmp_path / "out"
+    args = ["import", str(DATA / "base.ork"), "--motors", str(MOTORS), "-o", str(out)]
+    assert run_cli(args, capsys)[0] == 0
+    assert run_cli(args, capsys)[0] == 0  # the very same bytes: no change
+    config = out / "base.yaml"
+    config.write_text(config.read_text() + "# my edit\n")
+    code, _, err = run_cli(args, capsys)
+    assert code == 2 and err.count("\n") == 1 and "base.yaml exists; use --overwrite" in err
+    assert config.read_text().endswith("# my edit\n")
+    assert sorted(p.name for p in out.iterdir()) == ["IMPORT_NOTES.md", "aero", "base.yaml", "motors"]
+    assert run_cli([*args, "--overwrite"], capsys)[0] == 0
+    assert "# my edit" not in config.read_text()
+    code, _, err = run_cli(["import", str(DATA / "base.ork"), "--simulation", "no such",
+                            "-o", str(tmp_path / "new")], capsys)
+    assert code == 2 and not (tmp_path / "new").exists()
+
+
+def test_an_output_folder_that_is_a_file_exits_2(tmp_path, capsys):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    for args in (["import", str(DATA / "base.ork"), "-o", str(afile)], ["init", str(afile)]):
+        code, _, err = run_cli(args, capsys)
+        assert code == 2 and "is a file, not a folder" in err and "internal error" not in err, err
+    assert afile.read_text() == "x"

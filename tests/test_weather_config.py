@@ -190,6 +190,13 @@ def test_weather_command(tmp_path, capsys):
     np.testing.assert_allclose(report["spread"]["speed_min_mps"], 2.0, rtol=1e-6)
     np.testing.assert_allclose(report["spread"]["speed_max_mps"], 5.0, rtol=1e-6)
     assert png.stat().st_size > 10000
+    forecast = (tmp_path / "ens.json").read_bytes()
+    capsys.readouterr()
+    for out, word in ((png, "--overwrite"), (tmp_path / "ens.json", "is an input")):  # nothing is lost
+        assert main(["weather", str(tmp_path / "ens.json"), "-o", str(out)]) == 2
+        assert word in capsys.readouterr().err
+    assert (tmp_path / "ens.json").read_bytes() == forecast
+    assert main(["weather", str(tmp_path / "ens.json"), "-o", str(png), "--overwrite"]) == 0
     assert main(["weather", str(tmp_path / "ens.json"), "--time", "2026-07-01T00:00Z"]) == 2
     assert "ens.json" in capsys.readouterr().err
     sounding = tmp_path / "s.csv"

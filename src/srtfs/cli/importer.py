@@ -29,6 +29,9 @@ def import_design(
         help="Take OpenRocket's own CD against Mach from the stored simulation instead of "
         "the drag build-up.",
     ),
+    overwrite: bool = typer.Option(
+        False, "--overwrite", help="Replace files of the -o folder the import would change."
+    ),
 ) -> None:
     """Import an OpenRocket design: write a ready config, its motor and drag files and
     IMPORT_NOTES.md listing every approximation; `srtfs check` and `srtfs run` take it as is.
@@ -42,7 +45,7 @@ def import_design(
     from srtfs.importer import import_ork
 
     result = import_ork(design, out, simulation=simulation, motors_dir=motors,
-                        drag_from_simulation=drag_from_simulation)
+                        drag_from_simulation=drag_from_simulation, overwrite=overwrite)
     out_console.print(
         f"wrote {', '.join(str(p) for p in result.files)}", markup=False
     )

@@ -9,6 +9,7 @@ import typer
 
 from srtfs.cli.app import app, out_console
 from srtfs.errors import InputError
+from srtfs.formats.files import kind
 
 EXAMPLE = "data/example"
 
@@ -33,20 +34,31 @@ def example_files() -> list[tuple[str, bytes]]:
 @app.command()
 def init(
     directory: Path = typer.Argument(Path("."), help="Folder to write the project into (created if missing)."),
-    force: bool = typer.Option(False, "--force", help="Overwrite files that already exist."),
+    overwrite: bool = typer.Option(False, "--overwrite", "--force",
+                                   help="Replace example files that already exist (--force: the same)."),
 ) -> None:
     """Write a ready example project: config, motor file and aero table.
 
     Example: srtfs init myrocket && srtfs run myrocket/example.yaml -o myrocket/example.h5
     """
+    what = kind(directory)
+    if what not in ("missing", "a folder"):
+        raise InputError(f"{directory}: exists and is {what or 'a file'}, not a folder")
     files = example_files()
-    clashes = [rel for rel, _ in files if (directory / rel).exists()]
-    if clashes and not force:
-        raise InputError(f"{directory / clashes[0]} exists; use --force to overwrite the example files")
-    for rel, data in files:
+    for rel, _ in files:
         target = directory / rel
-        target.parent.mkdir(parents=True, exist_ok=True)
-        target.write_bytes(data)
+        if kind(target) not in ("missing", None):
+            raise InputError(f"{target}: is {kind(target)}; the example writes a file there")
+    clashes = [rel for rel, _ in files if (directory / rel).exists()]
+    if clashes and not overwrite:
+        raise InputError(f"{directory / clashes[0]} exists; use --overwrite to replace the example files")
+    try:
+        for rel, data in files:
+            target = directory / rel
+            target.parent.mkdir(parents=True, exist_ok=True)
+            target.write_bytes(data)
+    except OSError as exc:
+        raise InputError(f"{directory}: cannot write the example there ({exc.strerror or exc})") from None
     out_console.print(f"wrote {len(files)} files to {directory}: " + ", ".join(r for r, _ in files), markup=False)
     out_console.print(f"next: srtfs check {directory / 'example.yaml'}", markup=False)
 

@@ -8,6 +8,7 @@ import pathlib
 import typer
 
 from srtfs.cli.app import app, out_console
+from srtfs.cli.outputs import output_file
 from srtfs.errors import InputError
 
 
@@ -49,6 +50,7 @@ def weather(
                                   help="Site for a gridded netCDF forecast (a config gives its own)."),
     out: pathlib.Path | None = typer.Option(None, "-o", "--output", metavar="PNG",
                                             help="Write the figure: speed, direction, temperature, hodograph."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing figure (-o)."),
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object."),
 ) -> None:
     """The wind and temperature profile a sounding or forecast file gives, ensemble spread included.
@@ -59,9 +61,12 @@ def weather(
 
     lat, lon = _site(at)
     config_time, config_member = None, 0
+    inputs = [file]
+    output_file(out, "-o", inputs=inputs, overwrite=overwrite)  # before any work: nothing is lost
     if file.suffix.lower() in (".yaml", ".yml"):
         file, config_time, config_member, lat0, lon0 = _from_config(file)
         lat, lon = (lat0, lon0) if lat is None else (lat, lon)
+        output_file(out, "-o", inputs=[*inputs, file], overwrite=overwrite)
     try:
         report = weather_report(file, time or config_time,
                                 config_member if member is None else member, lat, lon)

@@ -9,11 +9,16 @@ Reading and weighing the design is :mod:`srtfs.formats.openrocket`; this layer s
 from __future__ import annotations
 
 import math
+import os
+import shutil
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
 
+from srtfs.errors import InputError
+from srtfs.formats.files import kind
 from srtfs.formats.openrocket import MassProperties, Placed, combine, place, read_ork, stage_mass
 from srtfs.formats.openrocket.mass import Body, overrides
 from srtfs.importer import aero, conditions
@@ -111,20 +116,71 @@ def import_ork(
     simulation: str | None = None,
     motors_dir: str | Path | None = None,
     drag_from_simulation: bool = False,
+    overwrite: bool = False,
 ) -> ImportResult:
-    """Import an OpenRocket design; see docs/import.md. Errors are ``InputError`` (exit 2)."""
+    """Import an OpenRocket design; see docs/import.md. Errors are ``InputError`` (exit 2).
+
+    The files are written into a staging folder inside ``out_dir`` first and moved into place
+    only when the whole import succeeded: a failing import leaves the folder as it was, and a
+    file of the folder that would change is replaced only with ``overwrite`` (one with the
+    very same bytes, e.g. a motor file copied from ``--motors`` onto itself, is no change)."""
     from srtfs.config import load_config
 
     design_path = Path(design_path)
+    out = Path(out_dir) if out_dir is not None else Path.cwd()
+    what = kind(out)
+    if what not in ("missing", "a folder"):
+        raise InputError(f"-o {out}: exists and is {what or 'a file'}, not a folder")
     design = read_ork(design_path)
     if design.refused:
         raise DesignError(f"{design_path}: cannot import {', '.join(design.refused)} "
                           "(no such component in srtfs; remove it or model it by hand)")
+    created = what == "missing"
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".srtfs-import-", dir=out))
+    except OSError as exc:
+        raise InputError(f"-o {out}: cannot write there ({exc.strerror or exc})") from None
+    try:
+        config_path, notes_path, files, notes, stage_props, liftoff, sim = _write_import(
+            design, design_path, stage, simulation, motors_dir, drag_from_simulation)
+        moved = _move_into(stage, out, overwrite)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+        if created and not any(out.iterdir()):
+            out.rmdir()  # a folder the failed import made: gone again
+    config_path, notes_path = moved[config_path], moved[notes_path]
+    return ImportResult(config_path, notes_path, [config_path, *(moved[f] for f in files), notes_path],
+                        load_config(config_path), notes, stage_props, liftoff.mass_kg,
+                        liftoff.cg_m, dict(sim.summary) if sim is not None else {})
+
+
+def _move_into(stage: Path, out: Path, overwrite: bool) -> dict[Path, Path]:
+    """Move every file written under ``stage`` to the same place under ``out``; {staged: final}.
+    Refuses (before moving any) a file of ``out`` it would change, unless ``overwrite``."""
+    staged = sorted(p for p in stage.rglob("*") if p.is_file())
+    final = {p: out / p.relative_to(stage) for p in staged}
+    for p, target in final.items():
+        what = kind(target)
+        if what == "missing":
+            continue
+        if what is not None:
+            raise InputError(f"-o {out}: {target} is {what}; the import writes a file there")
+        if not overwrite and target.read_bytes() != p.read_bytes():
+            raise InputError(f"-o {out}: {target} exists; use --overwrite to replace it")
+    for p, target in final.items():
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.replace(p, target)
+    return final
+
+
+def _write_import(design, design_path, out, simulation, motors_dir, drag_from_simulation):
+    """Write the config, its files and the notes into ``out``; (config, notes, files, notes' lines,
+    stage properties, liftoff mass properties, the simulation used)."""
     notes = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
     sim = design.simulation(simulation)
     config_id = sim.config_id if sim is not None else _default_config_id(design)
     trees, stage_props, flying = _flying_stages(design, config_id)
-    out = Path(out_dir) if out_dir is not None else Path.cwd()
     name = slug(design.name)
     for folder in ("motors", "aero"):
         (out / folder).mkdir(parents=True, exist_ok=True)
@@ -155,9 +211,7 @@ def import_ork(
         notes_markdown(design, sim, stage_props, liftoff, dry, notes, config_path.name, extra),
         encoding="utf-8",
     )
-    return ImportResult(config_path, notes_path, [config_path, *files, notes_path],
-                        load_config(config_path), notes, stage_props, liftoff.mass_kg,
-                        liftoff.cg_m, dict(sim.summary) if sim is not None else {})
+    return config_path, notes_path, files, notes, stage_props, liftoff, sim
 
 
 def _one_stage(cfg, design, design_path, sim, config_id, trees, stage_props, tree, motors_dir,
