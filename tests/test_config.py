@@ -264,7 +264,7 @@ def test_resolved_yaml_round_trip(cfg, tmp_path):
 )
 @given(
     dry_mass=st.floats(1.5, 500.0),  # the dispersion's ±5σ band (0.25 kg) stays above 0 kg
-    wind_speed=st.floats(0.0, 30.0),
+    wind_speed=st.floats(3.0, 30.0),  # the uniform [2, 8] moves with it: its low stays ≥ 0
     elevation=st.floats(60.0, 87.5),  # and its ±5σ band (0.5°) below 90°
     cd_scale=st.floats(0.5, 2.0),
 )
@@ -302,6 +302,21 @@ def test_get_set_with_values(cfg):
     set_path(data, "recovery.main.cd_area", 2.0)
     set_path(data, "wind.speed", 3.0)
     assert data == {"recovery": [{"name": "main", "cd_area": 2.0}], "wind": {"speed": 3.0}}
+
+
+def test_a_changed_nominal_takes_its_dispersion_along(cfg):
+    # levels written as numbers move by as much as the nominal (a sweep's point flies its
+    # dispersion about the swept value); spreads stay; a level written in % follows anyway
+    d = cfg.uncertainty.dispersions
+    changed = with_values(cfg, {"motor.thrust_scale": 0.5, "wind.speed": 7.0,
+                                "rocket.dry_cg": get_path(cfg, "rocket.dry_cg") + 0.1})
+    e = changed.uncertainty.dispersions
+    assert (e["motor.thrust_scale"].mean, e["motor.thrust_scale"].sigma) == (0.5, d["motor.thrust_scale"].sigma)
+    np.testing.assert_allclose([e["wind.speed"].low, e["wind.speed"].high], [4.0, 10.0], rtol=1e-12)
+    np.testing.assert_allclose(e["rocket.dry_cg"].values, np.add(d["rocket.dry_cg"].values, 0.1), rtol=1e-12)
+    assert e["rocket.dry_mass"] == d["rocket.dry_mass"]  # no level: it follows the nominal already
+    with pytest.raises(ConfigError, match=r"uniform's range \[-3, 3\].*moved with wind.speed from 5 to 0"):
+        with_values(cfg, {"wind.speed": 0.0})
 
 
 def test_with_values_rebuilds_tables_and_validates(cfg):

@@ -79,6 +79,18 @@ def test_existing_output_then_overwrite_quietly(tmp_path, capsys):
     assert np.all(srtfs.open_results(out).status == 0)
 
 
+def test_an_output_never_replaces_a_file_the_config_reads(tmp_path, capsys):
+    import shutil
+
+    shutil.copytree(pathlib.Path(__file__).resolve().parents[1] / "configs", tmp_path / "c")
+    motor = tmp_path / "c" / "motors" / "N2500_example.eng"
+    before = motor.read_bytes()
+    assert main(["run", str(tmp_path / "c" / "example.yaml"), "-o", str(motor), "--overwrite",
+                 "--flights", "2", "-q"]) == 2
+    assert "is an input" in capsys.readouterr().err
+    assert motor.read_bytes() == before
+
+
 def test_bad_config_exit_2(tmp_path, capsys):
     bad = tmp_path / "bad.yaml"
     bad.write_text(SMALL.read_text().replace("  dry_mass: 0.9 kg", "  dry_mass: 3 m"))

@@ -64,6 +64,8 @@ def test_parse_vary(text, key, expected):
     ("wind.speed=0:10:-1", "never reaches"),
     ("wind.speed=1 kg,2 kg", "speed"),
     ("wind.speed=1,,2", "empty"),
+    ("simulation.seed=1,2", "same flights and seed"),
+    ("simulation.flights=10,20", "--flights"),
 ])
 def test_parse_vary_errors_name_the_option(text, needle):
     with pytest.raises(InputError, match=needle) as info:
@@ -179,3 +181,24 @@ def test_sweep_command_bad_vary_exits_2(tiny, tmp_path, capsys, vary):
     assert rc == 2
     err = capsys.readouterr().err
     assert "--vary" in err and "Traceback" not in err
+
+
+def test_a_swept_dispersed_mean_moves_and_a_smaller_sweep_removes_stale_points(tiny, tmp_path, capsys):
+    # tiny disperses motor.thrust_scale about an explicit mean 1.0: the sweep's value moves it
+    out = tmp_path / "f.h5"
+    args = ["sweep", str(tiny), "--flights", "4", "--workers", "1", "-o", str(out), "--json", "--overwrite"]
+    assert main([*args, "--vary", "motor.thrust_scale=1,0.6,0.8"]) == 0
+    apogee = [p["apogee_agl_m"]["mean"] for p in json.loads(capsys.readouterr().out)["points"]]
+    assert apogee[0] > apogee[2] > apogee[1]  # less thrust, lower
+    drawn = np.asarray(srtfs.open_results(tmp_path / "f_points" / "p0001.h5").params["motor.thrust_scale"])
+    np.testing.assert_allclose(drawn.mean(), 0.6, atol=0.05)  # σ 0.03 about the swept 0.6
+    assert main([*args, "--vary", "motor.thrust_scale=1"]) == 0
+    assert sorted(q.name for q in (tmp_path / "f_points").iterdir()) == ["p0000.h5"]
+
+
+def test_sweep_kml_may_not_be_a_point_store(tiny, tmp_path, capsys):
+    (tmp_path / "k_points").mkdir()
+    rc = main(["sweep", str(tiny), "--vary", "wind.speed=1,2", "--flights", "3", "--workers", "1",
+               "-o", str(tmp_path / "k.h5"), "--kml", str(tmp_path / "k_points" / "p0000.h5")])
+    assert rc == 2 and "point store" in capsys.readouterr().err
+    assert not (tmp_path / "k.h5").exists()

@@ -38,6 +38,9 @@ COLUMNS: tuple[tuple[str, str, Callable[[dict], float]], ...] = (
 )
 
 
+FIXED = {"simulation.flights": "--flights", "simulation.seed": "--seed"}  # one value for the whole sweep
+
+
 def _split_unit(text: str) -> tuple[str, str]:
     """``"2 m/s"`` → ("2", "m/s"); ``"0.4"`` → ("0.4", "")."""
     parts = text.strip().split(None, 1)
@@ -93,6 +96,9 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
     key = key.strip()
     if not sep or not key or not rest.strip():
         raise InputError(f"--vary: expected KEY=LIST such as wind.speed=0:10:2, got {text!r}")
+    if key in FIXED:
+        raise InputError(f"--vary {key}: every point flies the same flights and seed; "
+                         f"set them with {FIXED[key]}")
     try:
         si_unit = quantity_unit(key)
     except InputError as exc:
@@ -185,6 +191,10 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
             on_point(i, len(grid), points[-1])
     result = {"points": points}
     write_summary(out, result, stores, list(vary), cfg, seed, flights)
+    for stale in folder.glob("p*.h5"):  # an earlier, larger sweep's points: not this sweep's
+        index = re.fullmatch(r"p(\d{4,})\.h5", stale.name)
+        if overwrite and index and int(index.group(1)) >= len(grid):
+            stale.unlink()
     return result
 
 

@@ -5,12 +5,13 @@ from __future__ import annotations
 import json
 import math
 import pathlib
+import re
 
 import typer
 from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
-from srtfs.cli.outputs import output_file
+from srtfs.cli.outputs import config_files, output_file
 from srtfs.errors import InputError
 
 CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show_default=False)
@@ -92,10 +93,10 @@ def sweep(
         raise InputError("--vary: each key may be given once")
     cfg = load_config(config)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
-    inputs = [config, *_config_files(cfg)]
+    inputs = [config, *config_files(cfg)]
     output_file(out, "-o", inputs=inputs, overwrite=overwrite)
     output_file(kml, "--kml", inputs=[*inputs, out], overwrite=overwrite)
-    _points_free(out, inputs, overwrite)
+    _points_free(out, [*inputs, kml], overwrite)
 
     def progress(i: int, n: int, point: dict) -> None:
         if not as_json:
@@ -114,14 +115,6 @@ def sweep(
     out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
 
 
-def _config_files(cfg) -> list[pathlib.Path]:
-    """Files the config reads (a command's output must not replace them)."""
-    aero = cfg.rocket.aerodynamics
-    paths = [cfg.motor.thrust_curve, aero.rasaero, aero.cd_power_off, aero.cd_power_on,
-             aero.cn_alpha, aero.cp, cfg.atmosphere.sounding]
-    return [pathlib.Path(p) for p in paths if isinstance(p, str)]
-
-
 def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
     """The point stores SWEEP_points/p*.h5: replaced only with --overwrite."""
     from srtfs.analysis.sweep import points_dir
@@ -129,6 +122,10 @@ def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
     folder = points_dir(out)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"-o {out}: {folder} exists and is not a folder (the point stores go there)")
+    for source in inputs:  # --kml or an input inside the points' folder: a point store could replace it
+        if source is not None and pathlib.Path(source).parent.resolve() == folder.resolve() and \
+                re.fullmatch(r"p\d{4,}\.h5", pathlib.Path(source).name):
+            raise InputError(f"{source}: is where the sweep writes a point store; choose another name")
     if folder.is_dir():
         for existing in sorted(folder.glob("p*.h5")):
             output_file(existing, "-o", inputs=inputs, overwrite=overwrite)
@@ -238,7 +235,7 @@ def optimize(
         raise InputError("--azimuth: a range spans at most 360°")
     lat_lon = parse_target(target) if target is not None else None
     cfg = load_config(config)
-    output_file(kml, "--kml", inputs=[config, keep_in, avoid, *_config_files(cfg)],
+    output_file(kml, "--kml", inputs=[config, keep_in, avoid, *config_files(cfg)],
                 overwrite=overwrite)
     if lat_lon is not None:
         objective = opt.target_objective(cfg, *lat_lon)

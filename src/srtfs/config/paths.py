@@ -220,7 +220,12 @@ def numeric_paths(cfg) -> list[str]:
 
 
 def with_values(cfg, values: dict[str, Any]):
-    """A re-validated copy of ``cfg`` with ``values`` (numbers in SI or strings with units)."""
+    """A re-validated copy of ``cfg`` with ``values`` (numbers in SI or strings with units).
+
+    A changed key that is also dispersed takes its distribution along: the levels written as
+    numbers (``mean``, ``low``, ``high``, ``mode``, ``values``) move by as much as the nominal
+    did, so a sweep's point flies its dispersion about the swept value. Levels left out follow
+    the nominal anyway, and ``%`` levels are re-resolved against it."""
     from srtfs.config.loader import revalidate
 
     data = cfg.user_dict()
@@ -231,4 +236,36 @@ def with_values(cfg, values: dict[str, Any]):
         ):
             raise _unknown(dotted, candidates)
         set_path(data, dotted, value)
-    return revalidate(cfg, data)
+    new = revalidate(cfg, data)
+    moved = []
+    for dotted in values:
+        spec = cfg.uncertainty.dispersions.get(dotted)
+        if spec is None:
+            continue
+        try:
+            old, now = get_path(cfg, dotted), get_path(new, dotted)
+        except ConfigError:
+            continue  # no nominal to move from
+        raw = data["uncertainty"]["dispersions"][dotted]
+        for field in LEVELS:
+            if now == old or field not in raw or _percent(raw[field]):
+                continue
+            level = getattr(spec, field)
+            raw[field] = [v + now - old for v in level] if field == "values" else level + now - old
+            moved.append(f"{dotted} from {old:g} to {now:g}")
+    if not moved:
+        return new
+    try:
+        return revalidate(cfg, data)
+    except ConfigError as exc:
+        raise ConfigError(exc.file, exc.key, f"{exc.message} (its levels moved with {moved[0]}; "
+                                             "give them about the nominal instead: half_width, %)") from None
+
+
+LEVELS = ("mean", "low", "high", "mode", "values")  # a dispersion's levels (not its spreads)
+
+
+def _percent(raw) -> bool:
+    if isinstance(raw, list):
+        return any(_percent(v) for v in raw)
+    return isinstance(raw, str) and raw.strip().endswith("%")
