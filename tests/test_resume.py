@@ -145,7 +145,8 @@ def test_resume_by_another_kernel_is_said_and_recorded(setup, tmp_path, capsys, 
         param_names=[], site={"latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
         output_dt_s=0.2, chunk_size=CHUNK, attrs={"engine": stored or engine_label()})
     writer.close()
-    assert main(["run", "-o", str(out), "--resume", "--quiet"]) == 0
+    # (not quiet where another kernel began it: a resume shows its progress and summary too)
+    assert main(["run", "-o", str(out), "--resume", *([] if stored else ["--quiet"])]) == 0
     warned = [line for line in capsys.readouterr().err.splitlines() if line.startswith("warning:")]
     attrs = srtfs.open_results(out).attrs
     assert attrs["complete"]

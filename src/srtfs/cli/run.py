@@ -157,7 +157,7 @@ def run(
             total = _sobol_flights(cfg, total, quiet)
     if not quiet:
         _compile_notice()
-        for warning in step_warnings(cfg):
+        for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
             err_console.print(f"warning: {warning}", markup=False)
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
