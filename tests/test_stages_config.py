@@ -238,3 +238,24 @@ def test_dispersions_of_stage_keys():
         data["uncertainty"]["dispersions"][bad] = {"distribution": "normal", "sigma": 0.1}
         with pytest.raises(ConfigError, match=re.escape(f"uncertainty.dispersions.{bad}")):
             load(data)
+
+
+def test_per_step_noise_on_a_stack_acts_on_each_stage_motor(tmp_path):
+    # the noise terms are knobs of the flight, not of a section: on a stages config
+    # motor.thrust_scale scales whichever stage's motor burns (no top-level motor needed)
+    from srtfs.runner import run
+    from srtfs.store import open_results
+
+    data = stacked()
+    data["uncertainty"] = {"dispersions": {}}
+    quiet = load_config_text(yaml.safe_dump(data), base_dir=TINY.parent, source_name="s.yaml")
+    data["uncertainty"]["noise"] = {"motor.thrust_scale": {"process": "wiener", "sigma": 0.3},
+                                    "rocket.aerodynamics.cd_scale": {"process": "gaussian", "sigma": 0.02}}
+    noisy = load_config_text(yaml.safe_dump(data), base_dir=TINY.parent, source_name="s.yaml")
+    assert noisy.uncertainty.noise["motor.thrust_scale"].sigma == 0.3
+    apogee = []
+    for name, cfg in (("quiet", quiet), ("noisy", noisy)):
+        res = open_results(run(cfg, tmp_path / f"{name}.h5", flights=6, workers=1))
+        apogee.append(np.asarray(res.events["apogee_agl_m"]))
+    assert np.ptp(apogee[0]) == 0.0  # no dispersion, no noise: the same flight six times
+    assert np.ptp(apogee[1]) > 1.0  # each flight its own thrust walk

@@ -161,6 +161,8 @@ def get_path(cfg, dotted: str) -> float:
     node, parts = cfg, dotted.split(".")
     for name in parts[:-1]:
         node = _child(node, name, dotted)
+        if node is None:  # a section this config has not (a stages config's top-level motor)
+            raise ConfigError(None, dotted, f"is not set in this config (it has no {name} section)")
     value = getattr(node, parts[-1])
     if value is None and _motor_fallback(parts):
         try:
