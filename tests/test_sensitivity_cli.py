@@ -140,15 +140,15 @@ def test_bad_input_exits_2_naming_it(stores, args, word):
 
 
 def test_sobol_with_nothing_dispersed_is_a_config_error(tmp_path):
-    cfg = tiny("sobol", uncertainty={"design": "sobol"})
-    with pytest.raises(ConfigError, match="uncertainty.design"):
-        run(cfg, tmp_path / "x.h5", flights=10, workers=1)
+    with pytest.raises(ConfigError, match="uncertainty.design"):  # at loading: check says it too
+        tiny("sobol", uncertainty={"design": "sobol"})
     path = tmp_path / "c.yaml"
     data = yaml.safe_load(TINY.read_text())
     data["uncertainty"] = {"design": "sobol"}
     path.write_text(yaml.safe_dump(data))
-    rc, _, err = cli("run", path, "-o", tmp_path / "y.h5")
-    assert rc == 2 and "nothing is dispersed" in err
+    for command in (("run", path, "-o", tmp_path / "y.h5"), ("check", path)):
+        rc, _, err = cli(*command)
+        assert rc == 2 and "nothing is dispersed" in err
 
 
 def _synthetic_store(path, flights: int, inputs: int):

@@ -159,3 +159,10 @@ class Uncertainty(StrictModel):
     design: Literal["random", "sobol"] = "random"
     # a chunk's rows of a Sobol design ({dotted path: (n,) values}), set by the runner per task
     _design_values: object = PrivateAttr(default=None)
+
+    @model_validator(mode="after")
+    def _design_has_inputs(self) -> Uncertainty:
+        if self.design == "sobol" and not self.dispersions:  # (`srtfs check` says it, as run does)
+            raise ValueError("design: 'sobol' needs at least one entry under uncertainty.dispersions "
+                             "(nothing is dispersed)")
+        return self
