@@ -330,3 +330,27 @@ def test_a_killed_writers_skeleton_is_removed_by_the_next_writer(tmp_path):
     assert [p.exists() for p in stale] == [False, False]
     assert [p.exists() for p in others] == [True, True]
     assert not list(tmp_path.glob(".out[[]1].h5.partial-*"))
+
+
+def test_a_store_being_written_is_said_to_be_so_not_damaged(tmp_path):
+    # a reader meeting the writer's HDF5 lock must not advise flying the store again
+    import subprocess
+    import sys
+
+    path = tmp_path / "live.h5"
+    create(path, Batch(1, 6, 2, 5), 3).close()
+    holder = subprocess.Popen(
+        [sys.executable, "-c",
+         "import sys, time, h5py; from srtfs.store.lock import OutputLock\n"
+         f"lock = OutputLock({str(path)!r}).acquire(); f = h5py.File({str(path)!r}, 'r+')\n"
+         "print('held', flush=True); time.sleep(60)"],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(StoreError, match="an srtfs run is writing this store now") as info:
+            open_results(path)
+        assert "overwrite" not in str(info.value) and "damaged" not in str(info.value)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert np.asarray(open_results(path).status).shape == (6,)  # once it has ended: readable

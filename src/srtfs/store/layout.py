@@ -77,6 +77,11 @@ def open_file(path, mode: str) -> h5py.File:
     try:
         return h5py.File(p, mode)
     except OSError as exc:
+        from srtfs.store.lock import being_written
+
+        if being_written(p):  # not damaged: its run holds it (HDF5 locks the file while writing)
+            raise StoreError(f"{path}: an srtfs run is writing this store now; read it once that run "
+                             "has ended (nothing was changed)") from None
         reason = str(exc).split("(")[0].strip() or type(exc).__name__
         raise StoreError(f"damaged store: {path}: cannot be opened ({reason}); fly it again with "
                          "`srtfs run ... --overwrite`") from None

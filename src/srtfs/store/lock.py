@@ -24,6 +24,25 @@ def lock_path(path: Path) -> Path:
     return path.with_name(f".{path.name}.lock")
 
 
+def being_written(path) -> bool:
+    """Whether a writer holds the lock of the store at ``path`` now (a reader cannot open it)."""
+    if fcntl is None:
+        return False
+    try:
+        fd = os.open(lock_path(path), os.O_RDONLY)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)  # (closing drops a shared lock this took)
+    return False
+
+
 class OutputLock:
     """``OutputLock(path).acquire()`` or InputError; ``release()`` removes the sidecar."""
 
