@@ -133,6 +133,30 @@ def test_bad_open_meteo_files(tmp_path):
         read_forecast(tmp_path / "bad.json")
 
 
+def test_absurd_weather_values_are_refused_naming_them(tmp_path):
+    # a typing or unit slip (1e9 °C, a negative speed, 900 m/s) is refused, naming the level;
+    # the bounds (100–400 K, ≤ 120 kPa, ≤ 200 m/s) are far outside the Earth's atmosphere
+    from srtfs.formats import read_sounding
+
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["temperature_700hPa"] = [1e9] * 6
+    with pytest.raises(FormatError, match=r"700 hPa: temperature 1e\+09 K lies outside the plausible 100–400 K"):
+        read_forecast(wk.write_json(tmp_path / "hot.json", data))
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["wind_speed_700hPa"] = [-10.0] * 6
+    with pytest.raises(FormatError, match="wind_speed_700hPa: a wind speed must not be negative, got -10.0 km/h"):
+        read_forecast(wk.write_json(tmp_path / "negative.json", data))
+    data = wk.open_meteo(wk.hours(), speed_mps=900.0)
+    with pytest.raises(FormatError, match="wind speed 900 m/s lies outside"):
+        read_forecast(wk.write_json(tmp_path / "fast.json", data))
+    sounding = tmp_path / "s.csv"
+    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+                        "400,96000,10,3,270\n1000,89900,1e9,8,360\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"s.csv:3: temperature 1e\+09 K lies outside"):
+        read_sounding(sounding)
+    assert read_forecast(wk.write_json(tmp_path / "ok.json", wk.open_meteo(wk.hours(), speed_mps=90.0)))
+
+
 def test_era5_netcdf_bilinear(tmp_path):
     pytest.importorskip("xarray")
     times = np.array(wk.hours(), dtype="datetime64[m]")

@@ -104,9 +104,13 @@ def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
                           f"(expected one of {', '.join(_UNITS[kind])})")
     scale, offset = _UNITS[kind][unit]
     try:
-        return np.array(raw, dtype=float) * scale + offset
+        values = np.array(raw, dtype=float) * scale + offset
     except (TypeError, ValueError):
         raise FormatError(str(path), None, f"hourly.{name}: expected numbers") from None
+    if kind == "wind_speed" and np.any(values < 0.0):  # (a negative speed would turn the wind about)
+        raise FormatError(str(path), None, f"hourly.{name}: a wind speed must not be negative, got "
+                          f"{raw[int(np.flatnonzero(values < 0.0)[0])]} {unit}")
+    return values
 
 
 def _wind(speed, direction):

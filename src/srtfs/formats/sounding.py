@@ -17,6 +17,26 @@ HPA_PA = 100.0
 
 _CSV_REQUIRED = ("height_m", "pressure_pa", "wind_speed_mps", "wind_direction_deg")
 
+# Absurd magnitudes a weather file's level may not hold (SI): the bounds are far outside the
+# Earth's atmosphere up to 86 km (≈ 180–330 K, surface pressure ≤ 108.4 kPa, jet-stream winds
+# ≤ ≈ 110 m/s), so they refuse only what is a typing or unit slip (°C read as K, km/h as m/s).
+PLAUSIBLE = {"temperature": (100.0, 400.0, "K"), "pressure": (1.0, 1.2e5, "Pa"),
+             "wind speed": (0.0, 200.0, "m/s")}
+
+
+def check_plausible(source: str, name: str, values, line=None, where: str = "") -> None:
+    """FormatError naming ``name``'s first finite value outside its ``PLAUSIBLE`` bounds (its
+    line, when ``line(i)`` gives it, else ``where``)."""
+    lo, hi, unit = PLAUSIBLE[name]
+    values = np.asarray(values, dtype=float)
+    with np.errstate(invalid="ignore"):
+        bad = np.flatnonzero(np.isfinite(values) & ((values < lo) | (values > hi)))
+    if bad.size:
+        i = int(bad[0])
+        value = float(values.reshape(-1)[i])
+        raise FormatError(source, line(i) if line else None,
+                          f"{where}{name} {value:g} {unit} lies outside the plausible {lo:g}–{hi:g} {unit}")
+
 
 @dataclass(frozen=True, eq=False)
 class Sounding:
@@ -170,6 +190,9 @@ def _finish(path, numbers, height, pressure, temperature, dewpoint, speed, direc
         bad = np.flatnonzero(bad_values)
         if bad.size:
             raise FormatError(str(path), numbers[bad[0]], name)
+    for name, values in (("pressure", pressure), ("temperature", temperature), ("temperature", dewpoint),
+                         ("wind speed", speed)):
+        check_plausible(str(path), name, values, lambda i: numbers[i])
     speed, direction = _fill_wind(path, height, speed, direction)
     arrays = [
         np.asarray(a, dtype=float)
