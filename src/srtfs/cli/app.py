@@ -24,8 +24,8 @@ app = typer.Typer(
     add_completion=False,
     pretty_exceptions_enable=False,
 )
-err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-out_console = Console(highlight=False, soft_wrap=True)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)  # ":-1:" stays text
+out_console = Console(highlight=False, soft_wrap=True, emoji=False)
 
 state = {"debug": False}
 PROG = "srtfs"

@@ -210,7 +210,7 @@ def optimize(
                                             "at most 100)."),
     seed: int | None = typer.Option(None, "--seed", min=0,
                                     help="Seed shared by every candidate."),
-    workers: int | None = typer.Option(1, "--workers", min=1, help="Threads of the flight kernel (default: the cores)."),
+    workers: int | None = typer.Option(None, "--workers", min=1, help="Threads of the flight kernel (default: the cores)."),
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the best zone and the target/zones."),
     as_json: bool = typer.Option(False, "--json", help="Print only the result object."),
