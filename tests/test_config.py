@@ -20,7 +20,7 @@ from srtfs.config import (
     set_path,
     with_values,
 )
-from srtfs.errors import ConfigError
+from srtfs.errors import ConfigError, FormatError
 
 # A made-up motor: 200 N for 2 s (400 N s plus the 10 ms tail: 401 N s by the trapezoid rule).
 ENG = """\
@@ -392,6 +392,50 @@ def test_hybrid_motor(tmp_path):
     np.testing.assert_allclose(cfg.motor.propellant_cg_m, (4 * 2.2 + 1 * 2.8) / 5)
     np.testing.assert_allclose(cfg.motor.fuel.flow_data[1], [0.25, 0.25])
     np.testing.assert_allclose(cfg.motor.oxidizer.flow_data[0], [0.0, 4.0])
+
+
+def test_hybrid_flow_tables_are_checked(tmp_path, capsys):
+    # a negative or all-zero flow is refused naming its key; a missing flow file names the
+    # flow's key (not the thrust curve's); a table far from its mass is a check warning
+    from srtfs.analysis.rocket import rocket_summary
+    from srtfs.cli import main
+
+    def hybrid(oxidizer_flow=None, fuel_file="aero/fuel.csv"):
+        def change(d):
+            _hybrid(d)
+            if oxidizer_flow is not None:
+                d["motor"]["oxidizer"]["flow"] = oxidizer_flow
+            d["motor"]["fuel"]["flow"] = fuel_file
+        path = write_project(tmp_path, edited(change))
+        (tmp_path / "aero" / "fuel.csv").write_text("t,mdot\n0,0.25\n4,0.25\n")
+        return path
+
+    for flow, words in (([[0, -0.2], [4, 1.0]], "motor.oxidizer.flow: a mass flow must not be negative"),
+                        ([[0, 0.0], [4, 0.0]], "motor.oxidizer.flow: the table integrates to 0 kg")):
+        with pytest.raises(ConfigError, match=words):
+            load_config(hybrid(flow))
+    with pytest.raises(FormatError, match=r"no such file \(named by motor.fuel.flow in") as info:
+        load_config(hybrid(fuel_file="aero/nofuel.csv"))
+    assert "thrust_curve" not in str(info.value)
+    path = hybrid([[0, 20.0], [4, 20.0]])
+    warnings = rocket_summary(load_config(path))["warnings"]
+    assert any("motor.oxidizer.flow integrates to 80 kg, motor.oxidizer.mass is 4 kg" in w for w in warnings)
+    assert not any("motor.fuel" in w for w in warnings)  # 0.25 kg/s for 4 s: its 1 kg
+    assert main(["check", str(path)]) == 0 and "scaled to the mass" in capsys.readouterr().err
+
+
+def test_check_warns_of_a_centre_of_pressure_off_the_body_and_a_negative_normal_force(tmp_path):
+    from srtfs.analysis.rocket import rocket_summary
+
+    def change(d):
+        d["rocket"]["aerodynamics"]["cp"] = {"mach": [0.0, 1.0, 2.0], "value": [5.0, 5.0, 5.0]}
+    write_project(tmp_path, edited(change))
+    warnings = rocket_summary(load_config(tmp_path / "rocket.yaml"))["warnings"]
+    assert any("lies 5 m from the nose tip, off the body (0-3.2 m)" in w for w in warnings)
+    assert not any("CN_alpha" in w for w in warnings)
+    (tmp_path / "aero" / "cn_alpha.csv").write_text("mach,cn\n0.0,-10.0\n2.0,-12.0\n")
+    warnings = rocket_summary(load_config(tmp_path / "rocket.yaml"))["warnings"]
+    assert any("CN_alpha at Mach 0.3 is -10.3 /rad: not positive" in w for w in warnings)
 
 
 def test_reference_motor_and_rasaero_export(tmp_path, shared_data):

@@ -175,5 +175,35 @@ def rocket_summary(cfg) -> dict:
             for d in cfg.recovery
         ],
     }
-    summary["warnings"] = _warnings(summary)
+    summary["warnings"] = _warnings(summary) + _aero_warnings(rocket, cp_m) + _flow_warnings(motor)
     return summary
+
+
+def _aero_warnings(rocket, cp_m: float) -> list[str]:
+    """A centre of pressure off the body, or a normal force that turns the rocket out of the wind."""
+    out = []
+    tables = rocket.aerodynamics.tables
+    j = int(np.argmin(np.abs(tables.alpha_deg)))
+    slope = float(np.interp(CHECK_MACH, tables.mach, tables.cn_alpha_per_rad[:, j]))
+    if not 0.0 <= cp_m <= rocket.length:
+        out.append(f"the centre of pressure at Mach {CHECK_MACH:g} lies {cp_m:.3g} m from the nose tip, "
+                   f"off the body (0-{rocket.length:g} m)")
+    if slope <= 0.0:
+        out.append(f"the normal-force slope CN_alpha at Mach {CHECK_MACH:g} is {slope:.3g} /rad: "
+                   "not positive, so the normal force turns the rocket away from the wind")
+    return out
+
+
+def _flow_warnings(motor) -> list[str]:
+    """A hybrid flow table whose integral is far from its loaded mass (only its shape is used)."""
+    out = []
+    for part in ("oxidizer", "fuel"):
+        spec = getattr(motor, part, None)
+        if spec is None or spec.flow_data is None:
+            continue
+        time_s, flow_kgps = spec.flow_data
+        total = float(np.trapezoid(flow_kgps, time_s))
+        if spec.mass > 0.0 and abs(total - spec.mass) > 0.05 * spec.mass:
+            out.append(f"motor.{part}.flow integrates to {total:.4g} kg, motor.{part}.mass is "
+                       f"{spec.mass:.4g} kg: the table's shape is scaled to the mass")
+    return out

@@ -132,16 +132,24 @@ def _read_flow(part, key: str, source: str | None):
         time_s, flow_kgps = (np.array(c, dtype=float) for c in zip(*part.flow, strict=True))
         if np.any(np.diff(time_s) <= 0):
             raise ConfigError(source, f"{key}.flow", "times must be strictly increasing")
+    if np.any(flow_kgps < 0.0):
+        raise ConfigError(source, f"{key}.flow", f"a mass flow must not be negative, got "
+                          f"{float(flow_kgps[np.flatnonzero(flow_kgps < 0.0)[0]]):g} kg/s")
+    if not np.trapezoid(flow_kgps, time_s) > 0.0:
+        raise ConfigError(source, f"{key}.flow", "the table integrates to 0 kg: nothing would burn")
     return time_s, flow_kgps
 
 
 def _attach_motor(motor, key: str, source: str | None, previous) -> None:
     reuse = previous is not None and _same(motor, previous, ("thrust_curve", "name"))
     motor._data = previous.data if reuse else _read_motor(motor, key, source)
-    for part in ("oxidizer", "fuel"):
+    for part in ("oxidizer", "fuel"):  # (a flow file's errors name its own key)
         spec = getattr(motor, part)
         if spec is not None:
-            spec._flow_data = _read_flow(spec, f"{key}.{part}", source)
+            def read(spec=spec, part=part) -> None:
+                spec._flow_data = _read_flow(spec, f"{key}.{part}", source)
+
+            _naming(f"{key}.{part}.flow", source, read)
     for field, prop in (
         ("propellant_mass", "propellant_mass_kg"),
         ("propellant_cg", "propellant_cg_m"),
@@ -216,6 +224,8 @@ def _naming(key: str, source: str | None, read, *args) -> None:
     try:
         read(*args)
     except FormatError as exc:
+        if "(named by " in exc.message:  # an inner read named its own key already
+            raise
         where = f"{key} in {source}" if source else key
         raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
 
