@@ -209,6 +209,19 @@ def test_table_errors(tmp_path, text, line, words):
     assert err.value.line == line and words in str(err.value)
 
 
+def test_an_aero_table_names_its_columns_and_refuses_a_negative_mach(tmp_path):
+    path = tmp_path / "cd.csv"
+    for text, line, words in (("-1,0.5\n0.5,0.6\n", 1, "Mach must not be negative, got -1"),
+                              ("0.1,0.5\n0.05,0.6\n", 2, "Mach must increase: 0.05 after 0.1"),
+                              ("mach,cd\n", None, "no data rows 'Mach CD' found")):
+        path.write_text(text)
+        with pytest.raises(FormatError) as err:
+            read_table_csv(path, "CD", 0.0, 50.0, x_name="Mach")
+        assert err.value.line == line and words in str(err.value)
+    with pytest.raises(ConfigError, match="row 1: Mach must not be negative"):
+        table_from_inline([[-0.5, 0.5], [1.0, 0.6]], "rocket.aerodynamics.cd", "CD", 0.0, 50.0, x_name="Mach")
+
+
 def test_table_empty(tmp_path):
     (tmp_path / "e.csv").write_text("mach,cd\n")
     with pytest.raises(FormatError, match="no data rows"):

@@ -159,6 +159,8 @@ HEADER = "X100 29 100 0 0.05 0.1 Test\n"
         ("0.1 10\n", 1, "expected a header"),
         ("X100 29 abc 0 0.05 0.1 Test\n0.1 10\n", 1, "expected non-negative numbers"),
         (HEADER, 1, "no thrust data"),
+        ("X100 29 100 0 0.12 0.1 Test\n0.1 10\n", 1, "propellant mass 0.12 kg exceeds the motor's total mass 0.1 kg"),
+        ("X100 29000000 100 0 0.05 0.1 Test\n0.1 10\n", 1, "diameter 29000 m lies outside the plausible 0–20 m"),
     ],
 )
 def test_malformed_eng(tmp_path, body, line, words):
@@ -222,6 +224,18 @@ RSE = """<engine-database>
   </engine-list>
 </engine-database>
 """
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (('dia="38."', 'dia="-38."'), "diameter -0.038 m lies outside the plausible 0–20 m"),
+    (('propWt="375."', 'propWt="375000000000."'), r"propellant mass 3.75e\+08 kg lies outside"),
+])
+def test_rse_header_bounds(tmp_path, change, words):
+    path = tmp_path / "motors.rse"
+    path.write_text(RSE.replace(*change))
+    with pytest.raises(FormatError, match=words) as err:
+        read_motor(path)
+    assert str(err.value).startswith(str(path)) and "\n" not in str(err.value)
 
 
 def test_rse_units(tmp_path):

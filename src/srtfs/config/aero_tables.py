@@ -53,9 +53,9 @@ def _table(spec, key: str, file: str | None) -> tuple[np.ndarray, np.ndarray]:
 
     bounds = TABLE_BOUNDS.get(key.rsplit(".", 1)[-1], (None, None, None))
     if isinstance(spec, str):
-        return read_table_csv(spec, *bounds)
+        return read_table_csv(spec, *bounds, x_name="Mach")
     try:
-        return table_from_inline(spec, key, *bounds)
+        return table_from_inline(spec, key, *bounds, x_name="Mach")
     except ConfigError as exc:
         raise ConfigError(file, exc.key, exc.message) from None
 

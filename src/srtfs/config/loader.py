@@ -127,7 +127,7 @@ def _read_flow(part, key: str, source: str | None):
     from srtfs.formats import read_table_csv
 
     if isinstance(part.flow, str):
-        time_s, flow_kgps = read_table_csv(part.flow)
+        time_s, flow_kgps = read_table_csv(part.flow, "mass flow", x_name="time")
     else:
         time_s, flow_kgps = (np.array(c, dtype=float) for c in zip(*part.flow, strict=True))
         if np.any(np.diff(time_s) <= 0):

@@ -108,6 +108,25 @@ def _build(
     return MotorData(time_s=_frozen(time), thrust_n=_frozen(thrust), **header, **fields)
 
 
+# the header's plausibility bounds: those of the config keys they stand for (motor.diameter, ...)
+HEADER_BOUNDS = {"diameter_m": ("diameter", 20.0, "m"), "length_m": ("length", 500.0, "m"),
+                 "propellant_mass_kg": ("propellant mass", 1e6, "kg"), "total_mass_kg": ("total mass", 1e6, "kg")}
+
+
+def _check_header(header: dict, fail: Callable[[int, str], None], line: int | None) -> dict:
+    """The header's sizes and masses: finite, not negative, within the bounds; propellant ≤ total."""
+    for key, (name, high, unit) in HEADER_BOUNDS.items():
+        value = header.get(key)
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            continue
+        if not 0.0 <= value <= high:
+            fail(line or 0, f"the header's {name} {value:g} {unit} lies outside the plausible 0–{high:g} {unit}")
+    prop, total = header.get("propellant_mass_kg"), header.get("total_mass_kg")
+    if prop is not None and total is not None and total > 0.0 and prop > total * (1.0 + 1e-9):
+        fail(line or 0, f"the header's propellant mass {prop:g} kg exceeds the motor's total mass {total:g} kg")
+    return header
+
+
 def _file_fail(path: str | Path) -> Callable[[int, str], None]:
     def fail(line: int, message: str) -> None:
         raise FormatError(str(path), line or None, message)
@@ -158,7 +177,7 @@ def _eng_header(path: str | Path, number: int, tokens: list[str], line: str) -> 
             f"in the header '{_ENG_HEADER}', got '{line}'",
         )
     dia_mm, len_mm, prop_kg, total_kg = values
-    return {
+    return _check_header({
         "designation": tokens[0],
         "manufacturer": " ".join(tokens[6:]),
         "diameter_m": dia_mm * 1e-3,
@@ -166,7 +185,7 @@ def _eng_header(path: str | Path, number: int, tokens: list[str], line: str) -> 
         "delays": tokens[3],
         "propellant_mass_kg": prop_kg,
         "total_mass_kg": total_kg,
-    }
+    }, _file_fail(path), number)
 
 
 def _eng_motors(path: str | Path, lines: list[str]) -> list[tuple[int, dict, list]]:
@@ -261,6 +280,7 @@ def read_rse(path: str | Path, name: str | None = None) -> MotorData:
         "propellant_mass_kg": _attr(path, line, engine, "propWt", 1e-3, False),
         "total_mass_kg": init_kg,
     }
+    _check_header(header, _file_fail(path), line)
     sample_lines = _tag_lines(text, "eng-data")
     if len(sample_lines) != len(list(root.iter("eng-data"))):
         sample_lines = []

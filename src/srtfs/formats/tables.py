@@ -74,6 +74,9 @@ def split_row(line: str) -> list[str]:
     return line.split()
 
 
+NOT_NEGATIVE = ("Mach", "time")  # first columns that cannot hold a negative value
+
+
 def read_pairs(path: str | Path, lines: list[str], labels: str) -> list[Row]:
     """Rows of two numbers; one non-numeric header line may precede them; '#' lines are comments."""
     rows: list[Row] = []
@@ -126,16 +129,19 @@ def check_values(rows: list[Row], fail: Callable[[int, str], None], what: str,
 
 
 def read_table_csv(path: str | Path, what: str | None = None, low: float | None = None,
-                   high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                   high: float | None = None, x_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
     """Two numeric columns (x, y), e.g. CD vs Mach; header optional; x strictly increasing.
 
-    With ``what``, every y must lie in [low, high] (e.g. a CD in [0, 50]).
+    With ``what``, every y must lie in [low, high] (e.g. a CD in [0, 50]). ``x_name`` names the
+    first column in messages; a Mach number or a time must not be negative.
     """
 
     def fail(line: int, message: str) -> None:
         raise FormatError(str(path), line, message)
 
-    rows = increasing_rows(read_pairs(path, read_lines(path), "x y"), fail, "x")
+    rows = increasing_rows(read_pairs(path, read_lines(path), f"{x_name} {what or 'y'}"), fail, x_name)
+    if x_name in NOT_NEGATIVE and rows[0][1] < 0.0:
+        fail(rows[0][0], f"{x_name} must not be negative, got {rows[0][1]:g}")
     if what is not None:
         check_values(rows, fail, what, low, high)
     x = np.array([r[1] for r in rows], dtype=float)
@@ -182,13 +188,15 @@ def _inline_rows(value: object, key: str) -> list[tuple[int, float, float]]:
 
 
 def table_from_inline(value: object, key: str, what: str | None = None, low: float | None = None,
-                      high: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+                      high: float | None = None, x_name: str = "x") -> tuple[np.ndarray, np.ndarray]:
     """An inline table ``{"mach": [...], "value": [...]}`` or ``[[x, y], ...]`` → (x, y)."""
 
     def fail(row: int, message: str) -> None:
         raise ConfigError(None, key, f"row {row}: {message}")
 
-    rows = increasing_rows(_inline_rows(value, key), fail, "x")
+    rows = increasing_rows(_inline_rows(value, key), fail, x_name)
+    if x_name in NOT_NEGATIVE and rows[0][1] < 0.0:
+        fail(rows[0][0], f"{x_name} must not be negative, got {rows[0][1]:g}")
     if what is not None:
         check_values(rows, fail, what, low, high)
     return np.array([r[1] for r in rows]), np.array([r[2] for r in rows])
