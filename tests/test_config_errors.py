@@ -127,6 +127,32 @@ CASES = [
         "rocket.aerodynamics: needs cn_alpha and cp tables, a rasaero export, or barrowman: true",
     ),
     ("bare temperature", _set("site", "temperature", 30), "site.temperature: 30 K is implausible"),
+    (
+        "unknown field of a dispersion",
+        lambda d: d["uncertainty"]["dispersions"]["rocket.dry_mass"].update(sd=1),
+        "uncertainty.dispersions.rocket.dry_mass.sd: unknown key (expected one of: distribution, mean, sigma",
+    ),
+    (
+        "dispersing a key the config does not set",
+        lambda d: (d["site"].pop("pressure"), d["uncertainty"]["dispersions"].update(
+            {"site.pressure": {"distribution": "normal", "sigma": "100 Pa"}})),
+        "'site.pressure' is not set in this config; give it a value to disperse it",
+    ),
+    (
+        "dispersing a key of the whole batch",
+        lambda d: d["uncertainty"]["dispersions"].update({"simulation.dt": {"distribution": "normal", "sigma": 0.001}}),
+        "'simulation.dt' is shared by every flight and cannot be dispersed",
+    ),
+    (
+        "a wind table row of two values",
+        lambda d: d["wind"].update(profile="table", table=[[0, 3], [100, 5]]),
+        "wind.table: row 1: expected [height, speed, direction_from], got [0, 3]",
+    ),
+    (
+        "a folder as the motor file",
+        _set("motor", "thrust_curve", "aero"),
+        "aero: is a folder, expected a motor file (named by motor.thrust_curve",
+    ),
 ]
 
 
@@ -174,3 +200,15 @@ def test_duplicate_yaml_key(tmp_path, capsys):
 def test_missing_config_file(tmp_path, capsys):
     code, err = run_check(tmp_path / "nope.yaml", capsys)
     assert code == 2 and "nope.yaml" in err and "not found" in err
+
+
+def test_a_yaml_merge_key_works(tmp_path, capsys):
+    # `<<: *anchor` (YAML 1.1 merge) fills a mapping; the keys beside it win
+    text = CONFIG.replace("rocket:\n", "rocket: &body\n", 1)
+    assert "&body" in text
+    path = write_project(tmp_path, text)
+    from srtfs.config.loader import _parse_yaml
+
+    data = _parse_yaml("defaults: &d {cd_area: 1.0, deploy: apogee}\ndevice:\n  <<: *d\n  cd_area: 2.0\n", "t.yaml")
+    assert data["device"] == {"cd_area": 2.0, "deploy": "apogee"}
+    assert run_check(path, capsys)[0] == 0

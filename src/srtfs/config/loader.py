@@ -18,11 +18,14 @@ def _yaml_loader():
     import yaml
 
     class UniqueKeyLoader(yaml.SafeLoader):
-        """SafeLoader that refuses a key given twice in one mapping (YAML keeps the last)."""
+        """SafeLoader that refuses a key given twice in one mapping (YAML keeps the last). A
+        merge key (``<<: *defaults``) still works: the keys written beside it override it."""
 
         def construct_mapping(self, node, deep=False):
             seen = set()
             for key_node, _ in node.value:
+                if key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
                 key = self.construct_object(key_node, deep=deep)
                 if isinstance(key, (dict, list, set)):
                     raise yaml.constructor.ConstructorError(
@@ -34,6 +37,7 @@ def _yaml_loader():
                         None, None, f"key {key!r} is given twice", key_node.start_mark
                     )
                 seen.add(key)
+            self.flatten_mapping(node)
             return super().construct_mapping(node, deep=deep)
 
     return yaml, UniqueKeyLoader

@@ -43,6 +43,10 @@ def _expected_keys(parts: list[str]) -> list[str]:
         from srtfs.config.models import Config
 
         return list(Config.model_fields)
+    if parts[:2] in (["uncertainty", "dispersions"], ["uncertainty", "noise"]) and len(parts) > 2:
+        from srtfs.config.models_sim import Dispersion, Noise  # (a dispersed key holds dots)
+
+        return list((Dispersion if parts[1] == "dispersions" else Noise).model_fields)
     found = _schema_walk(".".join(parts))
     if found is None and parts[0] == "recovery" and len(parts) == 2:
         from srtfs.config.models import RecoveryDevice
@@ -74,7 +78,7 @@ def _message(error: dict, parts: list[str]) -> str:
         expected = _expected_keys(parts[:-1])
         close = difflib.get_close_matches(parts[-1], expected, n=1)
         hint = f"; did you mean {close[0]!r}?" if close else ""
-        return f"unknown key{hint} (expected one of: {', '.join(expected)})"
+        return f"unknown key{hint} (expected one of: {', '.join(expected)})" if expected else "unknown key"
     if kind == "missing":
         return "required key is missing"
     if kind in ("value_error", "assertion_error"):

@@ -56,6 +56,15 @@ class Launch(StrictModel):
 
 
 WindRow = tuple[Length, Speed, Angle]
+
+
+def _wind_rows(value: Any) -> Any:
+    """Each row of ``wind.table`` three values, said so (pydantic would say 'required key')."""
+    if isinstance(value, list):
+        for i, row in enumerate(value, start=1):
+            if not isinstance(row, (list, tuple)) or len(row) != 3:
+                raise ValueError(f"row {i}: expected [height, speed, direction_from], got {row!r}")
+    return value
 _LEVEL_UNITS = (Unit("m", "a length", "1500 ft"), Unit("m/s", "a speed", "8 kt"),
                 Unit("deg", "an angle", "270 deg"), Unit("", "a pure number", "0.1"))
 
@@ -106,7 +115,7 @@ class Wind(StrictModel):
     exponent: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.143
     roughness_length: Annotated[Length, Field(gt=0.0)] = 0.03
     turbulence_intensity: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.0
-    table: list[WindRow] | None = None
+    table: Annotated[list[WindRow] | None, BeforeValidator(_wind_rows)] = None
     levels: WindLevelsSpec | None = None
     # set by the loader from `levels`: the resolved levels and the user's own profile keys
     _levels_data: object = PrivateAttr(default=None)

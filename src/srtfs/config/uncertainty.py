@@ -126,7 +126,14 @@ def _check_range(cfg, path: str, spec, nominal, key: str) -> None:
                      f"range of {path} ({valid.text(unit)}); {fix}")
 
 
-def _unknown_target(key: str, path: str, allowed) -> ValueError:
+def _unknown_target(key: str, path: str, allowed, cfg=None) -> ValueError:
+    from srtfs.config.paths import NOT_DISPERSIBLE, field_marker, schema_paths
+
+    if path in schema_paths(cfg) and field_marker(path) is not None:
+        if path.startswith(NOT_DISPERSIBLE):  # a key of the whole batch, not of a flight
+            return ValueError(f"{key}: {path!r} is shared by every flight and cannot be dispersed "
+                              "(sweep it with srtfs sweep --vary)")
+        return ValueError(f"{key}: {path!r} is not set in this config; give it a value to disperse it")
     close = difflib.get_close_matches(path, list(allowed), n=3, cutoff=0.5)
     hint = f"; did you mean {', '.join(close)}?" if close else ""
     return ValueError(f"{key}: {path!r} is not a numeric config key that can vary{hint}")
@@ -144,7 +151,7 @@ def resolve_uncertainty(cfg, final: bool) -> None:
     for path, spec in cfg.uncertainty.dispersions.items():
         key = f"uncertainty.dispersions.{path}"
         if path not in allowed:
-            raise _unknown_target(key, path, allowed)
+            raise _unknown_target(key, path, allowed, cfg)
         marker, nominal = field_marker(path), _nominal(cfg, path)
         fields = (*LEVEL_FIELDS, *SPREAD_FIELDS, "values")
         done = _resolve_fields(spec, fields, marker, nominal, key)

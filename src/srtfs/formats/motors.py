@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.errors import FormatError
+from srtfs.formats.files import not_regular
 from srtfs.formats.tables import increasing_rows, read_lines, read_pairs, read_text, to_float
 
 _ENG_HEADER = "designation diameter_mm length_mm delays propellant_kg total_kg manufacturer"
@@ -354,8 +355,9 @@ def read_motor(path: str | Path, name: str | None = None) -> MotorData:
         return read_rse(path, name)
     if suffix in _CSV_SUFFIXES:
         return read_thrust_csv(path)
+    problem = not_regular(path, "a motor file")  # a folder or a missing file: say that first
     raise FormatError(
         str(path),
         None,
-        f"unknown motor file type '{suffix}': expected .eng, .rse, .csv, .txt or .dat",
+        problem or f"unknown motor file type '{suffix}': expected .eng, .rse, .csv, .txt or .dat",
     )
