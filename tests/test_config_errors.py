@@ -212,3 +212,17 @@ def test_a_yaml_merge_key_works(tmp_path, capsys):
     data = _parse_yaml("defaults: &d {cd_area: 1.0, deploy: apogee}\ndevice:\n  <<: *d\n  cd_area: 2.0\n", "t.yaml")
     assert data["device"] == {"cd_area": 2.0, "deploy": "apogee"}
     assert run_check(path, capsys)[0] == 0
+
+
+def test_a_long_value_is_cut_in_the_message(tmp_path, capsys):
+    path = write_project(tmp_path, edit(lambda d: d.update(recovery={"main": {"cd_area": 9.0, "x": "y" * 300}})))
+    code, err = run_check(path, capsys)
+    assert code == 2 and "recovery: " in err and "…" in err and len(err) < 300, err
+
+
+def test_tolerances_of_the_fixed_step_integrator_are_a_warning(tmp_path, capsys):
+    path = write_project(tmp_path, edit(lambda d: d["simulation"].update(rtol=1e-9)))
+    code, err = run_check(path, capsys)
+    assert code == 0 and "simulation.rtol apply to integrator rkf45-adaptive only" in err
+    path = write_project(tmp_path, edit(lambda d: d["simulation"].update(rtol=1e-9, integrator="rkf45-adaptive")))
+    assert "rkf45-adaptive only" not in run_check(path, capsys)[1]

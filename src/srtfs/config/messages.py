@@ -85,11 +85,17 @@ def _message(error: dict, parts: list[str]) -> str:
         return msg.removeprefix("Value error, ").removeprefix("Assertion failed, ")
     msg = msg.replace("Input should be", "must be")
     if kind in ("model_type", "dict_type", "model_attributes_type"):
-        return f"expected a mapping of keys, got {given!r}"
+        return f"expected a mapping of keys, got {_short(given)}"
     if isinstance(given, float):
         unit = _unit_of(parts)
         return f"{msg}, got {given:g}{' ' + unit if unit else ''}"
-    return f"{msg}, got {given!r}"
+    return f"{msg}, got {_short(given)}"
+
+
+def _short(value: Any, limit: int = 80) -> str:
+    """repr of a value the user gave, cut to ``limit`` characters (a whole section stays one line)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 1] + "…"
 
 
 def _visible(name: str) -> str:

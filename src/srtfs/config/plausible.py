@@ -124,4 +124,8 @@ def step_warnings(cfg) -> list[str]:
     if math.isfinite(burn_s) and sim.dt > burn_s:
         out.append(f"simulation.dt {sim.dt:g} s is longer than the motor burn ({burn_s:g} s): "
                    "the thrust curve is not resolved")
+    given = sorted({"rtol", "atol"} & sim.model_fields_set)
+    if given and sim.integrator == "rkf45":
+        out.append(f"simulation.{'/'.join(given)} apply to integrator rkf45-adaptive only; the fixed "
+                   "steps of rkf45 (dt, descent_dt) ignore them")
     return out
