@@ -175,7 +175,7 @@ def test_sweep_command_units_after_a_space(tiny, tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("vary", ["wind.sped=1,2", "wind.speed=1:2"])
+@pytest.mark.parametrize("vary", ["wind.sped=1,2", "wind.speed=1:2", "wind.speed=-5,5"])
 def test_sweep_command_bad_vary_exits_2(tiny, tmp_path, capsys, vary):
     rc = main(["sweep", str(tiny), "--vary", vary, "-o", str(tmp_path / "x.h5")])
     assert rc == 2

@@ -164,13 +164,12 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               *, overwrite: bool = True, on_point: Callable[[int, int, dict], None] | None = None
               ) -> dict:
     """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object."""
-    from srtfs.config import with_values
     from srtfs.runner import run
     from srtfs.store import open_results
 
     out = Path(out)
     grid = grid_points(vary)
-    configs = [with_values(cfg, point) for point in grid]  # validate every point before flying
+    configs = [_point_config(cfg, point) for point in grid]  # validate every point before flying
     seed = int(cfg.simulation.seed if seed is None else seed)
     flights = int(flights or cfg.simulation.flights)
     folder = points_dir(out)
@@ -196,6 +195,18 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
         if overwrite and index and int(index.group(1)) >= len(grid):
             stale.unlink()
     return result
+
+
+def _point_config(cfg, point: dict[str, float]):
+    """The config of one grid point; a value the config refuses is an error of --vary."""
+    from srtfs.config import with_values
+    from srtfs.errors import ConfigError
+
+    try:
+        return with_values(cfg, point)
+    except ConfigError as exc:
+        where = ", ".join(f"{key}={value:g}" for key, value in point.items())
+        raise InputError(f"--vary {where}: {exc.key + ': ' if exc.key else ''}{exc.message}") from None
 
 
 def write_summary(out: Path, result: dict, stores: list[str], keys: list[str], cfg, seed: int,
