@@ -149,6 +149,11 @@ CASES = [
         "wind.table: row 1: expected [height, speed, direction_from], got [0, 3]",
     ),
     (
+        "an absurd per-step noise on a scale",
+        lambda d: d["uncertainty"]["noise"].update({"motor.thrust_scale": {"process": "gaussian", "sigma": 50}}),
+        "uncertainty.noise.motor.thrust_scale.sigma: 50 is implausible for a scale (at most 1",
+    ),
+    (
         "a folder as the motor file",
         _set("motor", "thrust_curve", "aero"),
         "aero: is a folder, expected a motor file (named by motor.thrust_curve",

@@ -10,6 +10,7 @@ from srtfs.config.units import KINDS, Unit, UnitMismatch, convert
 
 SPREAD_FIELDS = ("sigma", "half_width")  # differences: a temperature spread is a delta
 LEVEL_FIELDS = ("mean", "low", "high", "mode")
+MAX_SCALE_NOISE = 1.0  # a scale knob's per-step spread (σ, half-width; a walk's σ per √s)
 SIGMAS = 5.0  # a normal dispersion's draws are checked over mean ± 5 sigma
 
 
@@ -169,3 +170,7 @@ def resolve_uncertainty(cfg, final: bool) -> None:
             value = getattr(spec, field)
             if isinstance(value, float) and value <= 0.0:
                 raise ValueError(f"{key}.{field}: must be greater than 0, got {value:g}")
+            if isinstance(value, float) and path.endswith("_scale") and value > MAX_SCALE_NOISE:
+                raise ValueError(f"{key}.{field}: {value:g} is implausible for a scale (at most "
+                                 f"{MAX_SCALE_NOISE:g}, 100 % of the nominal 1: a white-noise σ of 1 "
+                                 "already makes the scale negative on a sixth of the steps)")
