@@ -231,3 +231,76 @@ def test_incomplete_store_counts_not_flown(capsys, tmp_path):
     code, out, _ = _run(capsys, "stats", path, "--json")
     data = json.loads(out)
     assert code == 0 and data["not_flown"] == 30 and data["succeeded"] == 50
+
+
+def test_plot_keeps_an_existing_sensitivity_png(store, capsys, tmp_path):
+    figs = tmp_path / "figs"
+    figs.mkdir()
+    (figs / "sensitivity.png").write_bytes(b"an earlier chart")
+    code, out, err = _run(capsys, "plot", store, "-o", figs, "--sensitivity")
+    assert code == 2 and "sensitivity.png" in err and "--overwrite" in err and out == ""
+    assert (figs / "sensitivity.png").read_bytes() == b"an earlier chart"
+    assert list(figs.iterdir()) == [figs / "sensitivity.png"]  # refused before any work
+    code, _, err = _run(capsys, "plot", store, "-o", figs, "--sensitivity", "--overwrite")
+    assert code == 0, err
+    assert (figs / "sensitivity.png").read_bytes()[:4] == b"\x89PNG"
+    code, _, err = _run(capsys, "plot", store, "-o", tmp_path / "other")  # no --sensitivity:
+    assert code == 0, err  # sensitivity.png is not one of its names
+
+
+def test_plot_sensitivity_of_one_flight_has_no_numpy_warning(capsys, tmp_path):
+    one = _store(tmp_path / "one.h5", chunks=1, size=1, failed=(0,))
+    code, _, err = _run(capsys, "plot", one, "-o", tmp_path / "figs", "--sensitivity")
+    assert code == 0 and "warning" not in err, err
+    assert (tmp_path / "figs" / "sensitivity.png").is_file()
+
+
+def _wide_store(path):
+    """The synthetic store with the numbers of a two-stage store: max q of 178 kPa, a landing
+    latitude and longitude, and a constant event."""
+    import h5py
+
+    _store(path, chunks=1, size=100, failed=(0,))
+    rng = np.random.default_rng(5)
+    with h5py.File(path, "r+") as f:
+        f["events/max_dynamic_pressure_pa"][...] = rng.normal(177918.4, 180.0, 100)
+        f["events/landing_latitude_deg"][...] = rng.normal(32.989382, 0.005, 100)
+        f["events/landing_longitude_deg"][...] = rng.normal(-106.929879, 0.01, 100)
+        f["events/separation_time_s"][...] = np.full(100, 10.350000000000001)  # mean: 10.349..98
+    return path
+
+
+@pytest.mark.parametrize("extra", [[], ["--ci", "95"]])
+def test_stats_tables_fit_80_columns(capsys, tmp_path, extra):
+    from srtfs.cli.app import out_console
+
+    path = _wide_store(tmp_path / "wide.h5")
+    width = out_console._width
+    out_console._width = 80
+    try:
+        code, out, err = _run(capsys, "stats", path, *extra)
+    finally:
+        out_console._width = width
+    assert code == 0, err
+    assert "…" not in out and max(len(line) for line in out.splitlines()[1:]) <= 80
+    data = json.loads(_run(capsys, "stats", path, "--json", *extra)[1])["events"]
+    lat = data["landing_latitude_deg"]
+    if extra:
+        assert f"{lat['ci']['mean'][0]:.6f}" in out and f"{lat['ci']['mean'][1]:.6f}" in out
+        assert "low" in out and "high" in out
+    else:
+        assert f"{lat['mean']:.6f}" in out and f"{lat['std']:.6f}" in out
+        assert f"{data['max_dynamic_pressure_pa']['max']:.0f}" in out
+        row = next(line for line in out.splitlines() if line.lstrip().startswith("separation"))
+        assert row.split()[3:] == ["10.4", "0.0", "10.4", "10.4", "10.4", "10.4"]
+    sep = data["separation_time_s"]
+    assert sep["mean"] == sep["min"] == 10.350000000000001 and sep["std"] == 0.0
+
+
+def test_levels_may_be_a_range(store, capsys):
+    code, out, err = _run(capsys, "cep", store, "--levels", "10:90:20", "--json")
+    assert code == 0, err
+    assert list(json.loads(out)["cep_m"]) == ["10", "30", "50", "70", "90"]
+    for bad in ("10:90", "10:90:0", "90:10:10", "a:b:c", "0:100:50", "1:99:0.001"):
+        code, out, err = _run(capsys, "cep", store, "--levels", bad)
+        assert code == 2 and "--levels" in err and out == "" and len(err.strip().splitlines()) == 1

@@ -229,3 +229,55 @@ def test_one_stage_flight_with_failures(tmp_path, capsys):
     distance = np.hypot(res.events["landing_east_m"], res.events["landing_north_m"])
     assert report["bodies"]["rocket"]["max_landing_distance_m"] == pytest.approx(
         float(np.nanmax(distance)), rel=1e-12)
+
+
+@pytest.mark.parametrize("zone, word", [
+    ("95,-105,100", "latitude 95"),
+    ("40,-200,100", "longitude -200"),
+    ("-90.5,10,1 km", "latitude -90.5"),
+    ("nan,10,100", "latitude nan"),
+    ("32.99,-106.97;95,-106.97;32.98,-106.96", "latitude 95"),
+    ("32.99,-106.97;32.99,181;32.98,-106.96", "longitude 181"),
+])
+def test_keep_in_outside_the_globe_exits_2(stack, capsys, zone, word):
+    from clikit import assert_contract
+
+    path, _ = stack
+    capsys.readouterr()
+    rc = main(["safety", str(path), "--keep-in", zone])
+    out, err = capsys.readouterr()
+    assert_contract(rc, err)
+    assert rc == 2 and out == "" and "--keep-in" in err and word in err
+
+
+def test_keep_in_kml_outside_the_globe_exits_2(stack, capsys, tmp_path):
+    path, _ = stack
+    kml = tmp_path / "bad.kml"
+    kml.write_text('<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><Polygon>'
+                   "<outerBoundaryIs><LinearRing><coordinates>-106.9,32.9 -106.8,95.0 "
+                   "-106.8,32.8 -106.9,32.9</coordinates></LinearRing></outerBoundaryIs>"
+                   "</Polygon></Placemark></kml>")
+    capsys.readouterr()
+    assert main(["safety", str(path), "--keep-in", str(kml)]) == 2
+    err = capsys.readouterr().err
+    assert "--keep-in bad.kml" in err and "latitude 95" in err and len(err.strip().splitlines()) == 1
+
+
+def test_every_flight_failed_keeps_the_ellipse_keys(tmp_path, capsys):
+    batch = StackBatch(seed=14, flights=20, keep=2)
+    batch.status["sustainer"][:] = 3
+    for ev in batch.events.values():
+        ev["landing_east_m"][:] = np.nan
+        ev["landing_north_m"][:] = np.nan
+    path = tmp_path / "failed.h5"
+    write_store(path, batch)
+    out = run_json(capsys, "safety", str(path), "--json")
+    for body in out["bodies"].values():
+        ellipse = body["ellipse_3sigma"]
+        assert body["landings"] == 0
+        for key in ("semi_major_m", "semi_minor_m", "orientation_deg", "center_east_m",
+                    "center_north_m", "center_latitude_deg", "center_longitude_deg"):
+            assert key in ellipse and ellipse[key] is None, key
+    capsys.readouterr()
+    assert main(["safety", str(path)]) == 0  # the table too
+    assert "Traceback" not in capsys.readouterr().err

@@ -212,3 +212,88 @@ def test_low_r2_is_flagged(tmp_path):
     entry = out["targets"]["max_mach"]
     assert entry["r2"] < 0.1 and entry["low_r2"]
     assert any("not to be trusted" in n for n in out["notes"])
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    """A synthetic 60-flight store (two inputs) and a copy of it to modify."""
+    return _synthetic_store(tmp_path_factory.mktemp("small") / "small.h5", 60, 2)
+
+
+def _set_event(path, name, values):
+    import h5py
+
+    with h5py.File(path, "r+") as f:
+        f[f"events/{name}"][...] = values
+
+
+def test_plot_is_checked_before_any_work(small, tmp_path):
+    from clikit import assert_contract
+
+    before = small.read_bytes()
+    rc, out, err = cli("sensitivity", small, "--plot", small)
+    assert_contract(rc, err)
+    assert rc == 2 and "--plot" in err and "input" in err and out == ""
+    assert small.read_bytes() == before  # the store is never replaced by a PNG
+    old = tmp_path / "t.png"
+    old.write_bytes(b"an earlier chart")
+    rc, _, err = cli("sensitivity", small, "--plot", old)
+    assert rc == 2 and "--overwrite" in err and old.read_bytes() == b"an earlier chart"
+    for path, word in ((tmp_path, "folder"), (tmp_path / "missing" / "t.png", "does not exist")):
+        rc, _, err = cli("sensitivity", small, "--plot", path)
+        assert_contract(rc, err)
+        assert rc == 2 and "--plot" in err and word in err
+    rc, _, err = cli("sensitivity", small, "--plot", old, "--overwrite", "--json")
+    assert rc == 0, err
+    assert old.read_bytes()[:4] == b"\x89PNG"
+
+
+def test_constant_target_has_no_spread(small, tmp_path):
+    path = tmp_path / "flat.h5"
+    path.write_bytes(small.read_bytes())
+    _set_event(path, "burnout_time_s", np.full(60, 1.1))  # summed mean 1.0999999999999996
+    _set_event(path, "separation_time_s", np.full(60, 10.35))
+    rc, out, err = cli("sensitivity", path, "--json", "--target", "burnout_time_s",
+                       "--target", "separation_time_s", "--target", "max_mach")
+    assert rc == 0 and err == "", err
+    data = json.loads(out)
+    for name in ("burnout_time_s", "separation_time_s"):
+        entry = data["targets"][name]
+        assert entry["r2"] is None and entry["residual"] is None and entry["low_r2"] is False
+        assert entry["flights_used"] == 60
+        assert all(e["src"] is None and e["share"] is None for e in entry["inputs"].values())
+    assert data["targets"]["max_mach"]["r2"] > 0.5  # a target with spread is analysed as before
+    notes = " ".join(data["notes"])
+    assert "no spread" in notes and "burnout_time_s, separation_time_s" in notes
+    assert "sobol" not in notes.lower() and "R²" not in notes
+    rc, out, _ = cli("sensitivity", path, "--target", "burnout_time_s")
+    assert rc == 0 and "no spread" in out and "not to be trusted" not in out
+
+
+def test_landing_distance_is_unchanged_by_a_constant_coordinate(small, tmp_path):
+    path = tmp_path / "east.h5"
+    path.write_bytes(small.read_bytes())
+    _set_event(path, "landing_east_m", np.full(60, 5.0))
+    rc, out, err = cli("sensitivity", path, "--json", "--target", "landing_distance_m")
+    assert rc == 0, err
+    raw = sensitivity(srtfs.open_results(path), ["landing_distance_m"])
+    assert json.loads(out)["targets"]["landing_distance_m"]["r2"] == pytest.approx(
+        raw["targets"]["landing_distance_m"]["r2"], rel=1e-12)
+
+
+def test_no_numpy_warnings_for_too_few_flights(small, tmp_path):
+    one = _synthetic_store(tmp_path / "one.h5", 1, 2)
+    rc, out, err = cli("sensitivity", one, "--plot", tmp_path / "one.png")
+    assert rc == 0 and "warning" not in err, err
+    assert "1 flight," in out and "no spread (or too few flights)" in out
+    rc, out, err = cli("sensitivity", one, "--json")
+    assert rc == 0 and "warning" not in err and "NaN" not in out
+    assert json.loads(out)["targets"]["apogee_agl_m"]["r2"] is None
+    sparse = tmp_path / "sparse.h5"
+    sparse.write_bytes(small.read_bytes())
+    main_s = np.full(60, np.nan)
+    main_s[:2] = [100.0, 101.0]  # a main that opened in two flights only
+    _set_event(sparse, "main_time_s", main_s)
+    rc, out, err = cli("sensitivity", sparse, "--target", "main_time_s")
+    assert rc == 0 and "warning" not in err, err
+    assert "no spread (or too few flights) to analyse for main_time_s" in out

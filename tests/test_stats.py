@@ -15,6 +15,7 @@ from srtfs.analysis.stats import (
     event_statistics,
     failure_breakdown,
     history_envelope,
+    no_spread,
     summary,
 )
 from srtfs.errors import InputError
@@ -111,3 +112,75 @@ def test_history_envelope_and_unknown_variable():
     np.testing.assert_array_equal(env["max"], np.arange(5.0) + 3)
     with pytest.raises(InputError, match="altitude_agl_m"):
         history_envelope(res, "altitude_m")
+
+
+@pytest.mark.parametrize("value", [10.35, 1.1, -106.97, 0.0, 177918.4])
+def test_constant_sample_has_its_value_as_mean_and_no_spread(value):
+    from srtfs.analysis.intervals import event_intervals
+    from srtfs.render.tables import fmt
+
+    x = np.full(100, value)  # numpy's summed mean of it is an ulp or so off (but for 0)
+    s = summary(np.append(x, np.nan))
+    assert s["mean"] == value and s["std"] == 0.0 and s["min"] == s["max"] == value
+    assert fmt(s["mean"]) == fmt(s["min"]) == fmt(s["max"])  # never "mean 10.3 ... min 10.4"
+    ci = event_intervals(x, 0.95)
+    assert ci["mean"] == [value, value] and ci["std"] == [0.0, 0.0]
+    assert no_spread(x) and no_spread(x * (1 + 1e-15))
+    assert not no_spread(x + np.arange(100) * 1e-9 * max(1.0, abs(value)))
+    assert not no_spread([np.nan])
+
+
+def test_mean_of_a_sample_stays_within_min_and_max():
+    x = np.full(100, 10.35)
+    assert x.mean() < 10.35 and x.std(ddof=1) > 0  # the summation round-off guarded against
+    s = summary(x)
+    assert s["min"] <= s["mean"] <= s["max"] and s["std"] == 0.0
+
+
+def _stats_text(stats, ci: bool = False) -> str:
+    from rich.console import Console
+
+    from srtfs.render.sensitivity import stats_ci_table
+    from srtfs.render.tables import stats_table
+
+    console = Console(width=80, record=True, file=open("/dev/null", "w"))  # noqa: SIM115
+    console.print(stats_ci_table(stats) if ci else stats_table(stats))
+    console.file.close()
+    return console.export_text()
+
+
+def _wide_stats():
+    """Statistics like a two-stage store's: max q of 178 kPa, long names, lat/lon."""
+    rng = np.random.default_rng(3)
+    events = {
+        "apogee_agl_m": rng.normal(9968.8, 40.0, 30),
+        "rail_exit_speed_mps": rng.normal(32.3, 0.1, 30),
+        "max_dynamic_pressure_pa": rng.normal(177918.4, 180.0, 30),
+        "landing_east_m": rng.normal(-3749.8, 1000.0, 30),
+        "landing_latitude_deg": rng.normal(32.989382, 0.005, 30),
+        "landing_longitude_deg": rng.normal(-106.929879, 0.01, 30),
+        "separation_time_s": np.full(30, 4.9),
+    }
+    from srtfs.analysis.intervals import event_intervals
+
+    out = {"flights": 30, "succeeded": 30, "failed": 0, "events": {}}
+    for name, x in events.items():
+        out["events"][name] = {**summary(x), "ci": event_intervals(x, 0.95)}
+    return out
+
+
+@pytest.mark.parametrize("ci", [False, True])
+def test_stats_tables_never_cut_a_number_at_80_columns(ci):
+    stats = _wide_stats()
+    text = _stats_text(stats, ci)
+    assert "…" not in text
+    assert max(len(line) for line in text.splitlines()) <= 80
+    lat, q = stats["events"]["landing_latitude_deg"], stats["events"]["max_dynamic_pressure_pa"]
+    if ci:
+        for lo, hi in (lat["ci"]["mean"], q["ci"]["p50"]):
+            assert f"{lo:.6f}" in text or f"{lo:.0f}" in text
+            assert f"{hi:.6f}" in text or f"{hi:.0f}" in text
+    else:
+        assert f"{lat['mean']:.6f}" in text and f"{lat['std']:.6f}" in text  # 6 decimals
+        assert f"{q['max']:.0f}" in text and f"{q['mean']:.0f}" in text
+    assert "rail exit" in text and "(m/s)" in text

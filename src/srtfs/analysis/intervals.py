@@ -44,6 +44,8 @@ def mean_interval(values, level: float = 0.95) -> tuple[float, float]:
     x = _finite(values)
     if x.size < 2:
         return NAN_PAIR
+    if x.min() == x.max():  # a constant: no uncertainty (a summed mean is a few ulps off)
+        return float(x[0]), float(x[0])
     half = sps.t.ppf(0.5 + level / 2.0, x.size - 1) * x.std(ddof=1) / math.sqrt(x.size)
     return float(x.mean() - half), float(x.mean() + half)
 
@@ -56,7 +58,7 @@ def std_interval(values, level: float = 0.95) -> tuple[float, float]:
     if n < 4:
         return NAN_PAIR
     s2 = x.var(ddof=1)
-    if s2 <= 0.0:
+    if s2 <= 0.0 or x.min() == x.max():
         return 0.0, 0.0
     z = sps.norm.ppf(0.5 + level / 2.0)
     trim = sps.trim_mean(x, 1.0 / (2.0 * math.sqrt(n - 4)))

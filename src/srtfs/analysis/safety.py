@@ -25,6 +25,7 @@ import numpy as np
 from srtfs.core.records import STATUS_CODES
 from srtfs.errors import InputError
 
+LAT_FIRST = " (LAT,LON: the latitude first)"
 QUARTER_ALTITUDE_MIN_M = 457.2  # 1,500 ft, 14 CFR 101.25(g)
 APOGEE_PERCENTILE = 99.0
 SIGMA = 3.0  # 14 CFR 101.29(b)(7)
@@ -137,6 +138,14 @@ def _pairs(text: str) -> list[tuple[float, float]]:
     return out
 
 
+def check_lat_lon(lat: float, lon: float, option: str = "--keep-in", hint: str = "") -> None:
+    """InputError naming ``option`` unless -90 <= lat <= 90 and -180 <= lon <= 180 (degrees)."""
+    if not -90.0 <= lat <= 90.0:
+        raise InputError(f"{option}: latitude {lat:g} is outside -90..90 degrees{hint}")
+    if not -180.0 <= lon <= 180.0:
+        raise InputError(f"{option}: longitude {lon:g} is outside -180..180 degrees")
+
+
 def keep_in_zone(text: str, site: dict) -> KeepIn:
     """``ZONE.kml`` (its polygons), ``LAT,LON,RADIUS`` (a circle; radius with units, metres
     when bare) or ``LAT,LON;LAT,LON;LAT,LON;...`` (a polygon of ≥ 3 vertices)."""
@@ -147,7 +156,12 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
 
     lat0, lon0 = site["latitude_deg"], site["longitude_deg"]
     if text.strip().lower().endswith(".kml") or Path(text).is_file():
-        polygons = to_enu(read_polygons(text), site)
+        found = read_polygons(text)
+        for poly in found:
+            for lat, lon in zip(np.asarray(poly.lat_deg, float), np.asarray(poly.lon_deg, float),
+                                strict=True):
+                check_lat_lon(float(lat), float(lon), f"--keep-in {Path(text).name}")
+        polygons = to_enu(found, site)
         return KeepIn(f"{Path(text).name} ({len(polygons)} polygon(s))", polygons=tuple(polygons))
     usage = ("--keep-in: expected ZONE.kml, LAT,LON,RADIUS (a circle, e.g. "
              "'32.99,-106.97,1.5 km') or LAT,LON;LAT,LON;LAT,LON (a polygon), got " + repr(text))
@@ -160,6 +174,7 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
             radius_m = parse_quantity(parts[2], "m")
         except (ValueError, TypeError):
             raise InputError(usage) from None
+        check_lat_lon(lat, lon, hint=LAT_FIRST)
         if not radius_m > 0:
             raise InputError("--keep-in: the circle's radius must be greater than 0")
         east, north = geo.geodetic_to_enu(lat0, lon0, lat, lon)
@@ -171,6 +186,8 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
         raise InputError(usage) from None
     if len(pairs) < 3:
         raise InputError("--keep-in: a polygon needs at least three LAT,LON vertices")
+    for lat, lon in pairs:
+        check_lat_lon(lat, lon, hint=LAT_FIRST)
     lat, lon = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
     (poly,) = to_enu([Polygon("keep-in", lon, lat)], site)
     return KeepIn(f"polygon of {len(pairs)} vertices", polygons=(poly,))
@@ -196,6 +213,7 @@ def body_safety(view, flags: dict[str, np.ndarray], zone: KeepIn | None) -> dict
     nan = float("nan")
     ellipse["center_east_m"] = float(east.mean()) if east.size else nan
     ellipse["center_north_m"] = float(north.mean()) if east.size else nan
+    ellipse["center_latitude_deg"] = ellipse["center_longitude_deg"] = nan  # null: no landing
     if east.size:
         from srtfs import geo
 

@@ -24,7 +24,7 @@ import warnings
 import numpy as np
 import yaml
 
-from srtfs.analysis.stats import event_values
+from srtfs.analysis.stats import event_values, no_spread
 from srtfs.core.records import EVENT_UNITS
 from srtfs.errors import InputError
 from srtfs.montecarlo.sources import GUSTS, NOISE_INPUT, NOISE_PREFIX, is_source
@@ -46,7 +46,7 @@ def check_targets(targets) -> tuple[str, ...]:
 def src(x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, float]:
     """(SRC per column, R²) of the least-squares fit y ~ 1 + x (rows = flights)."""
     sx, sy = x.std(axis=0, ddof=1), y.std(ddof=1)
-    if not np.isfinite(sy) or sy == 0.0 or y.size <= x.shape[1] + 1:
+    if not np.isfinite(sy) or no_spread(y) or y.size <= x.shape[1] + 1:  # (a constant's std: a few ulps)
         return np.full(x.shape[1], np.nan), float("nan")
     used = sx > 0.0
     z = (x[:, used] - x[:, used].mean(axis=0)) / sx[used]
@@ -106,13 +106,21 @@ def _sobol_target(results, names, y, ok, level, resamples, seed):
     d = len(names)
     rows = y.reshape(d + 2, base).T  # (N, D+2): A, AB_1..AB_D, B of each base sample
     good = np.all(ok.reshape(d + 2, base).T & np.isfinite(rows), axis=1)
-    if good.sum() < 4 or np.nanstd(rows[good]) == 0.0:
+    if good.sum() < 4 or no_spread(rows[good]):
         return None, int(good.sum())
     return sobol_indices(names, rows[good].reshape(-1), level, resamples, seed), int(good.sum())
 
 
 def sensitivity(results, targets=None, level: float = 0.95, resamples: int = 100, seed: int = 0) -> dict:
-    """The ``srtfs sensitivity --json`` object (SPEC §7) of a results store."""
+    """The ``srtfs sensitivity --json`` object (SPEC §7) of a results store. A store of one
+    flight, or a target few flights have, gives undefined spreads and 0/0 fits: the object says
+    so with nulls and a note, without numpy's warnings."""
+    with warnings.catch_warnings(), np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return _sensitivity(results, targets, level, resamples, seed)
+
+
+def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> dict:
     targets = check_targets(targets)
     status = np.asarray(results.status)
     values = event_values(results)

@@ -13,6 +13,9 @@ MAIN_EVENTS: tuple[str, ...] = (
     "rail_exit_speed_mps", "burnout_time_s", "landing_time_s", "landing_distance_m",
 )
 ENVELOPE_KEYS: tuple[str, ...] = ("mean", "std", "min", "max", "count")
+# A spread below this fraction of the values' magnitude is round-off, not spread: the sample
+# standard deviation of a constant is a few ulps, not zero, once its mean is summed.
+SPREAD_RTOL = 1e-12
 
 
 def summary(values) -> dict:
@@ -24,16 +27,29 @@ def summary(values) -> dict:
         return {"mean": nan, "std": nan, "min": nan, "max": nan,
                 "p2_5": nan, "p50": nan, "p97_5": nan, "count": 0}
     p2_5, p50, p97_5 = np.quantile(x, [0.025, 0.5, 0.975])
+    lo, hi = float(x.min()), float(x.max())
+    std = (0.0 if lo == hi else float(x.std(ddof=1))) if x.size > 1 else nan
     return {
-        "mean": float(x.mean()),
-        "std": float(x.std(ddof=1)) if x.size > 1 else nan,
-        "min": float(x.min()),
-        "max": float(x.max()),
+        "mean": min(max(float(x.mean()), lo), hi),  # a constant's mean is the constant
+        "std": std,
+        "min": lo,
+        "max": hi,
         "p2_5": float(p2_5),
         "p50": float(p50),
         "p97_5": float(p97_5),
         "count": int(x.size),
     }
+
+
+def no_spread(values) -> bool:
+    """True when the finite values are one number, to within ``SPREAD_RTOL`` of their size
+    (False when there is none)."""
+    x = np.asarray(values, dtype=float).ravel()
+    x = x[np.isfinite(x)]
+    if x.size == 0:
+        return False
+    lo, hi = float(x.min()), float(x.max())
+    return hi - lo <= SPREAD_RTOL * max(abs(lo), abs(hi))
 
 
 def event_values(results) -> dict[str, np.ndarray]:

@@ -79,16 +79,44 @@ def _print_json(obj: Any) -> None:
     typer.echo(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
 
 
+MAX_LEVELS = 1000  # a start:stop:step range of more CEP levels is surely a typo
+
+
+def _level_range(text: str) -> list[float]:
+    """``"10:90:20"`` → [10, 30, 50, 70, 90]: the stop is included when it lands on the grid."""
+    items = [item.strip() for item in text.split(":")]
+    if len(items) != 3:
+        fail(f"--levels: a range is start:stop:step (e.g. 10:90:10), got {text.strip()!r}")
+    try:
+        start, stop, step = (float(item) for item in items)
+    except ValueError:
+        fail(f"--levels: {text.strip()!r} is not a range of numbers; expected start:stop:step "
+             "(e.g. 10:90:10)")
+    if not all(math.isfinite(v) for v in (start, stop, step)):
+        fail(f"--levels: expected finite numbers in {text.strip()!r}")
+    if step == 0 or (stop - start) * step < 0:
+        fail(f"--levels: step {items[2]!r} never reaches the stop {items[1]!r}")
+    count = math.floor((stop - start) / step * (1 + 1e-9) + 1e-9) + 1
+    if count > MAX_LEVELS:
+        fail(f"--levels: {text.strip()!r} gives {count} levels; at most {MAX_LEVELS}")
+    return [round(start + i * step, 12) for i in range(count)]
+
+
 def parse_levels(text: str) -> tuple[float, ...]:
-    """``"25,50,90"`` → (25.0, 50.0, 90.0); usage errors name ``--levels``."""
+    """``"25,50,90"`` → (25.0, 50.0, 90.0), or a range ``"10:90:20"`` → (10, 30, 50, 70, 90);
+    usage errors name ``--levels``."""
     from srtfs.analysis.cep import check_levels
 
     values = []
-    for item in text.split(","):
-        try:
-            values.append(float(item.strip()))
-        except ValueError:
-            fail(f"--levels: {item.strip()!r} is not a number; expected percentages like 50,90")
+    if ":" in text:
+        values = _level_range(text)
+    else:
+        for item in text.split(","):
+            try:
+                values.append(float(item.strip()))
+            except ValueError:
+                fail(f"--levels: {item.strip()!r} is not a number; expected percentages like "
+                     "50,90 or a range like 10:90:10")
     try:
         return check_levels(values)
     except InputError as exc:
@@ -325,7 +353,8 @@ def plot(
     from srtfs.core.records import TRAJECTORY_UNITS
     from srtfs.render import plots
 
-    output_folder(output, "-o", PLOT_FILES, inputs=[results], overwrite=overwrite)
+    names = (*PLOT_FILES, "sensitivity.png") if with_sensitivity else PLOT_FILES
+    output_folder(output, "-o", names, inputs=[results], overwrite=overwrite)
     res = _open_body(results, body)
     zone = landing_zone(res)
     try:

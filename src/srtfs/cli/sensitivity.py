@@ -7,7 +7,8 @@ import pathlib
 import typer
 
 from srtfs.cli.app import app, out_console
-from srtfs.cli.results import RESULTS_ARG, _open, _print_json, _require_success
+from srtfs.cli.outputs import output_file
+from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open, _print_json, _require_success
 
 
 @app.command()
@@ -19,6 +20,7 @@ def sensitivity(
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
     plot: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                              help="Also write a tornado chart of the shares."),
+    overwrite: bool = OVERWRITE,
 ) -> None:
     """Each dispersed input's share of each target's variance: standardised regression
     coefficients with R², and Sobol first-order and total indices where the store holds a
@@ -30,6 +32,7 @@ def sensitivity(
     from srtfs.analysis.sensitivity import sensitivity as analyse
 
     chosen = check_targets(target)
+    output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
     res = _open(results)
     _require_success(res, results)
     out = analyse(res, chosen)

@@ -7,7 +7,18 @@ import pathlib
 from rich.console import Group
 from rich.text import Text
 
-from srtfs.render.tables import _label, _table, _with_unit, fmt
+from srtfs.render.tables import (
+    CI_HEADS,
+    _label,
+    _table,
+    _with_unit,
+    ci_pairs,
+    coordinates_table,
+    digits,
+    fmt,
+    geodetic,
+    label_column,
+)
 
 BAR_WIDTH = 10  # characters of a share of 1 in the table's bar
 
@@ -29,7 +40,8 @@ def _pm(value, pair) -> str:
 def sensitivity_tables(out: dict, ranked) -> Group:
     """One table per target: inputs ranked by share (SRC² or Sobol indices with intervals)."""
     sobol = out["design"] == "sobol"
-    parts: list = [Text(f"{out['flights']} flights, {out['design']} design"
+    flights = f"{out['flights']} flight" + ("" if out["flights"] == 1 else "s")
+    parts: list = [Text(f"{flights}, {out['design']} design"
                         + (f" (N = {out['base_samples']} base samples)" if sobol else ""))]
     for target, entry in out["targets"].items():
         label, unit = _label(target)
@@ -62,22 +74,29 @@ def sensitivity_tables(out: dict, ranked) -> Group:
 
 
 def stats_ci_table(stats: dict) -> Group:
-    """Each event's mean, σ and percentiles with their confidence intervals."""
+    """Each event's mean, σ and percentiles with their confidence intervals: the low end on a
+    row's first line, the high end on its second, so no number is cut at 80 columns; the
+    landing latitude and longitude (6 decimals) in a table of their own."""
     level = next((s["ci"]["level"] for s in stats["events"].values() if "ci" in s), 0.95)
-    table = _table(f"{100 * level:g} % confidence intervals (low–high) over the successful flights")
-    table.add_column("event", no_wrap=True)
-    for col in ("mean", "std", "2.5 %", "50 %", "97.5 %"):
+    table = _table(f"{100 * level:g} % confidence intervals over the successful flights")
+    label_column(table)
+    table.add_column("", no_wrap=True)
+    for col in CI_HEADS:
         table.add_column(col, justify="right", no_wrap=True)
+    coordinates = {}
     for name, s in stats["events"].items():
+        if geodetic(name):
+            coordinates[name] = s
+            continue
         label, unit = _label(name)
-        digits = 3 if unit == "" else 1
-        ci = s.get("ci", {})
-
-        def cell(key, ci=ci, digits=digits):
-            lo, hi = ci.get(key, (None, None))
-            return f"{fmt(lo, digits)}–{fmt(hi, digits)}"
-        table.add_row(Text(_with_unit(label, unit)), *(cell(k) for k in ("mean", "std", "p2_5", "p50", "p97_5")))
-    return Group(table)
+        pairs = ci_pairs(s)
+        n = digits(name, unit, [v for pair in pairs for v in pair])
+        table.add_row(Text(_with_unit(label, unit)), "low\nhigh",
+                      *(f"{fmt(lo, n)}\n{fmt(hi, n)}" for lo, hi in pairs))
+    parts: list = [table]
+    if coordinates:
+        parts.append(coordinates_table(coordinates, ci=True))
+    return Group(*parts)
 
 
 def cep_ci_table(zone: dict) -> Group:

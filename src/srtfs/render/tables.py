@@ -30,6 +30,25 @@ _SUFFIX_UNITS = (("_mps2", "m/s²"), ("_mps", "m/s"), ("_deg", "°"), ("_pa", "P
                  ("_s", "s"), ("_n", "N"), ("_kg", "kg"))
 
 
+GEODETIC = ("_latitude_deg", "_longitude_deg")  # coordinates: 6 decimals (0.1 m), own table
+BIG = 1e5  # numbers this large are shown without decimals: a column stays 8 characters wide
+
+
+def geodetic(name: str) -> bool:
+    return name.endswith(GEODETIC)
+
+
+def digits(name: str, unit: str, values) -> int:
+    """Decimals of a row: 6 for a latitude or longitude, 3 for a number without unit, 1
+    otherwise, and none once the row holds a number of ``BIG`` or more (``max q 177918``)."""
+    if geodetic(name):
+        return 6
+    finite = [abs(float(v)) for v in values if v is not None and math.isfinite(float(v))]
+    if finite and max(finite) >= BIG:
+        return 0
+    return 3 if unit == "" else 1
+
+
 def _unit(name: str) -> str:
     return next((u for suffix, u in _SUFFIX_UNITS if name.endswith(suffix)), "")
 
@@ -73,8 +92,18 @@ def _with_unit(label: str, unit: str) -> str:
     return f"{label} ({unit})" if unit else label
 
 
+STATS_KEYS = ("mean", "std", "min", "p2_5", "p97_5", "max")
+STATS_HEADS = ("mean", "std", "min", "2.5 %", "97.5 %", "max")  # the median is in --json
+
+
+def label_column(table: Table, head: str = "event") -> None:
+    """The row labels: folded onto more lines when the numbers need the width (never cut)."""
+    table.add_column(head, overflow="fold")
+
+
 def stats_table(stats: dict, failures: dict[str, int] | None = None) -> Group:
-    """Counts, the apogee 'mean ± 2σ' line and a table of every event's statistics."""
+    """Counts, the apogee 'mean ± 2σ' line, a table of every event's statistics and the
+    landing point's latitude and longitude (degrees, 6 decimals) in a table of their own."""
     counts = f"{stats['flights']} flights: {stats['succeeded']} succeeded, {stats['failed']} failed"
     if stats.get("not_flown"):
         counts += f", {stats['not_flown']} not flown yet (incomplete store)"
@@ -83,16 +112,56 @@ def stats_table(stats: dict, failures: dict[str, int] | None = None) -> Group:
         parts.append(Text(f"  {n} × {reason}", style="yellow"))
     parts.append(apogee_line(stats))
     table = _table("Event statistics over the successful flights")
-    table.add_column("event", no_wrap=True)
-    for col in ("mean", "std", "min", "2.5 %", "97.5 %", "max"):  # median: in --json
+    label_column(table)
+    for col in STATS_HEADS:
         table.add_column(col, justify="right", no_wrap=True)
+    coordinates = {}
     for name, s in stats["events"].items():
+        if geodetic(name):
+            coordinates[name] = s
+            continue
         label, unit = _label(name)
-        digits = 3 if unit == "" else 1
-        table.add_row(Text(_with_unit(label, unit)), *(fmt(s[k], digits) for k in
-                      ("mean", "std", "min", "p2_5", "p97_5", "max")))
+        n = digits(name, unit, (s[k] for k in STATS_KEYS))
+        table.add_row(Text(_with_unit(label, unit)), *(fmt(s[k], n) for k in STATS_KEYS))
     parts.append(table)
+    if coordinates:
+        parts.append(coordinates_table(coordinates))
     return Group(*parts)
+
+
+CI_KEYS = ("mean", "std", "p2_5", "p50", "p97_5")
+CI_HEADS = ("mean", "std", "2.5 %", "50 %", "97.5 %")
+
+
+def ci_pairs(s: dict) -> list:
+    """The (low, high) intervals of an event's ``ci`` entry, in ``CI_KEYS`` order."""
+    ci = s.get("ci", {})
+    return [tuple(ci.get(k) or (None, None)) for k in CI_KEYS]
+
+
+def coordinates_table(events: dict, ci: bool = False) -> Table:
+    """Latitudes and longitudes (one column each), the statistics as rows: six decimals
+    (0.11 m of latitude) do not fit beside each other in 80 columns. With ``ci``, their
+    confidence intervals instead, the low end above the high end."""
+    title = "Landing point over the successful flights (degrees)"
+    if ci:
+        level = next((s["ci"]["level"] for s in events.values() if "ci" in s), 0.95)
+        title = f"{100 * level:g} % confidence intervals of the landing point (degrees)"
+    table = _table(title)
+    table.add_column("", no_wrap=True)
+    if ci:
+        table.add_column("", no_wrap=True)
+    for name in events:
+        table.add_column(_label(name)[0], justify="right", no_wrap=True)
+    if ci:
+        pairs = {name: ci_pairs(s) for name, s in events.items()}
+        for i, head in enumerate(CI_HEADS):
+            table.add_row(head, "low\nhigh", *(f"{fmt(p[i][0], 6)}\n{fmt(p[i][1], 6)}"
+                                               for p in pairs.values()))
+        return table
+    for key, head in zip(STATS_KEYS, STATS_HEADS, strict=True):
+        table.add_row(head, *(fmt(s[key], 6) for s in events.values()))
+    return table
 
 
 def cep_table(zone: dict) -> Group:
@@ -150,9 +219,10 @@ def compare_table(result: dict) -> Group:
 
     def row(label: str, r: dict, factor: float = 1.0) -> None:
         p = r["predicted"]
-        table.add_row(label, fmt(r["measured"] / factor),
-                      f"{fmt(p['mean'] / factor)} ± {fmt(2 * p['std'] / factor)}",
-                      f"{fmt(p['p2_5'] / factor)} – {fmt(p['p97_5'] / factor)}",
+        n = digits("", "m", (r["measured"] / factor, p["p2_5"] / factor, p["p97_5"] / factor))
+        table.add_row(label, fmt(r["measured"] / factor, n),
+                      f"{fmt(p['mean'] / factor, n)} ± {fmt(2 * p['std'] / factor, n)}",
+                      f"{fmt(p['p2_5'] / factor, n)} – {fmt(p['p97_5'] / factor, n)}",
                       f"{r['percentile']:.1f}",
                       Text("yes", style="green") if r["within_2sigma"] else Text("no", style="red"))
 
