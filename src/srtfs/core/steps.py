@@ -176,10 +176,10 @@ def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
 
 @jit(inline="always")
 def _diverged(y, rows):
-    for r in range(rows):
-        if not abs(y[r]) <= DIVERGED:  # NaN fails the comparison too
-            return True
-    return False
+    bad = False
+    for r in range(rows):  # (no early exit: one branch after the loop)
+        bad |= not abs(y[r]) <= DIVERGED  # NaN fails the comparison too
+    return bad
 
 
 @jit(inline="always")
