@@ -120,6 +120,16 @@ def _copy(src, dst):
 
 
 @jit(inline="always")
+def _accept(y1, y, rows, ascent):
+    """The step's end state into y; in the ascent, the body axis kept a unit vector."""
+    for r in range(rows):
+        y[r] = y1[r]
+    if ascent:
+        nb = math.sqrt(y[BX] ** 2 + y[BX + 1] ** 2 + y[BZ] ** 2)
+        y[BX], y[BX + 1], y[BZ] = y[BX] / nb, y[BX + 1] / nb, y[BZ] / nb
+
+
+@jit(inline="always")
 def work_size(n_terms, n_devices):
     """Floats of scratch ``fly_one`` needs: its state, stage and knob arrays, carved at its start."""
     return 3 + 2 + 2 + GUST_RING + 3 + AIR_MEMO + 2 * n_terms + KNOBS + 4 * STATE_SIZE + (END + 1) * STATE_SIZE \
@@ -292,6 +302,11 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         if blown:
             code, phase = ST_NAN, DONE
             break
+        if not need_end and phase != RAIL and t_new < te - TIME_TOL_S:
+            # a quiet step: no state event crossed (``_needs_end``) and no time event reached
+            t = t_new
+            _accept(y1, y, rows, phase == ASCENT)
+            continue
         f1 = k[END]
         s_rail = s_apo = s_land = math.inf
         free = phase != RAIL
@@ -416,11 +431,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             code = ST_RAIL
             phase = DONE
         t = t_new
-        for r in range(rows):
-            y[r] = y1[r]
-        if phase == ASCENT:  # keep the body axis a unit vector
-            nb = math.sqrt(y[BX] ** 2 + y[BX + 1] ** 2 + y[BZ] ** 2)
-            y[BX], y[BX + 1], y[BZ] = y[BX] / nb, y[BX + 1] / nb, y[BZ] / nb
+        _accept(y1, y, rows, phase == ASCENT)
     status[i] = code
     steps[i] = counter  # accepted steps (the noise counter), for the benchmarks' steps per second
     ev[I_MAX_V] = math.sqrt(peak_v2) if peak_v2 > -math.inf else math.nan
