@@ -251,7 +251,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                 _copy(y, yi)
             elif s < stages:
                 ts = t + C[s] * h
-                stage_state(y, k, s, h, rows, yi)
+                if rows == STATE_SIZE:  # (trip counts the compiler knows: two unrolled copies)
+                    stage_state(y, k, s, h, STATE_SIZE, yi)
+                else:
+                    stage_state(y, k, s, h, CANOPY_ROWS, yi)
             else:
                 ts = t + h
                 _copy(y1, yi)
@@ -272,7 +275,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                     drag_rate = math.sqrt((ax * ax + ay * ay + az * az) / v2)
             if s == stages - 1:
                 _copy(y, y1)
-                solution(y, k, h, rows, extrapolate, y1, err)
+                if rows == STATE_SIZE:
+                    solution(y, k, h, STATE_SIZE, extrapolate, y1, err)
+                else:
+                    solution(y, k, h, CANOPY_ROWS, extrapolate, y1, err)
                 if adaptive:
                     norm = error_norm_1d(err, y, y1, rows, STATE_SIZE, sf[F_RTOL], sf[F_ATOL])
                     h_adapt = h * adapt_factor(norm)
