@@ -264,7 +264,7 @@ def test_resolved_yaml_round_trip(cfg, tmp_path):
 )
 @given(
     dry_mass=st.floats(1.5, 500.0),  # the dispersion's ±5σ band (0.25 kg) stays above 0 kg
-    wind_speed=st.floats(3.0, 30.0),  # the uniform [2, 8] moves with it: its low stays ≥ 0
+    wind_speed=st.floats(0.0, 30.0),  # the uniform [2, 8] moves with it, clipped at 0 m/s
     elevation=st.floats(60.0, 87.5),  # and its ±5σ band (0.5°) below 90°
     cd_scale=st.floats(0.5, 2.0),
 )
@@ -315,8 +315,12 @@ def test_a_changed_nominal_takes_its_dispersion_along(cfg):
     np.testing.assert_allclose([e["wind.speed"].low, e["wind.speed"].high], [4.0, 10.0], rtol=1e-12)
     np.testing.assert_allclose(e["rocket.dry_cg"].values, np.add(d["rocket.dry_cg"].values, 0.1), rtol=1e-12)
     assert e["rocket.dry_mass"] == d["rocket.dry_mass"]  # no level: it follows the nominal already
-    with pytest.raises(ConfigError, match=r"uniform's range \[-3, 3\].*moved with wind.speed from 5 to 0"):
-        with_values(cfg, {"wind.speed": 0.0})
+    # bounds moved out of the key's valid range are clipped into it (wind 0 ± 3 m/s: [0, 3])
+    clipped = with_values(cfg, {"wind.speed": 0.0}).uncertainty.dispersions["wind.speed"]
+    assert (clipped.low, clipped.high) == (0.0, 3.0)
+    # an unbounded level that leaves it is an error naming both
+    with pytest.raises(ConfigError, match=r"motor.thrust_scale.*moved with motor.thrust_scale from 1 to 0.1"):
+        with_values(cfg, {"motor.thrust_scale": 0.1})
 
 
 def test_with_values_rebuilds_tables_and_validates(cfg):

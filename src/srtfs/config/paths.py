@@ -229,6 +229,7 @@ def with_values(cfg, values: dict[str, Any]):
     did, so a sweep's point flies its dispersion about the swept value. Levels left out follow
     the nominal anyway, and ``%`` levels are re-resolved against it."""
     from srtfs.config.loader import revalidate
+    from srtfs.config.plausible import key_range
 
     data = cfg.user_dict()
     candidates = schema_paths(cfg)
@@ -255,6 +256,7 @@ def with_values(cfg, values: dict[str, Any]):
             level = getattr(spec, field)
             raw[field] = [v + now - old for v in level] if field == "values" else level + now - old
             moved.append(f"{dotted} from {old:g} to {now:g}")
+        _clip_bounds(raw, key_range(new, dotted))
     if not moved:
         return new
     try:
@@ -265,6 +267,22 @@ def with_values(cfg, values: dict[str, Any]):
 
 
 LEVELS = ("mean", "low", "high", "mode", "values")  # a dispersion's levels (not its spreads)
+
+
+def _clip_bounds(raw: dict, valid) -> None:
+    """A moved dispersion's ``low``/``high`` kept inside the key's valid range (a wind speed
+    swept to 0 with a uniform of ±3 m/s about it draws from [0, 3] m/s); its ``mean`` and
+    ``mode`` inside the bounds. Only bounds written as numbers; an empty range is left to fail."""
+    low, high = raw.get("low"), raw.get("high")
+    if not all(isinstance(v, (int, float)) for v in (low, high)):
+        return
+    low, high = max(float(low), valid.low), min(float(high), valid.high)
+    if not low < high:
+        return
+    raw["low"], raw["high"] = low, high
+    for field in ("mean", "mode"):
+        if isinstance(raw.get(field), (int, float)):
+            raw[field] = min(max(float(raw[field]), low), high)
 
 
 def _percent(raw) -> bool:
