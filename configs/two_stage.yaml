@@ -50,7 +50,7 @@ stages:
     separation: {trigger: burnout, delay: 1 s}
     recovery:
       - {name: booster_chute, cd_area: 1.2 m^2, deploy: apogee, delay: 1 s}
-    tumble_cd_area: 0.16 m^2         # used only if the booster flies without recovery
+    tumble_cd_area: 0.16 m^2         # its drag area while no recovery device is open
   - name: sustainer
     rocket:
       diameter: 4 in

@@ -114,7 +114,7 @@ def two_stage(n=1, settings=None, seed=1, body="sustainer", cd=0.0, remake=None,
     upper = params(n, dry_mass_kg=SUSTAINER_DRY_KG, propellant_mass_kg=SUSTAINER_PROP_KG, config_index=1.0,
                    ignition_delay_s=IGNITION_DELAY_S, **base)
     lower = params(n, dry_mass_kg=BOOSTER_DRY_KG, propellant_mass_kg=BOOSTER_PROP_KG, config_index=2.0,
-                   point_mass=1.0, **base)
+                   point_mass=1.0, tumble_cd_area_m2=cd * np.pi * 0.1524**2 / 4, **base)
     segments = [stack, upper if body == "sustainer" else lower]
     vehicles = [booster, sustainer, booster] if remake is None else remake([booster, sustainer, booster])
     return fly(vehicles, segments, settings or Settings(), flight_keys(seed, np.arange(n)), (), np.arange(n))

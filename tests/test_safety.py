@@ -281,3 +281,18 @@ def test_every_flight_failed_keeps_the_ellipse_keys(tmp_path, capsys):
     capsys.readouterr()
     assert main(["safety", str(path)]) == 0  # the table too
     assert "Traceback" not in capsys.readouterr().err
+
+
+def test_outcomes_count_what_went_wrong_first():
+    # an ignition fails (or is inhibited) before any chute is asked to open: it is the
+    # flight's outcome even when a device's failure was drawn too
+    from srtfs.analysis.safety import outcomes
+
+    status = np.array([8, 8, 6, 0, 3, 9])
+    flags = {"drogue_failed": np.array([True, False, True, True, True, False]),
+             "ignition_failed": np.array([True, True, False, False, False, False])}
+    got = outcomes(status, flags)
+    assert got["ignition_failed"] == 2 and got["drogue_failed"] == 2  # flights 3 and 4
+    assert got["upper_stage_not_ignited_speed_below_ignition_min_speed"] == 1
+    assert got["stages_never_separated"] == 1
+    assert got["nominal"] == 0 and sum(got.values()) == status.size

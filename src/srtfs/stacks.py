@@ -28,8 +28,6 @@ from srtfs.core.phases import SEPARATION_TRIGGERS
 from srtfs.core.vehicle import FlightParams, Vehicle
 from srtfs.flight import build_params, build_vehicle, stage_config
 
-BROADSIDE_CD = 1.2  # a cylinder across the flow (Hoerner, Fluid-Dynamic Drag, 1965, ch. 3)
-
 
 @dataclass(frozen=True)
 class BodyPath:
@@ -47,16 +45,6 @@ def _stage_values(values: dict, name: str) -> dict:
     own = {k[len(prefix):]: v for k, v in values.items() if k.startswith(prefix)}
     shared = {k: v for k, v in values.items() if not k.startswith("stages.")}
     return shared | own
-
-
-def _tumbling(veh: Vehicle, stage, ref_area_m2: float) -> Vehicle:
-    """A separated stage's vehicle: its motor and recovery, a constant drag coefficient."""
-    area = stage.tumble_cd_area
-    if area is None:
-        area = BROADSIDE_CD * stage.rocket.length * stage.rocket.diameter
-    cd = np.full((2, 1), area / ref_area_m2)
-    return replace(veh, aero_mach=np.array([0.0, 100.0]), aero_alpha_deg=np.array([0.0]), cd_power_off=cd,
-                   cd_power_on=cd, cn_alpha_per_rad=np.zeros((2, 1)), cp_m=np.zeros((2, 1)), damping=None)
 
 
 def _unburnt(p: FlightParams, offset_m: float) -> list:
@@ -131,8 +119,8 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
     paths = [BodyPath(stages[top].name, vehicles, stacks)]
     for k in range(top):  # a lower stage: the stacks up to its separation, then itself alone
         p = own[k][1]
-        alone = replace(p, config_index=np.full(n, float(len(vehicles) + k)), point_mass=np.ones(n))
+        alone = replace(p, config_index=np.full(n, float(len(vehicles) + k)), point_mass=np.ones(n),
+                        tumble_cd_area_m2=np.full(n, stages[k].tumble_drag_area_m2))
         paths.append(BodyPath(stages[k].name, None, stacks[:k + 1] + [alone]))
-    tumbling = [_tumbling(own[k][0], stages[k], float(np.mean(own[k][1].ref_area_m2))) for k in range(top)]
-    every = vehicles + tumbling
+    every = vehicles + [own[k][0] for k in range(top)]  # a lone lower stage: its own drag under canopy
     return [replace(path, vehicles=every) for path in paths]

@@ -84,12 +84,20 @@ def _status_label(code: int) -> str:
     return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
 
 
+STAGING = (5, 6, 7, 8, 9)  # status codes of the staging (an upper stage unlit, no separation)
+
+
 def outcomes(status: np.ndarray, flags: dict[str, np.ndarray]) -> dict[str, int]:
-    """Each flown flight counted once: its first failure draw (in device order, then
-    ignition), else its status failure, else ``nominal``."""
+    """Each flown flight counted once, by what went wrong first in its flight: its ignition
+    (the drawn failure, or a staging status: inhibited, never separated), else its first
+    failed recovery device (in device order), else its status failure, else ``nominal``."""
     status = np.asarray(status)
     flown = status >= 0
     label = np.full(status.size, "", dtype=object)
+    if "ignition_failed" in flags:  # the ignition comes before any recovery device
+        label[flags["ignition_failed"] & flown] = "ignition_failed"
+    for code in STAGING:
+        label[(label == "") & (status == code)] = _status_label(code)
     for name, flag in flags.items():
         label[(label == "") & flag & flown] = name
     for code in np.unique(status[status > 0]):

@@ -130,6 +130,9 @@ def check_stack(stages: list[Stage]) -> None:
         top = i == len(stages) - 1
         if top and stage.separation is not None:
             raise ValueError(f"{key}.separation: the top stage has nothing above it to separate")
+        if top and stage.tumble_cd_area is not None:
+            raise ValueError(f"{key}.tumble_cd_area: the top stage flies its own aerodynamics to the "
+                             "ground; tumble_cd_area is for a stage below it, once separated")
         if not top and stage.separation is None:
             raise ValueError(f"{key}.separation: a stage with a stage above needs a separation "
                              "(trigger: burnout | time | altitude)")

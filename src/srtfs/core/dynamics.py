@@ -245,7 +245,9 @@ def canopy(t_s, y, out, aux, p, kn, vehicle, around, deploy_t, devices, hints):
     airspeed = math.sqrt(speed2)
     mach = airspeed / a
     cd_body = drag_coefficient(aero, mach, hints)
-    cda = deployed_area(t_s, deploy_t, devices) + cd_body * kn[K_CD] * p.ref_area_m2
+    opened = deployed_area(t_s, deploy_t, devices)
+    tumbling = p.point_mass != 0.0 and opened == 0.0  # a separated lower stage with nothing open
+    cda = opened + (p.tumble_cd_area_m2 * kn[K_CD] if tumbling else cd_body * kn[K_CD] * p.ref_area_m2)
     k = rho * cda * airspeed * (0.5 / m)  # (the mass's division off the chain from the state)
     out[E], out[N], out[U] = y[VE], y[VN], y[VU]
     out[VE], out[VN], out[VU] = -k * rx, -k * ry, -k * rz - g

@@ -65,6 +65,7 @@ from srtfs.core.phases import (
     SEP_ALTITUDE,
     ST_NAN,
     ST_NO_APOGEE,
+    ST_NO_SEPARATION,
     ST_OK,
     ST_RAIL,
     ST_TIMEOUT,
@@ -75,6 +76,7 @@ from srtfs.core.phases import (
 )
 from srtfs.core.records import EVENT_NAMES
 from srtfs.core.steps import (
+    _accept,
     _base_knobs,
     _canopy_step,
     _diverged,
@@ -117,16 +119,6 @@ END = 6  # the row of k holding f(t + h, y1)
 def _copy(src, dst):
     for r in range(src.shape[0]):
         dst[r] = src[r]
-
-
-@jit(inline="always")
-def _accept(y1, y, rows, ascent):
-    """The step's end state into y; in the ascent, the body axis kept a unit vector."""
-    for r in range(rows):
-        y[r] = y1[r]
-    if ascent:
-        nb = math.sqrt(y[BX] ** 2 + y[BX + 1] ** 2 + y[BZ] ** 2)
-        y[BX], y[BX + 1], y[BZ] = y[BX] / nb, y[BX + 1] / nb, y[BZ] / nb
 
 
 @jit(inline="always")
@@ -212,6 +204,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
     apogee_done, burnout_done = False, False
     last_j = -1
     te = -math.inf  # the next time event (none searched yet)
+    sep_at = math.nan  # an altitude separation's time once its altitude is crossed (plus its delay)
     peak_v2 = peak_mach = peak_a2 = peak_q = -math.inf
     code = ST_TIMEOUT
     while phase != DONE:
@@ -226,7 +219,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         grid_next = (math.floor(t * inv_output + 1e-9) + 1.0) * output_dt  # steps end on the grid
         h = min(h, grid_next - t)
         if te <= t + TIME_TOL_S:  # reached, or an event moved the times (te = -inf): search again
-            t_other = t_ign if pending_ignition else _sep_time(p, tb) if seg < n_seg - 1 else math.nan
+            t_other = t_ign if pending_ignition else _sep_time(p, tb, sep_at) if seg < n_seg - 1 else math.nan
             te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
                                   t_other)
         if te - t > TIME_TOL_S:
@@ -289,7 +282,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                 if blown:
                     break
                 sep_alt = p.separation_altitude_m if seg < n_seg - 1 and \
-                    p.separation_trigger == SEP_ALTITUDE else math.inf
+                    p.separation_trigger == SEP_ALTITUDE and math.isnan(sep_at) else math.inf
                 need_end = _needs_end(phase, y, y1, rail, p.rail_length_m, apogee_done, deploy_t, dev,
                                       triggers, t, h, ev[I_APO_T], n_dev, sep_alt)
                 if not need_end:
@@ -338,13 +331,17 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         t_apogee = t + s_apo * h if apo_c else ev[I_APO_T]
         s_sep = math.inf  # a separation ending this segment: at a time, or at an altitude climbing
         if seg < n_seg - 1:
-            when = _sep_time(p, tb)
+            when = _sep_time(p, tb, sep_at)
             if not math.isnan(when):
                 if when <= t + h + 1e-12:
                     s_sep = min(max((when - t) / h, 0.0), 1.0) if h > 0.0 else 0.0
             elif p.separation_trigger == SEP_ALTITUDE and y[U] < p.separation_altitude_m <= y1[U]:
                 alt = p.separation_altitude_m
-                s_sep = hermite_root(y[U] - alt, k[0, U], y1[U] - alt, f1[U], h)
+                s_cross = hermite_root(y[U] - alt, k[0, U], y1[U] - alt, f1[U], h)
+                if p.separation_delay_s > 0.0:  # the separation itself is a time event, later
+                    sep_at, te = t + s_cross * h + p.separation_delay_s, -math.inf
+                else:
+                    s_sep = s_cross
         for d in range(dev.shape[0]):
             s_dep[d] = math.inf
             if d >= n_dev or not math.isinf(deploy_t[d]):
@@ -404,7 +401,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         if s_sep < math.inf and s_sep <= s_sw + 1e-12:  # into the next segment's body
             if math.isnan(ev[I_SEPARATION]):
                 ev[I_SEPARATION] = t_new
-            seg, te = seg + 1, -math.inf
+            seg, te, sep_at = seg + 1, -math.inf, math.nan
             p = fp[i, seg]
             n_dev = dev.shape[0] if seg == n_seg - 1 else 0
             vehicle = _segment(p, t_new, t_ign, motors, oxs, fus, aeros, config_f, si)
@@ -428,6 +425,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             ev[I_LAND_T], ev[I_LAND_E], ev[I_LAND_N] = t_new, y1[E], y1[N]
             ev[I_LAND_V] = math.sqrt(y1[VE] ** 2 + y1[VN] ** 2 + y1[VU] ** 2)
             code = (ign_code if ign_code != 0 else ST_OK) if apogee_done else ST_NO_APOGEE
+            if seg < n_seg - 1 and apogee_done:  # (a separation altitude above the apogee, say)
+                code = ST_NO_SEPARATION
             phase = DONE
         elif t_new >= max_time - TIME_TOL_S:
             code = ST_TIMEOUT if apogee_done else ST_NO_APOGEE

@@ -59,6 +59,7 @@ ST_INHIBIT_TILT = _code("upper stage not ignited: tilt beyond ignition.max_tilt"
 ST_INHIBIT_SPEED = _code("upper stage not ignited: speed below ignition.min_speed")
 ST_INHIBIT_ALTITUDE = _code("upper stage not ignited: altitude below ignition.min_altitude")
 ST_IGNITION_FAILED = _code("upper stage ignition failed")
+ST_NO_SEPARATION = _code("stages never separated (the stack landed before its separation)")
 
 DIVERGED = 1e7  # |position| (m), |velocity| (m/s) or |rate| beyond this is a numerical blow-up
 TIME_TOL_S = 1e-9

@@ -80,6 +80,7 @@ STATUS_CODES: dict[int, str] = {
     6: "upper stage not ignited: speed below ignition.min_speed",
     7: "upper stage not ignited: altitude below ignition.min_altitude",
     8: "upper stage ignition failed",
+    9: "stages never separated (the stack landed before its separation)",
 }
 
 

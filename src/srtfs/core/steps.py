@@ -175,6 +175,16 @@ def _record(samples, b, j, cap, y, k0, aux, phase, downrange):
 
 
 @jit(inline="always")
+def _accept(y1, y, rows, ascent):
+    """The step's end state into y; in the ascent, the body axis kept a unit vector."""
+    for r in range(rows):
+        y[r] = y1[r]
+    if ascent:
+        nb = math.sqrt(y[BX] ** 2 + y[BX + 1] ** 2 + y[BZ] ** 2)
+        y[BX], y[BX + 1], y[BZ] = y[BX] / nb, y[BX + 1] / nb, y[BZ] / nb
+
+
+@jit(inline="always")
 def _diverged(y, rows):
     bad = False
     for r in range(rows):  # (no early exit: one branch after the loop)
@@ -216,8 +226,10 @@ def _segment_state(p, t_s, t_ign_before, motors, oxs, fus, config_f):
     c = int(p.config_index)
     if p.point_mass != 0.0 or t_s == 0.0:
         t_ign = t_ign_before
+    elif not math.isnan(p.ignition_time_s):  # never before the separation it follows
+        t_ign = max(p.ignition_time_s, t_s)
     else:
-        t_ign = p.ignition_time_s if not math.isnan(p.ignition_time_s) else t_s + p.ignition_delay_s
+        t_ign = t_s + p.ignition_delay_s
     tb = t_ign + config_f[c, 1] * p.burn_time_scale
     burnt = motor_state(math.inf, p, motors[c], oxs[c], fus[c], int(config_f[c, 2]), config_f[c, 0], 1.0, False)
     return c, t_ign, tb, burnt
@@ -235,15 +247,16 @@ def _segment(p, t_s, t_ign_before, motors, oxs, fus, aeros, config_f, si):
 
 
 @jit(inline="always")
-def _sep_time(p, tb):
-    """The time of a timed separation ending the segment (burnout + delay, or a time); NaN when
-    it separates at an altitude or not at all."""
+def _sep_time(p, tb, sep_at):
+    """The time of the separation ending the segment: burnout, a time, or (``sep_at``, NaN
+    until then) the crossing of its altitude, each plus its delay; NaN while it is not known or
+    when the segment does not separate."""
     trig = p.separation_trigger
     if trig == SEP_BURNOUT:
         return tb + p.separation_delay_s
     if trig == SEP_TIME:
-        return p.separation_time_s
-    return math.nan
+        return p.separation_time_s + p.separation_delay_s
+    return sep_at
 
 
 @jit(inline="always")

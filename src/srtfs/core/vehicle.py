@@ -106,7 +106,8 @@ class FlightParams:
     ignition_min_speed_mps: np.ndarray
     ignition_min_altitude_m: np.ndarray
     ignition_failed: np.ndarray  # 1: the drawn outcome is a failed ignition
-    point_mass: np.ndarray
+    point_mass: np.ndarray  # 1: a separated lower stage, flown as a point mass
+    tumble_cd_area_m2: np.ndarray  # its drag area while no recovery device is open (tumble_cd_area)
 
     @property
     def size(self) -> int:
@@ -149,6 +150,7 @@ _DEFAULTS = {  # fields a caller may leave out
     "ignition_min_altitude_m": lambda values: -np.inf,
     "ignition_failed": lambda values: 0.0,
     "point_mass": lambda values: 0.0,
+    "tumble_cd_area_m2": lambda values: 0.0,
 }
 
 

@@ -1,0 +1,109 @@
+"""Staging times and separated bodies on configs/two_stage.yaml, flown deterministically (no
+wind gusts, no dispersions, no failures): separation delays of every trigger, an ignition
+time before an altitude separation, a separation never reached, the booster under its chute."""
+
+from __future__ import annotations
+
+import math
+import pathlib
+
+import numpy as np
+import pytest
+import yaml
+
+import srtfs
+from srtfs.config import load_config_text
+from srtfs.errors import ConfigError
+from srtfs.runner import run
+
+TWO_STAGE = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
+R_DRY = 287.05  # J/(kg K), dry air
+G_SITE = 9.791  # m/s², WGS84 normal gravity at 33° N, 1.4 km (Moritz 1980: 9.7959 at sea level)
+
+
+def det(change=None):
+    data = yaml.safe_load(TWO_STAGE.read_text())
+    data["wind"]["turbulence_intensity"] = 0.0
+    data.pop("uncertainty", None)
+    for stage in data["stages"]:
+        for device in stage.get("recovery", []):
+            device.pop("failure_probability", None)
+        if "ignition" in stage:
+            stage["ignition"].pop("failure_probability", None)
+    if change:
+        change(data["stages"][0], data["stages"][1], data)
+    return load_config_text(yaml.safe_dump(data), base_dir=TWO_STAGE.parent, source_name=str(TWO_STAGE))
+
+
+def fly(tmp_path, cfg, name="s"):
+    res = srtfs.open_results(run(cfg, tmp_path / f"{name}.h5", flights=1, workers=1))
+    return res, res.body("booster")
+
+
+@pytest.fixture(scope="module")
+def nominal(tmp_path_factory):
+    return fly(tmp_path_factory.mktemp("nominal"), det())
+
+
+def test_every_separation_trigger_waits_its_delay(tmp_path, nominal):
+    top, _ = nominal
+    burnout = float(top.body("booster").events["burnout_time_s"][0])
+    np.testing.assert_allclose(top.events["separation_time_s"][0], burnout + 1.0, atol=1e-9)  # burnout + 1 s
+
+    def timed(booster, sustainer, data):
+        booster["separation"] = {"trigger": "time", "time": "5.5 s", "delay": "0.5 s"}
+    top, _ = fly(tmp_path, det(timed), "timed")
+    np.testing.assert_allclose(top.events["separation_time_s"][0], 6.0, atol=1e-9)
+    np.testing.assert_allclose(top.events["ignition_time_s"][0], 8.0, atol=1e-9)  # its 2 s after
+
+    def at_altitude(delay):
+        def change(booster, sustainer, data):
+            booster["separation"] = {"trigger": "altitude", "altitude": "1000 m", "delay": f"{delay} s"}
+        return change
+    now, _ = fly(tmp_path, det(at_altitude(0.0)), "alt0")
+    later, _ = fly(tmp_path, det(at_altitude(0.3)), "alt3")
+    crossing = float(now.events["separation_time_s"][0])
+    assert 3.0 < crossing < 6.0
+    np.testing.assert_allclose(later.events["separation_time_s"][0], crossing + 0.3, atol=1e-9)
+
+
+def test_an_ignition_time_before_an_altitude_separation_lights_at_the_separation(tmp_path):
+    def change(booster, sustainer, data):
+        booster["separation"] = {"trigger": "altitude", "altitude": "1000 m"}
+        sustainer["ignition"] = {"time": "4.0 s", "max_tilt": "20 deg", "min_speed": "40 m/s"}
+    top, _ = fly(tmp_path, det(change))
+    separation = float(top.events["separation_time_s"][0])
+    assert separation > 4.0  # the stack climbs past 1000 m after 4 s
+    np.testing.assert_allclose(top.events["ignition_time_s"][0], separation, atol=1e-9)
+    burn = float(top.events["burnout_time_s"][0]) - separation
+    np.testing.assert_allclose(burn, 3.45, atol=0.02)  # the L1395's whole curve, from its start
+
+
+def test_a_separation_never_reached_is_a_failure_of_both_bodies(tmp_path):
+    def change(booster, sustainer, data):
+        booster["separation"] = {"trigger": "altitude", "altitude": "5000 m"}  # the stack peaks ≈ 4.1 km
+    res = srtfs.open_results(run(det(change), tmp_path / "never.h5", flights=1, workers=1))
+    assert res.status[0] == 9 and res.body("booster").status[0] == 9  # "stages never separated"
+    assert math.isnan(res.events["separation_time_s"][0])
+
+
+def test_the_booster_under_its_chute_falls_at_the_chutes_terminal_speed(nominal):
+    # v = sqrt(2 m g / (rho CdA)) with CdA the chute's 1.2 m² (plus the body's axial 0.52 x
+    # 81 cm², 0.35 %): the tumble area (0.16 m², 13 %) applies only while nothing is open
+    _, booster = nominal
+    mass = np.asarray(booster.trajectories["mass_kg"])[0]
+    mass = float(mass[np.isfinite(mass)][-1])
+    rho = 86000.0 / (R_DRY * 303.15)  # the site's air at the pad (dry; humidity: < 0.5 %)
+    chute = math.sqrt(2.0 * mass * G_SITE / (rho * (1.2 + 0.52 * math.pi * 0.1016 ** 2 / 4)))
+    vz = np.asarray(booster.trajectories["vertical_speed_mps"])[0]
+    speed = -float(vz[np.isfinite(vz)][-1])  # the last sample before landing (the wind drifts it sideways)
+    np.testing.assert_allclose(speed, chute, rtol=0.015)
+    tumbled = math.sqrt(2.0 * mass * G_SITE / (rho * (1.2 + 0.16)))
+    assert abs(speed - tumbled) > 0.04 * tumbled
+
+
+def test_tumble_cd_area_on_the_top_stage_is_refused():
+    def change(booster, sustainer, data):
+        sustainer["tumble_cd_area"] = "0.2 m^2"
+    with pytest.raises(ConfigError, match="stages.sustainer.tumble_cd_area: the top stage flies its own"):
+        det(change)
