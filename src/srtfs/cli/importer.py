@@ -40,7 +40,7 @@ def import_design(
     stored simulation's Thrust series. A multi-stage design becomes a `stages:` config (one
     entry per stage, bottom first).
 
-    Example: srtfs import rocket.ork -o rocket/ && srtfs run rocket/rocket.yaml
+    Example: srtfs import rocket.ork -o rocket/ && srtfs check rocket/<name>.yaml (the name it prints)
     """
     from srtfs.importer import import_ork
 

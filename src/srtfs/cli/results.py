@@ -262,7 +262,7 @@ def stats(
 def cep(
     results: pathlib.Path = RESULTS_ARG,
     levels: str = typer.Option(DEFAULT_LEVELS_TEXT, "--levels", metavar="P,P,...",
-                               help="CEP percentages, comma-separated."),
+                               help="CEP percentages, comma-separated or start:stop:step."),
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the landing zone as KML."),
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
@@ -312,7 +312,7 @@ def kml_command(
     output: pathlib.Path = typer.Option(..., "-o", "--output", metavar="OUT.kml",
                                         help="The KML file to write.", show_default=False),
     levels: str = typer.Option(DEFAULT_LEVELS_TEXT, "--levels", metavar="P,P,...",
-                               help="CEP rings to draw, comma-separated percentages."),
+                               help="CEP rings to draw: percentages, comma-separated or start:stop:step."),
     body: str | None = body_option("Only this body of a multi-stage flight (default: all "
                                    "bodies, a folder each)."),
     overwrite: bool = OVERWRITE,
