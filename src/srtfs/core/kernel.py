@@ -267,10 +267,11 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                     v2 = max(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2, 1.0)
                     drag_rate = math.sqrt((ax * ax + ay * ay + az * az) / v2)
             if s == stages - 1:
-                _copy(y, y1)
                 if rows == STATE_SIZE:
                     solution(y, k, h, STATE_SIZE, extrapolate, y1, err)
-                else:
+                else:  # the rows a canopy does not step keep y's values
+                    for r in range(CANOPY_ROWS, STATE_SIZE):
+                        y1[r] = y[r]
                     solution(y, k, h, CANOPY_ROWS, extrapolate, y1, err)
                 if adaptive:
                     norm = error_norm_1d(err, y, y1, rows, STATE_SIZE, sf[F_RTOL], sf[F_ATOL])
