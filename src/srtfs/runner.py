@@ -19,9 +19,11 @@ import json
 import math
 import shutil
 import signal
+import sys
 import tempfile
 import threading
 import time
+import traceback
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -127,7 +129,14 @@ def _signals_deferred():
         for sig, handler in previous.items():
             signal.signal(sig, handler)
     for sig in dict.fromkeys(caught):
+        stop_requested.set()
         previous[sig](sig, None)
+
+
+# Set by a stop signal (the CLI's SIGINT/SIGTERM handler, a deferred one above): the run stops
+# after the chunk it is writing even when the KeyboardInterrupt raised for it was swallowed (one
+# raised inside a callback of the garbage collector is only printed, "Exception ignored").
+stop_requested = threading.Event()
 
 
 def _open_resumed(out: Path, flights: int | None, seed: int | None):
@@ -239,37 +248,83 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
         chunks = execute(batch, workers, client)
         try:
             for chunk in chunks:
+                chunk = _with_geodetic(design.placed(chunk, shifts), site)
+                if not memory:
+                    try:  # (a write that meets a full disk can leave the file unreadable)
+                        budget.check_room(out, chunk)
+                    except budget.DiskFull:
+                        state["broken"] = True  # no /history written now: a resume rebuilds it
+                        raise
                 with _signals_deferred():
-                    writer.write_chunk(_with_geodetic(design.placed(chunk, shifts), site))
+                    try:
+                        writer.write_chunk(chunk)
+                    except (OSError, RuntimeError) as exc:  # the disk or file system refused it
+                        state["broken"] = True  # (h5py raises RuntimeError for a failed flush)
+                        raise budget.DiskFull(f"writing the store failed ({str(exc).split('(')[0].strip()}); "
+                                              f"{budget.free_text(out)}") from None
                 state["done"] += chunk.flights.size
                 state["failed"] += int(np.sum(chunk.status > 0))
                 if on_progress:
                     on_progress(Progress(state["done"], flights, time.perf_counter() - state["t0"],
                                          state["failed"], state["check"]))
+                if stop_requested.is_set():
+                    raise KeyboardInterrupt
         finally:
             if hasattr(chunks, "close"):
                 with _signals_deferred():
                     chunks.close()
 
+    hook = sys.unraisablehook
+    stop_requested.clear()
+    if not memory:
+        _quiet_h5py_teardown()
     try:
         if until is None:
             fly(tasks)
         else:
             _fly_until(writer, until, tasks, workers, fly, state, on_progress)
         complete = True
-    except (KeyboardInterrupt, WorkerLost) as exc:
+    except (KeyboardInterrupt, WorkerLost, budget.DiskFull) as exc:
         why = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
         if memory:
             raise RunError(f"{why} after {writer.done_flights} of {writer.flights} flights "
                            "(srtfs.simulate keeps no store to resume)") from None
-        raise RunError(
+        error = RunError(
             f"{why}: {writer.done_flights} of {writer.flights} flights are saved in {out}; "
             f"`srtfs run CONFIG -o {out} --resume` flies the rest"
-        ) from None
+        )
+        error.broken_store = bool(state.get("broken"))  # the CLI then exits without h5py's teardown
+        raise error from None
     finally:
         with _signals_deferred():
-            writer.finalize(complete=complete)
-            writer.close()
+            try:
+                if not state.get("broken"):  # (after a failed write only the close: no more writes)
+                    writer.finalize(complete=complete)
+            except (OSError, RuntimeError):  # a full disk again: the stored chunks stay
+                if complete:
+                    raise
+            finally:
+                try:
+                    writer.close()
+                except (OSError, RuntimeError):  # a file the disk refused: the error above says so
+                    if not state.get("broken"):
+                        raise
+                finally:
+                    sys.unraisablehook = hook
+
+
+def _quiet_h5py_teardown() -> None:
+    """While a run writes its store: after a write the disk refused, h5py's objects report the
+    failed flushes as they are freed ("Exception ignored in ... __dealloc__"); the run's own
+    one-line error says what happened."""
+    previous = sys.unraisablehook
+
+    def hook(unraisable):
+        if "h5py" not in repr(getattr(unraisable, "object", "")) and \
+                "h5py" not in "".join(traceback.format_tb(unraisable.exc_traceback or None) or []):
+            previous(unraisable)
+
+    sys.unraisablehook = hook
 
 
 def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> None:

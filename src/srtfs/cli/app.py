@@ -8,7 +8,9 @@ ships its own copy of click (``typer._click``): its exceptions are the ones caug
 
 from __future__ import annotations
 
+import os
 import re
+import sys
 import warnings
 
 import typer
@@ -184,6 +186,10 @@ def _run(argv: list[str], debug: bool) -> int:
         if debug:
             raise
         err_console.print(f"error: {one_line(exc)}", markup=False)
+        if getattr(exc, "broken_store", False):  # h5py's teardown of a file the disk refused can crash
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(exc.exit_code)
         return exc.exit_code
     except click_exc.NoArgsIsHelpError as exc:
         err_console.print(exc.format_message(), markup=False)

@@ -73,21 +73,26 @@ class _Display:
 
 
 def _raise_interrupt(signum, frame) -> None:
+    from srtfs.runner import stop_requested
+
+    stop_requested.set()  # (the run checks it after every chunk: a swallowed interrupt still stops it)
     raise KeyboardInterrupt
 
 
 @contextlib.contextmanager
 def _sigterm_as_interrupt():
-    """SIGTERM (a batch system's stop) saves the store like Ctrl-C does."""
+    """SIGTERM (a batch system's stop) saves the store like Ctrl-C does; both also set the
+    runner's stop flag."""
     try:
-        previous = signal.signal(signal.SIGTERM, _raise_interrupt)
+        previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:  # not the main thread
         yield
         return
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 @app.command()

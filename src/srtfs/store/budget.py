@@ -15,6 +15,8 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
 from srtfs.errors import InputError
 
@@ -96,3 +98,43 @@ def check(out: Path, est: Estimate, flights: int, keep: int, force: bool,
         raise InputError(f"{out}: the run needs about {human(est.memory_bytes)} of memory ({what}) "
                          f"but {human(memory)} is available; lower simulation.chunk_size or "
                          f"--workers, or use --force")
+
+
+ROOM_MARGIN_BYTES = 2_000_000  # HDF5's own records, the history written at the end
+
+
+class DiskFull(Exception):
+    """The store's disk has too little room for the next chunk (the run stops before writing it)."""
+
+
+def chunk_bytes(chunk) -> int:
+    """The bytes a flown chunk adds to its store at most (uncompressed)."""
+    arrays = [*chunk.trajectories.values(), *chunk.events.values(), *chunk.params.values(), chunk.status]
+    for body in getattr(chunk, "bodies", {}).values():
+        arrays += [*body.trajectories.values(), *body.events.values(), body.status]
+    history = chunk.history
+    arrays += [history.count, history.total, history.total_sq, history.minimum, history.maximum]
+    return int(sum(np.asarray(a).nbytes for a in arrays))
+
+
+def free_text(out: Path) -> str:
+    """'FOLDER has N MB free' of the store's folder, or '' when it cannot be told."""
+    folder = Path(out).parent if str(Path(out).parent) else Path(".")
+    try:
+        return f"{folder} has {human(shutil.disk_usage(folder).free)} free"
+    except OSError:
+        return ""
+
+
+def check_room(out: Path, chunk) -> None:
+    """DiskFull unless the store's folder has room for ``chunk`` twice over plus a margin: a
+    write that meets a full disk can leave an HDF5 file unreadable, so the run stops first."""
+    folder = Path(out).parent if str(Path(out).parent) else Path(".")
+    try:
+        free = shutil.disk_usage(folder).free
+    except OSError:
+        return
+    need = 2 * chunk_bytes(chunk) + ROOM_MARGIN_BYTES
+    if free < need:
+        raise DiskFull(f"{folder} has {human(free)} free, too little for the next chunk "
+                       f"(about {human(need)} with room for the file's own records)")

@@ -370,8 +370,10 @@ class StoreWriter:
                              index, order)
         if restage:
             accumulators.stage(f, int(chunk.chunk), accumulators.as_float(chunk.history))
-        # Status last: a flight counts as flown once everything else of its chunk is stored;
-        # only then are its history sums folded (a resume can discard an unfolded chunk).
+        # Status last: a flight counts as flown once everything else of its chunk is stored (on
+        # disk: flushed first); only then are its history sums folded (a resume can discard an
+        # unfolded chunk).
+        f.flush()
         write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
         f.flush()
         accumulators.fold(f)

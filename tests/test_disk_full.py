@@ -1,0 +1,99 @@
+"""A disk that fills during a run: the run stops with one line (exit 1) before the write that
+would leave the store unreadable, or right after a write the disk refused; the flights saved
+stay readable and a resume completes the store as one go would have written it."""
+
+from __future__ import annotations
+
+import collections
+import pathlib
+
+import numpy as np
+import pytest
+
+import srtfs
+from srtfs.cli import main
+from srtfs.config import load_config
+from srtfs.errors import RunError
+from srtfs.runner import run
+from srtfs.store import budget
+from srtfs.store.writer import StoreWriter
+
+TINY = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+FLIGHTS, CHUNK = 60, 20
+
+
+def config():
+    cfg = load_config(TINY)
+    cfg.simulation.chunk_size = CHUNK
+    return cfg
+
+
+def same(a, b):
+    ra, rb = srtfs.open_results(a), srtfs.open_results(b)
+    np.testing.assert_array_equal(ra.status, rb.status)
+    for name, values in ra.events.items():
+        np.testing.assert_array_equal(values, rb.events[name])
+    for name, values in ra.params.items():
+        np.testing.assert_array_equal(values, rb.params[name])
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    return run(config(), tmp_path_factory.mktemp("ref") / "ref.h5", flights=FLIGHTS, workers=1)
+
+
+def test_a_disk_too_full_for_the_next_chunk_stops_the_run_before_it(tmp_path, monkeypatch, reference):
+    usage = collections.namedtuple("usage", "total used free")
+    calls = {"n": 0}
+    real = budget.shutil.disk_usage
+
+    def filling(path):  # room for the start's estimate and two chunks, then a full disk
+        calls["n"] += 1
+        return usage(10**9, 0, 10**9 if calls["n"] <= 3 else 1000)
+    monkeypatch.setattr(budget.shutil, "disk_usage", filling)
+    out = tmp_path / "full.h5"
+    with pytest.raises(RunError, match=r"has 1.0 kB free, too little for the next chunk.*40 of 60 flights are saved"):
+        run(config(), out, flights=FLIGHTS, workers=1)
+    assert int(np.sum(srtfs.open_results(out).status >= 0)) == 40  # readable, what it saved
+    monkeypatch.setattr(budget.shutil, "disk_usage", real)
+    run(None, out, resume=True, workers=1)
+    same(reference, out)
+
+
+def test_a_write_the_disk_refuses_stops_the_run_in_one_line(tmp_path, monkeypatch, capsys, reference):
+    real = StoreWriter.write_chunk
+    calls = {"n": 0}
+
+    def refusing(self, chunk):
+        calls["n"] += 1
+        if calls["n"] == 2:
+            raise RuntimeError("Unable to synchronously flush file (file write failed: errno = 28)")
+        return real(self, chunk)
+    monkeypatch.setattr(StoreWriter, "write_chunk", refusing)
+    out = tmp_path / "refused.h5"
+    path = tmp_path / "tiny.yaml"
+    path.write_text(TINY.read_text().replace("max_time: 200 s}", f"max_time: 200 s, chunk_size: {CHUNK}}}"))
+    monkeypatch.setattr("os._exit", lambda code: (_ for _ in ()).throw(SystemExit(code)))  # (the CLI's exit)
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(path), "-o", str(out), "--flights", str(FLIGHTS), "--workers", "1", "-q"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert info.value.code == 1 and err[-1].startswith("error: writing the store failed (Unable to synchronously")
+    assert "20 of 60 flights are saved" in err[-1] and "--resume" in err[-1]
+    monkeypatch.setattr(StoreWriter, "write_chunk", real)
+    assert main(["run", "-o", str(out), "--resume", "-q", "--workers", "1"]) == 0
+    same(reference, out)
+
+
+def test_a_stop_whose_interrupt_was_swallowed_still_stops_the_run(tmp_path, reference):
+    # a KeyboardInterrupt raised inside a garbage-collector callback is only printed; the stop
+    # flag the CLI's signal handler sets stops the run after the chunk it is writing
+    from srtfs import runner
+
+    def swallowed(progress):
+        runner.stop_requested.set()  # (as the handler does; its raise lost)
+
+    out = tmp_path / "stopped.h5"
+    with pytest.raises(RunError, match=r"interrupted: 20 of 60 flights are saved"):
+        run(config(), out, flights=FLIGHTS, workers=1, on_progress=swallowed)
+    run(None, out, resume=True, workers=1)
+    same(reference, out)
