@@ -62,3 +62,45 @@ def test_other_threads_fly_serially(recorded):
     worker.join()
     assert out == [False, [0, 1]] and engine.parallel_here()  # (the test runs on the main thread)
     assert [parallel for *_, parallel in recorded] == [False, False]
+
+
+def _server(reply: bytes | None):
+    """A local TCP server that answers every connection with ``reply`` (None: never answers)."""
+    import socket
+    import threading
+
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    sock.listen(8)
+    held = []
+
+    def serve():
+        while True:
+            try:
+                conn, _ = sock.accept()
+            except OSError:
+                return
+            held.append(conn)
+            if reply is not None:
+                conn.sendall(reply)
+
+    threading.Thread(target=serve, daemon=True).start()
+    return sock, f"tcp://127.0.0.1:{sock.getsockname()[1]}"
+
+
+def test_an_address_that_is_no_dask_scheduler_is_one_line(monkeypatch):
+    pytest.importorskip("distributed")
+    from srtfs.errors import RunError
+    from srtfs.montecarlo import executors
+
+    sock, address = _server(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n")
+    with pytest.raises(RunError, match="cannot reach the Dask scheduler"):
+        with executors.cluster(address):
+            pass
+    sock.close()
+    monkeypatch.setattr(executors, "CONNECT_TIMEOUT_S", 2.0)
+    sock, address = _server(None)
+    with pytest.raises(RunError, match="no Dask scheduler answered within 2 s"):
+        with executors.cluster(address):
+            pass
+    sock.close()

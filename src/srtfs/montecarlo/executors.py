@@ -87,14 +87,41 @@ def cluster(address: str):
         from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
-    try:
-        client = Client(address, timeout="10s", set_as_default=False)
-    except OSError as exc:
-        raise RunError(f"--scheduler {address}: cannot reach the Dask scheduler ({exc})") from None
+    client = _connect(Client, address)
     try:
         yield client
     finally:
         client.close()
+
+
+CONNECT_TIMEOUT_S = 30.0  # a server that accepts the connection but never answers as Dask does
+
+
+def _connect(client_class, address: str):
+    """A ``Client`` of the scheduler at ``address``, or a one-line RunError: nobody listening,
+    something else listening (an HTTP server's reply is no Dask message), or no answer at all."""
+    import threading
+
+    got: dict = {}
+
+    def connect() -> None:
+        try:
+            got["client"] = client_class(address, timeout="10s", set_as_default=False)
+        except Exception as exc:  # noqa: BLE001 - whatever the other end made of it
+            got["error"] = exc
+
+    thread = threading.Thread(target=connect, daemon=True)
+    thread.start()
+    thread.join(CONNECT_TIMEOUT_S)
+    if "client" in got:
+        return got["client"]
+    if "error" in got:
+        exc = got["error"]
+        why = str(exc) if isinstance(exc, OSError) else \
+            f"what answers there is no Dask scheduler: its reply gave {type(exc).__name__}"
+        raise RunError(f"--scheduler {address}: cannot reach the Dask scheduler ({why.splitlines()[0][:200]})")
+    raise RunError(f"--scheduler {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+                   "(is it a Dask scheduler's address?)")
 
 
 def check_cluster(client, address: str) -> None:
@@ -110,6 +137,8 @@ def check_cluster(client, address: str) -> None:
 
 def run_dask(tasks: Iterable[ChunkTask], client) -> Iterator[ChunkResult]:
     """The tasks on the cluster of ``client`` (``cluster``), at most 2 chunks per worker at once."""
+    from concurrent.futures import CancelledError  # (distributed's FutureCancelledError is one)
+
     from distributed import KilledWorker, as_completed
 
     workers = max(1, len(client.scheduler_info().get("workers", {})))
@@ -121,6 +150,9 @@ def run_dask(tasks: Iterable[ChunkTask], client) -> Iterator[ChunkResult]:
             result = fut.result()
         except KilledWorker:
             raise WorkerLost("a worker process died (killed or out of memory)") from None
+        except (CancelledError, OSError) as exc:  # the scheduler went away (its connection lost)
+            why = getattr(exc, "reason", None) or type(exc).__name__
+            raise WorkerLost(f"lost the Dask scheduler ({why})") from None
         yield result
         task = next(tasks, None)
         if task is not None:
