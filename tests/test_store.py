@@ -350,6 +350,10 @@ def test_a_store_being_written_is_said_to_be_so_not_damaged(tmp_path):
         with pytest.raises(StoreError, match="an srtfs run is writing this store now") as info:
             open_results(path)
         assert "overwrite" not in str(info.value) and "damaged" not in str(info.value)
+        (tmp_path / "sub").mkdir()
+        (tmp_path / "sub" / "link.h5").symlink_to(path)  # a reader through a link sees it too
+        with pytest.raises(StoreError, match="an srtfs run is writing this store now"):
+            open_results(tmp_path / "sub" / "link.h5")
     finally:
         holder.kill()
         holder.wait()

@@ -25,11 +25,17 @@ def lock_path(path: Path) -> Path:
 
 
 def being_written(path) -> bool:
-    """Whether a writer holds the lock of the store at ``path`` now (a reader cannot open it)."""
+    """Whether a writer holds the lock of the store at ``path`` now (a reader cannot open it);
+    through a link too (the writer's lock is beside the name it was given)."""
     if fcntl is None:
         return False
+    real = Path(path).resolve()
+    return _locked(lock_path(Path(path))) or (real != Path(path).absolute() and _locked(lock_path(real)))
+
+
+def _locked(lock: Path) -> bool:
     try:
-        fd = os.open(lock_path(path), os.O_RDONLY)
+        fd = os.open(lock, os.O_RDONLY)
     except OSError:
         return False
     try:
