@@ -228,7 +228,7 @@ def _naming(key: str, source: str | None, read, *args) -> None:
     try:
         read(*args)
     except FormatError as exc:
-        if "(named by " in exc.message:  # an inner read named its own key already
+        if "(named by " in exc.message or key in exc.path:  # named already (an inline table: its key)
             raise
         where = f"{key} in {source}" if source else key
         raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
