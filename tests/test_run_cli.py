@@ -110,3 +110,11 @@ def test_undispersible_key_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "rocket.length" in err and "sweep" in err
     assert not (tmp_path / "geo.h5").exists()
+
+
+def test_the_summary_of_a_run_where_every_flight_failed_shows_no_nan_apogee():
+    from srtfs.render.tables import run_summary_line
+
+    stats = {"flights": 3, "failed": 3, "events": {"apogee_agl_m": {"mean": float("nan"), "std": float("nan")}}}
+    text = run_summary_line("x.h5", stats, None, 1.0)
+    assert "nan" not in text and "failures: 3 of 3" in text

@@ -241,7 +241,7 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float) -> 
     """The few lines `srtfs run` ends with: apogee mean ± 2σ, CEP50/90, failures, speed."""
     ap = stats["events"].get("apogee_agl_m", {})
     lines = [f"{stats['flights']} flights in {elapsed_s:.1f} s ({stats['flights'] / max(elapsed_s, 1e-9):,.0f} flights/s) -> {path}"]
-    if ap and ap.get("mean") is not None:
+    if ap and ap.get("mean") is not None and math.isfinite(ap["mean"]):  # (none: every flight failed)
         m, s = ap["mean"], ap.get("std") or 0.0
         lines.append(f"apogee {m:,.0f} m ± {2 * s:,.0f} m (2σ)  =  {m / 0.3048:,.0f} ft ± {2 * s / 0.3048:,.0f} ft AGL")
     if zone is not None:
