@@ -118,3 +118,5 @@ def test_the_summary_of_a_run_where_every_flight_failed_shows_no_nan_apogee():
     stats = {"flights": 3, "failed": 3, "events": {"apogee_agl_m": {"mean": float("nan"), "std": float("nan")}}}
     text = run_summary_line("x.h5", stats, None, 1.0)
     assert "nan" not in text and "failures: 3 of 3" in text
+    stats["flights"] = 1000  # a resume that flew the last 400: its speed is of those
+    assert "1000 flights (400 flown now) in 2.0 s (200 flights/s)" in run_summary_line("x.h5", stats, None, 2.0, 400)

@@ -174,7 +174,7 @@ def run(
         finally:
             display.close()
     if not quiet:
-        _summary(path, time.perf_counter() - t0)
+        _summary(path, time.perf_counter() - t0, start_done)
     _all_failed(path)
 
 
@@ -237,7 +237,7 @@ def _until(specs):
     return Until(list(specs))
 
 
-def _summary(path: Path, elapsed_s: float) -> None:
+def _summary(path: Path, elapsed_s: float, start_done: int = 0) -> None:
     from srtfs.analysis.cep import landing_zone
     from srtfs.analysis.stats import event_statistics
     from srtfs.render.tables import run_summary_line
@@ -246,7 +246,8 @@ def _summary(path: Path, elapsed_s: float) -> None:
     res = open_results(path)
     stats = event_statistics(res)
     zone = landing_zone(res, (50, 90)) if res.ok.any() else None
-    out_console.print(run_summary_line(path, stats, zone, elapsed_s), markup=False)
+    out_console.print(run_summary_line(path, stats, zone, elapsed_s, stats["flights"] - start_done),
+                      markup=False)
     if res.convergence:
         from srtfs.render.sensitivity import convergence_line
 

@@ -237,10 +237,14 @@ def compare_table(result: dict) -> Group:
     return Group(*parts)
 
 
-def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float) -> str:
-    """The few lines `srtfs run` ends with: apogee mean ± 2σ, CEP50/90, failures, speed."""
+def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flown: int | None = None) -> str:
+    """The few lines `srtfs run` ends with: apogee mean ± 2σ, CEP50/90, failures, speed
+    (of the ``flown`` flights this process flew: a resume's, else all)."""
     ap = stats["events"].get("apogee_agl_m", {})
-    lines = [f"{stats['flights']} flights in {elapsed_s:.1f} s ({stats['flights'] / max(elapsed_s, 1e-9):,.0f} flights/s) -> {path}"]
+    flown = stats["flights"] if flown is None else flown
+    now = "" if flown == stats["flights"] else f" ({flown:,} flown now)"
+    lines = [f"{stats['flights']} flights{now} in {elapsed_s:.1f} s ({flown / max(elapsed_s, 1e-9):,.0f} "
+             f"flights/s) -> {path}"]
     if ap and ap.get("mean") is not None and math.isfinite(ap["mean"]):  # (none: every flight failed)
         m, s = ap["mean"], ap.get("std") or 0.0
         lines.append(f"apogee {m:,.0f} m ± {2 * s:,.0f} m (2σ)  =  {m / 0.3048:,.0f} ft ± {2 * s / 0.3048:,.0f} ft AGL")
