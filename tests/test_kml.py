@@ -107,3 +107,53 @@ def test_small_batch_draws_every_landing_without_trajectory(tmp_path):
     folders = _folders(path)
     assert len(folders["Landing points"].findall("k:Placemark", NS)) == 300
     assert "Mean trajectory" not in folders
+
+
+def _zone_kml(tmp_path, site, n=2000, flights=None, east0=-300.0):
+    rng = np.random.default_rng(7)
+    east = rng.normal(east0, 150.0, n)
+    north = 0.6 * east + rng.normal(900.0, 50.0, n)
+    res = types.SimpleNamespace(events={"landing_east_m": east, "landing_north_m": north},
+                                status=np.zeros(n, np.int8), site=site)
+    zone = landing_zone(res, levels=(50, 99))
+    e, nn, idx = successful_landings(res)
+    lat, lon = landing_geodetic(res, idx)
+    landings = (lat, lon, ring_index(e, nn, zone)) + ((flights,) if flights is not None else ())
+    return landing_kml(tmp_path / "z.kml", zone, site, landings), zone, (east, north)
+
+
+def test_ellipses_keep_their_orientation_against_the_landings_near_a_pole(tmp_path):
+    # the ellipse is of the landings' covariance in the pad's frame: drawn there, not about the
+    # mean point with north at the mean (near a pole those norths differ by tens of degrees)
+    site = {"latitude_deg": 89.99124, "longitude_deg": 10.0, "elevation_m": 0.0}
+    path, zone, (east, north) = _zone_kml(tmp_path, site)
+    mean = np.array([zone["mean_landing"]["east_m"], zone["mean_landing"]["north_m"]])
+    for mark, e in zip(_folders(path)["Dispersion ellipses"].findall("k:Placemark", NS), zone["ellipses"], strict=True):
+        ring = _coords(mark)
+        ve, vn = geo.geodetic_to_enu(site["latitude_deg"], site["longitude_deg"], ring[:, 1], ring[:, 0])
+        d = np.hypot(ve - mean[0], vn - mean[1])
+        tip = int(np.argmax(d))
+        bearing = np.degrees(np.arctan2(ve[tip] - mean[0], vn[tip] - mean[1])) % 180.0
+        assert abs((bearing - e["orientation_deg"] + 90.0) % 180.0 - 90.0) < 0.5
+        np.testing.assert_allclose(d.max(), e["semi_major_m"], rtol=1e-3)
+
+
+def test_rings_wind_counter_clockwise_across_the_antimeridian(tmp_path):
+    site = {"latitude_deg": -40.0, "longitude_deg": 179.9999, "elevation_m": 0.0}
+    path, zone, _ = _zone_kml(tmp_path, site, east0=0.0)  # the landings straddle 180°
+    folders = _folders(path)
+    for folder in ("CEP rings", "Dispersion ellipses"):
+        for mark in folders[folder].findall("k:Placemark", NS):
+            if mark.find(".//k:Polygon", NS) is None:
+                continue  # (the mean landing point)
+            ring = _coords(mark)
+            assert ring[:, 0].max() > 179.0 and ring[:, 0].min() < -179.0  # it crosses
+            ve, vn = geo.geodetic_to_enu(site["latitude_deg"], site["longitude_deg"], ring[:, 1], ring[:, 0])
+            assert np.sum(ve[:-1] * vn[1:] - ve[1:] * vn[:-1]) > 0.0  # counter-clockwise on the ground
+
+
+def test_landing_placemarks_are_named_by_their_flight(tmp_path):
+    flights = np.arange(0, 40, 2)  # every other flight landed
+    path, _, _ = _zone_kml(tmp_path, SITE, n=flights.size, flights=flights)
+    names = [p.find("k:name", NS).text for p in _folders(path)["Landing points"].findall("k:Placemark", NS)]
+    assert names == [f"flight {k + 1}" for k in flights]

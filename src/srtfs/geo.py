@@ -86,12 +86,25 @@ def geodesic_ellipse(
     orientation_deg is the compass bearing of the semi-major axis. Counter-clockwise starting
     at the tip of the semi-major axis, segments + 1 points.
     """
+    east, north = ellipse_offsets(semi_major_m, semi_minor_m, orientation_deg, segments)
+    return _polygon(lat0, lon0, east, north)
+
+
+def ellipse_offsets(semi_major_m: float, semi_minor_m: float, orientation_deg: float,
+                    segments: int = MIN_SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
+    """(east, north) offsets (m) of an ellipse's vertices about its centre, counter-clockwise
+    from the tip of the semi-major axis (``orientation_deg``: its compass bearing)."""
     theta = _angles_rad(segments)
     bearing_rad = np.radians(orientation_deg)
     major = np.array([np.sin(bearing_rad), np.cos(bearing_rad)])  # (east, north) unit vector
     minor = np.array([-major[1], major[0]])  # major turned 90 deg counter-clockwise
     along = semi_major_m * np.cos(theta)
     across = semi_minor_m * np.sin(theta)
-    east = along * major[0] + across * minor[0]
-    north = along * major[1] + across * minor[1]
-    return _polygon(lat0, lon0, east, north)
+    return along * major[0] + across * minor[0], along * major[1] + across * minor[1]
+
+
+def pad_polygon(site_lat: float, site_lon: float, east_m, north_m) -> tuple[np.ndarray, np.ndarray]:
+    """Closed (lons, lats) ring through points given in the pad's east/north frame, placed as
+    the landings are (a geodesic from the pad): an ellipse of the landings' covariance keeps its
+    orientation against them even near a pole, where north at the pad and at the mean differ."""
+    return _polygon(site_lat, site_lon, east_m, north_m)

@@ -178,7 +178,7 @@ def _kml_body(res, name: str | None, levels) -> dict:
     east, north, index = successful_landings(view)
     lat, lon = landing_geodetic(view, index)
     return {"name": name or res.bodies[0], "zone": zone,
-            "landings": (lat, lon, ring_index(east, north, zone)),
+            "landings": (lat, lon, ring_index(east, north, zone), index),
             "trajectory": mean_trajectory_geodetic(view), "failures": failure_landings(res, name)}
 
 

@@ -41,9 +41,11 @@ def _kml_color(rgb: tuple[int, int, int], alpha: int = 255) -> str:
 
 
 def _ccw(lons, lats):
-    """Counter-clockwise (positive shoelace area in the lon/lat plane) closed ring."""
+    """Counter-clockwise (positive shoelace area in the lon/lat plane) closed ring; the winding
+    is measured on longitudes unwrapped across the antimeridian (179.99° next to −179.99°)."""
     lons, lats = np.asarray(lons, dtype=float), np.asarray(lats, dtype=float)
-    area = np.sum(lons[:-1] * lats[1:] - lons[1:] * lats[:-1])
+    flat = np.degrees(np.unwrap(np.radians(lons)))
+    area = np.sum(flat[:-1] * lats[1:] - flat[1:] * lats[:-1])
     if area < 0:
         lons, lats = lons[::-1], lats[::-1]
     if lons[0] != lons[-1] or lats[0] != lats[-1]:
@@ -75,7 +77,8 @@ def _icon(body_index: int) -> str:
 
 
 def _landing_folder(kml, landings, levels: list[str], body_index: int = 0) -> None:
-    lat, lon, ring = (np.asarray(a) for a in landings)
+    lat, lon, ring = (np.asarray(a) for a in landings[:3])
+    flights = np.asarray(landings[3]) if len(landings) > 3 else None  # their flight indices
     n = lat.size
     pick = np.unique(np.linspace(0, n - 1, min(n, MAX_LANDING_PLACEMARKS)).round().astype(int))
     folder = kml.newfolder(name="Landing points")
@@ -93,7 +96,8 @@ def _landing_folder(kml, landings, levels: list[str], body_index: int = 0) -> No
             style.labelstyle.scale = 0
             styles[k] = style
         where = f"inside CEP{levels[k]}" if k < len(levels) else "outside every CEP ring"
-        pnt = folder.newpoint(name=f"landing {i + 1}", coords=[(float(lon[i]), float(lat[i]))],
+        label = f"flight {int(flights[i]) + 1}" if flights is not None else f"landing {i + 1}"
+        pnt = folder.newpoint(name=label, coords=[(float(lon[i]), float(lat[i]))],
                               description=where)
         pnt.style = styles[k]
 
@@ -112,16 +116,16 @@ def _ring_folder(kml, zone: dict) -> None:
                  f"{level} % of the landings lie within {radius_m:.1f} m of the mean landing point")
 
 
-def _ellipse_folder(kml, zone: dict) -> None:
+def _ellipse_folder(kml, zone: dict, site: dict) -> None:
     folder = kml.newfolder(name="Dispersion ellipses")
     mean = zone["mean_landing"]
     for i, e in enumerate(zone.get("ellipses", [])):
         if not np.isfinite(e["semi_major_m"]):
             continue
-        lons, lats = geo.geodesic_ellipse(
-            mean["latitude_deg"], mean["longitude_deg"], e["semi_major_m"], e["semi_minor_m"],
-            e["orientation_deg"], segments=RING_SEGMENTS,
-        )
+        east, north = geo.ellipse_offsets(e["semi_major_m"], e["semi_minor_m"], e["orientation_deg"],
+                                          segments=RING_SEGMENTS)  # in the pad's frame, as the covariance
+        lons, lats = geo.pad_polygon(site["latitude_deg"], site["longitude_deg"], mean["east_m"] + east,
+                                     mean["north_m"] + north)
         name = f"{e['sigma']:g}σ ellipse {e['semi_major_m']:.0f} × {e['semi_minor_m']:.0f} m"
         desc = (f"{100 * e['probability']:.2f} % of a normal scatter; major axis bearing "
                 f"{e['orientation_deg']:.1f}°")
@@ -155,13 +159,13 @@ def _trajectory_folder(kml, trajectory, rgb=TRAJECTORY_RGB) -> None:
     line.style.linestyle.width = 3
 
 
-def _zone_folders(parent, zone: dict, landings, trajectory, failures, body_index: int) -> None:
+def _zone_folders(parent, zone: dict, landings, trajectory, failures, body_index: int, site: dict) -> None:
     levels = [k for k, _ in sorted(zone["cep_m"].items(), key=lambda kv: kv[1])]
     _landing_folder(parent, landings, levels, body_index)
     if failures is not None and len(failures[2]):
         _failure_folder(parent, failures)
     _ring_folder(parent, zone)
-    _ellipse_folder(parent, zone)
+    _ellipse_folder(parent, zone, site)
     if trajectory is not None:
         rgb = BODY_TRAJECTORY_RGB[body_index % len(BODY_TRAJECTORY_RGB)]
         _trajectory_folder(parent, trajectory, rgb)
@@ -171,14 +175,15 @@ def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: s
                 failures=None):
     """Write the KML of a landing zone (``analysis.cep.landing_zone``) to ``path``.
 
-    ``landings`` is (latitude_deg, longitude_deg, ring index) per flight; ``trajectory`` is
+    ``landings`` is (latitude_deg, longitude_deg, ring index[, flight index]) per landing (a
+    placemark is named by its flight, 1-based, as the failure landings are); ``trajectory`` is
     (lon_deg, lat_deg, altitude_msl_m) or None; ``failures`` (latitude_deg, longitude_deg,
     labels) of the failure landings, or None.
     """
     kml = simplekml.Kml(name=name)
     kml.document.description = f"{zone['flights']} successful landings"
     _site_folder(kml, site)
-    _zone_folders(kml, zone, landings, trajectory, failures, 0)
+    _zone_folders(kml, zone, landings, trajectory, failures, 0, site)
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path
@@ -196,7 +201,7 @@ def bodies_kml(path, site: dict, bodies: list[dict], name: str = "srtfs"):
         folder = kml.newfolder(name=body["name"])
         folder.description = f"{body['zone']['flights']} successful landings of {body['name']}"
         _zone_folders(folder, body["zone"], body["landings"], body.get("trajectory"),
-                      body.get("failures"), i)
+                      body.get("failures"), i, site)
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path
