@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs import geo
-from srtfs.config import Config, load_config_text, quantity_unit
+from srtfs.config import Config, load_config, load_config_text, quantity_unit
 from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
@@ -198,14 +198,44 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
         writer = StoreWriter.in_memory(str(out), **layout)
     else:
         writer = StoreWriter.create(out, overwrite=overwrite, **layout)
-    if sobol:
-        writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))
-        writer.write_dataset("design/unit_rows", design.unit_design(len(inputs), base, seed), "1")
-    else:  # the sources without a per-flight value, for ``srtfs sensitivity`` to list
-        writer.set_attrs(design="random", random_sources=json.dumps(noise.random_sources(cfg)))
-    if until is not None:
-        writer.set_attrs(until=json.dumps(until.specs), until_level=until.level, until_cap=flights)
+    try:
+        if sobol:
+            writer.set_attrs(design="sobol", design_base_samples=base, design_inputs=json.dumps(inputs))
+            writer.write_dataset("design/unit_rows", design.unit_design(len(inputs), base, seed), "1")
+        else:  # the sources without a per-flight value, for ``srtfs sensitivity`` to list
+            writer.set_attrs(design="random", random_sources=json.dumps(noise.random_sources(cfg)))
+        if until is not None:
+            writer.set_attrs(until=json.dumps(until.specs), until_level=until.level, until_cap=flights)
+    except BaseException:  # the new store is not left behind, nor its lock held
+        writer.close()
+        if not memory:
+            out.unlink(missing_ok=True)
+        raise
     return writer
+
+
+def _arguments(cfg, flights, seed, workers, until, resume: bool = False):
+    """The API's arguments checked as the CLI checks its options (InputError naming each): a
+    config (or its path), whole numbers, ``until`` an ``Until``."""
+    from numbers import Integral
+
+    if not resume and isinstance(cfg, (str, Path)):
+        cfg = load_config(cfg)
+    if not resume and cfg is None:
+        raise RunError("run needs a config (or resume=True)")
+    if not resume and not isinstance(cfg, Config):
+        raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, "
+                         f"got {type(cfg).__name__}")
+    for name, value, low in (("flights", flights, 1), ("workers", workers, 1), ("seed", seed, None)):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, Integral):
+            raise InputError(f"{name}: expected a whole number, got {value!r}")
+        if low is not None and value < low:
+            raise InputError(f"{name}: must be at least {low}, got {value}")
+    if until is not None and not hasattr(until, "specs"):  # (the runner sits below the analysis)
+        raise InputError(f"until: expected srtfs.analysis.convergence.Until([...criteria]), got {until!r}")
+    return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until
 
 
 def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
@@ -214,6 +244,7 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         until=None, force: bool = False) -> Path:
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
     out = Path(out)
+    cfg, flights, seed, until = _arguments(cfg, flights, seed, workers, until, resume)
     workers = default_workers() if workers is None else max(1, int(workers))
     with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
         if client is not None:  # before any store is opened: a refused cluster changes no file
@@ -390,6 +421,7 @@ def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, w
     is removed when the results are closed or collected (or when the run fails). Either way
     nothing is left behind, and the results are the same.
     """
+    cfg, flights, seed, _ = _arguments(cfg, flights, seed, workers, None)
     if _fits_in_memory(cfg, flights):
         label = Path("<memory>") / f"{cfg.name or 'srtfs'}.h5"
         threads = default_workers() if workers is None else max(1, int(workers))

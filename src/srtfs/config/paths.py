@@ -233,6 +233,8 @@ def with_values(cfg, values: dict[str, Any]):
 
     data = cfg.user_dict()
     candidates = schema_paths(cfg)
+    values = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (str, list)) else v)
+              for k, v in values.items()}  # numpy numbers (np.arange's) as Python's
     for dotted, value in values.items():
         if _schema_walk(dotted) is None or (
             dotted.startswith("recovery.") and dotted not in candidates
