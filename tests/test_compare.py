@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from srtfs.analysis.compare import compare_apogee, compare_log, percentile_of
-from srtfs.errors import RunError
+from srtfs.errors import InputError, RunError
 
 
 def _results(apogee_m, apogee_time_s=None, time_s=None, mean_altitude_m=None):
@@ -43,6 +43,17 @@ def test_compare_apogee_normal_batch():
     far = compare_apogee(res, 2675.0 + 2.5 * 48.0)
     assert far["within_2sigma"] is False
     np.testing.assert_allclose(far["percentile"], 99.38, atol=0.3)  # Φ(2.5) = 0.99379
+
+
+def test_compare_apogee_takes_a_length_with_its_unit():
+    res = _results(np.random.default_rng(5).normal(2675.0, 48.0, 2000))
+    feet = compare_apogee(res, "8777 ft")  # 8777 ft = 2675.2296 m (0.3048 m a foot, exact)
+    np.testing.assert_allclose(feet["measured"], 2675.2296, rtol=1e-12)
+    assert feet["percentile"] == compare_apogee(res, 2675.2296)["percentile"]
+    with pytest.raises(InputError, match="measured apogee"):
+        compare_apogee(res, "8777 kg")
+    with pytest.raises(InputError, match="measured apogee: expected a number of metres"):
+        compare_apogee(res, [1.0])
 
 
 def test_compare_without_successful_flight_is_a_run_error():

@@ -43,11 +43,21 @@ def _successful(results, name: str) -> np.ndarray:
     return values[ok]
 
 
-def compare_apogee(results, measured_m: float) -> dict:
-    """A measured apogee (m AGL) against the predicted apogees of the successful flights."""
-    if not np.isfinite(measured_m):
+def compare_apogee(results, measured_m) -> dict:
+    """A measured apogee (m AGL, or text with a unit: "8777 ft") against the predicted apogees
+    of the successful flights."""
+    if isinstance(measured_m, str):
+        from srtfs.config import parse_quantity
+
+        measured_m = parse_quantity(measured_m, "m", "measured apogee")
+    try:
+        value = float(measured_m)
+    except (TypeError, ValueError):
+        raise InputError(f"measured apogee: expected a number of metres or a length with its unit, "
+                         f"got {measured_m!r}") from None
+    if not np.isfinite(value):
         raise InputError(f"measured apogee {measured_m!r} is not a finite number")
-    return compare_values(_successful(results, "apogee_agl_m"), float(measured_m))
+    return compare_values(_successful(results, "apogee_agl_m"), value)
 
 
 def altitude_rms_m(results, time_s, altitude_m) -> tuple[float, int]:
