@@ -280,17 +280,12 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
         try:
             for chunk in chunks:
                 chunk = _with_geodetic(design.placed(chunk, shifts), site)
-                if not memory:
-                    try:  # (a write that meets a full disk can leave the file unreadable)
-                        budget.check_room(out, chunk)
-                    except budget.DiskFull:
-                        state["broken"] = True  # no /history written now: a resume rebuilds it
-                        raise
+                if not memory:  # (a write that meets a full disk can leave the file unreadable)
+                    budget.check_room(out, chunk)
                 with _signals_deferred():
                     try:
                         writer.write_chunk(chunk)
                     except (OSError, RuntimeError) as exc:  # the disk or file system refused it
-                        state["broken"] = True  # (h5py raises RuntimeError for a failed flush)
                         raise budget.DiskFull(f"writing the store failed ({str(exc).split('(')[0].strip()}); "
                                               f"{budget.free_text(out)}") from None
                 state["done"] += chunk.flights.size
@@ -316,6 +311,7 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
             _fly_until(writer, until, tasks, workers, fly, state, on_progress)
         complete = True
     except (KeyboardInterrupt, WorkerLost, budget.DiskFull) as exc:
+        state["broken"] = isinstance(exc, budget.DiskFull)  # then no /history now: a resume rebuilds it
         why = "interrupted" if isinstance(exc, KeyboardInterrupt) else str(exc)
         if memory:
             raise RunError(f"{why} after {writer.done_flights} of {writer.flights} flights "
@@ -329,19 +325,27 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
     finally:
         with _signals_deferred():
             try:
-                if not state.get("broken"):  # (after a failed write only the close: no more writes)
-                    writer.finalize(complete=complete)
-            except (OSError, RuntimeError):  # a full disk again: the stored chunks stay
-                if complete:
-                    raise
+                _end(writer, complete, bool(state.get("broken")))
             finally:
-                try:
-                    writer.close()
-                except (OSError, RuntimeError):  # a file the disk refused: the error above says so
-                    if not state.get("broken"):
-                        raise
-                finally:
-                    sys.unraisablehook = hook
+                sys.unraisablehook = hook
+
+
+def _end(writer, complete: bool, broken: bool) -> None:
+    """Finalize the store (not after a full disk: no more writes) and close it; a close or an
+    interrupted finalize the disk refuses leaves the stored chunks as they are (the run's error
+    says what happened)."""
+    try:
+        if not broken:
+            writer.finalize(complete=complete)
+    except (OSError, RuntimeError):
+        if complete:
+            raise
+    finally:
+        try:
+            writer.close()
+        except (OSError, RuntimeError):
+            if not broken:
+                raise
 
 
 def _quiet_h5py_teardown() -> None:

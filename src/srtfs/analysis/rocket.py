@@ -24,8 +24,13 @@ MIN_RAIL_EXIT_SPEED_MPS = 15.0  # the usual minimum for fin-stabilised rockets
 
 def cp_at(tables, mach: float) -> float:
     """CP (m from the nose tip) at ``mach`` and the alpha nearest 0."""
+    return _at_zero_alpha(tables, tables.cp_m, mach)
+
+
+def _at_zero_alpha(tables, values, mach: float) -> float:
+    """A (Mach, alpha) table of ``tables`` at ``mach`` and the alpha nearest 0."""
     j = int(np.argmin(np.abs(tables.alpha_deg)))
-    return float(np.interp(mach, tables.mach, tables.cp_m[:, j]))
+    return float(np.interp(mach, tables.mach, values[:, j]))
 
 
 def _scaled_curve(motor) -> tuple[np.ndarray, np.ndarray]:
@@ -183,8 +188,7 @@ def _aero_warnings(rocket, cp_m: float) -> list[str]:
     """A centre of pressure off the body, or a normal force that turns the rocket out of the wind."""
     out = []
     tables = rocket.aerodynamics.tables
-    j = int(np.argmin(np.abs(tables.alpha_deg)))
-    slope = float(np.interp(CHECK_MACH, tables.mach, tables.cn_alpha_per_rad[:, j]))
+    slope = _at_zero_alpha(tables, tables.cn_alpha_per_rad, CHECK_MACH)
     if not 0.0 <= cp_m <= rocket.length:
         out.append(f"the centre of pressure at Mach {CHECK_MACH:g} lies {cp_m:.3g} m from the nose tip, "
                    f"off the body (0-{rocket.length:g} m)")

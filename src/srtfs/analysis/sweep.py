@@ -76,12 +76,20 @@ def _range(key: str, items: list[str], unit: str, si_unit: str) -> list[float]:
     else:
         start, stop, step = (_to_si(i, unit, si_unit, key) for i in items)
         convert = float
-    if step == 0 or (stop - start) * step < 0:
+    count = grid_count(start, stop, step)
+    if count is None:
         raise InputError(f"--vary {key}: step {items[2].strip()!r} never reaches the stop")
-    count = math.floor((stop - start) / step * (1 + GRID_RTOL) + GRID_RTOL) + 1
     if count > MAX_POINTS:
         raise InputError(f"--vary {key}: {count} values; at most {MAX_POINTS}")
     return [convert(round(start + i * step, 12)) for i in range(count)]
+
+
+def grid_count(start: float, stop: float, step: float) -> int | None:
+    """Values of start:stop:step, the stop included when it lands on the grid (to float rounding
+    of decimal steps); None when the step never reaches the stop."""
+    if step == 0 or (stop - start) * step < 0:
+        return None
+    return math.floor((stop - start) / step * (1 + GRID_RTOL) + GRID_RTOL) + 1
 
 
 def parse_vary(text: str) -> tuple[str, list[float]]:

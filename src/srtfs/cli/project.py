@@ -47,8 +47,8 @@ def init(
     files = example_files()
     for rel, _ in files:
         target = directory / rel
-        if kind(target) not in ("missing", None):
-            raise InputError(f"{target}: is {kind(target)}; the example writes a file there")
+        if (what := kind(target)) not in ("missing", None):
+            raise InputError(f"{target}: is {what}; the example writes a file there")
     clashes = [rel for rel, _ in files if (directory / rel).exists()]
     if clashes and not overwrite:
         raise InputError(f"{directory / clashes[0]} exists; use --overwrite to replace the example files")

@@ -94,9 +94,11 @@ def _level_range(text: str) -> list[float]:
              "(e.g. 10:90:10)")
     if not all(math.isfinite(v) for v in (start, stop, step)):
         fail(f"--levels: expected finite numbers in {text.strip()!r}")
-    if step == 0 or (stop - start) * step < 0:
+    from srtfs.analysis.sweep import grid_count  # (the grammar of --vary's ranges)
+
+    count = grid_count(start, stop, step)
+    if count is None:
         fail(f"--levels: step {items[2]!r} never reaches the stop {items[1]!r}")
-    count = math.floor((stop - start) / step * (1 + 1e-9) + 1e-9) + 1
     if count > MAX_LEVELS:
         fail(f"--levels: {text.strip()!r} gives {count} levels; at most {MAX_LEVELS}")
     return [round(start + i * step, 12) for i in range(count)]

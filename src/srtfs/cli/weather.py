@@ -61,12 +61,11 @@ def weather(
 
     lat, lon = _site(at)
     config_time, config_member = None, 0
-    inputs = [file]
-    output_file(out, "-o", inputs=inputs, overwrite=overwrite)  # before any work: nothing is lost
+    given = file
     if file.suffix.lower() in (".yaml", ".yml"):
         file, config_time, config_member, lat0, lon0 = _from_config(file)
         lat, lon = (lat0, lon0) if lat is None else (lat, lon)
-        output_file(out, "-o", inputs=[*inputs, file], overwrite=overwrite)
+    output_file(out, "-o", inputs=[given, file], overwrite=overwrite)  # before the report: nothing is lost
     try:
         report = weather_report(file, time or config_time,
                                 config_member if member is None else member, lat, lon)

@@ -252,13 +252,13 @@ def with_values(cfg, values: dict[str, Any]):
         except ConfigError:
             continue  # no nominal to move from
         raw = data["uncertainty"]["dispersions"][dotted]
-        for field in LEVELS:
-            if now == old or field not in raw or _percent(raw[field]):
-                continue
+        fields = [f for f in LEVELS if now != old and f in raw and not _percent(raw[f])]
+        for field in fields:
             level = getattr(spec, field)
             raw[field] = [v + now - old for v in level] if field == "values" else level + now - old
+        if fields:
             moved.append(f"{dotted} from {old:g} to {now:g}")
-        _clip_bounds(raw, key_range(new, dotted))
+            _clip_bounds(raw, key_range(new, dotted))
     if not moved:
         return new
     try:
@@ -288,6 +288,7 @@ def _clip_bounds(raw: dict, valid) -> None:
 
 
 def _percent(raw) -> bool:
-    if isinstance(raw, list):
-        return any(_percent(v) for v in raw)
-    return isinstance(raw, str) and raw.strip().endswith("%")
+    """A level written in % of the nominal (``uncertainty._is_percent``; a list: any of it)."""
+    from srtfs.config.uncertainty import _is_percent
+
+    return any(_is_percent(v) for v in raw) if isinstance(raw, list) else _is_percent(raw)

@@ -30,7 +30,7 @@ from srtfs.core.constants import (
     US76_TOP_M,
 )
 from srtfs.errors import FormatError
-from srtfs.formats.sounding import PLAUSIBLE, Sounding, check_plausible
+from srtfs.formats.sounding import Sounding, check_plausible
 
 # Above the file's top the temperature departure from US 1976 fades linearly to zero over this
 # depth (a choice: soundings and forecasts end in the lower stratosphere, where departures from
@@ -78,16 +78,11 @@ class Forecast:
                 check_plausible(self.source, name, values, where="surface ")
         for name, values in (("pressure", self.pressure_pa), ("temperature", self.temperature_k),
                              ("wind speed", np.hypot(self.wind_east_mps, self.wind_north_mps))):
-            check_plausible(self.source, name, values, where=self._where(values, name))
+            check_plausible(self.source, name, values, where=self._level)
 
-    def _where(self, values, name: str) -> str:
-        """'2026-06-20T13:00Z, member 0, 700 hPa: ' of the first implausible value, else ''."""
-        lo, hi, _ = PLAUSIBLE[name]
-        with np.errstate(invalid="ignore"):
-            bad = np.argwhere(np.isfinite(values) & ((values < lo) | (values > hi)))
-        if not bad.size:
-            return ""
-        t, m, k = (int(v) for v in bad[0])
+    def _level(self, flat: int) -> str:
+        """'2026-06-20T13:00Z, member 0, 700 hPa: ' of a (time, member, level) value's flat index."""
+        t, m, k = (int(v) for v in np.unravel_index(flat, self.pressure_pa.shape))
         return f"{format_time(self.times[t])}, member {int(self.members[m])}, {self.pressure_pa[t, m, k] / 100.0:g} hPa: "
 
     def time_range_text(self) -> str:

@@ -24,9 +24,10 @@ PLAUSIBLE = {"temperature": (100.0, 400.0, "K"), "pressure": (1.0, 1.2e5, "Pa"),
              "wind speed": (0.0, 200.0, "m/s")}
 
 
-def check_plausible(source: str, name: str, values, line=None, where: str = "") -> None:
-    """FormatError naming ``name``'s first finite value outside its ``PLAUSIBLE`` bounds (its
-    line, when ``line(i)`` gives it, else ``where``)."""
+def check_plausible(source: str, name: str, values, line=None, where="") -> None:
+    """FormatError naming ``name``'s first finite value outside its ``PLAUSIBLE`` bounds: its
+    line when ``line(i)`` gives it (i the flat index), and ``where`` before the message (text,
+    or ``where(i)``)."""
     lo, hi, unit = PLAUSIBLE[name]
     values = np.asarray(values, dtype=float)
     with np.errstate(invalid="ignore"):
@@ -34,8 +35,9 @@ def check_plausible(source: str, name: str, values, line=None, where: str = "") 
     if bad.size:
         i = int(bad[0])
         value = float(values.reshape(-1)[i])
+        prefix = where(i) if callable(where) else where
         raise FormatError(source, line(i) if line else None,
-                          f"{where}{name} {value:g} {unit} lies outside the plausible {lo:g}–{hi:g} {unit}")
+                          f"{prefix}{name} {value:g} {unit} lies outside the plausible {lo:g}–{hi:g} {unit}")
 
 
 @dataclass(frozen=True, eq=False)

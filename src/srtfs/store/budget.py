@@ -82,11 +82,7 @@ def check(out: Path, est: Estimate, flights: int, keep: int, force: bool,
     ``disk=False``) or in memory, unless forced."""
     if force:
         return
-    folder = Path(out).parent if str(Path(out).parent) else Path(".")
-    try:
-        free = shutil.disk_usage(folder).free if disk else None
-    except OSError:
-        free = None
+    folder, free = free_bytes(out) if disk else (None, None)
     what = (f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples")
     hint = ("lower --flights, simulation.keep_trajectories or max_time/output_dt, "
             "or use --force")
@@ -117,22 +113,26 @@ def chunk_bytes(chunk) -> int:
     return int(sum(np.asarray(a).nbytes for a in arrays))
 
 
-def free_text(out: Path) -> str:
-    """'FOLDER has N MB free' of the store's folder, or '' when it cannot be told."""
+def free_bytes(out: Path) -> tuple[Path, int | None]:
+    """(the store's folder, its free bytes, None when they cannot be told)."""
     folder = Path(out).parent if str(Path(out).parent) else Path(".")
     try:
-        return f"{folder} has {human(shutil.disk_usage(folder).free)} free"
+        return folder, shutil.disk_usage(folder).free
     except OSError:
-        return ""
+        return folder, None
+
+
+def free_text(out: Path) -> str:
+    """'FOLDER has N MB free' of the store's folder, or '' when it cannot be told."""
+    folder, free = free_bytes(out)
+    return f"{folder} has {human(free)} free" if free is not None else ""
 
 
 def check_room(out: Path, chunk) -> None:
     """DiskFull unless the store's folder has room for ``chunk`` twice over plus a margin: a
     write that meets a full disk can leave an HDF5 file unreadable, so the run stops first."""
-    folder = Path(out).parent if str(Path(out).parent) else Path(".")
-    try:
-        free = shutil.disk_usage(folder).free
-    except OSError:
+    folder, free = free_bytes(out)
+    if free is None:
         return
     need = 2 * chunk_bytes(chunk) + ROOM_MARGIN_BYTES
     if free < need:
