@@ -323,11 +323,19 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
         error.broken_store = bool(state.get("broken"))  # the CLI then exits without h5py's teardown
         raise error from None
     finally:
-        with _signals_deferred():
-            try:
-                _end(writer, complete, bool(state.get("broken")))
-            finally:
-                sys.unraisablehook = hook
+        try:
+            with _signals_deferred():
+                try:
+                    _end(writer, complete, bool(state.get("broken")))
+                finally:
+                    sys.unraisablehook = hook
+        except KeyboardInterrupt:  # a signal held while the store was closed
+            if complete and not memory:
+                raise RunError(f"interrupted as the run ended: all {flights} flights are saved "
+                               f"in {out}") from None
+            if complete:
+                raise
+            # else the interruption's or the failure's own error is on its way
 
 
 def _end(writer, complete: bool, broken: bool) -> None:

@@ -3,11 +3,27 @@
 from __future__ import annotations
 
 import gc
+import os
 import sys
 
-import typer
 
-from srtfs.cli.app import app
+def _interrupted_while_starting() -> None:
+    """A Ctrl-C while the ``srtfs`` command starts (its imports take most of a second): the
+    one-line message and exit 130, not a traceback of whichever import it stopped. Imported by
+    other Python code, the interruption stays a KeyboardInterrupt."""
+    script = os.path.basename(getattr(sys.modules.get("__main__"), "__file__", None) or "")
+    if not script.startswith("srtfs"):
+        raise KeyboardInterrupt
+    sys.stderr.write("error: interrupted\n")
+    raise SystemExit(130)
+
+
+try:
+    import typer
+
+    from srtfs.cli.app import app
+except KeyboardInterrupt:
+    _interrupted_while_starting()
 
 __all__ = ["app", "main"]
 
@@ -53,7 +69,10 @@ def main(argv: list[str] | None = None) -> int:
     if process:
         gc.set_threshold(*PROCESS_GC_THRESHOLD)
     try:
-        _register()
+        try:
+            _register()
+        except KeyboardInterrupt:
+            _interrupted_while_starting()
         argv = argv if argv is not None else sys.argv[1:]
         if _UNAVAILABLE and "--debug" not in argv:
             err_console.print(f"error: {_UNAVAILABLE[0]}", markup=False)
@@ -64,5 +83,8 @@ def main(argv: list[str] | None = None) -> int:
             gc.freeze()
 
 
-_register()
+try:
+    _register()
+except KeyboardInterrupt:
+    _interrupted_while_starting()
 typer  # noqa: B018  (re-exported for command modules)

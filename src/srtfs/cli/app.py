@@ -31,6 +31,7 @@ out_console = Console(highlight=False, soft_wrap=True, emoji=False)
 
 state = {"debug": False}
 PROG = "srtfs"
+INTERRUPTED = 130  # the exit code of a command stopped by Ctrl-C (128 + SIGINT)
 
 
 @app.callback()
@@ -208,10 +209,10 @@ def _run(argv: list[str], debug: bool) -> int:
         return exc.exit_code
     except typer.Abort:
         err_console.print("error: aborted", markup=False)
-        return 130
+        return INTERRUPTED
     except KeyboardInterrupt:
         err_console.print("error: interrupted", markup=False)
-        return 130
+        return INTERRUPTED
     except ImportError as exc:
         if debug or type(exc).__name__ != "EngineUnavailable":
             raise
@@ -224,4 +225,6 @@ def _run(argv: list[str], debug: bool) -> int:
             f"error: internal error {type(exc).__name__}: {one_line(exc)} (please report it; "
             "run with --debug for a traceback)", markup=False)
         return 1
+    if rc == INTERRUPTED:  # Typer turned a Ctrl-C in a command into this code, silently
+        err_console.print("error: interrupted", markup=False)
     return rc if isinstance(rc, int) else 0

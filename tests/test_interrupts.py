@@ -1,0 +1,84 @@
+"""A Ctrl-C or SIGTERM at any moment of a command ends in one line and a documented exit code
+(docs/errors.md): while the ``srtfs`` command starts (130), inside a command that reads a
+store (130), and while a finished run's store is closed (1, the store complete)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+import srtfs
+from mckit import SMALL
+from srtfs.cli import main
+from srtfs.store import writer as store_writer
+
+# A console script named srtfs whose imports are stopped by a Ctrl-C 20 ms in (the imports of
+# the command line take a few hundred milliseconds): what a user's early Ctrl-C meets.
+STARTUP = """
+import signal, sys
+def stop(signum, frame):
+    raise KeyboardInterrupt
+signal.signal(signal.SIGALRM, stop)
+signal.setitimer(signal.ITIMER_REAL, 0.02)
+from srtfs.cli import main
+signal.setitimer(signal.ITIMER_REAL, 0)
+sys.exit(main())
+"""
+
+
+def errors(stderr: str) -> list[str]:
+    return [line for line in stderr.splitlines() if line.startswith("error:")]
+
+
+def test_ctrl_c_while_the_command_starts(tmp_path):
+    script = tmp_path / "srtfs"
+    script.write_text(STARTUP)
+    proc = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True,
+                          timeout=120, env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    assert proc.returncode == 130, proc.stderr
+    assert proc.stderr.strip() == "error: interrupted", proc.stderr
+
+
+def test_ctrl_c_while_imported_by_python_stays_a_keyboard_interrupt(tmp_path):
+    script = tmp_path / "analysis.py"
+    script.write_text(STARTUP.replace("sys.exit(main())", "print('imported')"))
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120,
+                          env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"})
+    assert proc.returncode == -signal.SIGINT and "KeyboardInterrupt" in proc.stderr, proc.stderr
+
+
+def test_ctrl_c_inside_a_reading_command(tmp_path, monkeypatch, capsys):
+    store = srtfs.run(srtfs.load_config(SMALL), tmp_path / "s.h5", flights=4, workers=1)
+    import srtfs.analysis.stats as stats
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(stats, "event_statistics", interrupted)
+    rc = main(["stats", str(store)])
+    err = capsys.readouterr().err
+    assert rc == 130 and errors(err) == ["error: interrupted"], err
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_the_finished_store_is_closed(tmp_path, monkeypatch, capsys, sig):
+    finalize = store_writer.StoreWriter.finalize
+
+    def signalled(self, complete):
+        os.kill(os.getpid(), sig)  # held until the store is closed, then delivered
+        return finalize(self, complete)
+
+    monkeypatch.setattr(store_writer.StoreWriter, "finalize", signalled)
+    previous = signal.getsignal(sig)
+    out = tmp_path / "s.h5"
+    rc = main(["run", str(SMALL), "--flights", "6", "-o", str(out), "--workers", "1", "-q"])
+    assert signal.getsignal(sig) == previous
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert errors(err) == [f"error: interrupted as the run ended: all 6 flights are saved in {out}"], err
+    res = srtfs.open_results(out)
+    assert res.attrs["complete"] and (res.status == 0).all()
