@@ -233,6 +233,22 @@ def test_incomplete_store_counts_not_flown(capsys, tmp_path):
     assert code == 0 and data["not_flown"] == 30 and data["succeeded"] == 50
 
 
+def test_store_with_nothing_flown_says_so(capsys, tmp_path):
+    empty = _store(tmp_path / "empty.h5", chunks=0, size=20, flights=40, complete=False)
+    failed_and_unflown = _store(tmp_path / "half.h5", chunks=1, size=20, failed=(20,), flights=40,
+                                complete=False)
+    for command in ("stats", "cep", "kml -o x.kml", "compare --apogee 1", "safety", "plot -o figs",
+                    "sensitivity"):
+        name, *rest = command.split()
+        code, _, err = _run(capsys, name, empty, *rest)
+        assert code == 1 and err.strip() == (f"error: {empty}: no flight flown yet (0 of 40); "
+                                             f"`srtfs run CONFIG -o {empty} --resume` flies them"), err
+        if name in ("safety", "plot", "sensitivity"):
+            continue
+        code, _, err = _run(capsys, name, failed_and_unflown, *rest)
+        assert code == 1 and "no successful flight among 40 (20 " in err and ", 20 not flown yet)" in err, err
+
+
 def test_plot_keeps_an_existing_sensitivity_png(store, capsys, tmp_path):
     figs = tmp_path / "figs"
     figs.mkdir()

@@ -156,13 +156,29 @@ def _ci_level(ci: float | None) -> float | None:
     return check_level(ci)
 
 
+def require_flown(res, path) -> None:
+    """Exit 1 for a store none of whose flights is stored yet (interrupted before its first
+    chunk): there is nothing to analyse, and --resume flies them."""
+    from srtfs.core.records import STATUS_NOT_FLOWN
+
+    status = np.asarray(res.status)
+    if np.all(status == STATUS_NOT_FLOWN):
+        raise RunError(f"{path}: no flight flown yet (0 of {status.size}); "
+                       f"`srtfs run CONFIG -o {path} --resume` flies them")
+
+
 def _require_success(res, path) -> None:
     from srtfs.analysis.stats import failure_breakdown
+    from srtfs.core.records import STATUS_NOT_FLOWN
 
-    if not np.any(np.asarray(res.status) == 0):
-        reasons = ", ".join(f"{n} {r}" for r, n in failure_breakdown(res).items())
-        raise RunError(f"{path}: no successful flight among {np.size(res.status)}"
-                       + (f" ({reasons})" if reasons else ""))
+    status = np.asarray(res.status)
+    if not np.any(status == 0):
+        require_flown(res, path)
+        unflown = int(np.sum(status == STATUS_NOT_FLOWN))
+        reasons = [f"{n} {r}" for r, n in failure_breakdown(res).items()]
+        reasons += [f"{unflown} not flown yet"] if unflown else []
+        raise RunError(f"{path}: no successful flight among {status.size}"
+                       + (f" ({', '.join(reasons)})" if reasons else ""))
 
 
 def _kml_body(res, name: str | None, levels) -> dict:
@@ -283,6 +299,7 @@ def cep(
     output_file(kml, "--kml", inputs=[results], overwrite=overwrite)
     level = _ci_level(ci)
     res = _open_body(results, body)
+    _require_success(res, results)
     zone = landing_zone(res, chosen)
     if level is not None:
         from srtfs.analysis.cep import successful_landings
@@ -331,6 +348,7 @@ def kml_command(
     res = _open(results)
     if body is not None:
         _open_body(results, body)  # exit 2 on an unknown body
+    _require_success(res, results)
     path = _write_kml(res, output, results.stem, chosen, body)
     out_console.print(f"wrote {path}")
 
@@ -358,6 +376,7 @@ def plot(
     names = (*PLOT_FILES, "sensitivity.png") if with_sensitivity else PLOT_FILES
     output_folder(output, "-o", names, inputs=[results], overwrite=overwrite)
     res = _open_body(results, body)
+    _require_success(res, results)
     zone = landing_zone(res)
     try:
         output.mkdir(parents=True, exist_ok=True)

@@ -7,7 +7,7 @@ import pathlib
 import typer
 
 from srtfs.cli.app import app, out_console
-from srtfs.cli.results import RESULTS_ARG, _open, _print_json
+from srtfs.cli.results import RESULTS_ARG, _open, _print_json, require_flown
 
 
 @app.command()
@@ -29,6 +29,7 @@ def safety(
     from srtfs.analysis.safety import keep_in_zone, safety_report
 
     res = _open(results)
+    require_flown(res, results)
     zone = keep_in_zone(keep_in, res.site) if keep_in is not None else None
     report = safety_report(res, zone)
     if as_json:
