@@ -199,3 +199,22 @@ def test_uniforms_are_uniform_and_independent_between_paths():
     np.testing.assert_allclose(corr, 0.0, atol=K_SE / np.sqrt(N))
     # and between neighbouring flights (flight i vs i + 1)
     np.testing.assert_allclose(np.corrcoef(u[0, :-1], u[0, 1:])[0, 1], 0.0, atol=K_SE / np.sqrt(N))
+
+
+@pytest.mark.parametrize("wind", [{"profile": "table", "table": [[0, 5, 270], [3000, 10, 270]]},
+                                  {"levels": {"table": [[0, 4, 250, 0.1], [3000, 12, 270, 0.1]]}}])
+def test_a_wind_key_the_wind_source_leaves_unused_gets_a_note(wind):
+    data = yaml.safe_load(SMALL.read_text())
+    data["wind"] = wind
+    data["uncertainty"] = {"dispersions": {"wind.speed": {"distribution": "uniform", "low": 0, "high": 20}},
+                           "noise": {"wind.direction": {"process": "gaussian", "sigma": "5 deg"}}}
+    cfg = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
+    inert = [n for n in cfg.notes if "changes no flight" in n]
+    assert [n.split(" changes")[0] for n in inert] == ["uncertainty.dispersions.wind.speed",
+                                                       "uncertainty.noise.wind.direction"], cfg.notes
+    source = "wind.levels" if "levels" in wind else "wind.table (profile: table)"
+    assert all(f"the winds come from {source}, not wind." in n for n in inert)
+    # the same draws under the power law act on the wind: no note
+    data["wind"] = {"speed": "5 m/s", "direction": "270 deg"}
+    cfg = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
+    assert not [n for n in cfg.notes if "changes no flight" in n]

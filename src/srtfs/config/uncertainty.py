@@ -140,6 +140,32 @@ def _unknown_target(key: str, path: str, allowed, cfg=None) -> ValueError:
     return ValueError(f"{key}: {path!r} is not a numeric config key that can vary{hint}")
 
 
+WIND_KNOBS = ("wind.speed", "wind.direction")
+
+
+def wind_source(cfg) -> str | None:
+    """What the winds come from when it is not ``wind.speed``/``wind.direction`` (a table, levels,
+    a sounding or a forecast: those two keys are then unused), else None."""
+    atm = cfg.atmosphere
+    if atm.model in ("sounding", "forecast"):
+        return str(atm.sounding or atm.file)
+    if cfg.wind.levels is not None:
+        return "wind.levels"
+    if cfg.wind.profile == "table":
+        return "wind.table (profile: table)"
+    return None
+
+
+def _inert_wind(cfg, path: str, key: str, final: bool) -> None:
+    """A note (``srtfs check``, ``srtfs run``) for a dispersion or noise of a wind key the wind
+    source leaves unused: it changes no flight."""
+    source = wind_source(cfg) if final and path in WIND_KNOBS else None
+    notes = getattr(cfg, "_notes", None)
+    if source is not None and notes is not None:
+        notes.append(f"{key} changes no flight: the winds come from {source}, not {path} "
+                     "(wind.turbulence_intensity's gusts still apply)")
+
+
 def resolve_uncertainty(cfg, final: bool) -> None:
     """Turn every dispersion/noise value into an SI float in place (raises ValueError).
 
@@ -153,6 +179,7 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         key = f"uncertainty.dispersions.{path}"
         if path not in allowed:
             raise _unknown_target(key, path, allowed, cfg)
+        _inert_wind(cfg, path, key, final)
         marker, nominal = field_marker(path), _nominal(cfg, path)
         fields = (*LEVEL_FIELDS, *SPREAD_FIELDS, "values")
         done = _resolve_fields(spec, fields, marker, nominal, key)
@@ -165,6 +192,7 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         key = f"uncertainty.noise.{path}"
         if path not in NOISE_TARGETS:
             raise ValueError(f"{key}: per-step noise applies only to {', '.join(NOISE_TARGETS)}")
+        _inert_wind(cfg, path, key, final)
         _resolve_fields(spec, SPREAD_FIELDS, field_marker(path), _nominal(cfg, path), key)
         for field in SPREAD_FIELDS:
             value = getattr(spec, field)
