@@ -232,3 +232,24 @@ def test_stiff_canopy_stays_stable_at_descent_dt():
     assert coarse.status[0] == 0
     np.testing.assert_allclose(coarse.events["landing_east_m"], fine.events["landing_east_m"], atol=0.05)
     np.testing.assert_allclose(coarse.events["landing_time_s"], fine.events["landing_time_s"], atol=1e-3)
+
+
+@pytest.mark.parametrize("order", [("big", "small"), ("small", "big")])
+def test_drogue_and_main_events_follow_the_devices_size_not_their_order(order):
+    # an import names its devices after OpenRocket's parts ('Apex 12 Drogue', '42 in main'), in
+    # the design's order: the drogue event is the smaller canopy's opening, the main the larger's
+    import yaml
+
+    import srtfs
+    from mckit import SMALL
+    from srtfs.config import load_config_text
+
+    data = yaml.safe_load(SMALL.read_text())
+    devices = {"big": {"name": "big", "cd_area": "0.5 m^2", "deploy": "altitude", "altitude": "60 m"},
+               "small": {"name": "small", "cd_area": "0.04 m^2", "deploy": "apogee", "delay": "0.5 s"}}
+    data["recovery"] = [devices[name] for name in order]
+    data["uncertainty"] = {}
+    cfg = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
+    ev = srtfs.simulate(cfg, flights=1).events
+    np.testing.assert_allclose(ev["drogue_time_s"], ev["apogee_time_s"] + 0.5, atol=1e-9)
+    assert ev["main_time_s"][0] > ev["drogue_time_s"][0] + 1.0, ev["main_time_s"]

@@ -80,6 +80,12 @@ def test_motor_rebuilt_from_the_stored_simulation(tmp_path):
     # With --motors the file wins over the series.
     result = srtfs.import_ork(DATA / "with_simulation.ork", tmp_path / "m", motors_dir=MOTORS)
     assert "motor file Test_T100.eng" in result.notes_path.read_text()
+    # A --motors folder without it: rebuilt all the same, with a warning and a note saying so.
+    empty = tmp_path / "no_motors"
+    empty.mkdir()
+    with pytest.warns(UserWarning, match=f"not in --motors {empty} .*; rebuilt from simulation 'Hand sim'"):
+        result = srtfs.import_ork(DATA / "with_simulation.ork", tmp_path / "e", motors_dir=empty)
+    assert f"not in --motors {empty}" in result.notes_path.read_text()
 
 
 def test_conditions_of_the_stored_simulation(tmp_path):
@@ -190,8 +196,12 @@ def test_an_import_changes_no_file_without_overwrite(tmp_path, capsys):
     out = tmp_path / "out"
     args = ["import", str(DATA / "base.ork"), "--motors", str(MOTORS), "-o", str(out)]
     assert run_cli(args, capsys)[0] == 0
-    assert run_cli(args, capsys)[0] == 0  # the very same bytes: no change
     config = out / "base.yaml"
+    stamp = config.stat().st_mtime_ns
+    code, stdout, _ = run_cli(args, capsys)  # the very same bytes: no change, and said so
+    assert code == 0 and not stdout.startswith("wrote") and "unchanged (already the same): " in stdout
+    assert str(config) in stdout.splitlines()[0]
+    assert config.stat().st_mtime_ns == stamp
     config.write_text(config.read_text() + "# my edit\n")
     code, _, err = run_cli(args, capsys)
     assert code == 2 and err.count("\n") == 1 and "base.yaml exists; use --overwrite" in err

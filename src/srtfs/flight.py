@@ -132,7 +132,7 @@ def build_vehicle(cfg: Config, profiles=None) -> Vehicle:
         cn_alpha_per_rad=np.asarray(tables.cn_alpha_per_rad, float), cp_m=np.asarray(tables.cp_m, float),
         damping=tables.damping, wind_profile=wind_profile, wind_table=wind_table, wind_tables=wind_tables,
         device_names=tuple(d.name for d in cfg.recovery), device_triggers=tuple(d.deploy for d in cfg.recovery),
-        oxidizer_flow=ox, fuel_flow=fu,
+        device_cd_areas_m2=tuple(float(d.cd_area) for d in cfg.recovery), oxidizer_flow=ox, fuel_flow=fu,
     )
 
 

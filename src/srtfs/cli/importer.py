@@ -46,9 +46,12 @@ def import_design(
 
     result = import_ork(design, out, simulation=simulation, motors_dir=motors,
                         drag_from_simulation=drag_from_simulation, overwrite=overwrite)
-    out_console.print(
-        f"wrote {', '.join(str(p) for p in result.files)}", markup=False
-    )
+    written = [p for p in result.files if p not in result.unchanged]
+    if written:
+        out_console.print(f"wrote {', '.join(str(p) for p in written)}", markup=False)
+    if result.unchanged:
+        out_console.print(f"unchanged (already the same): {', '.join(str(p) for p in result.unchanged)}",
+                          markup=False)
     out_console.print(
         f"liftoff mass {result.liftoff_mass_kg:.4g} kg, CG {result.liftoff_cg_m:.4g} m from the "
         f"nose tip; {len(result.notes)} notes in {result.notes_path.name}", markup=False

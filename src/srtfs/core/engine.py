@@ -203,11 +203,25 @@ def _settings(veh: Vehicle, s: Settings):
     si[kernel.S_ADAPTIVE], si[kernel.S_EXTRAPOLATE] = int(s.adaptive), int(s.extrapolate)
     si[kernel.S_MODEL] = MODELS[s.model]
     si[kernel.S_PROFILE] = PROFILE_CODES[veh.wind_profile]
-    names = veh.device_names  # the body's (the last segment's configuration)
-    d = len(names)
-    si[kernel.S_DROGUE] = names.index("drogue") if "drogue" in names else (0 if d else -1)
-    si[kernel.S_MAIN] = names.index("main") if "main" in names else (d - 1 if d > 1 else -1)
+    si[kernel.S_DROGUE], si[kernel.S_MAIN] = drogue_and_main(veh.device_names, veh.device_cd_areas_m2)
     return sf, si
+
+
+def drogue_and_main(names: tuple[str, ...], cd_areas: tuple[float, ...]) -> tuple[int, int]:
+    """The devices whose openings are ``drogue_time_s`` and ``main_time_s`` (-1: none): the
+    ones named ``drogue`` and ``main``; else the smallest and the largest nominal Cd·A of the
+    others (an import's 'Apex 12 Drogue' and '42 in main' by their size, whatever their
+    order); a single unnamed device is the drogue."""
+    d = len(names)
+    areas = cd_areas if len(cd_areas) == d else tuple(range(d))
+    order = sorted(range(d), key=lambda k: (areas[k], k))
+    drogue = names.index("drogue") if "drogue" in names else None
+    main = names.index("main") if "main" in names else None
+    if drogue is None:
+        drogue = next((k for k in order if k != main), -1)
+    if main is None:
+        main = next((k for k in reversed(order) if k != drogue), -1)
+    return drogue, main
 
 
 def _noise(noise: tuple[NoiseTerm, ...]):

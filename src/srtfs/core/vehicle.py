@@ -34,6 +34,7 @@ class Vehicle:
     wind_table: np.ndarray | None  # (3, P) height_m, speed_mps, direction_deg (+ turbulence_intensity)
     device_names: tuple[str, ...] = ()
     device_triggers: tuple[str, ...] = ()  # one of phases.TRIGGERS per device
+    device_cd_areas_m2: tuple[float, ...] = ()  # nominal Cd·A per device (which one is the main)
     # hybrid: mass-flow tables (time_s, kg/s) and their cumulative integrals (kg)
     oxidizer_flow: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     fuel_flow: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None

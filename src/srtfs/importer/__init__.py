@@ -49,6 +49,7 @@ class ImportResult:
     liftoff_mass_kg: float
     liftoff_cg_m: float
     openrocket: dict = field(default_factory=dict)  # the chosen simulation's summary figures
+    unchanged: list[Path] = field(default_factory=list)  # of ``files``: already there, the same bytes
 
 
 def _round(value):
@@ -144,7 +145,7 @@ def import_ork(
     try:
         config_path, notes_path, files, notes, stage_props, liftoff, sim = _write_import(
             design, design_path, stage, simulation, motors_dir, drag_from_simulation)
-        moved = _move_into(stage, out, overwrite)
+        moved, unchanged = _move_into(stage, out, overwrite)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
         if created and not any(out.iterdir()):
@@ -152,26 +153,31 @@ def import_ork(
     config_path, notes_path = moved[config_path], moved[notes_path]
     return ImportResult(config_path, notes_path, [config_path, *(moved[f] for f in files), notes_path],
                         load_config(config_path), notes, stage_props, liftoff.mass_kg,
-                        liftoff.cg_m, dict(sim.summary) if sim is not None else {})
+                        liftoff.cg_m, dict(sim.summary) if sim is not None else {}, unchanged)
 
 
-def _move_into(stage: Path, out: Path, overwrite: bool) -> dict[Path, Path]:
-    """Move every file written under ``stage`` to the same place under ``out``; {staged: final}.
-    Refuses (before moving any) a file of ``out`` it would change, unless ``overwrite``."""
+def _move_into(stage: Path, out: Path, overwrite: bool) -> tuple[dict[Path, Path], list[Path]]:
+    """Move every file written under ``stage`` to the same place under ``out``: ({staged:
+    final}, the finals already there with the same bytes, left untouched). Refuses (before
+    moving any) a file of ``out`` it would change, unless ``overwrite``."""
     staged = sorted(p for p in stage.rglob("*") if p.is_file())
     final = {p: out / p.relative_to(stage) for p in staged}
+    unchanged = []
     for p, target in final.items():
         what = kind(target)
         if what == "missing":
             continue
         if what is not None:
             raise InputError(f"-o {out}: {target} is {what}; the import writes a file there")
-        if not overwrite and target.read_bytes() != p.read_bytes():
+        if target.read_bytes() == p.read_bytes():
+            unchanged.append(target)
+        elif not overwrite:
             raise InputError(f"-o {out}: {target} exists; use --overwrite to replace it")
     for p, target in final.items():
-        target.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(p, target)
-    return final
+        if target not in unchanged:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(p, target)
+    return final, unchanged
 
 
 def _write_import(design, design_path, out, simulation, motors_dir, drag_from_simulation):

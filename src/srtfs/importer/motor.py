@@ -9,7 +9,8 @@ recovers the total and propellant masses more finely than the file's rounding (t
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -193,6 +194,11 @@ def resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) ->
         if hit is not None:
             return from_file(motor, *hit)
     rebuilt = from_simulation(motor, sim) if sim is not None else None
+    if rebuilt is not None and folder is not None:  # asked for a file: say it was not there
+        missed = f"not in --motors {folder} (no .eng or .rse file of that designation)"
+        warnings.warn(f"motor {motor.manufacturer} {motor.designation}: {missed}; {rebuilt.source}",
+                      stacklevel=2)
+        rebuilt = replace(rebuilt, source=f"{missed}; {rebuilt.source}")
     if rebuilt is not None:
         return rebuilt
     where = f"in {folder} (.eng, .rse)" if folder is not None else "(no --motors folder given)"
