@@ -108,3 +108,13 @@ def test_plausible_high_power_rocket(tmp_path, capsys, shared_data):
 def test_help_has_example(capsys):
     main(["check", "--help"])
     assert "Example: srtfs check configs/example.yaml" in capsys.readouterr().out
+
+
+def test_no_recovery_is_warned(tmp_path, capsys):
+    path = write_project(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["recovery"], data["uncertainty"] = [], {}
+    path.write_text(yaml.safe_dump(data))
+    code, s, _ = check_json(path, capsys)
+    assert code == 0 and "no recovery device: every flight comes down ballistic" in s["warnings"]
+    assert len(s["warnings"]) == 3

@@ -121,6 +121,8 @@ def _warnings(summary: dict) -> list[str]:
             else f"rail exit speed is {speed:.1f} m/s"
         )
         out.append(f"{text}: below the usual minimum of {MIN_RAIL_EXIT_SPEED_MPS:g} m/s")
+    if not summary["recovery"]:
+        out.append("no recovery device: every flight comes down ballistic")
     return out
 
 

@@ -121,6 +121,9 @@ def stack_summary(cfg) -> dict:
         "stages": entries,
     }
     summary["warnings"] = _warnings(summary)
+    if summary["recovery"] and not entries[-1]["recovery"]:
+        summary["warnings"].append(f"the top stage {entries[-1]['name']!r} has no recovery device: "
+                                   "it comes down ballistic")
     for entry in entries[1:]:
         margin = entry["static_margin_ignition_cal"]
         if margin < 1.0:
