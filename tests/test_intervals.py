@@ -97,3 +97,11 @@ def test_flights_needed_match_wilks():
     assert intervals.flights_for_quantile(0.95, 0.95, rank=2) == 93  # second largest (Wilks)
     n = intervals.flights_for_two_sided(0.99, 0.95)
     assert 0.99**n <= 0.025 < 0.99 ** (n - 1)
+
+
+@pytest.mark.parametrize("n", [1, 2, 3, 4])
+def test_std_interval_needs_five_values(n):
+    # Bonett's trimmed mean takes 1 / (2 sqrt(n - 4)) of each tail: no interval below n = 5
+    assert all(np.isnan(intervals.std_interval(np.arange(float(n)), 0.95)))
+    lo, hi = intervals.std_interval(np.arange(5.0), 0.95)
+    assert 0.0 < lo < np.std(np.arange(5.0), ddof=1) < hi

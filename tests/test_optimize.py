@@ -154,6 +154,24 @@ def test_target_at_the_pad_points_into_the_wind(tiny_cfg, evaluator):
     assert result["evaluated"] >= 5
 
 
+def test_newton_steps_land_on_a_reachable_target(tiny_cfg, evaluator):
+    # the landing point of an off-grid pointing is a target the search can reach exactly: its
+    # Newton steps on the landing point get there in a few batches (a simplex in (elevation,
+    # azimuth) crept 16 batches and stopped 18 m short on the example)
+    from srtfs import geo
+
+    aim = evaluator(83.3, 121.7)["mean_landing"]
+    lat, lon = geo.enu_to_geodetic(tiny_cfg.site.latitude, tiny_cfg.site.longitude, aim["east_m"],
+                                   aim["north_m"])
+    objective = opt.target_objective(tiny_cfg, float(np.ravel(lat)[0]), float(np.ravel(lon)[0]))
+    result = opt.optimize(tiny_cfg, objective, evaluator=evaluator, refine_evaluations=12,
+                          elevation_deg=(80.0, 90.0), azimuth_deg=(0.0, 360.0), azimuth_step_deg=90.0)
+    assert result["target_distance_m"] <= opt.AIM_TOL_M, result
+    assert result["refine"]["converged"] and 1 <= result["refine"]["evaluations"] <= 8, result["refine"]
+    assert abs(result["best"]["launch.elevation"] - 83.3) < 0.2
+    assert _bearing_gap_deg(result["best"]["launch.azimuth"], 121.7) < 1.0
+
+
 def test_keep_in_chooses_the_pointing_whose_cep99_fits(tiny_cfg, evaluator, tmp_path):
     site = (tiny_cfg.site.latitude, tiny_cfg.site.longitude)
     upwind = evaluator(80.0, 90.0)["mean_landing"]  # where the into-the-wind pointing lands

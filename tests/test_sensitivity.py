@@ -95,3 +95,10 @@ def test_src_of_a_linear_model_with_noise():
     coef, r2 = src(x, y)
     np.testing.assert_allclose(coef, [2.0 / np.sqrt(var_y), 2.0 / np.sqrt(var_y), 0.0], atol=0.01)
     np.testing.assert_allclose(r2, 8.0 / 9.0, atol=0.01)
+
+
+def test_sobol_intervals_are_the_same_at_every_call_seed_0_too():
+    # SALib leaves a seed of 0 unseeded (`if seed:`): srtfs's bootstrap must not depend on it
+    first, again = _indices(ishigami, 3, 512, seed=0), _indices(ishigami, 3, 512, seed=0)
+    assert first == again
+    assert _indices(ishigami, 3, 512, seed=1) != first

@@ -55,7 +55,7 @@ def std_interval(values, level: float = 0.95) -> tuple[float, float]:
     distributions", Comput. Stat. Data Anal. 50: 775-782 (trimmed-mean kurtosis estimate)."""
     x = _finite(values)
     n = x.size
-    if n < 4:
+    if n < 5:  # the kurtosis estimate trims 1 / (2 sqrt(n - 4)) of each tail
         return NAN_PAIR
     s2 = x.var(ddof=1)
     if s2 <= 0.0 or x.min() == x.max():

@@ -31,6 +31,9 @@ KEEP_IN_WEIGHT = 1000.0  # metres of excursion outweigh any centroid-distance ti
 ANGLE_DECIMALS = 3  # candidates closer than 0.001° are the same batch (memo key)
 REFINE_EVALUATIONS = 16
 REFINE_XATOL_DEG = 0.25
+AIM_TOL_M = 0.5  # a mean landing point this close to the aim is on it (100 flights: CEP50 ~ 100 m)
+AIMED_SIMPLEX_DEG = 0.5  # the simplex's step after Newton steps aimed the landing point
+POLISH_EVALUATIONS = 4  # of the refinement, kept for the simplex after the Newton steps
 
 
 @dataclass
@@ -148,13 +151,29 @@ def coarse_grid(elevation_deg, azimuth_deg, azimuth_step_deg: float) -> list[tup
     return [(float(e), float(a)) for e in elevations for a in azimuths]
 
 
-def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int):
-    """Bounded Nelder–Mead over the free angles, from ``start``; returns nothing (f memoises)."""
+def _free(elevation_deg, azimuth_deg) -> list[bool]:
+    return [elevation_deg[1] > elevation_deg[0], azimuth_deg[1] > azimuth_deg[0]]
+
+
+def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int) -> dict:
+    """Bounded Nelder–Mead over the free angles, from ``start`` (f memoises); returns
+    {"evaluations": the refinement's objective calls, "converged": whether it met its tolerance}.
+
+    With both angles free it searches the rail's tilt from vertical as a vector, (90° − e)
+    (sin a, cos a) in degrees: the landing point is nearly linear in that vector, whereas near
+    vertical a degree of azimuth moves the rail by only cos(e) of a degree, which stalls a
+    simplex in (e, a)."""
     from scipy.optimize import minimize
 
-    free = [elevation_deg[1] > elevation_deg[0], azimuth_deg[1] > azimuth_deg[0]]
+    free = _free(elevation_deg, azimuth_deg)
     if evaluations <= 0 or not any(free):
-        return
+        return {"evaluations": 0, "converged": False}
+    options = {"maxfev": evaluations, "xatol": REFINE_XATOL_DEG, "fatol": 0.5}
+    if all(free):
+        result = minimize(lambda x: f(*_pointing(x, start, elevation_deg, azimuth_deg)),
+                          _tilt(start), method="Nelder-Mead",
+                          options={**options, "initial_simplex": _tilt_simplex(start, step_deg[0])})
+        return {"evaluations": int(result.nfev), "converged": bool(result.success)}
     periodic = azimuth_deg[1] - azimuth_deg[0] >= 360.0
     bounds_all = [elevation_deg, (None, None) if periodic else azimuth_deg]
     x0 = np.array([v for v, on in zip(start, free, strict=True) if on])
@@ -173,9 +192,66 @@ def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int):
         angles = [next(it) if on else a for a, on in zip(angles, free, strict=True)]
         return f(*angles)
 
-    minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
-             options={"maxfev": evaluations, "xatol": REFINE_XATOL_DEG, "fatol": 0.5,
-                      "initial_simplex": np.array(simplex)})
+    result = minimize(objective, x0, method="Nelder-Mead", bounds=bounds,
+                      options={**options, "initial_simplex": np.array(simplex)})
+    return {"evaluations": int(result.nfev), "converged": bool(result.success)}
+
+
+def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg, evaluations: int) -> int:
+    """Newton steps on the mean landing point toward ``aim`` (east, north m) in tilt coordinates,
+    the Jacobian fitted to the pointings ``flown`` so far and updated by Broyden's rule; stops
+    within 0.5 m of the aim, on a step below 0.001°, or after ``evaluations`` batches. The
+    landing point is a smooth, nearly linear function of the tilt (common random numbers), so
+    a few batches land on the aim where a simplex creeps along the objective's cone. Returns
+    (the batches flown, whether the landing point reached the aim)."""
+    def landing(key) -> np.ndarray:
+        m = evaluator(*key)["mean_landing"]
+        return np.array([m["east_m"], m["north_m"]])
+
+    x, at = _tilt(start), landing(start)
+    tilts = np.array([_tilt(k) - x for k in flown])
+    fit = np.linalg.lstsq(np.c_[tilts, np.ones(len(flown))], np.array([landing(k) for k in flown]),
+                          rcond=None)[0]
+    jac, used = fit[:2].T, 0
+    while used < evaluations and np.hypot(*(aim - at)) > AIM_TOL_M:
+        try:
+            step = np.linalg.solve(jac, aim - at)
+        except np.linalg.LinAlgError:
+            break
+        key = evaluator.key(*_pointing(x + step, start, elevation_deg, azimuth_deg))
+        moved = _tilt(key) - x
+        if np.hypot(*moved) < 10.0 ** -ANGLE_DECIMALS:
+            break
+        value(*key)
+        used += 1
+        now = landing(key)
+        jac = jac + np.outer(now - at - jac @ moved, moved) / (moved @ moved)
+        x, at = x + moved, now
+    return used, bool(np.hypot(*(aim - at)) <= AIM_TOL_M)
+
+
+def _tilt(pointing) -> np.ndarray:
+    """(elevation, azimuth) deg → the tilt vector (90° − e)(sin a, cos a) deg."""
+    tilt, azimuth = 90.0 - pointing[0], math.radians(pointing[1])
+    return np.array([tilt * math.sin(azimuth), tilt * math.cos(azimuth)])
+
+
+def _pointing(x, start, elevation_deg, azimuth_deg) -> tuple[float, float]:
+    """A tilt vector back to (elevation, azimuth), held inside the searched ranges (the
+    azimuth of a vertical rail: the start's)."""
+    tilt = min(max(math.hypot(x[0], x[1]), 90.0 - elevation_deg[1]), 90.0 - elevation_deg[0])
+    azimuth = math.degrees(math.atan2(x[0], x[1])) % 360.0 if math.hypot(x[0], x[1]) > 1e-9 else start[1]
+    a_lo, a_hi = azimuth_deg
+    if a_hi - a_lo < 360.0 and (azimuth - a_lo) % 360.0 > a_hi - a_lo:  # outside: the nearer end
+        past_hi, before_lo = (azimuth - a_hi) % 360.0, (a_lo - azimuth) % 360.0
+        azimuth = a_hi if past_hi <= before_lo else a_lo
+    return 90.0 - tilt, azimuth
+
+
+def _tilt_simplex(start, step_deg: float) -> np.ndarray:
+    """The first simplex: the start and a step of half the elevation range east and north."""
+    x0, half = _tilt(start), 0.5 * step_deg
+    return np.array([x0, x0 + (half, 0.0), x0 + (0.0, half)])
 
 
 def feasible_elevations(cfg, elevation_deg) -> tuple[float, float]:
@@ -231,8 +307,21 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         value(elev, azim)
     best = min((evaluator.key(*c) for c in candidates), key=lambda k: scores[k][0])
     elev_step = (elevation_deg[1] - elevation_deg[0]) / 2 or 1.0
-    _refine(value, best, elevation_deg, azimuth_deg, (elev_step, azimuth_step_deg),
-            refine_evaluations)
+    aimed, reached = 0, False
+    if objective.kind in ("target", "keep_in") and all(_free(elevation_deg, azimuth_deg)):
+        aimed, reached = _aim(evaluator, value, best, np.array([objective.target_east_m,
+                                                               objective.target_north_m]),
+                              list(scores), elevation_deg, azimuth_deg,
+                              max(refine_evaluations // 2, refine_evaluations - POLISH_EVALUATIONS))
+        best = min(scores, key=lambda k: scores[k][0])
+        elev_step = min(elev_step, 2.0 * AIMED_SIMPLEX_DEG) if aimed else elev_step
+    if reached and objective.kind == "target":  # on the target: nothing left to refine
+        refined = {"evaluations": 0, "converged": True}
+    else:  # (a keep-in's best may lie off its centroid when the ring cannot fit: polish)
+        refined = _refine(value, best, elevation_deg, azimuth_deg, (elev_step, azimuth_step_deg),
+                          refine_evaluations - aimed)
+        refined["converged"] = refined["converged"] or reached
+    refined["evaluations"] += aimed
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]
     best = min(searched, key=lambda k: scores[k][0])
     baseline = {"launch.elevation": baseline_key[0], "launch.azimuth": baseline_key[1],
@@ -242,6 +331,7 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         "best": {"launch.elevation": best[0], "launch.azimuth": best[1]},
         **_entry(evaluator(*best), scores[best][1]),
         "evaluated": len(scores),
+        "refine": {**refined, "limit": int(refine_evaluations)},
         "flights": evaluator.flights,
         "baseline": baseline,
     }

@@ -69,7 +69,8 @@ def sobol_indices(names: list[str], y_interleaved: np.ndarray, level: float = 0.
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         res = sobol_analyze.analyze(problem, np.asarray(y_interleaved, float), calc_second_order=False,
-                                    num_resamples=resamples, conf_level=level, seed=seed)
+                                    num_resamples=resamples, conf_level=level,
+                                    seed=seed + 1)  # (SALib leaves a seed of 0 unseeded: `if seed:`)
     return {name: (float(res["S1"][i]), float(res["S1_conf"][i]), float(res["ST"][i]),
                    float(res["ST_conf"][i])) for i, name in enumerate(names)}
 

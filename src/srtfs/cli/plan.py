@@ -256,5 +256,9 @@ def optimize(
     out_console.print(f"best: elevation {best['launch.elevation']:.2f}°, azimuth "
                       f"{best['launch.azimuth']:.2f}° after {result['evaluated']} batches of "
                       f"{result['flights']} flights; {_verdict(result)}", markup=False)
+    refine = result["refine"]
+    if refine["limit"] and not refine["converged"]:
+        out_console.print(f"note: the refinement stopped at its limit of {refine['limit']} batches "
+                          f"before settling; --refine {2 * refine['limit']} searches further", markup=False)
     if kml is not None:
         out_console.print(f"wrote {kml}", markup=False)
