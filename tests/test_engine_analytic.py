@@ -221,3 +221,48 @@ def test_example_like_apogee_converges():
                                rtol=5e-4)
     np.testing.assert_allclose(coarse.events["apogee_time_s"], fine.events["apogee_time_s"],
                                rtol=0, atol=1e-3)
+
+
+def test_a_thrust_peak_shorter_than_a_step_is_seen():
+    # A spike to 1200 N at 12 ms (H669N-like) with dt = 10 ms: the step ends on each knot of
+    # the curve, so max acceleration is the peak's, T/m - g sin(elevation) on the rail (the drag
+    # at 0.9 m/s is 3e-6 of the thrust); a step from 10 to 20 ms would read 1000 N at most.
+    from srtfs.core.engine import Settings
+
+    thrust = ((0.0, 0.0), (0.012, 1200.0), (0.05, 400.0), (1.0, 400.0), (1.001, 0.0))
+    impulse = np.trapezoid([f for _, f in thrust], [t for t, _ in thrust])
+    dry_kg, prop_kg = 8.0, 0.4
+    mass_kg = dry_kg + prop_kg * (1.0 - 0.5 * 0.012 * 1200.0 / impulse)
+    elevation = np.radians(85.0)
+    expected = 1200.0 / mass_kg - g_of(0.0) * np.sin(elevation)
+    res = flightkit.run(veh_kw={"thrust": thrust, "cd": 0.5}, settings=Settings(dt_s=0.01),
+                        dry_mass_kg=dry_kg, propellant_mass_kg=prop_kg, rail_length_m=2.0,
+                        elevation_rad=elevation)
+    np.testing.assert_allclose(res.events["max_acceleration_mps2"][0], expected, rtol=1e-3)
+
+
+def test_a_canopy_open_during_the_burn_still_pushes():
+    from srtfs.core.engine import Settings
+
+    # a chute opening at 0.3 s of a 3 s burn: the motor keeps pushing along the flight path.
+    # With the canopy's Cd·A 0.05 m² the drag at 100 m/s is ~300 N against 2000 N of thrust,
+    # so the speed must keep rising until burnout (it fell, thrust ignored, before)
+    res = flightkit.run(devices=(("main", "time", 0.05, 0.0, 0.0, 0.3),), kept=np.arange(1))
+    t = np.arange(res.trajectories["speed_mps"].shape[1]) * Settings().output_dt_s
+    speed = res.trajectories["speed_mps"][0]
+    burn = (t > 0.5) & (t < 2.9)
+    assert np.all(np.diff(speed[burn]) > 0.0), speed[burn]
+    np.testing.assert_allclose(res.events["burnout_time_s"][0], 3.1, atol=1e-9)  # recorded under canopy
+
+
+def test_a_canopy_open_on_the_pad_with_too_weak_a_motor_lands_at_once():
+    # deployed at t = 0 under a motor of 0.9 times the weight (above its 0.87 along a 60° rail,
+    # so it does start): the canopy's point mass, pushed straight up from rest, never leaves
+    # the ground, and the flight ends there (it sank below the ground until max_time before)
+    weight_n = (8.0 + 0.4) * g_of(0.0)
+    res = flightkit.run(devices=(("main", "time", 2.0, 0.0, 0.0, 0.0),), dry_mass_kg=8.0,
+                        propellant_mass_kg=0.4, elevation_rad=np.radians(60.0),
+                        veh_kw={"thrust": ((0.0, 0.9 * weight_n), (1.0, 0.9 * weight_n), (1.001, 0.0))})
+    assert res.status[0] == 0
+    assert res.events["landing_time_s"][0] < 0.05
+    assert res.events["apogee_agl_m"][0] < 1e-3

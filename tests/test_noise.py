@@ -163,3 +163,14 @@ def test_config_noise_to_terms():
     assert terms["density_scale"] == NoiseTerm("density_scale", "wiener", 0.002)
     streams = [NoiseTerm(k, "gaussian", 1.0).stream for k in KNOB_OF_PATH.values()]
     assert len(set(streams)) == len(streams)  # every knob its own stream
+
+
+def test_a_noisy_scale_is_held_at_zero():
+    # a random walk of σ 0.5/√s on the density scale wanders below -1 within seconds: the scale
+    # is held at 0 there (no air), never negative (negative drag, a dynamic pressure below 0)
+    import flightkit
+
+    res = flightkit.run(8, noise=(NoiseTerm("density_scale", "wiener", 0.5),), kept=np.arange(8))
+    q = res.trajectories["dynamic_pressure_pa"]
+    assert np.nanmin(q) >= 0.0
+    assert np.mean(q[np.isfinite(q)] == 0.0) > 0.01  # the walk did reach 0 (the test has teeth)

@@ -251,6 +251,14 @@ def canopy(t_s, y, out, aux, p, kn, vehicle, around, deploy_t, devices, hints):
     k = rho * cda * airspeed * (0.5 / m)  # (the mass's division off the chain from the state)
     out[E], out[N], out[U] = y[VE], y[VN], y[VU]
     out[VE], out[VN], out[VU] = -k * rx, -k * ry, -k * rz - g
+    if thrust != 0.0:  # a motor still burning under an open canopy pushes along the flight path
+        speed = math.sqrt(y[VE] * y[VE] + y[VN] * y[VN] + y[VU] * y[VU])
+        push = thrust / m
+        if speed > 1e-9:
+            push /= speed
+            out[VE], out[VN], out[VU] = out[VE] + push * y[VE], out[VN] + push * y[VN], out[VU] + push * y[VU]
+        else:  # at rest (opened on the pad): straight up
+            out[VU] += push
     aux[A_MACH], aux[A_QDYN], aux[A_ALPHA], aux[A_THRUST], aux[A_MASS] = mach, 0.5 * rho * speed2, 0.0, thrust, m
 
 

@@ -80,7 +80,9 @@ from srtfs.core.steps import (
     _base_knobs,
     _canopy_step,
     _diverged,
+    _held_at_zero,
     _inhibited,
+    _lands,
     _needs_end,
     _next_time_event,
     _noise,
@@ -221,13 +223,15 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         if te <= t + TIME_TOL_S:  # reached, or an event moved the times (te = -inf): search again
             t_other = t_ign if pending_ignition else _sep_time(p, tb, sep_at) if seg < n_seg - 1 else math.nan
             te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
-                                  t_other)
+                                  t_other, vehicle[0][0], vehicle[7], p.burn_time_scale)
         if te - t > TIME_TOL_S:
             h = min(h, te - t)
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
         _base_knobs(p, kn)
         _noise(kn, walk, walk_next, term_keys, counter, h, noise_knob, noise_process, noise_scale, noise_word,
                wind_noisy, burning, phase == CANOPY)
+        if n_terms != 0:
+            _held_at_zero(kn)
         # -- the stages (one right-hand side call site: the kernel inlines it once) -------------
         # stage 0 at (t, y); stages 1..S-1 at (t + c_i h, y_i); then, only when an event must be
         # located, row END at the step's end (t + h, y1) for the Hermite interpolant.
@@ -320,7 +324,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                 d1 = -(f1[E] * rail[0] + f1[N] * rail[1] + f1[U] * rail[2])
                 s_rail = hermite_root(g0, d0, p.rail_length_m - along1, d1, h)
         apo_c = free and not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
-        land_c = free and y1[U] <= 0.0 and y[U] > 0.0
+        land_c = free and _lands(y[U], y1[U])
         apo_z = apo_e = apo_n = math.nan
         if apo_c:
             s_apo = hermite_root(y[VU], k[0, VU], y1[VU], f1[VU], h)
@@ -380,7 +384,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             te = -math.inf
             ev[I_APO_T] = t + s_apo * h
             ev[I_APO_Z], ev[I_APO_E], ev[I_APO_N] = apo_z, apo_e, apo_n
-        if phase != CANOPY and not burnout_done and t_new >= tb - TIME_TOL_S:
+        if not burnout_done and t_new >= tb - TIME_TOL_S:  # (under canopy too: the motor still pushes)
             burnout_done, te = True, -math.inf
             ev[I_BURNOUT] = tb  # (the last motor's burnout on a multi-stage path)
         for d in range(dev.shape[0]):

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from srtfs.core import rng
 from srtfs.core._jit import jit
 from srtfs.core.dynamics import (
@@ -121,13 +123,35 @@ def _noise(kn, walk, walk_next, keys, counter, h, knob, process, scale, word, wi
 
 
 @jit(inline="always")
-def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, triggers, n_dev, t_other):
-    """The earliest pending time event after t: max_time, burnout, a timed separation or an
-    ignition (``t_other``), timed deployments, and the openings of devices already triggered
-    (an altitude trigger opens its delay later)."""
+def _held_at_zero(kn):
+    """A scale is never negative: a noisy one (a random walk's wander) is held at 0 there."""
+    kn[K_THRUST], kn[K_CD] = max(kn[K_THRUST], 0.0), max(kn[K_CD], 0.0)
+    kn[K_CN], kn[K_DENSITY] = max(kn[K_CN], 0.0), max(kn[K_DENSITY], 0.0)
+
+
+@jit(inline="always")
+def _next_knot(t_s, knots, t_ign, s_b, tb):
+    """The thrust curve's next knot after t during the burn (``knots`` its time axis, stretched
+    by ``s_b`` from the ignition at ``t_ign``), else inf: a step ends on each of the curve's
+    kinks, so the integration never straddles one and a peak the curve holds for less than a
+    step is seen by the maxima. A binary search: measured curves may hold hundreds of knots."""
+    j = np.searchsorted(knots, (t_s + TIME_TOL_S - t_ign) / s_b, side="right")
+    if j < knots.shape[0]:
+        when = t_ign + knots[j] * s_b
+        if when < tb - TIME_TOL_S:
+            return when
+    return math.inf
+
+
+@jit(inline="always")
+def _next_time_event(t_s, max_time, tb, burnout_done, apogee_t, deploy_t, dev, triggers, n_dev, t_other,
+                     knots, t_ign, s_b):
+    """The earliest pending time event after t: max_time, burnout and the thrust curve's knots
+    before it, a timed separation or an ignition (``t_other``), timed deployments, and the
+    openings of devices already triggered (an altitude trigger opens its delay later)."""
     te = max_time
     if not burnout_done and tb > t_s + TIME_TOL_S:
-        te = min(te, tb)
+        te = min(te, min(tb, _next_knot(t_s, knots, t_ign, s_b, tb)))
     if t_other > t_s + TIME_TOL_S:
         te = min(te, t_other)
     for d in range(n_dev):
@@ -193,6 +217,13 @@ def _diverged(y, rows):
 
 
 @jit(inline="always")
+def _lands(z0, z1):
+    """Whether a free step from height z0 to z1 (AGL) lands: it crosses z = 0 going down, or
+    leaves the ground itself downward (a canopy open on the pad, too weak a push to climb)."""
+    return z1 <= 0.0 and (z0 > 0.0 or (z0 == 0.0 and z1 < 0.0))
+
+
+@jit(inline="always")
 def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, triggers, t, h, apogee_t,
                n_dev, sep_altitude):
     """Whether this step may hold an event whose location needs f(t + h, y1): a state event
@@ -201,7 +232,7 @@ def _needs_end(phase, y, y1, rail, rail_length_m, apogee_done, deploy_t, dev, tr
     if phase == RAIL:
         return y1[E] * rail[0] + y1[N] * rail[1] + y1[U] * rail[2] >= rail_length_m
     apo = not apogee_done and y[VU] >= 0.0 and y1[VU] < 0.0
-    if apo or (y1[U] <= 0.0 and y[U] > 0.0) or (y[U] < sep_altitude and y1[U] >= sep_altitude):
+    if apo or _lands(y[U], y1[U]) or (y[U] < sep_altitude and y1[U] >= sep_altitude):
         return True
     for d in range(n_dev):
         if not math.isinf(deploy_t[d]):
