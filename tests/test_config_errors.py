@@ -154,6 +154,17 @@ CASES = [
         "uncertainty.noise.motor.thrust_scale.sigma: 50 is implausible for a scale (at most 1",
     ),
     (
+        "a distribution over a failure probability",
+        lambda d: d["uncertainty"]["dispersions"].update(
+            {"recovery.main.failure_probability": {"distribution": "uniform", "low": 0.1, "high": 0.5}}),
+        "recovery.main.failure_probability: each flight already draws this failure with that probability",
+    ),
+    (
+        "a dispersion of a key every flight shares",
+        lambda d: d["uncertainty"]["dispersions"].update({"rocket.length": {"distribution": "normal", "sigma": 0.01}}),
+        "rocket.length: cannot vary per flight (it feeds tables every flight shares)",
+    ),
+    (
         "a folder as the motor file",
         _set("motor", "thrust_curve", "aero"),
         "aero: is a folder, expected a motor file (named by motor.thrust_curve",

@@ -62,6 +62,14 @@ def test_debug_shows_a_traceback():
         cli("--debug", "frob")
 
 
+def test_debug_after_the_command_too(tmp_path):
+    # the internal-error line says "run with --debug": where a user adds it, at the end
+    from srtfs.errors import StoreError
+
+    with pytest.raises(StoreError, match="no such results file"):
+        cli("stats", str(tmp_path / "none.h5"), "--debug")
+
+
 def test_real_exit_codes_in_a_subprocess(tmp_path):
     proc = subprocess.run([*CLI, "run", str(TINY), "--flights", "0"], capture_output=True, text=True)
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1 and "--flights" in proc.stderr

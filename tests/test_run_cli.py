@@ -120,3 +120,6 @@ def test_the_summary_of_a_run_where_every_flight_failed_shows_no_nan_apogee():
     assert "nan" not in text and "failures: 3 of 3" in text
     stats["flights"] = 1000  # a resume that flew the last 400: its speed is of those
     assert "1000 flights (400 flown now) in 2.0 s (200 flights/s)" in run_summary_line("x.h5", stats, None, 2.0, 400)
+    one = {"flights": 1, "failed": 0, "events": {"apogee_agl_m": {"mean": 3031.5, "std": float("nan")}}}
+    text = run_summary_line("x.h5", one, None, 1.0)  # one flight has no σ (ddof 1)
+    assert "nan" not in text and "apogee 3,032 m  =  9,946 ft AGL (one successful flight: no spread)" in text

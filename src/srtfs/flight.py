@@ -67,10 +67,10 @@ def check_dispersible(cfg: Config, paths) -> None:
     allowed = set(per_flight_paths(cfg))
     for path in paths:
         if path not in allowed:
-            raise ConfigError(
-                str(cfg.source_path) if cfg.source_path else None, f"uncertainty.dispersions.{path}",
-                "cannot vary per flight (it feeds shared tables); vary it with `srtfs sweep --vary` instead",
-            )
+            why = ("it only places the pad on the map (gravity follows the latitude)"
+                   if path == "site.longitude" else "it feeds tables every flight shares")
+            raise ConfigError(cfg.source_name, f"uncertainty.dispersions.{path}",
+                              f"cannot vary per flight ({why}); vary it with `srtfs sweep --vary` instead")
 
 
 def _cum(table):

@@ -172,6 +172,8 @@ def _show_warning_once():
 def run_app(argv: list[str]) -> int:
     """Run the app in standalone-off mode so errors become one line and an exit code."""
     debug = "--debug" in argv
+    if debug:  # the root option, accepted after the command too (`srtfs stats x.h5 --debug`)
+        argv = ["--debug", *(a for a in argv if a != "--debug")]
     with warnings.catch_warnings():
         warnings.simplefilter("default")
         warnings.filterwarnings("ignore", category=DeprecationWarning)

@@ -101,6 +101,9 @@ def check(
     from srtfs.config.plausible import step_warnings
 
     cfg = load_config(config)
+    from srtfs.flight import check_dispersible
+
+    check_dispersible(cfg, cfg.uncertainty.dispersions)  # as `srtfs run` refuses them
     summary = rocket_summary(cfg)
     summary["warnings"] = [*summary["warnings"], *step_warnings(cfg)]
     if json_out:

@@ -103,14 +103,15 @@ def load_config_text(
     base = Path(base_dir).resolve() if base_dir is not None else None
     cfg = _validate(data, base, source_name)
     cfg._source_path, cfg._base_dir = source_path, base
+    cfg._source_name = source_name if source_path is not None else None
     return attach_files(cfg, source_name)
 
 
 def revalidate(cfg: Config, data: dict) -> Config:
     """A config from changed plain data, reusing ``cfg``'s files where they did not change."""
-    source = str(cfg.source_path) if cfg.source_path else None
+    source = cfg.source_name
     new = _validate(data, cfg.base_dir, source)
-    new._source_path, new._base_dir = cfg.source_path, cfg.base_dir
+    new._source_path, new._base_dir, new._source_name = cfg.source_path, cfg.base_dir, cfg._source_name
     return attach_files(new, source, previous=cfg)
 
 

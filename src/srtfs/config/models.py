@@ -70,6 +70,7 @@ class Config(StrictModel):
     simulation: Simulation = Field(default_factory=Simulation)
     uncertainty: Uncertainty = Field(default_factory=Uncertainty)
     _source_path: Path | None = PrivateAttr(default=None)
+    _source_name: str | None = PrivateAttr(default=None)  # the file as the user named it
     _base_dir: Path | None = PrivateAttr(default=None)
     _notes: list[str] = PrivateAttr(default_factory=list)
 
@@ -122,6 +123,13 @@ class Config(StrictModel):
     def source_path(self) -> Path | None:
         """The config file this was loaded from (None for text loaded without a file)."""
         return self._source_path
+
+    @property
+    def source_name(self) -> str | None:
+        """The config file as the user named it (``configs/x.yaml``), for messages; None for
+        text loaded without a file."""
+        return self._source_name if self._source_name is not None else (
+            str(self._source_path) if self._source_path is not None else None)
 
     @property
     def notes(self) -> list[str]:

@@ -180,6 +180,10 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         if path not in allowed:
             raise _unknown_target(key, path, allowed, cfg)
         _inert_wind(cfg, path, key, final)
+        if path.endswith(".failure_probability"):
+            raise ValueError(f"{key}: each flight already draws this failure with that probability; a "
+                             "distribution over the probability flies as its mean: set the mean as "
+                             f"{path} (or compare values with `srtfs sweep --vary {path}=...`)")
         marker, nominal = field_marker(path), _nominal(cfg, path)
         fields = (*LEVEL_FIELDS, *SPREAD_FIELDS, "values")
         done = _resolve_fields(spec, fields, marker, nominal, key)

@@ -47,7 +47,7 @@ def inputs(cfg: Config) -> list[str]:
     failure flags, the noise terms and the gusts (each where there is any)."""
     names = sorted(cfg.uncertainty.dispersions)
     if not names:
-        where = str(cfg.source_path) if cfg.source_path else None
+        where = cfg.source_name
         raise ConfigError(where, "uncertainty.design",
                           "'sobol' needs at least one entry under uncertainty.dispersions (nothing is dispersed)")
     return names + dispersions.weather_inputs(cfg) + dispersions.failure_paths(cfg) + random_sources(cfg)

@@ -246,8 +246,12 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flo
     lines = [f"{stats['flights']} flights{now} in {elapsed_s:.1f} s ({flown / max(elapsed_s, 1e-9):,.0f} "
              f"flights/s) -> {path}"]
     if ap and ap.get("mean") is not None and math.isfinite(ap["mean"]):  # (none: every flight failed)
-        m, s = ap["mean"], ap.get("std") or 0.0
-        lines.append(f"apogee {m:,.0f} m ± {2 * s:,.0f} m (2σ)  =  {m / 0.3048:,.0f} ft ± {2 * s / 0.3048:,.0f} ft AGL")
+        m, s = ap["mean"], ap.get("std")
+        if s is not None and math.isfinite(s):
+            lines.append(f"apogee {m:,.0f} m ± {2 * s:,.0f} m (2σ)  =  {m / 0.3048:,.0f} ft ± "
+                         f"{2 * s / 0.3048:,.0f} ft AGL")
+        else:  # one successful flight: no spread
+            lines.append(f"apogee {m:,.0f} m  =  {m / 0.3048:,.0f} ft AGL (one successful flight: no spread)")
     if zone is not None:
         c = zone["cep_m"]
         ml = zone["mean_landing"]
