@@ -118,3 +118,14 @@ def test_no_recovery_is_warned(tmp_path, capsys):
     code, s, _ = check_json(path, capsys)
     assert code == 0 and "no recovery device: every flight comes down ballistic" in s["warnings"]
     assert len(s["warnings"]) == 3
+
+
+def test_a_negative_margin_is_called_unstable():
+    from srtfs.analysis.rocket import _warnings
+
+    summary = {"static_margin_liftoff_cal": -4.29, "static_margin_burnout_cal": 0.5,
+               "thrust_to_weight_max": 10.0, "rail_exit_speed_mps": 30.0, "recovery": [{}]}
+    out = _warnings(summary)
+    assert out[0].startswith("static margin at liftoff is -4.29 cal: unstable (the centre of pressure")
+    assert "under-stable" in out[1]
+

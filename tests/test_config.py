@@ -426,6 +426,9 @@ def test_hybrid_flow_tables_are_checked(tmp_path, capsys):
     assert any("motor.oxidizer.flow integrates to 80 kg, motor.oxidizer.mass is 4 kg" in w for w in warnings)
     assert not any("motor.fuel" in w for w in warnings)  # 0.25 kg/s for 4 s: its 1 kg
     assert main(["check", str(path)]) == 0 and "scaled to the mass" in capsys.readouterr().err
+    assert not any("mass drains" in w for w in warnings)  # flows to 4 s, thrust to 4.1 s
+    late = rocket_summary(load_config(hybrid([[0, 0.5], [8, 0.5]])))["warnings"]
+    assert "motor.oxidizer.flow runs to 8 s, the thrust curve ends at 4.1 s: mass drains after the thrust stops" in late
 
 
 def test_check_warns_of_a_centre_of_pressure_off_the_body_and_a_negative_normal_force(tmp_path):

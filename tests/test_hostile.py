@@ -174,7 +174,16 @@ def test_tiny_step_warns_and_a_step_longer_than_the_burn(tmp_path):
     data["simulation"].update(dt="1e-5 s", descent_dt="1e-5 s", output_dt="0.5 s")
     assert "far below" in step_warnings(load_config(write_config(tmp_path, data)))[0]
     data["simulation"].update(dt="2 s", descent_dt="2 s", output_dt="2 s")
-    assert "longer than the motor burn" in step_warnings(load_config(write_config(tmp_path, data)))[0]
+    warned = step_warnings(load_config(write_config(tmp_path, data)))
+    assert "longer than the motor burn" in warned[0] and "descent_dt 2 s is far above" in warned[1]
+    data["simulation"].update(dt="0.1 s", descent_dt="0.1 s", output_dt="0.1 s")  # of a 0.2 s+ burn
+    warned = step_warnings(load_config(write_config(tmp_path, data)))
+    assert len(warned) == 1 and "dt 0.1 s is far above what a rocket flight needs" in warned[0], warned
+    data["simulation"].update(dt="0.01 s", descent_dt="0.05 s", output_dt="0.1 s", max_time="800 s")
+    data["uncertainty"] = {"noise": {"atmosphere.density_scale": {"process": "wiener", "sigma": 0.05}}}
+    warned = step_warnings(load_config(write_config(tmp_path, data)))
+    assert warned == ["uncertainty.noise.atmosphere.density_scale: a random walk of σ 0.05/√s spreads "
+                      "1.4 over max_time 800 s: the scale wanders to 0 (where it is held) on many flights"]
 
 
 # --- files --------------------------------------------------------------------------------------

@@ -123,3 +123,19 @@ def test_the_summary_of_a_run_where_every_flight_failed_shows_no_nan_apogee():
     one = {"flights": 1, "failed": 0, "events": {"apogee_agl_m": {"mean": 3031.5, "std": float("nan")}}}
     text = run_summary_line("x.h5", one, None, 1.0)  # one flight has no σ (ddof 1)
     assert "nan" not in text and "apogee 3,032 m  =  9,946 ft AGL (one successful flight: no spread)" in text
+
+
+def test_a_run_whose_flights_all_blew_up_points_at_the_step(tmp_path):
+    # every flight non-finite (status 1): the hint is the step, not the rocket's margins
+    import h5py
+
+    from srtfs.cli.run import _all_failed
+    from srtfs.errors import RunError
+    from test_results_cli import _store
+
+    path = _store(tmp_path / "nan.h5", chunks=1, size=10, failed=(10,))
+    with h5py.File(path, "r+") as f:  # the synthetic failures as status 1
+        f["events/status"][:] = 1
+    with pytest.raises(RunError, match=r"every flight failed \(10 non-finite state.*\); a smaller "
+                                       r"simulation.dt, or simulation.integrator: rkf45-adaptive"):
+        _all_failed(path)

@@ -100,7 +100,9 @@ def _warnings(summary: dict) -> list[str]:
         margin = summary[f"static_margin_{phase}_cal"]
         if not MARGIN_LOW_CAL <= margin <= MARGIN_HIGH_CAL:
             side = (
-                "under-stable"
+                "unstable (the centre of pressure is ahead of the CG: the rocket tumbles)"
+                if margin < 0.0
+                else "under-stable"
                 if margin < MARGIN_LOW_CAL
                 else "over-stable (weathercocks into the wind)"
             )
@@ -212,4 +214,9 @@ def _flow_warnings(motor) -> list[str]:
         if spec.mass > 0.0 and abs(total - spec.mass) > 0.05 * spec.mass:
             out.append(f"motor.{part}.flow integrates to {total:.4g} kg, motor.{part}.mass is "
                        f"{spec.mass:.4g} kg: the table's shape is scaled to the mass")
+        burn_s = float(motor.data.time_s[-1]) if motor.data is not None else math.nan
+        flowing = np.asarray(time_s)[np.asarray(flow_kgps) > 0.0]
+        if flowing.size and flowing[-1] > 1.01 * burn_s:
+            out.append(f"motor.{part}.flow runs to {flowing[-1]:.4g} s, the thrust curve ends at "
+                       f"{burn_s:.4g} s: mass drains after the thrust stops")
     return out

@@ -204,9 +204,16 @@ def _all_failed(path: Path) -> None:
 
     res = open_results(path)
     if not res.ok.any():
-        reasons = ", ".join(f"{n} {r}" for r, n in failure_breakdown(res).items())
-        raise RunError(f"{path}: every flight failed ({reasons or res.flights}); "
-                       "see `srtfs check` for the rocket's margins and thrust-to-weight")
+        from srtfs.core.phases import ST_NAN
+        from srtfs.core.records import STATUS_CODES
+
+        counts = failure_breakdown(res)
+        reasons = ", ".join(f"{n} {r}" for r, n in counts.items())
+        numerical = next(iter(counts), None) == STATUS_CODES[ST_NAN]  # the most frequent reason
+        hint = ("a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them; "
+                "`srtfs check` warns of steps too long") if numerical else \
+            "see `srtfs check` for the rocket's margins and thrust-to-weight"
+        raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
 def _compile_notice() -> None:

@@ -112,6 +112,11 @@ def key_range(cfg, path: str) -> Range:
     return r
 
 
+MAX_DT_S = 0.05  # a fixed body step above this resolves neither a burn nor the pitch motion
+MAX_DESCENT_DT_S = 1.0  # a canopy's opening and the fall's transient take 1-2 s
+WALK_SPREAD_WARN = 0.5  # a scale's Wiener walk this wide over max_time is held at 0 often
+
+
 def step_warnings(cfg) -> list[str]:
     """One-line warnings for integration steps far below what the flight needs, or too long."""
     sim, out = cfg.simulation, []
@@ -121,9 +126,25 @@ def step_warnings(cfg) -> list[str]:
                    f"(1e-3 to 1e-2 s); up to {steps:,.0f} steps per flight will be slow")
     motor = cfg.motor.data if cfg.motor is not None else cfg.stage_list()[0].motor.data
     burn_s = float(motor.time_s[-1]) if motor is not None and len(motor.time_s) else math.nan
+    fixed = sim.integrator == "rkf45"
     if math.isfinite(burn_s) and sim.dt > burn_s:
         out.append(f"simulation.dt {sim.dt:g} s is longer than the motor burn ({burn_s:g} s): "
                    "the thrust curve is not resolved")
+    elif fixed and sim.dt > MAX_DT_S:
+        out.append(f"simulation.dt {sim.dt:g} s is far above what a rocket flight needs (1e-3 to 1e-2 s): "
+                   "the boost and the pitch motion are not resolved and flights may fail; use 0.01 s "
+                   "or simulation.integrator: rkf45-adaptive")
+    if fixed and sim.descent_dt > MAX_DESCENT_DT_S:
+        out.append(f"simulation.descent_dt {sim.descent_dt:g} s is far above what a descent needs "
+                   f"(0.05 to 0.5 s): the fall after apogee and each canopy's opening are not resolved "
+                   "(landing points move by tens of metres)")
+    for path, spec in cfg.uncertainty.noise.items():
+        if spec.process == "wiener" and path.endswith("_scale") and isinstance(spec.sigma, float):
+            spread = spec.sigma * math.sqrt(sim.max_time)
+            if spread >= WALK_SPREAD_WARN:
+                out.append(f"uncertainty.noise.{path}: a random walk of σ {spec.sigma:g}/√s spreads "
+                           f"{spread:.2g} over max_time {sim.max_time:g} s: the scale wanders to 0 "
+                           "(where it is held) on many flights")
     given = sorted({"rtol", "atol"} & sim.model_fields_set)
     if given and sim.integrator == "rkf45":
         out.append(f"simulation.{'/'.join(given)} apply to integrator rkf45-adaptive only; the fixed "
