@@ -129,3 +129,15 @@ def test_a_negative_margin_is_called_unstable():
     assert out[0].startswith("static margin at liftoff is -4.29 cal: unstable (the centre of pressure")
     assert "under-stable" in out[1]
 
+
+def test_a_timed_deployment_during_the_burn_is_warned(tmp_path, capsys):
+    path = write_project(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["recovery"] = [{"name": "main", "cd_area": "9 m^2", "deploy": "time", "time": "1 s",
+                         "delay": "0.5 s"}]
+    path.write_text(yaml.safe_dump(data))
+    code, s, _ = check_json(path, capsys)
+    assert code == 0
+    assert "recovery.main opens at 1.5 s, during the motor's burn (to 2.01 s): the motor pushes on " \
+           "under the open canopy" in s["warnings"]
+

@@ -184,8 +184,16 @@ def rocket_summary(cfg) -> dict:
             for d in cfg.recovery
         ],
     }
-    summary["warnings"] = _warnings(summary) + _aero_warnings(rocket, cp_m) + _flow_warnings(motor)
+    summary["warnings"] = (_warnings(summary) + _aero_warnings(rocket, cp_m) + _flow_warnings(motor)
+                           + _early_deployments(cfg.recovery, motor_info["burn_time_s"]))
     return summary
+
+
+def _early_deployments(devices, burn_s: float) -> list[str]:
+    """A timed deployment that opens during the burn (the motor then pushes under the canopy)."""
+    return [f"recovery.{d.name} opens at {d.time + d.delay:g} s, during the motor's burn (to "
+            f"{burn_s:g} s): the motor pushes on under the open canopy" for d in devices
+            if d.deploy == "time" and d.time + d.delay < burn_s]
 
 
 def _aero_warnings(rocket, cp_m: float) -> list[str]:

@@ -68,6 +68,9 @@ def main(argv: list[str] | None = None) -> int:
     process = argv is None
     if process:
         gc.set_threshold(*PROCESS_GC_THRESHOLD)
+        from srtfs.cli import streams
+
+        streams.install()  # a reader that goes away (`| head -1`) stops the output, not the work
     try:
         try:
             _register()
