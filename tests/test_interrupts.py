@@ -82,3 +82,36 @@ def test_signal_while_the_finished_store_is_closed(tmp_path, monkeypatch, capsys
     assert errors(err) == [f"error: interrupted as the run ended: all 6 flights are saved in {out}"], err
     res = srtfs.open_results(out)
     assert res.attrs["complete"] and (res.status == 0).all()
+
+
+# A run whose first chunk takes a minute (the engine's first compile on a cold cache takes
+# that long): a Ctrl-C 2 s in must end the process at once, not after the chunk.
+SLOW_FIRST_CHUNK = """
+import os, signal, sys, threading, time
+import srtfs.montecarlo.executors as executors
+fly = executors.fly_chunk
+def slow(task):
+    time.sleep(60)
+    return fly(task)
+executors.fly_chunk = slow
+threading.Timer(2.0, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
+from srtfs.cli import main
+sys.argv = ["srtfs", "run", sys.argv[1], "--flights", "20", "-o", sys.argv[2], "--workers", "1", "-q"]
+sys.exit(main())
+"""
+
+
+def test_ctrl_c_while_the_first_chunk_flies_ends_at_once(tmp_path):
+    import time
+
+    out = tmp_path / "s.h5"
+    script = tmp_path / "slow.py"
+    script.write_text(SLOW_FIRST_CHUNK)
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, str(script), str(SMALL), str(out)], capture_output=True,
+                          text=True, timeout=120, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    assert time.perf_counter() - t0 < 30.0, proc.stderr  # not the chunk's 60 s
+    assert proc.returncode == 1, proc.stderr
+    assert errors(proc.stderr) == [f"error: interrupted: 0 of 20 flights are saved in {out}; "
+                                   f"`srtfs run -o {out} --resume` flies the rest"], proc.stderr
+    assert not srtfs.open_results(out).attrs["complete"]

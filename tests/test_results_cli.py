@@ -242,7 +242,7 @@ def test_store_with_nothing_flown_says_so(capsys, tmp_path):
         name, *rest = command.split()
         code, _, err = _run(capsys, name, empty, *rest)
         assert code == 1 and err.strip() == (f"error: {empty}: no flight flown yet (0 of 40); "
-                                             f"`srtfs run CONFIG -o {empty} --resume` flies them"), err
+                                             f"`srtfs run -o {empty} --resume` flies them"), err
         if name in ("safety", "plot", "sensitivity"):
             continue
         code, _, err = _run(capsys, name, failed_and_unflown, *rest)

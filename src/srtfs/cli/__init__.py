@@ -69,7 +69,9 @@ def main(argv: list[str] | None = None) -> int:
     if process:
         gc.set_threshold(*PROCESS_GC_THRESHOLD)
         from srtfs.cli import streams
+        from srtfs.cli.app import state
 
+        state["process"] = True  # the console script: its process ends with the command
         streams.install()  # a reader that goes away (`| head -1`) stops the output, not the work
     try:
         try:

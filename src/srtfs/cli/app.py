@@ -169,6 +169,11 @@ def _show_warning_once():
     return show
 
 
+def _still_flying() -> bool:
+    executors = sys.modules.get("srtfs.montecarlo.executors")  # (loaded only by a command that flies)
+    return executors is not None and executors.still_flying()
+
+
 def run_app(argv: list[str]) -> int:
     """Run the app in standalone-off mode so errors become one line and an exit code."""
     debug = "--debug" in argv
@@ -189,7 +194,9 @@ def _run(argv: list[str], debug: bool) -> int:
         if debug:
             raise
         err_console.print(f"error: {one_line(exc)}", markup=False)
-        if getattr(exc, "broken_store", False):  # h5py's teardown of a file the disk refused can crash
+        # h5py's teardown of a file the disk refused can crash; an interrupted run's dropped chunk
+        # (or the engine's first compile, minutes) would hold the exit: end now, files closed
+        if getattr(exc, "broken_store", False) or (state.get("process") and _still_flying()):
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(exc.exit_code)

@@ -164,7 +164,7 @@ def require_flown(res, path) -> None:
     status = np.asarray(res.status)
     if np.all(status == STATUS_NOT_FLOWN):
         raise RunError(f"{path}: no flight flown yet (0 of {status.size}); "
-                       f"`srtfs run CONFIG -o {path} --resume` flies them")
+                       f"`srtfs run -o {path} --resume` flies them")
 
 
 def _require_success(res, path) -> None:

@@ -35,6 +35,9 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+FLYING_THREAD = "srtfs-fly"
+
+
 def _flying_thread(threads: int, parallel: bool) -> None:
     """The helper thread's set-up: the parallel block loop on ``threads`` threads (numba's
     thread count is per calling thread) when the run was started on the main thread; a run
@@ -57,17 +60,30 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
     if first is None:
         return
     parallel = parallel_here()
-    with ThreadPoolExecutor(1, thread_name_prefix="srtfs-fly", initializer=_flying_thread,
-                            initargs=(threads, parallel)) as pool:
-        ahead = pool.submit(fly_chunk, first)
-        try:
-            for task in tasks:
-                done = ahead.result()
-                ahead = pool.submit(fly_chunk, task)
-                yield done
-            yield ahead.result()
-        finally:
-            ahead.cancel()
+    pool = ThreadPoolExecutor(1, thread_name_prefix=FLYING_THREAD, initializer=_flying_thread,
+                              initargs=(threads, parallel))
+    ahead = pool.submit(fly_chunk, first)
+    try:
+        for task in tasks:
+            done = ahead.result()
+            ahead = pool.submit(fly_chunk, task)
+            yield done
+        yield ahead.result()
+    finally:  # (not waiting for a chunk still in flight: its results are dropped anyway)
+        if not ahead.done():
+            _dropped.append(ahead)
+        pool.shutdown(wait=False, cancel_futures=True)
+
+
+_dropped: list = []  # futures of chunks an interruption left in flight
+
+
+def still_flying() -> bool:
+    """Whether a chunk dropped by an interruption is still being flown (or the engine compiled
+    for it: minutes on a cold cache) on the helper thread; the ``srtfs`` process then ends
+    without waiting for it."""
+    _dropped[:] = [f for f in _dropped if not f.done()]
+    return bool(_dropped)
 
 
 def _worker_kernel() -> str:
