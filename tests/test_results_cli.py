@@ -228,9 +228,17 @@ def test_store_without_success_exit_1(capsys, tmp_path):
 def test_incomplete_store_counts_not_flown(capsys, tmp_path):
     path = _store(tmp_path / "part.h5", chunks=1, size=50, failed=(0,), flights=80,
                   complete=False)
-    code, out, _ = _run(capsys, "stats", path, "--json")
+    code, out, err = _run(capsys, "stats", path, "--json")
     data = json.loads(out)
     assert code == 0 and data["not_flown"] == 30 and data["succeeded"] == 50
+    warning = (f"warning: {path} is incomplete: 50 of 80 flights flown, the numbers are theirs "
+               f"(`srtfs run -o {path} --resume` flies the rest)")
+    assert err.strip() == warning
+    for command in ("cep --json", "safety --json", "kml -o part.kml"):  # every reader says so
+        name, *rest = command.split()
+        code, _, err = _run(capsys, name, path, *[str(path.parent / r) if r.endswith(".kml") else r
+                                                  for r in rest])
+        assert code == 0 and err.strip() == warning, (command, err)
 
 
 def test_store_with_nothing_flown_says_so(capsys, tmp_path):

@@ -41,7 +41,21 @@ def _open(path: pathlib.Path):
         raise StoreError(f"{path}: is {what}, expected a results file (.h5)")
     res = open_results(path)
     res.verify()  # trajectory checksums: a damaged store is named, never half read
+    _say_incomplete(res, path)
     return res
+
+
+def _say_incomplete(res, path) -> None:
+    """A warning (stderr) that the numbers come from part of the batch: an interrupted run."""
+    from srtfs.cli.app import err_console
+    from srtfs.core.records import STATUS_NOT_FLOWN
+
+    status = np.asarray(res.status)
+    unflown = int(np.sum(status == STATUS_NOT_FLOWN))
+    if 0 < unflown < status.size:
+        err_console.print(f"warning: {path} is incomplete: {status.size - unflown} of {status.size} "
+                          f"flights flown, the numbers are theirs (`srtfs run -o {path} --resume` "
+                          "flies the rest)", markup=False)
 
 
 def body_option(help_text: str = BODY_HELP):
