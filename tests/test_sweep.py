@@ -158,7 +158,9 @@ def test_sweep_command_json_and_kml(tiny, tmp_path, capsys):
     assert list(data) == ["points"]
     assert len(data["points"]) == 2
     for p in data["points"]:
-        assert set(p) == {"vary", "apogee_agl_m", "mean_landing", "landing_distance_m", "cep_m"}
+        assert set(p) == {"vary", "flights", "succeeded", "apogee_agl_m", "mean_landing",
+                          "landing_distance_m", "cep_m"}
+        assert p["flights"] == 10 and 0 <= p["succeeded"] <= 10
         assert set(p["apogee_agl_m"]) == {"mean", "std"}
         assert set(p["mean_landing"]) == {"east_m", "north_m"}
         assert set(p["cep_m"]) == {"50", "90"}
@@ -202,3 +204,48 @@ def test_sweep_kml_may_not_be_a_point_store(tiny, tmp_path, capsys):
                "-o", str(tmp_path / "k.h5"), "--kml", str(tmp_path / "k_points" / "p0000.h5")])
     assert rc == 2 and "point store" in capsys.readouterr().err
     assert not (tmp_path / "k.h5").exists()
+
+
+def test_an_interrupted_sweep_resumes_to_the_one_go_sweep(tiny, tmp_path, capsys, monkeypatch):
+    import srtfs.runner
+    from srtfs.errors import RunError
+
+    args = ["sweep", str(tiny), "--vary", "launch.azimuth=0,90,180", "--flights", "6", "--workers", "1",
+            "--json"]
+    assert main([*args, "-o", str(tmp_path / "one.h5")]) == 0
+    one_go = json.loads(capsys.readouterr().out)
+    real_run, calls = srtfs.runner.run, []
+
+    def interrupted_at_the_second(cfg, out, **kw):
+        calls.append(out)
+        if len(calls) == 2:
+            raise RunError(f"interrupted: 0 of 6 flights are saved in {out}")
+        return real_run(cfg, out, **kw)
+
+    monkeypatch.setattr(srtfs.runner, "run", interrupted_at_the_second)
+    out = tmp_path / "s.h5"
+    assert main([*args, "-o", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "sweep stopped at point 2 of 3 (interrupted: 0 of 6 flights" in err
+    assert "the same srtfs sweep with --resume keeps the points done and goes on" in err
+    monkeypatch.setattr(srtfs.runner, "run", real_run)
+    assert main([*args, "-o", str(out)]) == 2  # the points are there: not replaced silently
+    capsys.readouterr()
+    first = tmp_path / "s_points" / "p0000.h5"
+    stamp = first.stat().st_mtime_ns
+    assert main([*args, "-o", str(out), "--resume"]) == 0
+    assert json.loads(capsys.readouterr().out) == one_go
+    assert first.stat().st_mtime_ns == stamp  # kept, not flown again
+
+
+def test_a_sweep_whose_every_flight_failed_exits_1(tiny, tmp_path, capsys):
+    heavy = tmp_path / "heavy.yaml"
+    heavy.write_text(tiny.read_text().replace("dry_mass: 2.0 kg", "dry_mass: 100 kg"), encoding="utf-8")
+    rc = main(["sweep", str(heavy), "--vary", "launch.azimuth=0,90", "--flights", "2", "--workers", "1",
+               "-o", str(tmp_path / "h.h5"), "--json"])
+    captured = capsys.readouterr()
+    assert rc == 1
+    assert [p["succeeded"] for p in json.loads(captured.out)["points"]] == [0, 0]
+    assert "warning: point 1 (launch.azimuth=0): every flight failed" in captured.err
+    assert "every flight of every point failed" in captured.err
+

@@ -38,6 +38,9 @@ COLUMNS: tuple[tuple[str, str, Callable[[dict], float]], ...] = (
 )
 
 
+COUNTS = ("flights", "succeeded")  # per point, beside the columns
+
+
 FIXED = {"simulation.flights": "--flights", "simulation.seed": "--seed"}  # one value for the whole sweep
 
 
@@ -155,6 +158,7 @@ def point_summary(results, vary_point: dict[str, float]) -> dict:
     distance = distance[np.isfinite(distance)]
     return {
         "vary": {k: float(v) for k, v in vary_point.items()},
+        "flights": int(ok.size), "succeeded": int(ok.sum()),
         "apogee_agl_m": {"mean": apogee["mean"], "std": apogee["std"]},
         "mean_landing": zone["mean_landing"],
         "landing_distance_m": {"mean": float(distance.mean()) if distance.size else nan},
@@ -169,9 +173,13 @@ def points_dir(out: Path) -> Path:
 
 def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               seed: int | None = None, out: str | Path = "sweep.h5", workers: int | None = None,
-              *, overwrite: bool = True, on_point: Callable[[int, int, dict], None] | None = None
-              ) -> dict:
-    """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object."""
+              *, overwrite: bool = True, on_point: Callable[[int, int, dict], None] | None = None,
+              resume: bool = False) -> dict:
+    """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object.
+
+    ``resume`` (an interrupted sweep) keeps each point store that is complete with this
+    point's config, flights and seed, completes one that is not, and flies the others anew."""
+    from srtfs.errors import RunError
     from srtfs.runner import run
     from srtfs.store import open_results
 
@@ -185,7 +193,16 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
     points, stores = [], []
     for i, (point, point_cfg) in enumerate(zip(grid, configs, strict=True)):
         path = folder / f"p{i:04d}.h5"
-        run(point_cfg, path, flights=flights, seed=seed, workers=workers, overwrite=overwrite)
+        state = _stored_point(path, point_cfg, flights, seed) if resume else None
+        try:
+            if state == "partial":
+                run(None, path, workers=workers, resume=True)
+            elif state != "complete":
+                run(point_cfg, path, flights=flights, seed=seed, workers=workers,
+                    overwrite=overwrite or resume)
+        except RunError as exc:  # interrupted, a worker lost, a full disk: the sweep goes on later
+            raise RunError(f"sweep stopped at point {i + 1} of {len(grid)} ({exc}); the same "
+                           "srtfs sweep with --resume keeps the points done and goes on") from None
         res = open_results(path)
         try:
             points.append(point_summary(res, point))
@@ -203,6 +220,26 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
         if overwrite and index and int(index.group(1)) >= len(grid):
             stale.unlink()
     return result
+
+
+def _stored_point(path: Path, point_cfg, flights: int, seed: int) -> str | None:
+    """"complete" or "partial" for a point store of this very point (config, flights, seed),
+    else None (missing, unreadable, or another sweep's)."""
+    from srtfs.store import open_results
+
+    try:
+        res = open_results(path)
+    except Exception:  # noqa: BLE001 - whatever cannot be read is flown anew
+        return None
+    try:
+        attrs = res.attrs
+        same = (attrs.get("config_yaml") == point_cfg.resolved_yaml() and int(attrs.get("flights", -1)) == flights
+                and int(attrs.get("seed", -1)) == seed)
+        return None if not same else "complete" if attrs.get("complete") else "partial"
+    finally:
+        close = getattr(res, "close", None)
+        if close:
+            close()
 
 
 def _point_config(cfg, point: dict[str, float]):
@@ -237,6 +274,8 @@ def write_summary(out: Path, result: dict, stores: list[str], keys: list[str], c
         for name, units, get in COLUMNS:
             d = g.create_dataset(name, data=np.array([get(p) for p in points], dtype=float))
             d.attrs["units"] = units
+        for name in COUNTS:
+            g.create_dataset(name, data=np.array([p[name] for p in points], dtype=np.int64)).attrs["units"] = "1"
         d = g.create_dataset("store", data=np.array(stores, dtype=h5py.string_dtype()))
         d.attrs["units"] = ""
         d.attrs["description"] = "per-point results store, relative to this file's folder"
@@ -258,6 +297,7 @@ def read_summary(path: str | Path) -> dict:
         g = f["summary"]
         keys = json.loads(f.attrs["vary_keys"])
         columns = {name: g[name][()] for name, _, _ in COLUMNS}
+        counts = {name: g[name][()] for name in COUNTS if name in g}  # (none in older sweep files)
         vary = {k: g["vary"][k][()] for k in keys}
         stores = [path.parent / s.decode() if isinstance(s, bytes) else path.parent / s
                   for s in g["store"][()]]
@@ -266,6 +306,7 @@ def read_summary(path: str | Path) -> dict:
         c = {k: float(v[i]) for k, v in columns.items()}
         points.append({
             "vary": {k: float(vary[k][i]) for k in keys},
+            **{name: int(v[i]) for name, v in counts.items()},
             "apogee_agl_m": {"mean": c["apogee_agl_m_mean"], "std": c["apogee_agl_m_std"]},
             "mean_landing": {"east_m": c["mean_landing_east_m"],
                              "north_m": c["mean_landing_north_m"]},

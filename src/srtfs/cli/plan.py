@@ -12,7 +12,7 @@ from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
 from srtfs.cli.outputs import config_files, output_file
-from srtfs.errors import InputError
+from srtfs.errors import InputError, RunError
 
 CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show_default=False)
 
@@ -79,6 +79,8 @@ def sweep(
     as_json: bool = typer.Option(False, "--json", help='Print only {"points": [...]}.'),
     overwrite: bool = typer.Option(False, "--overwrite",
                                    help="Replace an existing sweep file, its point stores and KML."),
+    resume: bool = typer.Option(False, "--resume",
+                                help="Go on with an interrupted sweep: keep its finished points."),
 ) -> None:
     """A Monte Carlo batch per point of a grid of config keys; apogee, landing point and CEP.
 
@@ -94,25 +96,33 @@ def sweep(
     cfg = load_config(config)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
     inputs = [config, *config_files(cfg)]
-    output_file(out, "-o", inputs=inputs, overwrite=overwrite)
-    output_file(kml, "--kml", inputs=[*inputs, out], overwrite=overwrite)
-    _points_free(out, [*inputs, kml], overwrite)
+    output_file(out, "-o", inputs=inputs, overwrite=overwrite or resume)
+    output_file(kml, "--kml", inputs=[*inputs, out], overwrite=overwrite or resume)
+    _points_free(out, [*inputs, kml], overwrite or resume)
 
     def progress(i: int, n: int, point: dict) -> None:
+        if point["succeeded"] == 0:
+            where = ", ".join(f"{k}={v:g}" for k, v in point["vary"].items())
+            err_console.print(f"warning: point {i + 1} ({where}): every flight failed", markup=False)
         if not as_json:
             err_console.print(f"point {i + 1}/{n} done", markup=False)
 
-    result = run_sweep(cfg, grid, flights=flights, seed=seed, out=out, workers=workers,
-                       on_point=progress)
+    from srtfs.cli.run import _sigterm_as_interrupt
+
+    with _sigterm_as_interrupt():  # a batch system's stop ends the point in flight as Ctrl-C does
+        result = run_sweep(cfg, grid, flights=flights, seed=seed, out=out, workers=workers,
+                           on_point=progress, resume=resume)
     if kml is not None:
         from srtfs.render.plan_kml import sweep_kml
 
         sweep_kml(kml, result, _site(cfg), name=f"{cfg.name} sweep")
     if as_json:
         _print_json(result)
-        return
-    out_console.print(sweep_table(result))
-    out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
+    else:
+        out_console.print(sweep_table(result))
+        out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
+    if not any(p["succeeded"] for p in result["points"]):  # (the files are written: for a look)
+        raise RunError(f"{out}: every flight of every point failed; see `srtfs check {config}`")
 
 
 def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
