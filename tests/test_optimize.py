@@ -225,6 +225,13 @@ def test_optimize_usage_errors_exit_2(tiny_cfg, capsys, args):
     assert "Traceback" not in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(("target", "words"), [("95,0", "--target: latitude 95 is outside -90..90 degrees"),
+                                               ("32.99,200", "--target: longitude 200 is outside -180..180")])
+def test_optimize_target_out_of_range_names_the_bound(tiny_cfg, capsys, target, words):
+    assert main(["optimize", str(tiny_cfg.source_path), "--target", target]) == 2
+    assert words in capsys.readouterr().err
+
+
 EXAMPLE = pathlib.Path(__file__).parents[1] / "configs" / "example.yaml"
 
 

@@ -153,8 +153,9 @@ def parse_target(text: str) -> tuple[float, float]:
         lat, lon = (float(p) for p in parts)
     except ValueError:
         raise InputError(f"--target: expected LAT,LON in degrees, got {text!r}") from None
-    if not (-90 <= lat <= 90 and -180 <= lon <= 360):
-        raise InputError(f"--target: {text!r} is not a latitude,longitude pair")
+    from srtfs.analysis.safety import check_lat_lon
+
+    check_lat_lon(lat, lon, "--target")
     return lat, lon
 
 
