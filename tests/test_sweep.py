@@ -249,3 +249,30 @@ def test_a_sweep_whose_every_flight_failed_exits_1(tiny, tmp_path, capsys):
     assert "warning: point 1 (launch.azimuth=0): every flight failed" in captured.err
     assert "every flight of every point failed" in captured.err
 
+
+
+def test_the_sweep_and_optimize_tables_fit_80_columns_and_cut_no_number():
+    import io
+
+    from rich.console import Console
+
+    from srtfs.cli.plan import optimize_table, sweep_table
+
+    point = {"vary": {"wind.speed": 12.5, "launch.azimuth": 337.5}, "flights": 9, "succeeded": 9,
+             "apogee_agl_m": {"mean": 31234.0, "std": 1234.0},
+             "mean_landing": {"east_m": -12345.0, "north_m": -23456.0},
+             "landing_distance_m": {"mean": 26506.0}, "cep_m": {"50": 2345.0, "90": 4567.0}}
+    zone = {"mean_landing": {"east_m": -12345.0, "north_m": 23456.0},
+            "cep_m": {"50": 2345.0, "90": 4567.0, "99": 6789.0}, "clearance_m": -1234.5}
+    best = {"objective": "avoid", "best": {"launch.elevation": 84.25, "launch.azimuth": 337.5}, **zone,
+            "baseline": {"launch.elevation": 85.0, "launch.azimuth": 0.0, **zone}}
+    for table, numbers in ((sweep_table({"points": [point]}), ["12.5", "337.5", "31,234", "2,468",
+                                                                "-12,345", "-23,456", "26,506"]),
+                           (optimize_table(best), ["84.25", "337.50", "-12,345", "23,456", "6,789",
+                                                   "-1,234.5"])):
+        out = io.StringIO()
+        Console(file=out, width=80, color_system=None).print(table)
+        lines = out.getvalue().splitlines()
+        assert max(len(line) for line in lines) <= 80, out.getvalue()
+        body = out.getvalue()
+        assert all(n in body for n in numbers) and "…" not in body, body

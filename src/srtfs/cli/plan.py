@@ -43,20 +43,36 @@ def _vary_texts(vary: list[str], extra: list[str]) -> list[str]:
 
 def sweep_table(result: dict) -> Table:
     """Apogee mean ± 2σ, mean landing point, landing distance and CEP50/90 per point."""
+    from srtfs.config import quantity_unit
+
     keys = list(result["points"][0]["vary"]) if result["points"] else []
-    table = Table(title="Sweep", show_lines=False)
-    for key in keys:
-        table.add_column(key, justify="right")
-    for head in ("apogee (m)", "± 2σ (m)", "landing E (m)", "landing N (m)", "distance (m)",
-                 "CEP50 (m)", "CEP90 (m)"):
-        table.add_column(head, justify="right")
+    heads = [key.replace(".", ". ") + (f" ({quantity_unit(key)})" if quantity_unit(key) not in ("", "1") else "")
+             for key in keys]  # (a dotted key may break after its dots)
+    heads += ["apogee (m)", "± 2σ (m)", "east (m)", "north (m)", "range (m)", "CEP50 (m)", "CEP90 (m)"]
+    rows = []
     for p in result["points"]:
         two_sigma = 2 * p["apogee_agl_m"]["std"] if p["apogee_agl_m"]["std"] is not None else None
-        table.add_row(*(f"{p['vary'][k]:g}" for k in keys),
-                      _fmt(p["apogee_agl_m"]["mean"]), _fmt(two_sigma),
-                      _fmt(p["mean_landing"]["east_m"]), _fmt(p["mean_landing"]["north_m"]),
-                      _fmt(p["landing_distance_m"]["mean"]),
-                      _fmt(p["cep_m"]["50"]), _fmt(p["cep_m"]["90"]))
+        rows.append([*(f"{p['vary'][k]:g}" for k in keys),
+                     _fmt(p["apogee_agl_m"]["mean"]), _fmt(two_sigma),
+                     _fmt(p["mean_landing"]["east_m"]), _fmt(p["mean_landing"]["north_m"]),
+                     _fmt(p["landing_distance_m"]["mean"]),
+                     _fmt(p["cep_m"]["50"]), _fmt(p["cep_m"]["90"])])
+    return _number_table("Sweep (east, north: the mean landing point; range: the mean landing "
+                         "distance)", heads, rows)
+
+
+def _number_table(title: str, heads: list[str], rows: list[list[str]]) -> Table:
+    """A table whose cells are never cut (each column at least as wide as its widest cell and
+    its header's longest word); the headers wrap at their spaces instead."""
+    from rich import box
+
+    # (no vertical rules and one space of padding: nine columns of 7-digit numbers fit 80 columns)
+    table = Table(title=title, show_lines=False, box=box.SIMPLE_HEAD, padding=(0, 0, 0, 1), pad_edge=False)
+    for k, head in enumerate(heads):
+        widest = max([len(r[k]) for r in rows] + [len(w) for w in head.split()])
+        table.add_column(head, justify="right", width=widest, overflow="fold")
+    for r in rows:
+        table.add_row(*r)
     return table
 
 
@@ -161,17 +177,16 @@ def parse_target(text: str) -> tuple[float, float]:
 
 def optimize_table(result: dict) -> Table:
     """Best pointing against the config's own pointing."""
-    table = Table(title=f"Rail pointing ({result['objective'].replace('_', '-')})")
-    for head in ("pointing", "elevation (°)", "azimuth (°)", "landing E (m)", "landing N (m)",
-                 "CEP50 (m)", "CEP90 (m)", "CEP99 (m)", _metric_name(result)):
-        table.add_column(head, justify="right")
+    heads = ["", "elev. (°)", "azim. (°)", "east (m)", "north (m)", "CEP50 (m)", "CEP90 (m)", "CEP99 (m)",
+             _metric_name(result)]
     base = result["baseline"]
-    for label, point, entry in (("best", result["best"], result), ("config", base, base)):
-        table.add_row(label, f"{point['launch.elevation']:.2f}", f"{point['launch.azimuth']:.2f}",
-                      _fmt(entry["mean_landing"]["east_m"]), _fmt(entry["mean_landing"]["north_m"]),
-                      *(_fmt(entry["cep_m"][k]) for k in ("50", "90", "99")),
-                      _fmt(_metric(entry, result["objective"]), 1))
-    return table
+    rows = [[label, f"{point['launch.elevation']:.2f}", f"{point['launch.azimuth']:.2f}",
+             _fmt(entry["mean_landing"]["east_m"]), _fmt(entry["mean_landing"]["north_m"]),
+             *(_fmt(entry["cep_m"][k]) for k in ("50", "90", "99")),
+             _fmt(_metric(entry, result["objective"]), 1)]
+            for label, point, entry in (("best", result["best"], result), ("config", base, base))]
+    return _number_table(f"Rail pointing ({result['objective'].replace('_', '-')}; east, north: the "
+                         "mean landing point)", heads, rows)
 
 
 def _metric_name(result: dict) -> str:
