@@ -42,7 +42,9 @@ def _compiled():
 
 def test_plain_python_flies_the_same_flight():
     env = dict(os.environ, NUMBA_DISABLE_JIT="1")
-    out = subprocess.run([sys.executable, "-W", "ignore", "-c", SCRIPT.format(tests=str(TESTS))], env=env,
+    # (numpy's warnings as errors: the streams' uint64 words wrap without "overflow" warnings)
+    out = subprocess.run([sys.executable, "-W", "error::RuntimeWarning", "-c", SCRIPT.format(tests=str(TESTS))],
+                         env=env,
                          capture_output=True, text=True, timeout=600, check=True)
     plain = json.loads(out.stdout.strip().splitlines()[-1])
     res = _compiled()

@@ -137,6 +137,10 @@ def run(
         with StoreWriter.resume(out, flights=flights, seed=seed, repair_now=False) as w:
             total, start_done = w.flights, w.done_flights
             stored = w.attrs.get("until")
+            stored_config = w.attrs.get("config_yaml")
+        if config is not None and not quiet and load_config(config).resolved_yaml() != stored_config:
+            err_console.print(f"warning: {config} differs from the config {out} was started with; a "
+                              "resume flies the stored one (a new run of CONFIG needs --overwrite)", markup=False)
         if stored:  # an interrupted --until run goes on converging on its own criteria
             import json
 

@@ -290,7 +290,8 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     def run(start, stop, size):
         samples = np.empty((stop - start, variables, size))
         counts = np.empty(stop - start, np.int64)
-        block_fn(start, stop, *args, samples, counts)
+        with np.errstate(over="ignore"):  # (plain Python, NUMBA_DISABLE_JIT: the streams' uint64 words wrap)
+            block_fn(start, stop, *args, samples, counts)
         return samples, counts
 
     start = 0

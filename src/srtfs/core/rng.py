@@ -143,8 +143,9 @@ def _draw(keys, stream: int, counter, gaussian: bool) -> np.ndarray:
     k, c = np.broadcast_arrays(np.asarray(keys, np.uint64), np.asarray(counter, np.uint64))
     out = np.empty(k.shape, np.float64)
     # copies (np.array): a one-element broadcast view is read-only, a numba type of its own
-    _fill(np.array(k, order="C").ravel(), stream_word(stream), np.array(c, order="C").ravel(),
-          out.reshape(-1), gaussian)
+    with np.errstate(over="ignore"):  # (plain Python, NUMBA_DISABLE_JIT: the uint64 words wrap)
+        _fill(np.array(k, order="C").ravel(), stream_word(stream), np.array(c, order="C").ravel(),
+              out.reshape(-1), gaussian)
     return out
 
 
