@@ -97,3 +97,27 @@ def test_a_stop_whose_interrupt_was_swallowed_still_stops_the_run(tmp_path, refe
         run(config(), out, flights=FLIGHTS, workers=1, on_progress=swallowed)
     run(None, out, resume=True, workers=1)
     same(reference, out)
+
+
+def test_a_file_size_limit_stops_the_run_before_hdf5_meets_it(tmp_path):
+    # `ulimit -f`: a write past it fails (Python ignores SIGXFSZ), and HDF5 crashed on it with a
+    # segmentation fault (exit 139, nothing said); the room check counts the limit as the disk
+    import resource
+    import subprocess
+    import sys
+
+    out = tmp_path / "s.h5"
+    limit = 300_000  # bytes: the store's first records fit, its first chunk of trajectories not
+
+    def limited():
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    proc = subprocess.run([sys.executable, "-c", "import sys; from srtfs.cli import main; "
+                           "sys.exit(main(sys.argv[1:]))", "run", str(TINY), "--flights", str(FLIGHTS),
+                           "-o", str(out), "--workers", "1", "-q"],
+                          capture_output=True, text=True, timeout=300, preexec_fn=limited)
+    assert proc.returncode == 1, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "the file-size limit of this process (ulimit -f)" in lines[0], proc.stderr
+    assert "--resume" in lines[0]
+    assert srtfs.open_results(out).flights == FLIGHTS  # readable: nothing half written

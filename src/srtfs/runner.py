@@ -300,7 +300,7 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                 with _signals_deferred():
                     chunks.close()
 
-    hook = sys.unraisablehook
+    hooks = sys.unraisablehook, sys.excepthook
     stop_requested.clear()
     if not memory:
         _quiet_h5py_teardown()
@@ -328,7 +328,7 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                 try:
                     _end(writer, complete, bool(state.get("broken")))
                 finally:
-                    sys.unraisablehook = hook
+                    sys.unraisablehook, sys.excepthook = hooks
         except KeyboardInterrupt:  # a signal held while the store was closed
             if complete and not memory:
                 raise RunError(f"interrupted as the run ended: all {flights} flights are saved "
@@ -358,16 +358,23 @@ def _end(writer, complete: bool, broken: bool) -> None:
 
 def _quiet_h5py_teardown() -> None:
     """While a run writes its store: after a write the disk refused, h5py's objects report the
-    failed flushes as they are freed ("Exception ignored in ... __dealloc__"); the run's own
-    one-line error says what happened."""
-    previous = sys.unraisablehook
+    failed flushes as they are freed (Cython prints each __dealloc__'s traceback through
+    sys.excepthook, then "Exception ignored in ..." through sys.unraisablehook: 200 lines); the
+    run's own one-line error says what happened."""
+    previous, previous_except = sys.unraisablehook, sys.excepthook
+
+    def from_h5py(tb) -> bool:
+        return "h5py" in "".join(traceback.format_tb(tb) or [])
 
     def hook(unraisable):
-        if "h5py" not in repr(getattr(unraisable, "object", "")) and \
-                "h5py" not in "".join(traceback.format_tb(unraisable.exc_traceback or None) or []):
+        if "h5py" not in repr(getattr(unraisable, "object", "")) and not from_h5py(unraisable.exc_traceback):
             previous(unraisable)
 
-    sys.unraisablehook = hook
+    def excepthook(kind, value, tb):
+        if not from_h5py(tb):
+            previous_except(kind, value, tb)
+
+    sys.unraisablehook, sys.excepthook = hook, excepthook
 
 
 def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> None:

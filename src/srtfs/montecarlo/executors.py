@@ -70,9 +70,11 @@ def run_serial(tasks: Iterable[ChunkTask], threads: int = 1) -> Iterator[ChunkRe
             yield done
         yield ahead.result()
     finally:  # (not waiting for a chunk still in flight: its results are dropped anyway)
-        if not ahead.done():
+        if ahead.done():
+            pool.shutdown(wait=True)  # an idle helper: gone at once
+        else:
             _dropped.append(ahead)
-        pool.shutdown(wait=False, cancel_futures=True)
+            pool.shutdown(wait=False, cancel_futures=True)
 
 
 _dropped: list = []  # futures of chunks an interruption left in flight

@@ -104,13 +104,16 @@ class DiskFull(Exception):
 
 
 def chunk_bytes(chunk) -> int:
-    """The bytes a flown chunk adds to its store at most (uncompressed)."""
-    arrays = [*chunk.trajectories.values(), *chunk.events.values(), *chunk.params.values(), chunk.status]
+    """The bytes a flown chunk adds to its store at most (uncompressed; trajectories as the
+    float32 the store keeps them in)."""
+    tracks = [*chunk.trajectories.values()]
+    arrays = [*chunk.events.values(), *chunk.params.values(), chunk.status]
     for body in getattr(chunk, "bodies", {}).values():
-        arrays += [*body.trajectories.values(), *body.events.values(), body.status]
+        tracks += [*body.trajectories.values()]
+        arrays += [*body.events.values(), body.status]
     history = chunk.history
     arrays += [history.count, history.total, history.total_sq, history.minimum, history.maximum]
-    return int(sum(np.asarray(a).nbytes for a in arrays))
+    return int(sum(np.asarray(a).size * 4 for a in tracks) + sum(np.asarray(a).nbytes for a in arrays))
 
 
 def free_bytes(out: Path) -> tuple[Path, int | None]:
@@ -129,12 +132,35 @@ def free_text(out: Path) -> str:
 
 
 def check_room(out: Path, chunk) -> None:
-    """DiskFull unless the store's folder has room for ``chunk`` twice over plus a margin: a
-    write that meets a full disk can leave an HDF5 file unreadable, so the run stops first."""
+    """DiskFull unless the store's folder has room for ``chunk`` twice over plus a margin, and
+    the process's file-size limit (``ulimit -f``) lets the store grow as much: a write that
+    meets a full disk can leave an HDF5 file unreadable, and one past the limit crashes HDF5
+    itself (a segmentation fault in its flush), so the run stops first."""
+    need = 2 * chunk_bytes(chunk) + ROOM_MARGIN_BYTES
+    allowed = size_limit_room(out)
+    if allowed is not None and allowed < need:
+        raise DiskFull(f"the file-size limit of this process (ulimit -f) leaves {Path(out)} "
+                       f"{human(allowed)} to grow, too little for the next chunk (about {human(need)})")
     folder, free = free_bytes(out)
     if free is None:
         return
-    need = 2 * chunk_bytes(chunk) + ROOM_MARGIN_BYTES
     if free < need:
         raise DiskFull(f"{folder} has {human(free)} free, too little for the next chunk "
                        f"(about {human(need)} with room for the file's own records)")
+
+
+def size_limit_room(out: Path) -> int | None:
+    """Bytes the store may still grow by under the process's file-size limit (RLIMIT_FSIZE),
+    None without a limit."""
+    try:
+        import resource
+    except ImportError:  # pragma: no cover - not POSIX
+        return None
+    limit = resource.getrlimit(resource.RLIMIT_FSIZE)[0]
+    if limit == resource.RLIM_INFINITY or limit < 0:
+        return None
+    try:
+        size = Path(out).stat().st_size
+    except OSError:
+        size = 0
+    return max(0, limit - size)
