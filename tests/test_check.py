@@ -141,3 +141,26 @@ def test_a_timed_deployment_during_the_burn_is_warned(tmp_path, capsys):
     assert "recovery.main opens at 1.5 s, during the motor's burn (to 2.01 s): the motor pushes on " \
            "under the open canopy" in s["warnings"]
 
+
+
+def test_check_lists_the_uncertainties_as_resolved(capsys):
+    # the example's dispersions and noise, each in SI with its unit and the nominal it is about
+    import pathlib
+
+    example = pathlib.Path(__file__).parents[1] / "configs" / "example.yaml"
+    code, s, _ = check_json(example, capsys)
+    unc = s["uncertainty"]
+    assert code == 0 and unc["design"] == "random"
+    assert unc["dispersions"]["rocket.dry_mass"] == {"distribution": "normal", "sigma": 0.25, "unit": "kg",
+                                                     "nominal": 42.0}
+    main_area = unc["dispersions"]["recovery.main.cd_area"]  # '10 %' of the nominal 9 m²
+    assert main_area["distribution"] == "uniform" and abs(main_area["half_width"] - 0.9) < 1e-12
+    assert unc["noise"]["atmosphere.density_scale"] == {"process": "wiener", "sigma": 0.002, "unit": "",
+                                                        "nominal": 1.0}
+    from srtfs.cli.check import _spec_text
+
+    assert _spec_text(unc["dispersions"]["rocket.dry_mass"]) == "normal: σ 0.25 kg about the nominal 42 kg"
+    assert _spec_text(unc["noise"]["atmosphere.density_scale"]) == "wiener: σ 0.002/√s"
+    assert main(["check", str(example)]) == 0
+    out = capsys.readouterr().out
+    assert "dispersion rocket.dry_mass" in out and "noise atmosphere.density_scale" in out

@@ -71,6 +71,10 @@ def _rows(s: dict) -> list[tuple[str, str]]:
             f"{st['motor']['designation']} class {st['motor']['impulse_class_label']}, "
             f"margin {st['static_margin_ignition_cal']:.2f} cal at ignition",
         ))
+    for path, d in s.get("uncertainty", {}).get("dispersions", {}).items():
+        rows.append((f"dispersion {path}", _spec_text(d)))
+    for path, d in s.get("uncertainty", {}).get("noise", {}).items():
+        rows.append((f"noise {path}", _spec_text(d)))
     for d in s["recovery"]:
         rows.append(
             (
@@ -80,6 +84,41 @@ def _rows(s: dict) -> list[tuple[str, str]]:
             )
         )
     return rows
+
+
+def _spec_text(d: dict) -> str:
+    """'normal: σ 0.25 kg about the nominal 42 kg' from an ``uncertainty_summary`` entry."""
+    unit = f" {d['unit']}" if d["unit"] else ""
+    names = {"mean": "mean", "low": "low", "mode": "mode", "high": "high", "sigma": "σ", "half_width": "±"}
+    per = "/√s" if d.get("process") == "wiener" else ""  # a walk's σ is per square root of a second
+    parts = [f"{names[k]} {d[k]:.4g}{unit}{per if k == 'sigma' else ''}" for k in names if d.get(k) is not None]
+    if d.get("values") is not None:
+        parts.append("values " + ", ".join(f"{v:.4g}" for v in d["values"]) + unit)
+    text = f"{d.get('distribution') or d.get('process')}: " + ", ".join(parts)
+    centred = d.get("distribution") is not None and d.get("mean") is None and d.get("low") is None
+    if centred and d.get("values") is None and d.get("nominal") is not None:
+        text += f" about the nominal {d['nominal']:.4g}{unit}"
+    return text
+
+
+def uncertainty_summary(cfg) -> dict:
+    """Every dispersion and noise as resolved (SI values, the unit, the nominal it is about)."""
+    from srtfs.config import quantity_unit
+    from srtfs.config.uncertainty import _nominal
+
+    def entry(spec, path, fields) -> dict:
+        nominal = _nominal(cfg, path)
+        out = {k: getattr(spec, k) for k in fields if getattr(spec, k) is not None}
+        return {**out, "unit": quantity_unit(path) if quantity_unit(path) != "1" else "",
+                "nominal": float(nominal) if isinstance(nominal, int | float) else None}
+
+    unc = cfg.uncertainty
+    return {"design": unc.design,
+            "dispersions": {p: {"distribution": d.distribution,
+                                **entry(d, p, ("mean", "sigma", "low", "high", "half_width", "mode", "values"))}
+                            for p, d in unc.dispersions.items()},
+            "noise": {p: {"process": n.process, **entry(n, p, ("sigma", "half_width"))}
+                      for p, n in unc.noise.items()}}
 
 
 @app.command()
@@ -105,6 +144,7 @@ def check(
 
     check_dispersible(cfg, cfg.uncertainty.dispersions)  # as `srtfs run` refuses them
     summary = rocket_summary(cfg)
+    summary["uncertainty"] = uncertainty_summary(cfg)
     summary["warnings"] = [*summary["warnings"], *step_warnings(cfg)]
     if json_out:
         typer.echo(json.dumps(_plain(summary), indent=2, allow_nan=False))
