@@ -154,3 +154,25 @@ def test_memory_file_reads_copies_and_grows_with_its_fill_value():
     assert list(f["a"]) == ["c"]
     with pytest.raises(ValueError):
         f.create_group("a/c")
+
+
+# numpy's indexing on the kept trajectories, the same in memory and from a file (h5py's own
+# refused reversed, unsorted and repeated rows and a second index array)
+INDEXES = [np.s_[::-1], np.s_[[4, 0, 2]], np.s_[[1, 1]], np.s_[np.array([-1, 0])], np.s_[[0, 1], [2, 3]],
+           np.s_[None], np.s_[-1], np.s_[2, 5:10], np.s_[..., 3], np.s_[np.array([True, False] * 5)],
+           np.s_[()], np.s_[1:8:3, ::2], np.s_[[]], np.s_[np.int64(3)], np.s_[:, [5, 1]], np.s_[3, ::-1],
+           np.s_[[2, 3], 4], np.s_[::-2, [1, 2]]]
+
+
+def test_trajectories_index_as_numpy_from_a_file_too(tmp_path):
+    cfg = mckit.config(flights=10, keep_trajectories="all")
+    memory = srtfs.simulate(cfg, flights=10, seed=3)
+    stored = srtfs.open_results(srtfs.run(cfg, tmp_path / "s.h5", flights=10, seed=3, workers=1))
+    a, b = memory.trajectories["altitude_agl_m"], stored.trajectories["altitude_agl_m"]
+    plain = np.asarray(a)
+    for key in INDEXES:
+        np.testing.assert_array_equal(b[key], plain[key], err_msg=str(key))
+        assert b[key].shape == plain[key].shape == a[key].shape, key
+    for key in (np.s_[-11], np.s_[10], np.s_[[0, 12]]):  # numpy's own error, with the right index
+        with pytest.raises(IndexError, match="out of bounds for axis 0 with size 10"):
+            b[key]

@@ -98,12 +98,25 @@ class TrajectoryArray:
         return self.shape[0]
 
     def __getitem__(self, key) -> np.ndarray:
+        """numpy's indexing, whether the store is in memory or in a file (h5py's own allows
+        no reversed or unsorted rows, no repeated ones, no second index array): from a file,
+        the rows the key selects are read (sorted, once each) and the key applied to them."""
         if self._source is not None:
             return self._source[key]
         f = open_file(self.path, "r")
         with f:
+            ds = f[self.group][self.var]
             try:
-                return f[self.group][self.var][key]
+                first, rest = _rows_key(key)
+                if first is None:  # (an Ellipsis or a new axis first: the whole dataset)
+                    return ds[()][key]
+                wanted = np.arange(self.shape[0])[first]  # numpy's rules and errors for the rows
+                rows = np.unique(wanted)
+                block = ds[rows] if rows.size else np.empty((0, *self.shape[1:]), self.dtype)
+                at = np.searchsorted(rows, wanted)
+                if isinstance(first, slice):  # (a slice stays basic indexing beside the rest)
+                    return block[at][(slice(None), *rest)]
+                return block[(at, *rest)]
             except (OSError, RuntimeError) as exc:
                 raise _damage(f, self.path) from exc
 
@@ -116,6 +129,22 @@ class TrajectoryArray:
 
     def __repr__(self) -> str:
         return f"<TrajectoryArray {self.var} {self.shape} float32 [{self.units}] in {self.path}>"
+
+
+def _rows_key(key) -> tuple:
+    """(the index of the first axis, the rest), or (None, ...) when the key's first entry is not
+    a row index (Ellipsis, None)."""
+    parts = key if isinstance(key, tuple) else (key,)
+    if not parts:
+        return slice(None), ()
+    first = parts[0]
+    if first is Ellipsis or first is None:
+        return None, ()
+    if isinstance(first, (list, tuple)):
+        first = np.asarray(first)
+        if first.size == 0:  # numpy takes [] as no rows
+            first = first.astype(np.intp)
+    return first, parts[1:]
 
 
 class _Folder:
