@@ -176,3 +176,11 @@ def test_trajectories_index_as_numpy_from_a_file_too(tmp_path):
     for key in (np.s_[-11], np.s_[10], np.s_[[0, 12]]):  # numpy's own error, with the right index
         with pytest.raises(IndexError, match="out of bounds for axis 0 with size 10"):
             b[key]
+
+
+def test_a_batch_of_many_flights_is_not_held_in_memory():
+    # 1e9 flights keep 2 trajectories but 30 events each: 240 GB, not a memory store (numpy's
+    # MemoryError, or the kernel's OOM killer, came before the run's size check)
+    cfg = mckit.config(keep_trajectories=2)
+    assert runner._fits_in_memory(cfg, 1000)
+    assert not runner._fits_in_memory(cfg, 10**9)

@@ -34,7 +34,7 @@ import numpy as np
 from srtfs import geo
 from srtfs.config import Config, load_config, load_config_text, quantity_unit
 from srtfs.core._jit import engine_label
-from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
+from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
@@ -424,11 +424,15 @@ def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> N
 
 def _fits_in_memory(cfg: Config, flights: int | None) -> bool:
     """Whether a ``simulate`` batch keeps its store in memory: its kept trajectories, at their
-    longest (max_time / output_dt samples), take at most ``MEMORY_STORE_MAX_BYTES``."""
+    longest (max_time / output_dt samples), and its per-flight events, parameters and status
+    take at most ``MEMORY_STORE_MAX_BYTES`` (a larger one goes to a temporary file, which the
+    run's disk and memory check guards)."""
     sim = cfg.simulation
-    keep = _keep(cfg, max(2, int(flights or sim.flights)))  # a Sobol design keeps at most N rows
+    n = max(2, int(flights or sim.flights))
+    keep = _keep(cfg, n)  # a Sobol design keeps at most N rows
     samples = budget.samples_bound(sim.max_time, sim.output_dt)
-    return keep * samples * len(TRAJECTORY_VARS) * 4 <= MEMORY_STORE_MAX_BYTES
+    per_flight = (len(EVENT_NAMES) + len(cfg.uncertainty.dispersions) + 2) * 8 + 1
+    return keep * samples * len(TRAJECTORY_VARS) * 4 + n * per_flight <= MEMORY_STORE_MAX_BYTES
 
 
 def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):
