@@ -105,7 +105,7 @@ def fly_case(case: dict, flights: int, workers: int | None, model: str = MODELS[
 def tmr_cd_sweep(flights: int, workers: int | None, model: str = MODELS[0]) -> dict:
     cfg = _config("tmr1a", model)
     return run_sweep(cfg, {"rocket.aerodynamics.cd": TMR_CD_SWEEP}, flights=flights,
-                     out=RESULTS / "validation" / "tmr1a_cd_sweep.h5", workers=workers)
+                     out=RESULTS / "validation" / "tmr1a_cd_sweep.h5", workers=workers, overwrite=True)
 
 
 # What the measured TMR-1A flight implies: a flat thrust of the paper's 1.07 kN (the measured

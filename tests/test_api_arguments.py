@@ -53,3 +53,15 @@ def test_a_run_refused_after_its_store_was_made_leaves_no_store_and_no_lock(tmp_
     assert not out.exists() and not (tmp_path / ".x.h5.lock").exists()
     monkeypatch.undo()
     srtfs.run(srtfs.load_config(TINY), out, flights=5, workers=1)  # not "another run is writing"
+
+
+def test_a_progress_callback_that_is_not_callable_is_refused_before_flying(tmp_path):
+    out = tmp_path / "p.h5"
+    with pytest.raises(InputError, match="on_progress: expected a function taking a srtfs.Progress, got 5"):
+        srtfs.run(srtfs.load_config(TINY), out, flights=5, on_progress=5)
+    assert not out.exists()
+
+
+def test_with_values_takes_a_mapping():
+    with pytest.raises(InputError, match="with_values: expected a mapping"):
+        with_values(srtfs.load_config(TINY), [("wind.speed", 3)])

@@ -244,3 +244,13 @@ def test_elevation_search_keeps_the_elevation_dispersion_valid():
     assert opt.feasible_elevations(cfg, (70.0, 85.0)) == pytest.approx((70.0, 85.0))
     with pytest.raises(InputError, match="launch.elevation"):
         opt.feasible_elevations(cfg, (88.0, 90.0))
+
+
+def test_the_python_api_checks_as_the_command(tiny_cfg, evaluator):
+    with pytest.raises(InputError, match="latitude 140 is outside -90..90"):
+        opt.target_objective(tiny_cfg, 140.0, -105.0)
+    with pytest.raises(InputError, match="latitude nan"):
+        opt.target_objective(tiny_cfg, float("nan"), -105.0)
+    objective = opt.target_objective(tiny_cfg, tiny_cfg.site.latitude, tiny_cfg.site.longitude)
+    with pytest.raises(InputError, match="--elevation: '88.0:80.0' must satisfy"):
+        opt.optimize(tiny_cfg, objective, evaluator=evaluator, elevation_deg=(88.0, 80.0))

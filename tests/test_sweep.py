@@ -276,3 +276,19 @@ def test_the_sweep_and_optimize_tables_fit_80_columns_and_cut_no_number():
         assert max(len(line) for line in lines) <= 80, out.getvalue()
         body = out.getvalue()
         assert all(n in body for n in numbers) and "…" not in body, body
+
+
+def test_run_sweep_in_python_as_the_command(tiny, tmp_path):
+    # units in the values, reported in SI; an existing sweep needs overwrite=True; flights and
+    # seed are not grid keys; a value that is not a list is named
+    cfg = srtfs.load_config(tiny)
+    out = tmp_path / "w.h5"
+    result = sweep.run_sweep(cfg, {"wind.speed": ["2 m/s", "4 kt"]}, flights=3, out=out, workers=1)
+    np.testing.assert_allclose([p["vary"]["wind.speed"] for p in result["points"]], [2.0, 4 * KNOT_MPS])
+    with pytest.raises(InputError, match="exists"):
+        sweep.run_sweep(cfg, {"wind.speed": [2.0]}, flights=3, out=out, workers=1)
+    assert sweep.run_sweep(cfg, {"wind.speed": [2.0]}, flights=3, out=out, workers=1, overwrite=True)
+    with pytest.raises(InputError, match="every point flies the same flights and seed"):
+        sweep.run_sweep(cfg, {"simulation.seed": [1, 2]}, out=tmp_path / "s.h5")
+    with pytest.raises(InputError, match="expected a list of values, got 3.0"):
+        sweep.run_sweep(cfg, {"wind.speed": 3.0}, out=tmp_path / "s.h5")

@@ -243,6 +243,8 @@ def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed
         overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
         until=None, force: bool = False) -> Path:
     """Fly the batch into the store ``out``; returns its path. See the module docstring."""
+    if on_progress is not None and not callable(on_progress):  # (checked before any flight)
+        raise InputError(f"on_progress: expected a function taking a srtfs.Progress, got {on_progress!r}")
     out = Path(out)
     cfg, flights, seed, until = _arguments(cfg, flights, seed, workers, until, resume)
     workers = default_workers() if workers is None else max(1, int(workers))

@@ -55,7 +55,9 @@ def _site(cfg) -> dict:
 def target_objective(cfg, latitude_deg: float, longitude_deg: float) -> Objective:
     """Bring the mean landing point close to (latitude_deg, longitude_deg)."""
     from srtfs import geo
+    from srtfs.analysis.safety import check_lat_lon
 
+    check_lat_lon(float(latitude_deg), float(longitude_deg), "--target")  # (NaN too)
     site = _site(cfg)
     east, north = geo.geodetic_to_enu(site["latitude_deg"], site["longitude_deg"],
                                       latitude_deg, longitude_deg)
@@ -291,6 +293,9 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         flights = int(flights or min(cfg.simulation.flights, DEFAULT_FLIGHTS))
         seed = int(cfg.simulation.seed if seed is None else seed)
         evaluator = LandingEvaluator(cfg, flights, seed, workers)
+    for option, (lo, hi), bounds in (("--elevation", elevation_deg, (0.0, 90.0)),
+                                     ("--azimuth", azimuth_deg, (-360.0, 720.0))):
+        parse_range(f"{lo}:{hi}", option, *bounds)  # LOW <= HIGH within the bounds, as on the command line
     elevation_deg = feasible_elevations(cfg, elevation_deg)
     scores: dict[tuple[float, float], tuple[float, dict]] = {}
 

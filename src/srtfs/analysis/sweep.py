@@ -128,8 +128,14 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
 
 def grid_points(vary: dict[str, list[float]]) -> list[dict[str, float]]:
     """The product grid in order (the first key varies slowest)."""
-    if not vary:
-        raise InputError("sweep: give at least one --vary KEY=LIST")
+    if not isinstance(vary, dict) or not vary:
+        raise InputError("sweep: give at least one --vary KEY=LIST (in Python a dict {key: [values]})")
+    for key, values in vary.items():
+        if key in FIXED:
+            raise InputError(f"--vary {key}: every point flies the same flights and seed; "
+                             f"set them with {FIXED[key]}")
+        if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
+            raise InputError(f"--vary {key}: expected a list of values, got {values!r}")
     sizes = [len(v) for v in vary.values()]
     if any(n == 0 for n in sizes):
         raise InputError("sweep: every --vary key needs at least one value")
@@ -173,12 +179,13 @@ def points_dir(out: Path) -> Path:
 
 def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               seed: int | None = None, out: str | Path = "sweep.h5", workers: int | None = None,
-              *, overwrite: bool = True, on_point: Callable[[int, int, dict], None] | None = None,
+              *, overwrite: bool = False, on_point: Callable[[int, int, dict], None] | None = None,
               resume: bool = False) -> dict:
     """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object.
 
     ``resume`` (an interrupted sweep) keeps each point store that is complete with this
     point's config, flights and seed, completes one that is not, and flies the others anew."""
+    from srtfs.config import get_path
     from srtfs.errors import RunError
     from srtfs.runner import run
     from srtfs.store import open_results
@@ -186,6 +193,7 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
     out = Path(out)
     grid = grid_points(vary)
     configs = [_point_config(cfg, point) for point in grid]  # validate every point before flying
+    grid = [{key: float(get_path(c, key)) for key in point} for point, c in zip(grid, configs, strict=True)]
     seed = int(cfg.simulation.seed if seed is None else seed)
     flights = int(flights or cfg.simulation.flights)
     folder = points_dir(out)

@@ -127,7 +127,7 @@ def sweep(
 
     with _sigterm_as_interrupt():  # a batch system's stop ends the point in flight as Ctrl-C does
         result = run_sweep(cfg, grid, flights=flights, seed=seed, out=out, workers=workers,
-                           on_point=progress, resume=resume)
+                           on_point=progress, resume=resume, overwrite=True)  # (checked above)
     if kml is not None:
         from srtfs.render.plan_kml import sweep_kml
 

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import difflib
 import typing
+from collections.abc import Mapping
 from typing import Any
 
 from pydantic import BaseModel
 
 from srtfs.config.units import Unit
-from srtfs.errors import ConfigError
+from srtfs.errors import ConfigError, InputError
 
 # Sections whose numbers feed shared tables or the numerics, not per-flight parameters: they may be
 # swept (with_values rebuilds the tables) but are not dispersion targets.
@@ -231,6 +232,8 @@ def with_values(cfg, values: dict[str, Any]):
     from srtfs.config.loader import revalidate
     from srtfs.config.plausible import key_range
 
+    if not isinstance(values, Mapping) or not all(isinstance(k, str) for k in values):
+        raise InputError(f"with_values: expected a mapping of dotted keys to values, got {values!r}")
     data = cfg.user_dict()
     candidates = schema_paths(cfg)
     values = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (str, list)) else v)
