@@ -46,3 +46,15 @@ def test_landing_scatter_and_histogram(tmp_path):
     apogee_m = rng.normal(2675.0, 48.0, 3000)
     _check_png(plots.apogee_histogram(apogee_m, tmp_path / "apogee.png"))
     _check_png(plots.apogee_histogram(apogee_m, tmp_path / "measured.png", measured_m=2700.0))
+
+
+def test_importing_the_figures_leaves_the_users_matplotlib_backend():
+    # a notebook's backend (inline, svg, ...) stays: the figures are made without pyplot
+    import subprocess
+    import sys
+
+    code = ("import matplotlib; matplotlib.use('svg'); import matplotlib.pyplot; "
+            "import srtfs.render.plots, srtfs.render.weather, srtfs.render.sensitivity; "
+            "print(matplotlib.get_backend())")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
+    assert out.stdout.strip() == "svg"

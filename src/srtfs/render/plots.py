@@ -4,13 +4,9 @@ from __future__ import annotations
 
 import pathlib
 
-import matplotlib
-
-matplotlib.use("Agg")  # headless: before pyplot is imported
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Ellipse  # noqa: E402
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Ellipse
 
 DPI = 120
 RING_COLOURS = ("#1a9850", "#91cf60", "#d9ef8b", "#fee08b", "#fc8d59", "#d73027")
@@ -18,11 +14,17 @@ ELLIPSE_COLOURS = ("#08519c", "#3182bd", "#6baed6")
 SCATTER_POINTS_MAX = 20000  # points drawn in the scatter (evenly spaced); rings use every flight
 
 
+def subplots(*args, figsize, **kwargs):
+    """``plt.subplots`` without pyplot, (figure, axes): no backend is chosen for the user's
+    session (a notebook keeps its inline figures), and a Figure saves through Agg itself."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*args, **kwargs)
+
+
 def _save(fig, path) -> pathlib.Path:
     path = pathlib.Path(path)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI, format="png")
-    plt.close(fig)
+    fig.savefig(path, dpi=DPI, format="png")  # (a Figure saves through the Agg canvas itself)
     return path
 
 
@@ -42,7 +44,7 @@ def _envelope(ax, time_s, stats, label: str) -> None:
 
 def envelope_figure(time_s, stats: dict, var: str, unit: str, path) -> pathlib.Path:
     """Mean line, ±σ band and min/max band of ``var`` against time."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "mean")
     ax.set_xlabel("time since launch [s]")
     ax.set_ylabel(_label(var, unit))
@@ -58,7 +60,7 @@ def landing_scatter(east_m, north_m, zone: dict, path) -> pathlib.Path:
     if east.size > SCATTER_POINTS_MAX:
         pick = np.linspace(0, east.size - 1, SCATTER_POINTS_MAX).round().astype(int)
         east, north = east[pick], north[pick]
-    fig, ax = plt.subplots(figsize=(9, 7))
+    fig, ax = subplots(figsize=(9, 7))
     ax.scatter(east, north, s=4, color="#525252", alpha=0.5, lw=0, label="landings")
     mean = zone["mean_landing"]
     centre = (mean["east_m"], mean["north_m"])
@@ -93,7 +95,7 @@ def apogee_histogram(apogee_m, path, measured_m: float | None = None) -> pathlib
     x = np.asarray(apogee_m, float)
     x = x[np.isfinite(x)]
     s = summary(x)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     ax.hist(x, bins=min(60, max(10, int(np.sqrt(max(x.size, 1))))), color="#9ecae1",
             edgecolor="#4292c6")
     ax.axvline(s["mean"], color="#08306b", lw=2, label=f"mean {s['mean']:.0f} m")
@@ -112,7 +114,7 @@ def apogee_histogram(apogee_m, path, measured_m: float | None = None) -> pathlib
 
 def log_overlay(time_s, stats: dict, log, path) -> pathlib.Path:
     """A flight log's altitude over the predicted altitude envelope."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "predicted mean")
     ax.plot(np.asarray(log.time_s, float), np.asarray(log.altitude_m, float), color="#d73027",
             lw=1.2, label="measured")

@@ -126,12 +126,12 @@ def convergence_line(conv: dict) -> str:
 
 def tornado(out: dict, ranked, path) -> pathlib.Path:
     """A tornado chart: per target, the inputs' shares as horizontal bars, largest on top."""
-    from srtfs.render.plots import _save, plt
+    from srtfs.render.plots import _save, subplots
 
     targets = list(out["targets"].items())
     sobol = out["design"] == "sobol"
     rows = max(len(e["inputs"]) for _, e in targets) if targets else 1
-    fig, axes = plt.subplots(len(targets), 1, figsize=(7.5, 1.2 + 0.45 * rows * len(targets)),
+    fig, axes = subplots(len(targets), 1, figsize=(7.5, 1.2 + 0.45 * rows * len(targets)),
                              squeeze=False)
     for ax, (target, entry) in zip(axes[:, 0], targets, strict=True):
         items = ranked(entry)[::-1]

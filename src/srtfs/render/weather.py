@@ -4,14 +4,11 @@ from __future__ import annotations
 
 import pathlib
 
-import matplotlib
+import numpy as np
+from rich import box
+from rich.table import Table
 
-matplotlib.use("Agg")  # headless: before pyplot is imported
-
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from rich import box  # noqa: E402
-from rich.table import Table  # noqa: E402
+from srtfs.render.plots import subplots
 
 DPI = 120
 CELSIUS_K = 273.15
@@ -58,7 +55,7 @@ def weather_figure(report: dict, path) -> pathlib.Path:
     direction = np.array([x["direction_deg"] for x in lev], float)
     temp = np.array([np.nan if x["temperature_k"] is None else x["temperature_k"] for x in lev])
     dew = np.array([np.nan if x["dewpoint_k"] is None else x["dewpoint_k"] for x in lev])
-    fig, axes = plt.subplots(1, 4, figsize=(15, 5))
+    fig, axes = subplots(1, 4, figsize=(15, 5))
     ax_s, ax_d, ax_t, ax_h = axes
     spread = report.get("spread")
     if spread:
@@ -104,5 +101,4 @@ def weather_figure(report: dict, path) -> pathlib.Path:
     path = pathlib.Path(path)
     fig.tight_layout()
     fig.savefig(path, dpi=DPI, format="png")
-    plt.close(fig)
     return path
