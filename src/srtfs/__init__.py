@@ -40,3 +40,7 @@ def __getattr__(name: str):  # lazy: `import srtfs` stays cheap for the CLI and 
 
         return import_ork
     raise AttributeError(f"module 'srtfs' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:  # the lazy names too: a notebook's tab completion offers them
+    return sorted({*globals(), *__all__})

@@ -238,11 +238,24 @@ def _arguments(cfg, flights, seed, workers, until, resume: bool = False):
     return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until
 
 
-def run(cfg: Config | None, out: str | Path, *, flights: int | None = None, seed: int | None = None,
-        workers: int | None = None, scheduler: str | None = None, resume: bool = False,
-        overwrite: bool = False, on_progress: Callable[[Progress], None] | None = None,
-        until=None, force: bool = False) -> Path:
-    """Fly the batch into the store ``out``; returns its path. See the module docstring."""
+def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None = None,
+        seed: int | None = None, workers: int | None = None, scheduler: str | None = None,
+        resume: bool = False, overwrite: bool = False,
+        on_progress: Callable[[Progress], None] | None = None, until=None, force: bool = False) -> Path:
+    """Fly a Monte Carlo batch into the HDF5 store ``out`` (``srtfs run``); returns its path.
+
+    ``cfg`` is a loaded config or a config file's path (None with ``resume``: the stored one).
+    ``flights`` and ``seed`` default to the config's ``simulation.flights`` and ``seed``;
+    ``workers`` to every core of this machine (threads of the compiled kernel); ``scheduler``
+    (``tcp://HOST:PORT``) flies the chunks on a Dask cluster instead. An existing ``out`` is
+    refused unless ``overwrite=True``; ``resume=True`` completes an interrupted store with its
+    stored config, seed and flights. ``on_progress`` is called after every stored chunk with a
+    ``Progress`` (done, total, elapsed_s, failed, check). ``until`` (an
+    ``srtfs.analysis.convergence.Until``) stops once its statistics have converged, ``flights``
+    being the cap. A store too large for the disk or memory is refused unless ``force=True``.
+    Errors are ``srtfs.errors`` exceptions: ``InputError`` for bad arguments and input,
+    ``RunError`` for an interrupted run (its flights saved, resumable). More: the module
+    docstring, docs/montecarlo.md."""
     if on_progress is not None and not callable(on_progress):  # (checked before any flight)
         raise InputError(f"on_progress: expected a function taking a srtfs.Progress, got {on_progress!r}")
     out = Path(out)
@@ -437,8 +450,13 @@ def _fits_in_memory(cfg: Config, flights: int | None) -> bool:
     return keep * samples * len(TRAJECTORY_VARS) * 4 + n * per_flight <= MEMORY_STORE_MAX_BYTES
 
 
-def simulate(cfg: Config, flights: int | None = None, seed: int | None = None, workers: int = 1):
+def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | None = None,
+             workers: int | None = 1):
     """Fly a batch and return its results (``srtfs.store.Results``) without naming a file.
+
+    ``cfg`` is a loaded config or a config file's path; ``flights`` and ``seed`` default to the
+    config's. ``workers`` is 1 by default (a notebook's batches are small and the machine stays
+    free; ``srtfs.run`` and the command line use every core); None takes every core.
 
     A batch whose kept trajectories fit in ``MEMORY_STORE_MAX_BYTES`` is held in memory (the
     store's own writer and reader on in-memory datasets: ``srtfs.store.memory``; its ``path``

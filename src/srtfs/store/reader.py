@@ -167,6 +167,11 @@ class _Trajectories(Mapping):
     def __len__(self) -> int:
         return len(self._arrays)
 
+    def __repr__(self) -> str:
+        first = next(iter(self._arrays.values()), None)
+        shape = f" {first.shape}" if first is not None else ""
+        return f"<trajectories{shape}: {', '.join(self._arrays)}>"
+
 
 class Results:
     """A results store, read: events, params, status, history, attributes; lazy trajectories."""
