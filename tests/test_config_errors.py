@@ -242,3 +242,9 @@ def test_tolerances_of_the_fixed_step_integrator_are_a_warning(tmp_path, capsys)
     assert code == 0 and "simulation.rtol apply to integrator rkf45-adaptive only" in err
     path = write_project(tmp_path, edit(lambda d: d["simulation"].update(rtol=1e-9, integrator="rkf45-adaptive")))
     assert "rkf45-adaptive only" not in run_check(path, capsys)[1]
+
+
+def test_a_fractional_count_says_so_once(tmp_path, capsys):
+    path = write_project(tmp_path, edit(lambda d: d["simulation"].update(flights=20.5)))
+    code, err = run_check(path, capsys)
+    assert code == 2 and "simulation.flights: must be a whole number, got 20.5" in err, err

@@ -259,3 +259,15 @@ def test_per_step_noise_on_a_stack_acts_on_each_stage_motor(tmp_path):
         apogee.append(np.asarray(res.events["apogee_agl_m"]))
     assert np.ptp(apogee[0]) == 0.0  # no dispersion, no noise: the same flight six times
     assert np.ptp(apogee[1]) > 1.0  # each flight its own thrust walk
+
+
+def test_a_misspelt_stage_in_a_key_gets_a_suggestion():
+    import pathlib
+
+    import srtfs
+    from srtfs.config import with_values
+    from srtfs.errors import ConfigError
+
+    cfg = srtfs.load_config(pathlib.Path(__file__).parents[1] / "configs" / "two_stage.yaml")
+    with pytest.raises(ConfigError, match="no stage named 'boostr'; did you mean 'booster'"):
+        with_values(cfg, {"stages.boostr.rocket.dry_mass": 5})

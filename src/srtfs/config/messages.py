@@ -84,6 +84,8 @@ def _message(error: dict, parts: list[str]) -> str:
     if kind in ("value_error", "assertion_error"):
         return msg.removeprefix("Value error, ").removeprefix("Assertion failed, ")
     msg = msg.replace("Input should be", "must be")
+    if kind == "int_from_float":  # pydantic's own text already says "got a number with ..."
+        return f"must be a whole number, got {given!r}"
     if kind in ("model_type", "dict_type", "model_attributes_type"):
         return f"expected a mapping of keys, got {_short(given)}"
     if isinstance(given, float):

@@ -190,7 +190,12 @@ def set_path(data: dict, dotted: str, value: Any) -> None:
         if isinstance(node, list):
             match = [item for item in node if isinstance(item, dict) and item.get("name") == name]
             if not match:
-                raise ConfigError(None, dotted, f"no recovery device or stage named {name!r}")
+                names = [item.get("name") for item in node if isinstance(item, dict) and item.get("name")]
+                what = "stage" if parts[0] == "stages" else "recovery device"
+                close = difflib.get_close_matches(name, names, n=1)
+                hint = f"; did you mean {close[0]!r}?" if close else ""
+                raise ConfigError(None, dotted, f"no {what} named {name!r}{hint} (names: "
+                                                f"{', '.join(names) or 'none'})")
             node = match[0]
             continue
         default: Any = [] if (i == 0 and name == "recovery") else {}
