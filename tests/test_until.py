@@ -123,3 +123,9 @@ def test_tolerances_parse_with_units():
     assert parse("cep90:5%").relative and parse("cep90:5%").tolerance == pytest.approx(0.05)
     assert parse("max_mach.std:0.01").tolerance == 0.01
     assert json.loads(json.dumps(Until(UNTIL).specs)) == UNTIL
+
+
+def test_one_criterion_may_be_given_as_a_string():
+    from srtfs.analysis.convergence import Until
+
+    assert Until("apogee_agl_m.mean:1%").specs == Until(["apogee_agl_m.mean:1%"]).specs == ["apogee_agl_m.mean:1%"]

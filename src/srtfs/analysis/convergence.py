@@ -120,8 +120,8 @@ def _value_interval(c: Criterion, events: dict, ok: np.ndarray, level: float):
 class Until:
     """The criteria of one run; ``check(events, status)`` after every round of chunks."""
 
-    def __init__(self, specs: list[str], level: float = 0.95):
-        self.specs = list(specs)
+    def __init__(self, specs: list[str] | str, level: float = 0.95):
+        self.specs = [specs] if isinstance(specs, str) else list(specs)  # one criterion as a string too
         self.level = float(level)
         self.criteria = [parse(s) for s in self.specs]
         if not self.criteria:
