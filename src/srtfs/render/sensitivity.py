@@ -84,19 +84,30 @@ def stats_ci_table(stats: dict) -> Group:
     for col in CI_HEADS:
         table.add_column(col, justify="right", no_wrap=True)
     coordinates = {}
+    bounds = []
     for name, s in stats["events"].items():
         if geodetic(name):
             coordinates[name] = s
             continue
         label, unit = _label(name)
         pairs = ci_pairs(s)
+        bounds += [v for pair in pairs for v in pair]
         n = digits(name, unit, [v for pair in pairs for v in pair])
         table.add_row(Text(_with_unit(label, unit)), "low\nhigh",
                       *(f"{fmt(lo, n)}\n{fmt(hi, n)}" for lo, hi in pairs))
     parts: list = [table]
     if coordinates:
         parts.append(coordinates_table(coordinates, ci=True))
-    return Group(*parts)
+    return Group(*parts, *_unbounded_note(bounds))
+
+
+UNBOUNDED = "—: too few successful flights to bound that side (a 2.5 or 97.5 % percentile needs 146)"
+
+
+def _unbounded_note(values) -> list:
+    """The legend of "—" when an interval side is missing."""
+    missing = any(v is None or (isinstance(v, float) and v != v) for v in values)
+    return [Text(UNBOUNDED, style="dim")] if missing else []
 
 
 def cep_ci_table(zone: dict) -> Group:
@@ -104,10 +115,12 @@ def cep_ci_table(zone: dict) -> Group:
     table = _table(f"CEP radii with {100 * level:g} % confidence intervals (order statistics)")
     for col in ("level", "radius (m)", "interval (m)"):
         table.add_column(col, justify="right")
+    bounds = []
     for key, r in zone["cep_m"].items():
         lo, hi = zone["cep_ci_m"].get(key, (None, None))
+        bounds += [lo, hi]
         table.add_row(f"CEP{key}", fmt(r), f"{fmt(lo)}–{fmt(hi)}")
-    return Group(table)
+    return Group(table, *_unbounded_note(bounds))
 
 
 def widths_text(check: dict) -> str:
