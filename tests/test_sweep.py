@@ -292,3 +292,20 @@ def test_run_sweep_in_python_as_the_command(tiny, tmp_path):
         sweep.run_sweep(cfg, {"simulation.seed": [1, 2]}, out=tmp_path / "s.h5")
     with pytest.raises(InputError, match="expected a list of values, got 3.0"):
         sweep.run_sweep(cfg, {"wind.speed": 3.0}, out=tmp_path / "s.h5")
+
+
+def test_a_dispersion_clipped_at_a_point_is_a_note(tiny, tmp_path, capsys):
+    # tiny's wind.speed (6 m/s) has no dispersion: give it uniform [4, 8] m/s, then sweep it to
+    # 0 m/s, where the moved bounds [-2, 2] are clipped to [0, 2]
+    import yaml
+
+    data = yaml.safe_load(tiny.read_text())
+    data["uncertainty"]["dispersions"]["wind.speed"] = {"distribution": "uniform", "low": "4 m/s", "high": "8 m/s"}
+    path = tmp_path / "windy.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["sweep", str(path), "--vary", "wind.speed=0,6", "--flights", "2", "--workers", "1",
+                 "-o", str(tmp_path / "w.h5")]) == 0
+    err = capsys.readouterr().err
+    assert ("note: point 1 (wind.speed=0): uncertainty.dispersions.wind.speed: its bounds moved with it "
+            "to [-2, 2] and were clipped to the valid [0, 2] (m/s)") in err
+    assert "point 2 (" not in err.replace("point 2/2", "")

@@ -180,7 +180,7 @@ def points_dir(out: Path) -> Path:
 def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               seed: int | None = None, out: str | Path = "sweep.h5", workers: int | None = None,
               *, overwrite: bool = False, on_point: Callable[[int, int, dict], None] | None = None,
-              resume: bool = False) -> dict:
+              resume: bool = False, on_note: Callable[[int, str], None] | None = None) -> dict:
     """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object.
 
     ``resume`` (an interrupted sweep) keeps each point store that is complete with this
@@ -194,6 +194,10 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
     grid = grid_points(vary)
     configs = [_point_config(cfg, point) for point in grid]  # validate every point before flying
     grid = [{key: float(get_path(c, key)) for key in point} for point, c in zip(grid, configs, strict=True)]
+    for i, point_cfg in enumerate(configs):  # a dispersion clipped into its range at this point, ...
+        for note in point_cfg.notes if on_note else ():
+            if note not in cfg.notes:
+                on_note(i, note)
     seed = int(cfg.simulation.seed if seed is None else seed)
     flights = int(flights or cfg.simulation.flights)
     folder = points_dir(out)

@@ -102,7 +102,7 @@ def sweep(
 
     Example: srtfs sweep configs/example.yaml --vary wind.speed=0:10:2 --vary wind.direction=0:315:45
     """
-    from srtfs.analysis.sweep import parse_vary, run_sweep
+    from srtfs.analysis.sweep import grid_points, parse_vary, run_sweep
     from srtfs.config import load_config
 
     texts = _vary_texts(list(vary), list(ctx.args))
@@ -123,11 +123,18 @@ def sweep(
         if not as_json:
             err_console.print(f"point {i + 1}/{n} done", markup=False)
 
+    points = grid_points(grid)
+
+    def note(i: int, text: str) -> None:
+        where = ", ".join(f"{k}={v:g}" for k, v in points[i].items())
+        err_console.print(f"note: point {i + 1} ({where}): {text}", markup=False)
+
     from srtfs.cli.run import _sigterm_as_interrupt
 
     with _sigterm_as_interrupt():  # a batch system's stop ends the point in flight as Ctrl-C does
         result = run_sweep(cfg, grid, flights=flights, seed=seed, out=out, workers=workers,
-                           on_point=progress, resume=resume, overwrite=True)  # (checked above)
+                           on_point=progress, resume=resume, overwrite=True,  # (checked above)
+                           on_note=note)
     if kml is not None:
         from srtfs.render.plan_kml import sweep_kml
 

@@ -250,7 +250,7 @@ def with_values(cfg, values: dict[str, Any]):
             raise _unknown(dotted, candidates)
         set_path(data, dotted, value)
     new = revalidate(cfg, data)
-    moved = []
+    moved, clips = [], []
     for dotted in values:
         spec = cfg.uncertainty.dispersions.get(dotted)
         if spec is None:
@@ -266,11 +266,16 @@ def with_values(cfg, values: dict[str, Any]):
             raw[field] = [v + now - old for v in level] if field == "values" else level + now - old
         if fields:
             moved.append(f"{dotted} from {old:g} to {now:g}")
-            _clip_bounds(raw, key_range(new, dotted))
+            clipped = _clip_bounds(raw, key_range(new, dotted))
+            if clipped:
+                clips.append(f"uncertainty.dispersions.{dotted}: its bounds moved with it to {clipped[0]} and "
+                             f"were clipped to the valid {clipped[1]} ({quantity_unit(dotted) or '1'})")
     if not moved:
         return new
     try:
-        return revalidate(cfg, data)
+        moved_cfg = revalidate(cfg, data)
+        moved_cfg._notes.extend(clips)  # (srtfs sweep prints them for the point)
+        return moved_cfg
     except ConfigError as exc:
         raise ConfigError(exc.file, exc.key, f"{exc.message} (its levels moved with {moved[0]}; "
                                              "give them about the nominal instead: half_width, %)") from None
@@ -279,20 +284,24 @@ def with_values(cfg, values: dict[str, Any]):
 LEVELS = ("mean", "low", "high", "mode", "values")  # a dispersion's levels (not its spreads)
 
 
-def _clip_bounds(raw: dict, valid) -> None:
+def _clip_bounds(raw: dict, valid) -> tuple[str, str] | None:
     """A moved dispersion's ``low``/``high`` kept inside the key's valid range (a wind speed
     swept to 0 with a uniform of ±3 m/s about it draws from [0, 3] m/s); its ``mean`` and
-    ``mode`` inside the bounds. Only bounds written as numbers; an empty range is left to fail."""
+    ``mode`` inside the bounds. Only bounds written as numbers; an empty range is left to fail.
+    Returns (the moved bounds, the clipped ones) as text when it clipped, else None."""
     low, high = raw.get("low"), raw.get("high")
     if not all(isinstance(v, (int, float)) for v in (low, high)):
-        return
+        return None
+    was = f"[{float(low):g}, {float(high):g}]"
     low, high = max(float(low), valid.low), min(float(high), valid.high)
     if not low < high:
-        return
+        return None
+    changed = (low, high) != (raw["low"], raw["high"])
     raw["low"], raw["high"] = low, high
     for field in ("mean", "mode"):
         if isinstance(raw.get(field), (int, float)):
             raw[field] = min(max(float(raw[field]), low), high)
+    return (was, f"[{low:g}, {high:g}]") if changed else None
 
 
 def _percent(raw) -> bool:
