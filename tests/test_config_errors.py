@@ -248,3 +248,11 @@ def test_a_fractional_count_says_so_once(tmp_path, capsys):
     path = write_project(tmp_path, edit(lambda d: d["simulation"].update(flights=20.5)))
     code, err = run_check(path, capsys)
     assert code == 2 and "simulation.flights: must be a whole number, got 20.5" in err, err
+
+
+def test_a_malformed_drag_table_names_its_own_key(tmp_path, capsys):
+    path = write_project(tmp_path)
+    (tmp_path / "aero" / "cd_on.csv").write_text("mach,cd\n0.0,0.45\n1.0,lots\n")
+    code, err = run_check(path, capsys)
+    assert code == 2 and "cd_on.csv:3" in err, err
+    assert f"(named by rocket.aerodynamics.cd_power_on in {path})" in err, err
