@@ -334,7 +334,7 @@ def test_an_interval_side_too_few_flights_bound_has_a_legend(tmp_path, capsys):
     path = _store(tmp_path / "few.h5", chunks=1, size=20, failed=(0,))
     for command in ("stats", "cep"):
         code, out, _ = _run(capsys, command, path, "--ci", "95")
-        assert code == 0 and "—: too few successful flights to bound that side" in out, out
+        assert code == 0 and "—: too few flights to bound that side" in out, out
     big = _store(tmp_path / "many.h5", chunks=2, size=150, failed=(0, 0))
     code, out, _ = _run(capsys, "stats", big, "--ci", "95")  # 300 flights bound every side
-    assert code == 0 and "too few successful flights" not in out
+    assert code == 0 and "too few flights to bound" not in out

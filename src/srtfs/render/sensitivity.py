@@ -101,7 +101,7 @@ def stats_ci_table(stats: dict) -> Group:
     return Group(*parts, *_unbounded_note(bounds))
 
 
-UNBOUNDED = "—: too few successful flights to bound that side (a 2.5 or 97.5 % percentile needs 146)"
+UNBOUNDED = "—: too few flights to bound that side (2.5 and 97.5 % percentiles need 146)"
 
 
 def _unbounded_note(values) -> list:
