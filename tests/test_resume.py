@@ -157,14 +157,18 @@ def test_resume_by_another_kernel_is_said_and_recorded(setup, tmp_path, capsys, 
         assert warned == [] and "engine_resumed" not in attrs
 
 
+def _empty_store(path, cfg_path, flights=10):
+    """A store of ``cfg_path``'s config with no flight flown yet (an early interruption)."""
+    StoreWriter.create(
+        path, config_yaml=load_config(cfg_path).resolved_yaml(), seed=7, flights=flights, keep_trajectories=0,
+        param_names=[], site={"latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
+        output_dt_s=0.2, chunk_size=CHUNK).close()
+    return path
+
+
 def test_resume_with_another_config_says_it_flies_the_stored_one(setup, tmp_path, capsys):
     cfg_path, _ = setup
-    out = tmp_path / "part.h5"
-    writer = StoreWriter.create(
-        out, config_yaml=load_config(cfg_path).resolved_yaml(), seed=7, flights=10, keep_trajectories=0,
-        param_names=[], site={"latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
-        output_dt_s=0.2, chunk_size=CHUNK)
-    writer.close()
+    out = _empty_store(tmp_path / "part.h5", cfg_path)
     other = tmp_path / "other.yaml"
     data = yaml.safe_load(cfg_path.read_text())
     data["rocket"]["dry_mass"] = "30 kg"
@@ -172,11 +176,6 @@ def test_resume_with_another_config_says_it_flies_the_stored_one(setup, tmp_path
     assert main(["run", str(other), "-o", str(out), "--resume"]) == 0
     err = capsys.readouterr().err
     assert f"warning: {other} differs from the config {out} was started with; a resume flies the stored one" in err
-    same = tmp_path / "same.h5"
-    writer = StoreWriter.create(
-        same, config_yaml=load_config(cfg_path).resolved_yaml(), seed=7, flights=10, keep_trajectories=0,
-        param_names=[], site={"latitude_deg": 0.0, "longitude_deg": 0.0, "elevation_m": 0.0},
-        output_dt_s=0.2, chunk_size=CHUNK)
-    writer.close()
+    same = _empty_store(tmp_path / "same.h5", cfg_path)
     assert main(["run", str(cfg_path), "-o", str(same), "--resume"]) == 0
     assert "differs" not in capsys.readouterr().err
