@@ -115,3 +115,17 @@ def test_ctrl_c_while_the_first_chunk_flies_ends_at_once(tmp_path):
     assert errors(proc.stderr) == [f"error: interrupted: 0 of 20 flights are saved in {out}; "
                                    f"`srtfs run -o {out} --resume` flies the rest"], proc.stderr
     assert not srtfs.open_results(out).attrs["complete"]
+
+
+def test_ctrl_c_while_the_summary_prints_says_the_store_is_complete(tmp_path, monkeypatch, capsys):
+    import srtfs.cli.run as run_cli
+
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(run_cli, "_summary", interrupted)
+    out = tmp_path / "s.h5"
+    rc = main(["run", str(SMALL), "--flights", "6", "-o", str(out), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert rc == 1 and errors(err) == [f"error: interrupted as the run ended: all 6 flights are saved in {out}"]
+    assert srtfs.open_results(out).attrs["complete"]

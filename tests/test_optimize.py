@@ -254,3 +254,10 @@ def test_the_python_api_checks_as_the_command(tiny_cfg, evaluator):
     objective = opt.target_objective(tiny_cfg, tiny_cfg.site.latitude, tiny_cfg.site.longitude)
     with pytest.raises(InputError, match="--elevation: '88.0:80.0' must satisfy"):
         opt.optimize(tiny_cfg, objective, evaluator=evaluator, elevation_deg=(88.0, 80.0))
+
+
+def test_both_angles_fixed_has_nothing_to_refine(tiny_cfg, evaluator):
+    objective = opt.target_objective(tiny_cfg, tiny_cfg.site.latitude, tiny_cfg.site.longitude)
+    result = opt.optimize(tiny_cfg, objective, evaluator=evaluator, elevation_deg=(80.0, 80.0),
+                          azimuth_deg=(90.0, 90.0))
+    assert result["refine"] == {"evaluations": 0, "converged": True, "limit": opt.REFINE_EVALUATIONS}

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import pathlib
 import types
 
 import numpy as np
+import pytest
 from matplotlib.image import imread
 
 from srtfs.analysis.cep import cep as cep_radii
@@ -58,3 +60,19 @@ def test_importing_the_figures_leaves_the_users_matplotlib_backend():
             "print(matplotlib.get_backend())")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True)
     assert out.stdout.strip() == "svg"
+
+
+def test_an_interrupted_figure_leaves_no_half_written_png(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
+
+    from srtfs.render import plots
+
+    def half(self, path, **kwargs):  # a Ctrl-C halfway through the PNG
+        pathlib.Path(path).write_bytes(b"\x89PNG half")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(Figure, "savefig", half)
+    fig, _ = plots.subplots(figsize=(2, 2))
+    with pytest.raises(KeyboardInterrupt):
+        plots._save(fig, tmp_path / "a.png")
+    assert list(tmp_path.iterdir()) == []

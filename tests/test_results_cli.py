@@ -239,6 +239,8 @@ def test_incomplete_store_counts_not_flown(capsys, tmp_path):
         code, _, err = _run(capsys, name, path, *[str(path.parent / r) if r.endswith(".kml") else r
                                                   for r in rest])
         assert code == 0 and err.strip() == warning, (command, err)
+    code, out, _ = _run(capsys, "sensitivity", path, "--json")
+    assert code == 0 and json.loads(out)["flights"] == 50  # the flights flown, not the store's 80
 
 
 def test_store_with_nothing_flown_says_so(capsys, tmp_path):
@@ -332,9 +334,10 @@ def test_levels_may_be_a_range(store, capsys):
 
 def test_an_interval_side_too_few_flights_bound_has_a_legend(tmp_path, capsys):
     path = _store(tmp_path / "few.h5", chunks=1, size=20, failed=(0,))
-    for command in ("stats", "cep"):
+    for command, words in (("stats", "—: too few flights to bound that side"),
+                           ("cep", "—: too few landings to bound that side (CEP99's high end")):
         code, out, _ = _run(capsys, command, path, "--ci", "95")
-        assert code == 0 and "—: too few flights to bound that side" in out, out
+        assert code == 0 and words in out, out
     big = _store(tmp_path / "many.h5", chunks=2, size=150, failed=(0, 0))
     code, out, _ = _run(capsys, "stats", big, "--ci", "95")  # 300 flights bound every side
     assert code == 0 and "too few flights to bound" not in out

@@ -168,7 +168,9 @@ def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int) ->
     from scipy.optimize import minimize
 
     free = _free(elevation_deg, azimuth_deg)
-    if evaluations <= 0 or not any(free):
+    if not any(free):  # both angles fixed: nothing to search
+        return {"evaluations": 0, "converged": True}
+    if evaluations <= 0:
         return {"evaluations": 0, "converged": False}
     options = {"maxfev": evaluations, "xatol": REFINE_XATOL_DEG, "fatol": 0.5}
     if all(free):
@@ -323,8 +325,9 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     if reached and objective.kind == "target":  # on the target: nothing left to refine
         refined = {"evaluations": 0, "converged": True}
     else:  # (a keep-in's best may lie off its centroid when the ring cannot fit: polish)
+        left = refine_evaluations - aimed  # (on the centroid already: a short polish)
         refined = _refine(value, best, elevation_deg, azimuth_deg, (elev_step, azimuth_step_deg),
-                          refine_evaluations - aimed)
+                          min(left, POLISH_EVALUATIONS) if reached else left)
         refined["converged"] = refined["converged"] or reached
     refined["evaluations"] += aimed
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]

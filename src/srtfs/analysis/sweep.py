@@ -212,19 +212,20 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
             elif state != "complete":
                 run(point_cfg, path, flights=flights, seed=seed, workers=workers,
                     overwrite=overwrite or resume)
-        except RunError as exc:  # interrupted, a worker lost, a full disk: the sweep goes on later
-            raise RunError(f"sweep stopped at point {i + 1} of {len(grid)} ({exc}); the same "
+            res = open_results(path)
+            try:
+                points.append(point_summary(res, point))
+            finally:
+                close = getattr(res, "close", None)
+                if close:
+                    close()
+            stores.append(str(path.relative_to(out.parent)))
+            if on_point:
+                on_point(i, len(grid), points[-1])
+        except (RunError, KeyboardInterrupt) as exc:  # interrupted, a worker lost, a full disk
+            why = str(exc) if isinstance(exc, RunError) else "interrupted"
+            raise RunError(f"sweep stopped at point {i + 1} of {len(grid)} ({why}); the same "
                            "srtfs sweep with --resume keeps the points done and goes on") from None
-        res = open_results(path)
-        try:
-            points.append(point_summary(res, point))
-        finally:
-            close = getattr(res, "close", None)
-            if close:
-                close()
-        stores.append(str(path.relative_to(out.parent)))
-        if on_point:
-            on_point(i, len(grid), points[-1])
     result = {"points": points}
     write_summary(out, result, stores, list(vary), cfg, seed, flights)
     for stale in folder.glob("p*.h5"):  # an earlier, larger sweep's points: not this sweep's

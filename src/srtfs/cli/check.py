@@ -145,6 +145,7 @@ def check(
     check_dispersible(cfg, cfg.uncertainty.dispersions)  # as `srtfs run` refuses them
     summary = rocket_summary(cfg)
     summary["uncertainty"] = uncertainty_summary(cfg)
+    summary["notes"] = cfg.notes  # (keys read but unused, dispersions that change no flight)
     summary["warnings"] = [*summary["warnings"], *step_warnings(cfg)]
     if json_out:
         typer.echo(json.dumps(_plain(summary), indent=2, allow_nan=False))

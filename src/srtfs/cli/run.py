@@ -106,7 +106,7 @@ def run(
     scheduler: str = typer.Option(None, "--scheduler", help="Dask scheduler address, e.g. tcp://host:8786."),
     resume: bool = typer.Option(False, "--resume", help="Complete an interrupted store: fly only its missing flights."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing store."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no summary."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress and no summary (warnings and notes still show)."),
     until: list[str] = typer.Option(None, "--until", metavar="STAT:TOL",
                                     help="Fly chunks until the 95 % interval half-width of STAT is within TOL "
                                          "(repeatable; e.g. apogee_agl_m.mean:0.5%, cep90:5%, apogee_agl_m.p99:10 m); "
@@ -138,7 +138,7 @@ def run(
             total, start_done = w.flights, w.done_flights
             stored = w.attrs.get("until")
             stored_config = w.attrs.get("config_yaml")
-        if config is not None and not quiet and load_config(config).resolved_yaml() != stored_config:
+        if config is not None and load_config(config).resolved_yaml() != stored_config:
             err_console.print(f"warning: {config} differs from the config {out} was started with; a "
                               "resume flies the stored one (a new run of CONFIG needs --overwrite)", markup=False)
         if stored:  # an interrupted --until run goes on converging on its own criteria
@@ -154,9 +154,8 @@ def run(
         if config is None:
             raise InputError("missing CONFIG: srtfs run CONFIG [-o OUT.h5]")
         cfg = load_config(config)
-        if not quiet:
-            for note in cfg.notes:
-                err_console.print(f"note: {note}", markup=False)
+        for note in cfg.notes:  # (notes and warnings even with --quiet: it silences progress and summary)
+            err_console.print(f"note: {note}", markup=False)
         out = out or Path(f"{cfg.name}.h5")
         if out.exists() and config.exists() and out.samefile(config):
             raise InputError(f"-o {out}: is the config itself; choose another name")
@@ -166,8 +165,8 @@ def run(
             total = _sobol_flights(cfg, total, quiet)
     if not quiet:
         _compile_notice()
-        for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
-            err_console.print(f"warning: {warning}", markup=False)
+    for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
+        err_console.print(f"warning: {warning}", markup=False)
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
@@ -177,8 +176,13 @@ def run(
                 resume=resume, overwrite=overwrite, on_progress=display, until=criteria, force=force))
         finally:
             display.close()
-    if not quiet:
-        _summary(path, time.perf_counter() - t0, start_done)
+    try:
+        if not quiet:
+            _summary(path, time.perf_counter() - t0, start_done)
+    except KeyboardInterrupt:  # the store is complete: say so, as a signal during its close does
+        from srtfs.errors import RunError
+
+        raise RunError(f"interrupted as the run ended: all {total} flights are saved in {out}") from None
     _all_failed(path)
 
 

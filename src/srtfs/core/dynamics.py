@@ -259,6 +259,8 @@ def canopy(t_s, y, out, aux, p, kn, vehicle, around, deploy_t, devices, hints):
             out[VE], out[VN], out[VU] = out[VE] + push * y[VE], out[VN] + push * y[VN], out[VU] + push * y[VU]
         else:  # at rest (opened on the pad): straight up
             out[VU] += push
+    if out[VU] < 0.0 and y[U] <= 0.0 and t_s < vehicle[6] and y[VE] == 0.0 and y[VN] == 0.0 and y[VU] == 0.0:
+        out[VE] = out[VN] = out[VU] = 0.0  # at rest on the pad before burnout: the ground holds it
     aux[A_MACH], aux[A_QDYN], aux[A_ALPHA], aux[A_THRUST], aux[A_MASS] = mach, 0.5 * rho * speed2, 0.0, thrust, m
 
 

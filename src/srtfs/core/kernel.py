@@ -258,10 +258,10 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             _rhs(phase, ts, yi, k[s], aux if s == 0 else aux1, p, kn, env, vehicle, model, burning, grav,
                  rail, deploy_t, dev, hints, s == 0 and on_grid)  # (the angle of attack: recorded only)
             if s == 0:
-                if phase != CANOPY:  # maxima of boost and coast: a canopy's opening shock is not modelled
-                    peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)
+                peak_v2 = max(peak_v2, y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2)
+                peak_mach, peak_q = max(peak_mach, aux[A_MACH]), max(peak_q, aux[A_QDYN])
+                if phase != CANOPY:  # (acceleration: a canopy's opening shock is not modelled)
                     peak_a2 = max(peak_a2, k[0, VE] ** 2 + k[0, VN] ** 2 + k[0, VU] ** 2)
-                    peak_mach, peak_q = max(peak_mach, aux[A_MACH]), max(peak_q, aux[A_QDYN])
                 if on_grid:
                     for jj in range(last_j + 1, j_grid + 1):  # (no gap in practice: steps end on the grid)
                         _record(samples, b, jj, cap, y, k[0], aux, phase, downrange)

@@ -24,7 +24,12 @@ def subplots(*args, figsize, **kwargs):
 def _save(fig, path) -> pathlib.Path:
     path = pathlib.Path(path)
     fig.tight_layout()
-    fig.savefig(path, dpi=DPI, format="png")  # (a Figure saves through the Agg canvas itself)
+    partial = path.with_name(f".{path.name}.partial")  # an interruption leaves no half a PNG
+    try:
+        fig.savefig(partial, dpi=DPI, format="png")  # (a Figure saves through the Agg canvas itself)
+        partial.replace(path)
+    finally:
+        partial.unlink(missing_ok=True)
     return path
 
 

@@ -98,16 +98,17 @@ def stats_ci_table(stats: dict) -> Group:
     parts: list = [table]
     if coordinates:
         parts.append(coordinates_table(coordinates, ci=True))
-    return Group(*parts, *_unbounded_note(bounds))
+    return Group(*parts, *_unbounded_note(bounds, UNBOUNDED))
 
 
-UNBOUNDED = "—: too few flights to bound that side (2.5 and 97.5 % percentiles need 146)"
+UNBOUNDED = "—: too few flights to bound that side (a 97.5 % percentile needs 146 at 95 %)"
+UNBOUNDED_CEP = "—: too few landings to bound that side (CEP99's high end needs 368 at 95 %)"
 
 
-def _unbounded_note(values) -> list:
+def _unbounded_note(values, text: str) -> list:
     """The legend of "—" when an interval side is missing."""
     missing = any(v is None or (isinstance(v, float) and v != v) for v in values)
-    return [Text(UNBOUNDED, style="dim")] if missing else []
+    return [Text(text, style="dim")] if missing else []
 
 
 def cep_ci_table(zone: dict) -> Group:
@@ -120,7 +121,7 @@ def cep_ci_table(zone: dict) -> Group:
         lo, hi = zone["cep_ci_m"].get(key, (None, None))
         bounds += [lo, hi]
         table.add_row(f"CEP{key}", fmt(r), f"{fmt(lo)}–{fmt(hi)}")
-    return Group(table, *_unbounded_note(bounds))
+    return Group(table, *_unbounded_note(bounds, UNBOUNDED_CEP))
 
 
 def widths_text(check: dict) -> str:

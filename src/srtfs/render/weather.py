@@ -8,9 +8,8 @@ import numpy as np
 from rich import box
 from rich.table import Table
 
-from srtfs.render.plots import subplots
+from srtfs.render.plots import _save, subplots
 
-DPI = 120
 CELSIUS_K = 273.15
 MEMBER_LINES_MAX = 60  # ensemble members drawn as thin lines (the band uses all)
 
@@ -98,7 +97,4 @@ def weather_figure(report: dict, path) -> pathlib.Path:
         ax.grid(alpha=0.3)
     title = pathlib.Path(report["source"]).name + (f" at {report['time']}" if report.get("time") else "")
     fig.suptitle(title)
-    path = pathlib.Path(path)
-    fig.tight_layout()
-    fig.savefig(path, dpi=DPI, format="png")
-    return path
+    return _save(fig, path)
