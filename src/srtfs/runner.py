@@ -34,7 +34,7 @@ import numpy as np
 from srtfs import geo
 from srtfs.config import Config, load_config, load_config_text, quantity_unit
 from srtfs.core._jit import engine_label
-from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS, ChunkResult
+from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
@@ -346,11 +346,15 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                     sys.unraisablehook, sys.excepthook = hooks
         except KeyboardInterrupt:  # a signal held while the store was closed
             if complete and not memory:
-                raise RunError(f"interrupted as the run ended: all {flights} flights are saved "
-                               f"in {out}") from None
+                raise interrupted_at_the_end(flights, out) from None
             if complete:
                 raise
             # else the interruption's or the failure's own error is on its way
+
+
+def interrupted_at_the_end(flights: int, out) -> RunError:
+    """The error of a stop signal that came once every flight was stored."""
+    return RunError(f"interrupted as the run ended: all {flights} flights are saved in {out}")
 
 
 def _end(writer, complete: bool, broken: bool) -> None:
@@ -446,7 +450,7 @@ def _fits_in_memory(cfg: Config, flights: int | None) -> bool:
     n = max(2, int(flights or sim.flights))
     keep = _keep(cfg, n)  # a Sobol design keeps at most N rows
     samples = budget.samples_bound(sim.max_time, sim.output_dt)
-    per_flight = (len(EVENT_NAMES) + len(cfg.uncertainty.dispersions) + 2) * 8 + 1
+    per_flight = budget.per_flight_bytes(len(cfg.uncertainty.dispersions))
     return keep * samples * len(TRAJECTORY_VARS) * 4 + n * per_flight <= MEMORY_STORE_MAX_BYTES
 
 

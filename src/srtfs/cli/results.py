@@ -48,12 +48,10 @@ def _open(path: pathlib.Path):
 def _say_incomplete(res, path) -> None:
     """A warning (stderr) that the numbers come from part of the batch: an interrupted run."""
     from srtfs.cli.app import err_console
-    from srtfs.core.records import STATUS_NOT_FLOWN
 
-    status = np.asarray(res.status)
-    unflown = int(np.sum(status == STATUS_NOT_FLOWN))
-    if 0 < unflown < status.size:
-        err_console.print(f"warning: {path} is incomplete: {status.size - unflown} of {status.size} "
+    flown = np.asarray(res.flown)
+    if 0 < flown.sum() < flown.size:
+        err_console.print(f"warning: {path} is incomplete: {int(flown.sum())} of {flown.size} "
                           f"flights flown, the numbers are theirs (`srtfs run -o {path} --resume` "
                           "flies the rest)", markup=False)
 
@@ -173,22 +171,19 @@ def _ci_level(ci: float | None) -> float | None:
 def require_flown(res, path) -> None:
     """Exit 1 for a store none of whose flights is stored yet (interrupted before its first
     chunk): there is nothing to analyse, and --resume flies them."""
-    from srtfs.core.records import STATUS_NOT_FLOWN
-
-    status = np.asarray(res.status)
-    if np.all(status == STATUS_NOT_FLOWN):
-        raise RunError(f"{path}: no flight flown yet (0 of {status.size}); "
+    flown = np.asarray(res.flown)
+    if not flown.any():
+        raise RunError(f"{path}: no flight flown yet (0 of {flown.size}); "
                        f"`srtfs run -o {path} --resume` flies them")
 
 
 def _require_success(res, path) -> None:
     from srtfs.analysis.stats import failure_breakdown
-    from srtfs.core.records import STATUS_NOT_FLOWN
 
     status = np.asarray(res.status)
     if not np.any(status == 0):
         require_flown(res, path)
-        unflown = int(np.sum(status == STATUS_NOT_FLOWN))
+        unflown = int(np.sum(~np.asarray(res.flown)))
         reasons = [f"{n} {r}" for r, n in failure_breakdown(res).items()]
         reasons += [f"{unflown} not flown yet"] if unflown else []
         raise RunError(f"{path}: no successful flight among {status.size}"

@@ -180,9 +180,9 @@ def run(
         if not quiet:
             _summary(path, time.perf_counter() - t0, start_done)
     except KeyboardInterrupt:  # the store is complete: say so, as a signal during its close does
-        from srtfs.errors import RunError
+        from srtfs.runner import interrupted_at_the_end
 
-        raise RunError(f"interrupted as the run ended: all {total} flights are saved in {out}") from None
+        raise interrupted_at_the_end(total, out) from None
     _all_failed(path)
 
 

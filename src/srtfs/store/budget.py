@@ -42,7 +42,7 @@ def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int
              workers: int = 1) -> Estimate:
     """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``."""
     variables = len(TRAJECTORY_VARS)
-    per_flight = (len(EVENT_NAMES) + params) * 8 + 1
+    per_flight = per_flight_bytes(params)
     trajectories = keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
     history = variables * samples * 8 * HISTORY_FIELDS * 3  # /history, folded and pending sums
     disk = flights * per_flight + trajectories + history
@@ -52,6 +52,11 @@ def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int
                  + variables * samples * 8 * HISTORY_FIELDS)
     memory = in_flight * per_chunk + history
     return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples)
+
+
+def per_flight_bytes(params: int) -> int:
+    """A flight's events, ``params`` parameters (float64 each) and status byte."""
+    return (len(EVENT_NAMES) + params) * 8 + 1
 
 
 def available_memory_bytes() -> int | None:
