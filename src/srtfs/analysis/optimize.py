@@ -201,7 +201,8 @@ def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int) ->
     return {"evaluations": int(result.nfev), "converged": bool(result.success)}
 
 
-def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg, evaluations: int) -> int:
+def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
+         evaluations: int) -> tuple[int, bool]:
     """Newton steps on the mean landing point toward ``aim`` (east, north m) in tilt coordinates,
     the Jacobian fitted to the pointings ``flown`` so far and updated by Broyden's rule; stops
     within 0.5 m of the aim, on a step below 0.001°, or after ``evaluations`` batches. The

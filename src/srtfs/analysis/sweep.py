@@ -107,9 +107,7 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
     key = key.strip()
     if not sep or not key or not rest.strip():
         raise InputError(f"--vary: expected KEY=LIST such as wind.speed=0:10:2, got {text!r}")
-    if key in FIXED:
-        raise InputError(f"--vary {key}: every point flies the same flights and seed; "
-                         f"set them with {FIXED[key]}")
+    _refuse_fixed(key)
     try:
         si_unit = quantity_unit(key)
     except InputError as exc:
@@ -126,14 +124,23 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
     return key, values
 
 
+def _refuse_fixed(key: str) -> None:
+    if key in FIXED:
+        raise InputError(f"--vary {key}: every point flies the same flights and seed; "
+                         f"set them with {FIXED[key]}")
+
+
+def point_text(point: dict[str, float]) -> str:
+    """``wind.speed=0, launch.azimuth=90``: a grid point in messages."""
+    return ", ".join(f"{key}={value:g}" for key, value in point.items())
+
+
 def grid_points(vary: dict[str, list[float]]) -> list[dict[str, float]]:
     """The product grid in order (the first key varies slowest)."""
     if not isinstance(vary, dict) or not vary:
         raise InputError("sweep: give at least one --vary KEY=LIST (in Python a dict {key: [values]})")
     for key, values in vary.items():
-        if key in FIXED:
-            raise InputError(f"--vary {key}: every point flies the same flights and seed; "
-                             f"set them with {FIXED[key]}")
+        _refuse_fixed(key)
         if isinstance(values, (str, bytes)) or not hasattr(values, "__len__"):
             raise InputError(f"--vary {key}: expected a list of values, got {values!r}")
     sizes = [len(v) for v in vary.values()]
@@ -180,7 +187,7 @@ def points_dir(out: Path) -> Path:
 def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               seed: int | None = None, out: str | Path = "sweep.h5", workers: int | None = None,
               *, overwrite: bool = False, on_point: Callable[[int, int, dict], None] | None = None,
-              resume: bool = False, on_note: Callable[[int, str], None] | None = None) -> dict:
+              resume: bool = False, on_note: Callable[[int, dict, str], None] | None = None) -> dict:
     """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object.
 
     ``resume`` (an interrupted sweep) keeps each point store that is complete with this
@@ -197,7 +204,7 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
     for i, point_cfg in enumerate(configs):  # a dispersion clipped into its range at this point, ...
         for note in point_cfg.notes if on_note else ():
             if note not in cfg.notes:
-                on_note(i, note)
+                on_note(i, grid[i], note)
     seed = int(cfg.simulation.seed if seed is None else seed)
     flights = int(flights or cfg.simulation.flights)
     folder = points_dir(out)
@@ -263,8 +270,7 @@ def _point_config(cfg, point: dict[str, float]):
     try:
         return with_values(cfg, point)
     except ConfigError as exc:
-        where = ", ".join(f"{key}={value:g}" for key, value in point.items())
-        raise InputError(f"--vary {where}: {exc.key + ': ' if exc.key else ''}{exc.message}") from None
+        raise InputError(f"--vary {point_text(point)}: {exc.key + ': ' if exc.key else ''}{exc.message}") from None
 
 
 def write_summary(out: Path, result: dict, stores: list[str], keys: list[str], cfg, seed: int,

@@ -102,7 +102,7 @@ def sweep(
 
     Example: srtfs sweep configs/example.yaml --vary wind.speed=0:10:2 --vary wind.direction=0:315:45
     """
-    from srtfs.analysis.sweep import grid_points, parse_vary, run_sweep
+    from srtfs.analysis.sweep import parse_vary, point_text, run_sweep
     from srtfs.config import load_config
 
     texts = _vary_texts(list(vary), list(ctx.args))
@@ -118,16 +118,13 @@ def sweep(
 
     def progress(i: int, n: int, point: dict) -> None:
         if point["succeeded"] == 0:
-            where = ", ".join(f"{k}={v:g}" for k, v in point["vary"].items())
-            err_console.print(f"warning: point {i + 1} ({where}): every flight failed", markup=False)
+            err_console.print(f"warning: point {i + 1} ({point_text(point['vary'])}): every flight failed",
+                              markup=False)
         if not as_json:
             err_console.print(f"point {i + 1}/{n} done", markup=False)
 
-    points = grid_points(grid)
-
-    def note(i: int, text: str) -> None:
-        where = ", ".join(f"{k}={v:g}" for k, v in points[i].items())
-        err_console.print(f"note: point {i + 1} ({where}): {text}", markup=False)
+    def note(i: int, point: dict, text: str) -> None:
+        err_console.print(f"note: point {i + 1} ({point_text(point)}): {text}", markup=False)
 
     from srtfs.cli.run import _sigterm_as_interrupt
 
