@@ -138,10 +138,9 @@ def check(
     from srtfs.analysis.rocket import rocket_summary
     from srtfs.config import load_config
     from srtfs.config.plausible import step_warnings
-
-    cfg = load_config(config)
     from srtfs.flight import check_dispersible
 
+    cfg = load_config(config)
     check_dispersible(cfg, cfg.uncertainty.dispersions)  # as `srtfs run` refuses them
     summary = rocket_summary(cfg)
     summary["uncertainty"] = uncertainty_summary(cfg)

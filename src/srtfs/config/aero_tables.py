@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from srtfs.errors import ConfigError, FormatError
+from srtfs.config.messages import naming
+from srtfs.errors import ConfigError
 
 # Barrowman / drag build-up Mach grid: fine through the transonic region, coarser beyond.
 BARROWMAN_MACH = np.unique(
@@ -75,21 +76,9 @@ def _given_tables(aero, key: str, file: str | None) -> tuple[dict, list[str]]:
     for name in ("cd_power_off", "cd_power_on", "cn_alpha", "cp"):
         spec = getattr(aero, name)
         if spec is not None:
-            tables[name] = _named(f"{key}.{name}", file, _table, spec, f"{key}.{name}", file)
+            tables[name] = naming(f"{key}.{name}", file, _table, spec, f"{key}.{name}", file)
             sources.append(spec if isinstance(spec, str) else f"inline {name}")
     return tables, sources
-
-
-def _named(key: str, file: str | None, read, *args):
-    """``read(*args)``; a file's FormatError also names the config key that points at it (the
-    table's own key, not only rocket.aerodynamics)."""
-    try:
-        return read(*args)
-    except FormatError as exc:
-        if "(named by " in exc.message or key in exc.path:  # named already (an inline table: its key)
-            raise
-        where = f"{key} in {file}" if file else key
-        raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
 
 
 def _uses_barrowman(rocket, tables: dict, ras) -> tuple[bool, bool]:
@@ -162,7 +151,7 @@ def build_aero_tables(
     if aero.rasaero is not None:
         from srtfs.formats import read_rasaero
 
-        ras = _named(f"{key}.rasaero", file, read_rasaero, aero.rasaero)
+        ras = naming(f"{key}.rasaero", file, read_rasaero, aero.rasaero)  # (its own key named)
         sources.insert(0, aero.rasaero)
     normal, drag = _uses_barrowman(rocket, tables, ras)
     if not (normal or ras is not None or {"cn_alpha", "cp"} <= set(tables)):

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 from pydantic import ValidationError
 
+from srtfs.config.messages import naming as _naming
 from srtfs.config.messages import translate
 from srtfs.config.models import Config
 from srtfs.errors import ConfigError, FormatError
@@ -222,17 +223,6 @@ def _attach_stages(cfg: Config, source: str | None, previous: Config | None) -> 
         except ValueError as exc:
             key, _, message = str(exc).partition(": ")
             raise ConfigError(source, key, message) from None
-
-
-def _naming(key: str, source: str | None, read, *args) -> None:
-    """Run ``read``; a FormatError also names the config key (and file) that pointed at it."""
-    try:
-        read(*args)
-    except FormatError as exc:
-        if "(named by " in exc.message or key in exc.path:  # named already (an inline table: its key)
-            raise
-        where = f"{key} in {source}" if source else key
-        raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
 
 
 def attach_files(cfg: Config, source: str | None, previous: Config | None = None) -> Config:

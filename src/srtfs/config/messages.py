@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import ValidationError
 
-from srtfs.errors import ConfigError
+from srtfs.errors import ConfigError, FormatError
 
 _KEYED = re.compile(r"^([A-Za-z_][\w.\-]*(?:\[\d+\])?): (.+)$", re.S)
 
@@ -135,3 +135,15 @@ def translate(exc: ValidationError, data: Any, file: str | None) -> ConfigError:
         parts = [*parts, *keyed.group(1).split(".")]
         message = keyed.group(2)
     return ConfigError(file, ".".join(parts) or None, message)
+
+
+def naming(key: str, source: str | None, read, *args):
+    """``read(*args)``; a FormatError also names the config key (and file) that pointed at it:
+    ``m.eng:3: ... (named by motor.thrust_curve in c.yaml)``."""
+    try:
+        return read(*args)
+    except FormatError as exc:
+        if "(named by " in exc.message or key in exc.path:  # named already (an inline table: its key)
+            raise
+        where = f"{key} in {source}" if source else key
+        raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None

@@ -146,7 +146,7 @@ def step_warnings(cfg) -> list[str]:
                            f"{spread:.2g} over max_time {sim.max_time:g} s: the scale wanders to 0 "
                            "(where it is held) on many flights")
     given = sorted({"rtol", "atol"} & sim.model_fields_set)
-    if given and sim.integrator == "rkf45":
+    if given and fixed:
         out.append(f"simulation.{'/'.join(given)} apply to integrator rkf45-adaptive only; the fixed "
                    "steps of rkf45 (dt, descent_dt) ignore them")
     return out

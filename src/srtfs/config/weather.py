@@ -14,7 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from srtfs.errors import ConfigError, FormatError
+from srtfs.config.messages import naming as _naming
+from srtfs.errors import ConfigError
 
 
 @dataclass(frozen=True, eq=False)
@@ -26,14 +27,6 @@ class LevelsData:
     direction_deg: np.ndarray  # (P,) where the wind blows from, clockwise from north
     turbulence_intensity: np.ndarray  # (P,) sigma/U at each level
     source: str
-
-
-def _naming(key: str, source: str | None, read):
-    try:
-        return read()
-    except FormatError as exc:
-        where = f"{key} in {source}" if source else key
-        raise FormatError(exc.path, exc.line, f"{exc.message} (named by {where})") from None
 
 
 def _levels(cfg, source: str | None) -> LevelsData:
