@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pyproj import Geod
 
-from srtfs.geo import enu_to_geodetic, geodesic_ellipse, geodesic_ring, geodetic_to_enu
+from srtfs.geo import ellipse_offsets, enu_to_geodetic, geodesic_ring, geodetic_to_enu, pad_polygon
 
 GEOD = Geod(ellps="WGS84")
 # WGS84 defining constants (NIMA TR8350.2, Table 3.1): semi-major axis, first eccentricity squared.
@@ -113,7 +113,7 @@ def test_ring_segments():
 def test_ellipse_axes_and_orientation(orientation_deg):
     lat0, lon0 = SPACEPORT
     a_m, b_m = 105.13, 38.05  # PHYSICS.md §6 oracle semi-axes
-    lons, lats = geodesic_ellipse(lat0, lon0, a_m, b_m, orientation_deg)
+    lons, lats = pad_polygon(lat0, lon0, *ellipse_offsets(a_m, b_m, orientation_deg))
     assert lons.shape == (73,) and lons[0] == lons[-1] and lats[0] == lats[-1]
     az, _, dist = GEOD.inv(np.full(73, lon0), np.full(73, lat0), lons, lats)
     np.testing.assert_allclose(dist[[0, 18, 36, 54]], [a_m, b_m, a_m, b_m], rtol=0, atol=1e-6)

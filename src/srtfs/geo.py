@@ -73,23 +73,6 @@ def geodesic_ring(
     return _polygon(lat0, lon0, radius_m * np.cos(theta), radius_m * np.sin(theta))
 
 
-def geodesic_ellipse(
-    lat0: float,
-    lon0: float,
-    semi_major_m: float,
-    semi_minor_m: float,
-    orientation_deg: float,
-    segments: int = MIN_SEGMENTS,
-) -> tuple[np.ndarray, np.ndarray]:
-    """(lons, lats) of an ellipse in the local horizontal plane about the centre.
-
-    orientation_deg is the compass bearing of the semi-major axis. Counter-clockwise starting
-    at the tip of the semi-major axis, segments + 1 points.
-    """
-    east, north = ellipse_offsets(semi_major_m, semi_minor_m, orientation_deg, segments)
-    return _polygon(lat0, lon0, east, north)
-
-
 def ellipse_offsets(semi_major_m: float, semi_minor_m: float, orientation_deg: float,
                     segments: int = MIN_SEGMENTS) -> tuple[np.ndarray, np.ndarray]:
     """(east, north) offsets (m) of an ellipse's vertices about its centre, counter-clockwise

@@ -134,7 +134,7 @@ def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> d
     names = json.loads(results.attrs["design_inputs"]) if sobol else None
     sources = [n for n in names if is_source(n) or n == NOISE_INPUT] if sobol else \
         _random_sources(results)
-    out = {"flights": int(np.sum(status >= 0)), "design": results.design, "level": level,  # flown ones
+    out = {"flights": int(np.sum(results.flown)), "design": results.design, "level": level,  # flown ones
            "base_samples": int(results.attrs["design_base_samples"]) if sobol else None,
            "targets": {}, "notes": []}
     for target in targets:
