@@ -146,7 +146,7 @@ def tornado(out: dict, ranked, path) -> pathlib.Path:
     sobol = out["design"] == "sobol"
     rows = max(len(e["inputs"]) for _, e in targets) if targets else 1
     fig, axes = subplots(len(targets), 1, figsize=(7.5, 1.2 + 0.45 * rows * len(targets)),
-                             squeeze=False)
+                         squeeze=False)
     for ax, (target, entry) in zip(axes[:, 0], targets, strict=True):
         items = ranked(entry)[::-1]
         names = [n for n, _ in items]
