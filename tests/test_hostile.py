@@ -4,6 +4,7 @@ a run whose flights all failed), never a traceback, nothing lost (docs/errors.md
 from __future__ import annotations
 
 import glob
+import json
 import os
 import pathlib
 import subprocess
@@ -288,6 +289,13 @@ def test_a_run_whose_flights_all_fail_exits_1(tmp_path):
     rc, _, err = cli("run", write_config(tmp_path, data), "-o", out, "--flights", 2, "--quiet")
     assert rc == 1 and "every flight failed (2 never left the rail)" in err, err
     assert out.exists()
+    # --json still prints its object first: no statistic, the failures by reason
+    rc, text, err = cli("run", write_config(tmp_path, data), "-o", out, "--flights", 2, "-q", "--json",
+                        "--overwrite")
+    report = json.loads(text)
+    assert rc == 1 and "every flight failed" in err, err
+    assert report["succeeded"] == 0 and report["failures"] == {"never left the rail": 2}
+    assert report["apogee_agl_m"]["mean"] is None and report["cep_m"] is None
 
 
 def test_simulate_leaves_nothing_behind():

@@ -65,6 +65,31 @@ def test_summary_line(default_run):
     assert "failures: 0 of 6" in out
 
 
+def test_json_summary_is_the_store_s_numbers(tmp_path):
+    # --json (with --quiet, as a CI job runs it): one object on stdout, the numbers stats/cep give
+    import json
+
+    out, err = io.StringIO(), io.StringIO()
+    path = tmp_path / "j.h5"
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["run", str(SMALL), "--flights", "6", "--seed", "3", "--workers", "1", "-o", str(path),
+                   "-q", "--json"])
+    assert rc == 0, err.getvalue()
+    report = json.loads(out.getvalue())
+    res = srtfs.open_results(path)
+    apogee = res.events["apogee_agl_m"]
+    assert (report["output"], report["flights"], report["flown"]) == (str(path), 6, 6)
+    assert (report["succeeded"], report["failed"], report["failures"]) == (6, 0, {})
+    np.testing.assert_allclose(report["apogee_agl_m"]["mean"], apogee.mean(), rtol=1e-12)
+    np.testing.assert_allclose(report["apogee_agl_m"]["std"], apogee.std(ddof=1), rtol=1e-12)
+    east, north = res.events["landing_east_m"], res.events["landing_north_m"]
+    np.testing.assert_allclose([report["mean_landing"]["east_m"], report["mean_landing"]["north_m"]],
+                               [east.mean(), north.mean()], rtol=1e-12)
+    radius = np.hypot(east - east.mean(), north - north.mean())
+    np.testing.assert_allclose(report["cep_m"]["50"], np.percentile(radius, 50), rtol=1e-9)
+    assert report["elapsed_s"] > 0 and "convergence" not in report
+
+
 def test_existing_output_then_overwrite_quietly(tmp_path, capsys):
     out = tmp_path / "x.h5"
     out.write_bytes(b"not a store")

@@ -101,6 +101,14 @@ def test_cli_until_shows_widths_and_reason(tmp_path):
                        "--workers", "1", "--until", "apogee_agl_m.mean:2 m")
     assert rc == 0, err
     assert "apogee_agl_m.mean ±" in err and "converged" in out
+    # the same run with --json: its convergence as the store records it, the criteria as a list
+    import json
+
+    rc, out, err = cli("run", str(cfg), "-o", str(tmp_path / "c.h5"), "--flights", "900", "--overwrite",
+                       "--workers", "1", "--until", "apogee_agl_m.mean:2 m", "--json", "-q")
+    conv = json.loads(out)["convergence"]
+    assert rc == 0 and conv["until"] == ["apogee_agl_m.mean:2 m"] and conv["converged"] is True, err
+    assert conv["flights"] == json.loads(out)["flights"] and conv["statistics"][0]["met"] is True
 
 
 @pytest.mark.parametrize("spec, word", [

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -10,16 +9,7 @@ import typer
 from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
-
-
-def _plain(value):
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list):
-        return [_plain(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
+from srtfs.cli.outputs import print_json
 
 
 def _fmt(value: float, digits: int = 3) -> str:
@@ -147,7 +137,7 @@ def check(
     summary["notes"] = cfg.notes  # (keys read but unused, dispersions that change no flight)
     summary["warnings"] = [*summary["warnings"], *step_warnings(cfg)]
     if json_out:
-        typer.echo(json.dumps(_plain(summary), indent=2, allow_nan=False))
+        print_json(summary)
     else:
         table = Table(title=f"{summary['name']}: {config}", show_header=False, title_justify="left")
         table.add_column("quantity", style="bold")

@@ -7,9 +7,12 @@ pipe or a device is refused by its kind; a missing parent folder is an error, no
 
 from __future__ import annotations
 
+import json
+import math
 import os
 import re
 from pathlib import Path
+from typing import Any
 
 from srtfs.errors import InputError
 from srtfs.formats.files import kind
@@ -85,3 +88,29 @@ def scheduler_address(address: str | None) -> None:
     if not m or not 0 < int(m.group(3)) < 65536:
         raise InputError(f"--scheduler: expected an address tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786), "
                          f"got {address!r}")
+
+
+def jsonable(obj: Any) -> Any:
+    """Plain JSON types (numpy's scalars and arrays too); NaN and infinities become null."""
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, (bool, np.bool_)):
+        return bool(obj)
+    if isinstance(obj, (int, np.integer)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def print_json(obj: Any) -> None:
+    """A command's one JSON object on stdout (``--json``)."""
+    import typer
+
+    typer.echo(json.dumps(jsonable(obj), indent=2, allow_nan=False))

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
 import re
@@ -12,19 +11,10 @@ from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
 from srtfs.cli.outputs import config_files, output_file
+from srtfs.cli.outputs import print_json as _print_json
 from srtfs.errors import InputError, RunError
 
 CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show_default=False)
-
-
-def _jsonable(obj):
-    from srtfs.cli.results import _jsonable as plain
-
-    return plain(obj)
-
-
-def _print_json(obj) -> None:
-    typer.echo(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
 
 
 def _fmt(value, digits: int = 0) -> str:

@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import json
 import math
 import pathlib
-from typing import Any
 
 import numpy as np
 import typer
 
 from srtfs.cli.app import app, out_console
 from srtfs.cli.outputs import output_file, output_folder
+from srtfs.cli.outputs import print_json as _print_json
 from srtfs.errors import InputError, RunError, StoreError
 
 RESULTS_ARG = typer.Argument(..., metavar="RESULTS.h5", help="A results store written by srtfs run.",
@@ -70,25 +69,6 @@ def _open_body(path: pathlib.Path, body: str | None):
     except KeyError:
         fail(f"--body: {path} has no body named {body!r} (bodies: {', '.join(res.bodies)})")
     raise AssertionError  # unreachable: fail() exits
-
-
-def _jsonable(obj: Any) -> Any:
-    """Plain JSON types; NaN and infinities become null."""
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple, np.ndarray)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, (bool, np.bool_)):
-        return bool(obj)
-    if isinstance(obj, (int, np.integer)):
-        return int(obj)
-    if isinstance(obj, (float, np.floating)):
-        return float(obj) if math.isfinite(obj) else None
-    return obj
-
-
-def _print_json(obj: Any) -> None:
-    typer.echo(json.dumps(_jsonable(obj), indent=2, allow_nan=False))
 
 
 MAX_LEVELS = 1000  # a start:stop:step range of more CEP levels is surely a typo

@@ -113,6 +113,8 @@ def run(
                                          "--flights is the cap."),
     force: bool = typer.Option(False, "--force", help="Fly even when the store or the run may not "
                                "fit on the disk or in memory."),
+    as_json: bool = typer.Option(False, "--json", help="End with one JSON object instead of the summary "
+                                 "(keys in docs/results.md; also with --quiet)."),
 ) -> None:
     """Fly a Monte Carlo batch and write the HDF5 store.
 
@@ -177,8 +179,8 @@ def run(
         finally:
             display.close()
     try:
-        if not quiet:
-            _summary(path, time.perf_counter() - t0, start_done)
+        if as_json or not quiet:
+            _summary(path, time.perf_counter() - t0, start_done, as_json)
     except KeyboardInterrupt:  # the store is complete: say so, as a signal during its close does
         from srtfs.runner import interrupted_at_the_end
 
@@ -252,18 +254,45 @@ def _until(specs):
     return Until(list(specs))
 
 
-def _summary(path: Path, elapsed_s: float, start_done: int = 0) -> None:
+def run_report(path: Path, elapsed_s: float, start_done: int = 0) -> tuple[dict, dict, dict | None]:
+    """What a run ends with (``--json``; the summary lines print the same numbers): the store,
+    the flights (those this process flew: a resume's), failures by reason, the apogee's
+    statistics, the mean landing point and CEP50/90 of the top stage, the --until criteria;
+    with the event statistics and the landing zone they came from."""
     from srtfs.analysis.cep import landing_zone
-    from srtfs.analysis.stats import event_statistics
-    from srtfs.render.tables import run_summary_line
+    from srtfs.analysis.stats import event_statistics, failure_breakdown
     from srtfs.store import open_results
 
     res = open_results(path)
     stats = event_statistics(res)
     zone = landing_zone(res, (50, 90)) if res.ok.any() else None
-    out_console.print(run_summary_line(path, stats, zone, elapsed_s, stats["flights"] - start_done),
-                      markup=False)
+    flown = stats["flights"] - start_done
+    report = {"output": str(path), "flights": stats["flights"], "flown": flown,
+              "succeeded": stats["succeeded"], "failed": stats["failed"], "failures": failure_breakdown(res),
+              "elapsed_s": elapsed_s, "flights_per_s": flown / max(elapsed_s, 1e-9),
+              "apogee_agl_m": stats["events"].get("apogee_agl_m"),
+              "mean_landing": zone["mean_landing"] if zone else None, "cep_m": zone["cep_m"] if zone else None}
     if res.convergence:
+        import json
+
+        conv = dict(res.convergence)
+        if isinstance(conv.get("until"), str):  # (the store keeps the criteria as a JSON list)
+            conv["until"] = json.loads(conv["until"])
+        report["convergence"] = conv
+    return report, stats, zone
+
+
+def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = False) -> None:
+    from srtfs.render.tables import run_summary_line
+
+    report, stats, zone = run_report(path, elapsed_s, start_done)
+    if as_json:
+        from srtfs.cli.outputs import print_json
+
+        print_json(report)
+        return
+    out_console.print(run_summary_line(path, stats, zone, elapsed_s, report["flown"]), markup=False)
+    if report.get("convergence"):
         from srtfs.render.sensitivity import convergence_line
 
-        out_console.print(convergence_line(res.convergence), markup=False)
+        out_console.print(convergence_line(report["convergence"]), markup=False)

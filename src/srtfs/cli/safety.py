@@ -7,7 +7,8 @@ import pathlib
 import typer
 
 from srtfs.cli.app import app, out_console
-from srtfs.cli.results import RESULTS_ARG, _open, _print_json, require_flown
+from srtfs.cli.outputs import print_json as _print_json
+from srtfs.cli.results import RESULTS_ARG, _open, require_flown
 
 
 @app.command()

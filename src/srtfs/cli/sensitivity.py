@@ -8,7 +8,8 @@ import typer
 
 from srtfs.cli.app import app, out_console
 from srtfs.cli.outputs import output_file
-from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open, _print_json, _require_success
+from srtfs.cli.outputs import print_json as _print_json
+from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open, _require_success
 
 
 @app.command()

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import pathlib
 
 import typer
 
 from srtfs.cli.app import app, out_console
-from srtfs.cli.outputs import output_file
+from srtfs.cli.outputs import output_file, print_json
 from srtfs.errors import InputError
 
 
@@ -76,7 +75,7 @@ def weather(
 
         weather_figure(report, out)
     if as_json:
-        typer.echo(json.dumps(report, indent=2, allow_nan=False))
+        print_json(report)
         return
     from srtfs.render.weather import weather_table
 
