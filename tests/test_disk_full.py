@@ -121,3 +121,30 @@ def test_a_file_size_limit_stops_the_run_before_hdf5_meets_it(tmp_path):
     assert len(lines) == 1 and "the file-size limit of this process (ulimit -f)" in lines[0], proc.stderr
     assert "--resume" in lines[0]
     assert srtfs.open_results(out).flights == FLIGHTS  # readable: nothing half written
+
+
+def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monkeypatch):
+    # tiny lands in ≈ 40 s of its 200 s max_time: a disk between the two estimates takes the run
+    from srtfs.runner import _pilot_samples
+
+    cfg = config()
+    cfg.simulation.keep_trajectories = FLIGHTS
+    sim = cfg.simulation
+    bound = budget.samples_bound(sim.max_time, sim.output_dt)
+    pilot = _pilot_samples(cfg, sim.seed, FLIGHTS, bound)
+    assert pilot < bound / 2
+    params = len(cfg.uncertainty.dispersions)
+    crude = budget.estimate(FLIGHTS, FLIGHTS, bound, params, CHUNK).disk_bytes
+    measured = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK, measured=True).disk_bytes
+    usage = collections.namedtuple("usage", "total used free")
+    free = {"bytes": int((crude * measured) ** 0.5)}
+    monkeypatch.setattr(budget.shutil, "disk_usage", lambda path: usage(10**12, 0, free["bytes"]))
+    out = run(cfg, tmp_path / "fits.h5", flights=FLIGHTS, workers=1)
+    res = srtfs.open_results(out)
+    assert np.all(res.status == 0)
+    flying = np.isfinite(np.asarray(res.trajectory("altitude_agl_m"))).any(axis=0)
+    assert np.flatnonzero(flying)[-1] + 1 <= pilot  # the quarter's headroom covered every flight
+    free["bytes"] = int(measured * 0.9)  # too little even for the pilot's estimate: refused, nothing written
+    with pytest.raises(srtfs.errors.InputError, match=r"kept trajectories of about \d+ samples.*raise output_dt"):
+        run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)
+    assert not (tmp_path / "small.h5").exists()

@@ -154,6 +154,26 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     return writer, cfg
 
 
+PILOT_FLIGHTS = 8  # flown to size a run whose max_time bound would not fit (``_pilot_samples``)
+PILOT_HEADROOM = 1.25  # the run's flights may fly this much longer than the pilot's longest
+
+
+def _pilot_samples(cfg: Config, seed: int, flights: int, bound: int) -> int:
+    """The output samples to size the store for, from the batch's first flights (flown here,
+    not stored): their longest plus a quarter, at most the max_time bound. The run's per-chunk
+    room check still guards what the estimate misses (docs/store.md)."""
+    from srtfs.montecarlo.chunk import fly_chunk
+
+    n = min(PILOT_FLIGHTS, flights)
+    pilot = fly_chunk(ChunkTask(cfg, seed, 0, 0, n, keep_trajectories=n))
+    longest = int(np.flatnonzero(pilot.history.count)[-1]) + 1 if pilot.history.count.any() else bound
+    for body in pilot.bodies.values():
+        for track in body.trajectories.values():
+            finite = np.flatnonzero(np.isfinite(track).any(axis=0))
+            longest = max(longest, int(finite[-1]) + 1 if finite.size else 0)
+    return min(bound, math.ceil(PILOT_HEADROOM * longest))
+
+
 def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None,
               force: bool = False, workers: int = 1, memory: bool = False):
     """The writer of a new store at ``out`` (held in memory and named ``out`` if ``memory``)."""
@@ -182,9 +202,15 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     units.update({name: WEATHER_UNITS[name] for name in weather_paths(cfg)})  # launch.time, member
     units.update({name: FAILED_UNITS for name in failure_paths(cfg)})  # recovery.<name>.failed
     sim = cfg.simulation
-    est = budget.estimate(flights, keep, budget.samples_bound(sim.max_time, sim.output_dt),
-                          len(names), chunk_size, workers)
-    budget.check(out, est, flights, keep, force, disk=not memory)
+    bound = budget.samples_bound(sim.max_time, sim.output_dt)
+    est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers)
+    refused = None if force else budget.refusal(out, est, flights, keep, disk=not memory)
+    if refused is not None:  # sized again on the batch's first flights (most land long before max_time)
+        est = budget.estimate(flights, keep, _pilot_samples(cfg, seed, flights, bound), len(names), chunk_size,
+                              workers, measured=True)
+        refused = budget.refusal(out, est, flights, keep, disk=not memory)
+    if refused is not None:
+        raise InputError(refused)
     layout = dict(
         config_yaml=cfg.resolved_yaml(), seed=seed, flights=flights,
         keep_trajectories=keep, param_names=names + weather_paths(cfg) + failure_paths(cfg),

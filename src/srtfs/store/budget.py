@@ -4,7 +4,9 @@ The store holds N flights' events and parameters (float64 each), K kept trajecto
 samples (float32, 12 variables, compressed) and the per-sample history; T is bounded by
 ``max_time / output_dt``. The run holds, per chunk in flight, its flights' state and the kept
 histories it records. A run whose estimate exceeds the free disk (or the available memory) is
-refused before the store is created, unless forced.
+refused before the store is created, unless forced. T is first taken at its bound; when that
+does not fit, the runner measures it on a pilot of the batch's first flights instead
+(``runner._pilot_samples``), since most flights land long before max_time.
 """
 
 from __future__ import annotations
@@ -18,12 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
-from srtfs.errors import InputError
 
 TRAJECTORY_COMPRESSION = 0.6  # gzip+shuffle keeps ~45-65 % of float32 histories (docs/store.md)
 STATE_BYTES_PER_FLIGHT = 4096  # engine arrays per flight of a chunk (k x N float64 terms)
 HISTORY_FIELDS = 5  # mean/std/min/max/count and the five accumulator sums
 MARGIN = 1.1  # headroom on top of the estimate
+ROOM_MARGIN_BYTES = 2_000_000  # HDF5's own records, the history written at the end
 
 
 @dataclass(frozen=True)
@@ -31,6 +33,7 @@ class Estimate:
     disk_bytes: int
     memory_bytes: int
     samples: int
+    measured: bool = False  # samples from a pilot's flights, not the max_time bound
 
 
 def samples_bound(max_time_s: float, output_dt_s: float) -> int:
@@ -39,19 +42,22 @@ def samples_bound(max_time_s: float, output_dt_s: float) -> int:
 
 
 def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int,
-             workers: int = 1) -> Estimate:
+             workers: int = 1, measured: bool = False) -> Estimate:
     """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``."""
     variables = len(TRAJECTORY_VARS)
     per_flight = per_flight_bytes(params)
     trajectories = keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
     history = variables * samples * 8 * HISTORY_FIELDS * 3  # /history, folded and pending sums
-    disk = flights * per_flight + trajectories + history
     chunk = min(chunk_size, flights)
+    # what the store ends with, and the room the per-chunk check (``check_room``) asks for
+    room = 2 * (min(chunk, keep) * samples * variables * 4 + chunk * per_flight
+                + variables * samples * 8 * HISTORY_FIELDS) + ROOM_MARGIN_BYTES
+    disk = max(flights * per_flight + trajectories + history, room)
     in_flight = min(2 * max(1, workers), math.ceil(flights / max(1, chunk))) + 1
     per_chunk = (chunk * STATE_BYTES_PER_FLIGHT + min(chunk, keep) * samples * variables * 8
                  + variables * samples * 8 * HISTORY_FIELDS)
     memory = in_flight * per_chunk + history
-    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples)
+    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples, measured)
 
 
 def per_flight_bytes(params: int) -> int:
@@ -81,27 +87,25 @@ def human(n_bytes: float) -> str:
     raise AssertionError  # unreachable
 
 
-def check(out: Path, est: Estimate, flights: int, keep: int, force: bool,
-          disk: bool = True) -> None:
-    """InputError (exit 2) when the run would not fit on the disk (a store held in memory:
-    ``disk=False``) or in memory, unless forced."""
-    if force:
-        return
+def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True) -> str | None:
+    """Why the run would not fit on the disk (a store held in memory: ``disk=False``) or in
+    memory, or None when it fits."""
     folder, free = free_bytes(out) if disk else (None, None)
-    what = (f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples")
-    hint = ("lower --flights, simulation.keep_trajectories or max_time/output_dt, "
-            "or use --force")
+    if est.measured:
+        what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
+        hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
+    else:
+        what = f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples"
+        hint = "lower --flights, simulation.keep_trajectories or max_time/output_dt, or use --force"
     if free is not None and est.disk_bytes > free:
-        raise InputError(f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
-                         f"{folder} has {human(free)} free; {hint}")
+        return (f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
+                f"{folder} has {human(free)} free; {hint}")
     memory = available_memory_bytes()
     if memory is not None and est.memory_bytes > memory:
-        raise InputError(f"{out}: the run needs about {human(est.memory_bytes)} of memory ({what}) "
-                         f"but {human(memory)} is available; lower simulation.chunk_size or "
-                         f"--workers, or use --force")
-
-
-ROOM_MARGIN_BYTES = 2_000_000  # HDF5's own records, the history written at the end
+        return (f"{out}: the run needs about {human(est.memory_bytes)} of memory ({what}) "
+                f"but {human(memory)} is available; lower simulation.chunk_size or "
+                f"--workers, or use --force")
+    return None
 
 
 class DiskFull(Exception):
