@@ -81,6 +81,17 @@ def test_three_stage_design_imports_as_stages(index, examples, tmp_path, capsys)
     assert "separation OpenRocket 'upperignition' + 0 s" in notes
 
 
+def test_three_stage_boosters_tumble_with_openrocket_s_drag(examples, tmp_path):
+    """Each booster's tumble_cd_area is OpenRocket's tumble drag: the ``Drag coefficient`` its
+    stored booster branches hold after their TUMBLE event (11.2550 for the bottom booster,
+    13.1930 for the middle one, in all three simulations) on their reference area (⌀ 25 mm)."""
+    result = srtfs.import_ork(examples / f"{THREE_STAGE}.ork", tmp_path)
+    bottom, middle, _ = result.config.stage_list()
+    reference_m2 = np.pi * 0.0125**2
+    np.testing.assert_allclose([bottom.tumble_cd_area, middle.tumble_cd_area],
+                               [11.2550 * reference_m2, 13.1930 * reference_m2], rtol=2e-3)
+
+
 @pytest.mark.slow
 def test_three_stage_apogee_matches_openrocket(examples, tmp_path):
     """One flight of the first stored simulation (A8 over two B6-0): the top stage's apogee

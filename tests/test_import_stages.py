@@ -57,9 +57,12 @@ def test_separation_ignition_and_recovery(imported):
     assert [(d.name, d.deploy) for d in booster.recovery] == [("Booster_streamer", "apogee")]
     np.testing.assert_allclose(booster.recovery[0].cd_area, 0.5 * 1.0 * 0.1)
     assert [(d.name, d.deploy, d.delay) for d in sustainer.recovery] == [("Main", "apogee", 1.0)]
-    assert booster.tumble_cd_area is None  # the broadside default, noted
+    # OpenRocket's tumble drag: C_D 1.42 on three trapezoid fins' side area (root 0.12, tip 0.06,
+    # span 0.08 m) at the 3-fin efficiency 1.41, and 0.56 on the 0.3 m x 0.05 m tube's silhouette
+    np.testing.assert_allclose(booster.tumble_cd_area, 1.42 * 1.41 * (0.12 + 0.06) / 2 * 0.08 + 0.56 * 0.3 * 0.05,
+                               rtol=1e-9)
     notes = imported.notes_path.read_text()
-    assert "tumble_cd_area left to the default" in notes
+    assert "tumble_cd_area 0.02282 m² from OpenRocket's tumble model" in notes
     assert "separation OpenRocket 'burnout' + 0.2 s" in notes
     assert "## Stages" in notes
 
