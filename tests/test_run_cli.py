@@ -90,12 +90,16 @@ def test_json_summary_is_the_store_s_numbers(tmp_path):
     assert report["elapsed_s"] > 0 and "convergence" not in report
 
 
-def test_existing_output_then_overwrite_quietly(tmp_path, capsys):
+def test_existing_output_then_overwrite_quietly(tmp_path, capsys, monkeypatch):
+    from srtfs.core import engine
+
     out = tmp_path / "x.h5"
     out.write_bytes(b"not a store")
-    assert main(["run", str(SMALL), "-o", str(out), "--flights", "3"]) == 2
+    with monkeypatch.context() as mp:  # a cold cache: the refusal comes before the compile notice
+        mp.setattr(engine, "needs_compiling", lambda: True)
+        assert main(["run", str(SMALL), "-o", str(out), "--flights", "3"]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "exists" in err and "--overwrite" in err
+    assert len(err.splitlines()) == 1 and "exists" in err and "--overwrite" in err, err
     assert out.read_bytes() == b"not a store"
     assert main(["run", str(SMALL), "--output", str(out), "--flights", "3", "--overwrite", "--quiet",
                  "--workers", "1"]) == 0

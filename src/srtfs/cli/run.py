@@ -162,6 +162,8 @@ def run(
         if out.exists() and config.exists() and out.samefile(config):
             raise InputError(f"-o {out}: is the config itself; choose another name")
         output_file(out, "-o", inputs=config_files(cfg), overwrite=True)  # a motor, aero or weather file
+        if out.exists() and not overwrite:  # (the writer's own refusal, before any compile notice)
+            raise InputError(f"{out} exists; use --overwrite or --resume")
         total, start_done = flights or cfg.simulation.flights, 0
         if cfg.uncertainty.design == "sobol":
             total = _sobol_flights(cfg, total, quiet)
