@@ -125,17 +125,17 @@ def test_a_file_size_limit_stops_the_run_before_hdf5_meets_it(tmp_path):
 
 def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monkeypatch):
     # tiny lands in ≈ 40 s of its 200 s max_time: a disk between the two estimates takes the run
-    from srtfs.runner import _pilot_samples
+    from srtfs.montecarlo.chunk import pilot_samples
 
     cfg = config()
     cfg.simulation.keep_trajectories = FLIGHTS
     sim = cfg.simulation
     bound = budget.samples_bound(sim.max_time, sim.output_dt)
-    pilot = _pilot_samples(cfg, sim.seed, FLIGHTS, bound)
+    pilot = pilot_samples(cfg, sim.seed, FLIGHTS, bound)
     assert pilot < bound / 2
     params = len(cfg.uncertainty.dispersions)
     crude = budget.estimate(FLIGHTS, FLIGHTS, bound, params, CHUNK).disk_bytes
-    measured = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK, measured=True).disk_bytes
+    measured = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK).disk_bytes
     usage = collections.namedtuple("usage", "total used free")
     free = {"bytes": int((crude * measured) ** 0.5)}
     monkeypatch.setattr(budget.shutil, "disk_usage", lambda path: usage(10**12, 0, free["bytes"]))

@@ -296,6 +296,14 @@ def test_a_run_whose_flights_all_fail_exits_1(tmp_path):
     assert rc == 1 and "every flight failed" in err, err
     assert report["succeeded"] == 0 and report["failures"] == {"never left the rail": 2}
     assert report["apogee_agl_m"]["mean"] is None and report["cep_m"] is None
+    assert "warning" not in err  # (the API's warning: the command says it as its error)
+    # the Python API warns, in memory and into a file (nothing else would say so)
+    cfg = srtfs.load_config(write_config(tmp_path, data))
+    with pytest.warns(srtfs.errors.FlightsFailedWarning, match="every flight failed"):
+        res = srtfs.simulate(cfg, flights=2)
+    assert not res.ok.any()
+    with pytest.warns(srtfs.errors.FlightsFailedWarning, match="heavy.h5: every flight failed"):
+        srtfs.run(cfg, out, flights=2, workers=1, overwrite=True)
 
 
 def test_simulate_leaves_nothing_behind():

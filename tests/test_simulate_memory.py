@@ -107,8 +107,9 @@ def test_memory_results_equal_when_every_flight_fails(tmp_path):
     data.pop("uncertainty")
     data["rocket"]["dry_mass"] = "500 kg"  # far too heavy to leave the rail
     cfg = _config(data, tmp_path, TINY.parent)
-    mem, disk = _both(cfg, 2, tmp_path)
-    assert not disk.ok.any()
+    with pytest.warns(srtfs.errors.FlightsFailedWarning) as said:  # each way says so
+        mem, disk = _both(cfg, 2, tmp_path)
+    assert len(said) == 2 and not disk.ok.any()
     _compare(mem, disk)
 
 

@@ -240,6 +240,7 @@ def test_dispersions_of_stage_keys():
             load(data)
 
 
+@pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")  # (the sustainer's min_speed inhibits it)
 def test_per_step_noise_on_a_stack_acts_on_each_stage_motor(tmp_path):
     # the noise terms are knobs of the flight, not of a section: on a stages config
     # motor.thrust_scale scales whichever stage's motor burns (no top-level motor needed)

@@ -82,7 +82,8 @@ def test_an_ignition_time_before_an_altitude_separation_lights_at_the_separation
 def test_a_separation_never_reached_is_a_failure_of_both_bodies(tmp_path):
     def change(booster, sustainer, data):
         booster["separation"] = {"trigger": "altitude", "altitude": "5000 m"}  # the stack peaks ≈ 4.1 km
-    res = srtfs.open_results(run(det(change), tmp_path / "never.h5", flights=1, workers=1))
+    with pytest.warns(srtfs.errors.FlightsFailedWarning):
+        res = srtfs.open_results(run(det(change), tmp_path / "never.h5", flights=1, workers=1))
     assert res.status[0] == 9 and res.body("booster").status[0] == 9  # "stages never separated"
     assert math.isnan(res.events["separation_time_s"][0])
 

@@ -39,3 +39,8 @@ class StoreError(InputError):
 
 class RunError(SrtfsError):
     """A run that failed: exit code 1."""
+
+
+class FlightsFailedWarning(UserWarning):
+    """Every flight of a batch failed (``srtfs.run``, ``srtfs.simulate``): the store is kept for
+    inspection; the command line exits 1 with the reasons instead."""

@@ -23,7 +23,6 @@ import sys
 import tempfile
 import threading
 import time
-import traceback
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -38,7 +37,7 @@ from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
-from srtfs.montecarlo.chunk import ChunkTask
+from srtfs.montecarlo.chunk import ChunkTask, pilot_samples
 from srtfs.montecarlo.dispersions import (
     FAILED_UNITS,
     WEATHER_UNITS,
@@ -47,6 +46,7 @@ from srtfs.montecarlo.dispersions import (
 )
 from srtfs.montecarlo.executors import WorkerLost, check_cluster, cluster, default_workers, execute
 from srtfs.store import StoreWriter, budget, open_results
+from srtfs.store.teardown import quiet_h5py_teardown
 from srtfs.store.writer import check_seed
 
 # Flights per chunk: a chunk is the unit of saving and resuming; its flights run in parallel
@@ -154,26 +154,6 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     return writer, cfg
 
 
-PILOT_FLIGHTS = 8  # flown to size a run whose max_time bound would not fit (``_pilot_samples``)
-PILOT_HEADROOM = 1.25  # the run's flights may fly this much longer than the pilot's longest
-
-
-def _pilot_samples(cfg: Config, seed: int, flights: int, bound: int) -> int:
-    """The output samples to size the store for, from the batch's first flights (flown here,
-    not stored): their longest plus a quarter, at most the max_time bound. The run's per-chunk
-    room check still guards what the estimate misses (docs/store.md)."""
-    from srtfs.montecarlo.chunk import fly_chunk
-
-    n = min(PILOT_FLIGHTS, flights)
-    pilot = fly_chunk(ChunkTask(cfg, seed, 0, 0, n, keep_trajectories=n))
-    longest = int(np.flatnonzero(pilot.history.count)[-1]) + 1 if pilot.history.count.any() else bound
-    for body in pilot.bodies.values():
-        for track in body.trajectories.values():
-            finite = np.flatnonzero(np.isfinite(track).any(axis=0))
-            longest = max(longest, int(finite[-1]) + 1 if finite.size else 0)
-    return min(bound, math.ceil(PILOT_HEADROOM * longest))
-
-
 def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, until=None,
               force: bool = False, workers: int = 1, memory: bool = False):
     """The writer of a new store at ``out`` (held in memory and named ``out`` if ``memory``)."""
@@ -206,8 +186,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers)
     refused = None if force else budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:  # sized again on the batch's first flights (most land long before max_time)
-        est = budget.estimate(flights, keep, _pilot_samples(cfg, seed, flights, bound), len(names), chunk_size,
-                              workers, measured=True)
+        est = budget.estimate(flights, keep, pilot_samples(cfg, seed, flights, bound), len(names), chunk_size,
+                              workers)
         refused = budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:
         raise InputError(refused)
@@ -296,7 +276,19 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
         else:
             writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
         _fly_into(writer, cfg, only, workers, client, on_progress, until)
+    from srtfs.store import any_succeeded
+
+    if not any_succeeded(out):
+        _warn_all_failed(out)
     return out
+
+
+def _warn_all_failed(where) -> None:
+    from srtfs.errors import FlightsFailedWarning
+
+    warnings.warn(f"{where}: every flight failed (their status codes: results.status; `srtfs stats` "
+                  "lists the reasons, `srtfs check` the rocket's margins and thrust-to-weight)",
+                  FlightsFailedWarning, stacklevel=3)
 
 
 def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, until,
@@ -344,7 +336,7 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
     hooks = sys.unraisablehook, sys.excepthook
     stop_requested.clear()
     if not memory:
-        _quiet_h5py_teardown()
+        quiet_h5py_teardown()
     try:
         if until is None:
             fly(tasks)
@@ -399,27 +391,6 @@ def _end(writer, complete: bool, broken: bool) -> None:
         except (OSError, RuntimeError):
             if not broken:
                 raise
-
-
-def _quiet_h5py_teardown() -> None:
-    """While a run writes its store: after a write the disk refused, h5py's objects report the
-    failed flushes as they are freed (Cython prints each __dealloc__'s traceback through
-    sys.excepthook, then "Exception ignored in ..." through sys.unraisablehook: 200 lines); the
-    run's own one-line error says what happened."""
-    previous, previous_except = sys.unraisablehook, sys.excepthook
-
-    def from_h5py(tb) -> bool:
-        return "h5py" in "".join(traceback.format_tb(tb) or [])
-
-    def hook(unraisable):
-        if "h5py" not in repr(getattr(unraisable, "object", "")) and not from_h5py(unraisable.exc_traceback):
-            previous(unraisable)
-
-    def excepthook(kind, value, tb):
-        if not from_h5py(tb):
-            previous_except(kind, value, tb)
-
-    sys.unraisablehook, sys.excepthook = hook, excepthook
 
 
 def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> None:
@@ -500,7 +471,10 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
         threads = default_workers() if workers is None else max(1, int(workers))
         writer = _open_new(cfg, label, flights, seed, False, workers=threads, memory=True)
         _fly_into(writer, cfg, None, threads, None, None, None, memory=True)
-        return writer.results()
+        results = writer.results()
+        if not results.ok.any():
+            _warn_all_failed(label)
+        return results
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
     try:
         path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,

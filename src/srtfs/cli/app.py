@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 from typer._click import exceptions as click_exc
 
-from srtfs.errors import SrtfsError
+from srtfs.errors import FlightsFailedWarning, SrtfsError
 
 app = typer.Typer(
     name="srtfs",
@@ -183,6 +183,7 @@ def run_app(argv: list[str]) -> int:
         warnings.simplefilter("default")
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
+        warnings.filterwarnings("ignore", category=FlightsFailedWarning)  # (its commands exit 1, saying why)
         warnings.showwarning = _show_warning_once()
         return _run(argv, debug)
 

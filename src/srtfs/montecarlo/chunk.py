@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,3 +60,21 @@ def fly_chunk(task: ChunkTask) -> ChunkResult:
         output_dt_s=cfg.simulation.output_dt, kept_rows=flights[kept],
         trajectories=top.trajectories, history=top.history, bodies=bodies,
     )
+
+
+PILOT_FLIGHTS = 8  # flown to size a run whose max_time bound would not fit (``pilot_samples``)
+PILOT_HEADROOM = 1.25  # the run's flights may fly this much longer than the pilot's longest
+
+
+def pilot_samples(cfg: Config, seed: int, flights: int, bound: int) -> int:
+    """The output samples to size the store for, from the batch's first flights (flown here,
+    not stored): their longest plus a quarter, at most the max_time bound. The run's per-chunk
+    room check still guards what the estimate misses (docs/store.md)."""
+    n = min(PILOT_FLIGHTS, flights)
+    pilot = fly_chunk(ChunkTask(cfg, seed, 0, 0, n, keep_trajectories=n))
+    longest = int(np.flatnonzero(pilot.history.count)[-1]) + 1 if pilot.history.count.any() else bound
+    for body in pilot.bodies.values():
+        for track in body.trajectories.values():
+            finite = np.flatnonzero(np.isfinite(track).any(axis=0))
+            longest = max(longest, int(finite[-1]) + 1 if finite.size else 0)
+    return min(bound, math.ceil(PILOT_HEADROOM * longest))

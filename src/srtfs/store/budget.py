@@ -6,7 +6,7 @@ samples (float32, 12 variables, compressed) and the per-sample history; T is bou
 histories it records. A run whose estimate exceeds the free disk (or the available memory) is
 refused before the store is created, unless forced. T is first taken at its bound; when that
 does not fit, the runner measures it on a pilot of the batch's first flights instead
-(``runner._pilot_samples``), since most flights land long before max_time.
+(``montecarlo.chunk.pilot_samples``), since most flights land long before max_time.
 """
 
 from __future__ import annotations
@@ -33,7 +33,6 @@ class Estimate:
     disk_bytes: int
     memory_bytes: int
     samples: int
-    measured: bool = False  # samples from a pilot's flights, not the max_time bound
 
 
 def samples_bound(max_time_s: float, output_dt_s: float) -> int:
@@ -42,7 +41,7 @@ def samples_bound(max_time_s: float, output_dt_s: float) -> int:
 
 
 def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int,
-             workers: int = 1, measured: bool = False) -> Estimate:
+             workers: int = 1) -> Estimate:
     """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``."""
     variables = len(TRAJECTORY_VARS)
     per_flight = per_flight_bytes(params)
@@ -57,7 +56,7 @@ def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int
     per_chunk = (chunk * STATE_BYTES_PER_FLIGHT + min(chunk, keep) * samples * variables * 8
                  + variables * samples * 8 * HISTORY_FIELDS)
     memory = in_flight * per_chunk + history
-    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples, measured)
+    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples)
 
 
 def per_flight_bytes(params: int) -> int:
@@ -91,12 +90,8 @@ def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True
     """Why the run would not fit on the disk (a store held in memory: ``disk=False``) or in
     memory, or None when it fits."""
     folder, free = free_bytes(out) if disk else (None, None)
-    if est.measured:
-        what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
-        hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
-    else:
-        what = f"{flights:,} flights, {keep:,} kept trajectories of up to {est.samples:,} samples"
-        hint = "lower --flights, simulation.keep_trajectories or max_time/output_dt, or use --force"
+    what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
+    hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
     if free is not None and est.disk_bytes > free:
         return (f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
                 f"{folder} has {human(free)} free; {hint}")
