@@ -37,6 +37,25 @@ def test_cli_writes_a_config_that_checks(tmp_path, capsys):
     assert code == 0, err
 
 
+def test_cli_json_is_the_import_s_result(tmp_path, capsys):
+    import json
+
+    out = tmp_path / "out"
+    code, stdout, err = run_cli(["import", str(DATA / "base.ork"), "--motors", str(MOTORS), "-o", str(out),
+                                 "--json"], capsys)
+    assert code == 0, err
+    report = json.loads(stdout)
+    again = srtfs.import_ork(DATA / "base.ork", tmp_path / "api", motors_dir=MOTORS)
+    assert report["config"] == str(out / "base.yaml") and report["stages"] == ["rocket"]
+    assert sorted(report["written"]) == sorted(str(out / p.relative_to(tmp_path / "api")) for p in again.files)
+    np.testing.assert_allclose([report["liftoff_mass_kg"], report["liftoff_cg_m"]],
+                               [again.liftoff_mass_kg, again.liftoff_cg_m], rtol=1e-12)
+    assert report["notes"] == again.notes and report["unchanged"] == []
+    code, stdout, _ = run_cli(["import", str(DATA / "base.ork"), "--motors", str(MOTORS), "-o", str(out),
+                               "--json"], capsys)  # the same import again: nothing rewritten
+    assert code == 0 and json.loads(stdout)["written"] == [] and len(json.loads(stdout)["unchanged"]) == 4
+
+
 def test_api_config_matches_the_mass_model(tmp_path):
     result = srtfs.import_ork(DATA / "base.ork", tmp_path, motors_dir=MOTORS)
     cfg = result.config

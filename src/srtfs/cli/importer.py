@@ -32,6 +32,7 @@ def import_design(
     overwrite: bool = typer.Option(
         False, "--overwrite", help="Replace files of the -o folder the import would change."
     ),
+    as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/import.md)."),
 ) -> None:
     """Import an OpenRocket design: write a ready config, its motor and drag files and
     IMPORT_NOTES.md listing every approximation; `srtfs check` and `srtfs run` take it as is.
@@ -47,6 +48,14 @@ def import_design(
     result = import_ork(design, out, simulation=simulation, motors_dir=motors,
                         drag_from_simulation=drag_from_simulation, overwrite=overwrite)
     written = [p for p in result.files if p not in result.unchanged]
+    if as_json:
+        from srtfs.cli.outputs import print_json
+
+        print_json({"config": result.config_path, "notes_file": result.notes_path, "written": written,
+                    "unchanged": result.unchanged, "liftoff_mass_kg": result.liftoff_mass_kg,
+                    "liftoff_cg_m": result.liftoff_cg_m, "stages": [s.name for s in result.config.stage_list()],
+                    "notes": result.notes, "openrocket": result.openrocket})
+        return
     if written:
         out_console.print(f"wrote {', '.join(str(p) for p in written)}", markup=False)
     if result.unchanged:
