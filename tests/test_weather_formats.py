@@ -215,3 +215,15 @@ def test_wind_levels_csv_errors(tmp_path, text, words):
     path.write_text(text, encoding="utf-8")
     with pytest.raises(FormatError, match=words.replace("[", "\\[").replace("]", "\\]")):
         read_wind_levels(path)
+
+
+def test_a_results_store_is_named_as_one(tmp_path):
+    # an srtfs store is HDF5 as a netCDF-4 file is: named for what it is, not asked for a site
+    import pathlib
+
+    import srtfs
+
+    store = srtfs.run(srtfs.load_config(pathlib.Path(__file__).parent / "data" / "tiny.yaml"), tmp_path / "r.h5",
+                      flights=1, workers=1)
+    with pytest.raises(FormatError, match=r"r\.h5: is an srtfs results store, not a weather file"):
+        read_forecast(store, 40.0, -105.0)

@@ -276,6 +276,17 @@ def is_forecast_file(path: str | Path) -> bool:
     return head.startswith((b"CDF", b"\x89HDF")) or head.lstrip()[:1] in (b"{", b"[")
 
 
+def _is_results_store(p: Path) -> bool:
+    """Whether an HDF5 file is an srtfs results store (its ``format`` attribute)."""
+    import h5py
+
+    try:
+        with h5py.File(p, "r") as f:
+            return str(f.attrs.get("format", "")).startswith("srtfs")
+    except (OSError, ValueError):
+        return False
+
+
 def _head(p: Path) -> bytes:
     """The first bytes of a file (its signature); FormatError when it cannot be opened."""
     if not p.exists():
@@ -298,6 +309,9 @@ def read_forecast(path: str | Path, latitude_deg: float | None = None,
     if head.startswith((b"CDF", b"\x89HDF")) or p.suffix.lower() in (".nc", ".nc4", ".netcdf"):
         from srtfs.formats.forecast_netcdf import read_netcdf_forecast
 
+        if head.startswith(b"\x89HDF") and _is_results_store(p):
+            raise FormatError(str(p), None, "is an srtfs results store, not a weather file; give the "
+                              "sounding or forecast file (the config's atmosphere.file) or the config")
         if latitude_deg is None or longitude_deg is None:
             raise FormatError(str(p), None, "a gridded netCDF forecast needs the site's "
                               "latitude and longitude to pick its grid point")
