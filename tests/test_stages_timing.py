@@ -13,6 +13,7 @@ import yaml
 
 import srtfs
 from srtfs.config import load_config_text
+from srtfs.core.records import STATUS_CODES
 from srtfs.errors import ConfigError
 from srtfs.runner import run
 
@@ -108,3 +109,62 @@ def test_tumble_cd_area_on_the_top_stage_is_refused():
         sustainer["tumble_cd_area"] = "0.2 m^2"
     with pytest.raises(ConfigError, match="stages.sustainer.tumble_cd_area: the top stage flies its own"):
         det(change)
+
+
+def three(middle_change):
+    """two_stage.yaml with a middle stage: a copy of the sustainer that separates 1 s after its
+    burnout, the sustainer lit 2 s after that separation."""
+    def change(booster, sustainer, data):
+        middle = {**yaml.safe_load(yaml.safe_dump(sustainer)), "name": "middle",
+                  "separation": {"trigger": "burnout", "delay": "1 s"}}
+        middle["ignition"] = {"delay": "1 s"}
+        middle["recovery"] = [{"name": "middle_chute", "cd_area": "1 m^2", "deploy": "apogee"}]
+        middle["rocket"].pop("geometry")
+        middle["rocket"]["aerodynamics"] = dict(booster["rocket"]["aerodynamics"])
+        sustainer["ignition"] = {"delay": "2 s"}
+        middle_change(middle)
+        data["stages"] = [booster, middle, sustainer]
+    return det(change)
+
+
+@pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")
+def test_a_middle_stage_that_never_lights_never_burns_out_and_is_the_flight_s_status(tmp_path):
+    # its burnout separation never comes: the middle and the top land as one, status "ignition
+    # failed" for both (what went wrong first), and the top's motor never lights
+    def fails(middle):
+        middle["ignition"]["failure_probability"] = 1.0
+    res = srtfs.open_results(run(three(fails), tmp_path / "f.h5", flights=1, workers=1))
+    codes = {name: int(res.body(name).status[0]) if name != "sustainer" else int(res.status[0])
+             for name in ("sustainer", "middle", "booster")}
+    assert codes["booster"] == 0, codes  # it separated as usual, at its burnout + 1 s
+    assert codes["sustainer"] == codes["middle"] != 0, codes
+    assert STATUS_CODES[codes["sustainer"]] == "upper stage ignition failed"
+    assert math.isnan(res.events["ignition_time_s"][0])
+    one_separation = float(res.body("booster").events["separation_time_s"][0])
+    np.testing.assert_allclose(res.events["separation_time_s"][0], one_separation)
+
+
+@pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")
+def test_a_middle_stage_s_inhibit_stays_the_status_when_the_top_lights(tmp_path):
+    # a time separation: the top separates and lights, but its flight lacked the middle's burn
+    def inhibited(middle):
+        middle["separation"] = {"trigger": "time", "time": "8 s"}
+        middle["ignition"]["min_speed"] = "1000 m/s"
+    res = srtfs.open_results(run(three(inhibited), tmp_path / "i.h5", flights=1, workers=1))
+    assert STATUS_CODES[int(res.status[0])] == \
+        "upper stage not ignited: speed below ignition.min_speed"
+    assert res.body("middle").status[0] == res.status[0]
+    assert np.isfinite(res.events["ignition_time_s"][0])  # the top stage did light
+
+
+@pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")
+def test_a_body_released_at_the_pad_lands_there(tmp_path):
+    # a booster too weak to leave the rail separates where it stands: it lands at once, it does
+    # not fall through the ground until max_time
+    def weak(booster, sustainer, data):
+        booster["motor"] = {"thrust_curve": [[0, 0], [0.001, 1000], [0.002, 0]], "position": "1.3 m",
+                            "propellant_mass": "0.001 kg", "length": "0.2 m", "diameter": "75 mm"}
+    res = srtfs.open_results(run(det(weak), tmp_path / "w.h5", flights=1, workers=1))
+    booster = res.body("booster")
+    assert float(booster.events["landing_time_s"][0]) < 1.5  # separated at burnout + 1 s
+    assert abs(float(booster.events["landing_north_m"][0])) < 0.1

@@ -81,7 +81,7 @@ from srtfs.core.steps import (
     _canopy_step,
     _diverged,
     _held_at_zero,
-    _inhibited,
+    _ignite,
     _lands,
     _needs_end,
     _next_time_event,
@@ -331,8 +331,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             apo_z = hermite(y[U], k[0, U], y1[U], f1[U], h, s_apo)
             apo_e = hermite(y[E], k[0, E], y1[E], f1[E], h, s_apo)
             apo_n = hermite(y[N], k[0, N], y1[N], f1[N], h, s_apo)
-        if land_c:
-            s_land = hermite_root(y[U], k[0, U], y1[U], f1[U], h)
+        if land_c:  # (from the ground or below it: at once)
+            s_land = hermite_root(y[U], k[0, U], y1[U], f1[U], h) if y[U] > 0.0 else 0.0
         t_apogee = t + s_apo * h if apo_c else ev[I_APO_T]
         s_sep = math.inf  # a separation ending this segment: at a time, or at an altitude climbing
         if seg < n_seg - 1:
@@ -396,12 +396,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
                     phase = CANOPY
         if pending_ignition and t_new >= t_ign - TIME_TOL_S:  # the upper stage's ignition, if allowed
             pending_ignition, te = False, -math.inf
-            ign_code = _inhibited(p, y1)
-            if ign_code != 0:
-                vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5], -math.inf,
-                           math.inf, vehicle[8])
-                tb, burnout_done = -math.inf, True
-            else:
+            vehicle, tb, burnout_done, ign_code, lit = _ignite(p, y1, vehicle, tb, burnout_done, ign_code)
+            if lit:
                 ev[I_IGNITION] = t_ign
         if s_sep < math.inf and s_sep <= s_sw + 1e-12:  # into the next segment's body
             if math.isnan(ev[I_SEPARATION]):
@@ -415,12 +411,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             pending_ignition = p.point_mass == 0.0
             if pending_ignition and t_ign <= t_new + TIME_TOL_S:  # no delay: its inhibits now
                 pending_ignition = False
-                ign_code = _inhibited(p, y1)
-                if ign_code != 0:
-                    vehicle = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5],
-                               -math.inf, math.inf, vehicle[8])
-                    tb, burnout_done = -math.inf, True
-                else:
+                vehicle, tb, burnout_done, ign_code, lit = _ignite(p, y1, vehicle, tb, burnout_done, ign_code)
+                if lit:
                     ev[I_IGNITION] = t_ign
             if p.point_mass != 0.0 and phase != CANOPY:  # a separated body tumbles: a point mass
                 phase = CANOPY
@@ -430,8 +422,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             ev[I_LAND_T], ev[I_LAND_E], ev[I_LAND_N] = t_new, y1[E], y1[N]
             ev[I_LAND_V] = math.sqrt(y1[VE] ** 2 + y1[VN] ** 2 + y1[VU] ** 2)
             code = (ign_code if ign_code != 0 else ST_OK) if apogee_done else ST_NO_APOGEE
-            if seg < n_seg - 1 and apogee_done:  # (a separation altitude above the apogee, say)
-                code = ST_NO_SEPARATION
+            if seg < n_seg - 1 and apogee_done:  # (above the apogee; after a burnout that never came)
+                code = ign_code if ign_code != 0 else ST_NO_SEPARATION
             phase = DONE
         elif t_new >= max_time - TIME_TOL_S:
             code = ST_TIMEOUT if apogee_done else ST_NO_APOGEE

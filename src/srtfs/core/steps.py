@@ -219,8 +219,9 @@ def _diverged(y, rows):
 @jit(inline="always")
 def _lands(z0, z1):
     """Whether a free step from height z0 to z1 (AGL) lands: it crosses z = 0 going down, or
-    leaves the ground itself downward (a canopy open on the pad, too weak a push to climb)."""
-    return z1 <= 0.0 and (z0 > 0.0 or (z0 == 0.0 and z1 < 0.0))
+    moves down from the ground or below it (a canopy open on the pad, too weak a push to climb;
+    a body released below the pad by a rail it sank on)."""
+    return z1 <= 0.0 and (z0 > 0.0 or z1 < z0)
 
 
 @jit(inline="always")
@@ -283,11 +284,25 @@ def _sep_time(p, tb, sep_at):
     until then) the crossing of its altitude, each plus its delay; NaN while it is not known or
     when the segment does not separate."""
     trig = p.separation_trigger
-    if trig == SEP_BURNOUT:
-        return tb + p.separation_delay_s
+    if trig == SEP_BURNOUT:  # (a motor that never lit, tb = -inf, never burns out)
+        return tb + p.separation_delay_s if tb > -math.inf else math.nan
     if trig == SEP_TIME:
         return p.separation_time_s + p.separation_delay_s
     return sep_at
+
+
+@jit(inline="always")
+def _ignite(p, y, vehicle, tb, burnout_done, code):
+    """An upper stage's ignition at state y: (vehicle, tb, burnout_done, the flight's code, lit).
+    Refused by its inhibits or its drawn failure, its motor never burns (burnout at -inf, its
+    ignition at +inf); the flight's code keeps the first refusal of its path (a middle stage's
+    failure is not hidden by the stage above it lighting)."""
+    refused = _inhibited(p, y)
+    if refused == 0:
+        return vehicle, tb, burnout_done, code, True
+    unlit = (vehicle[0], vehicle[1], vehicle[2], vehicle[3], vehicle[4], vehicle[5], -math.inf, math.inf,
+             vehicle[8])
+    return unlit, -math.inf, True, code if code != 0 else refused, False
 
 
 @jit(inline="always")
