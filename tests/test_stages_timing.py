@@ -168,3 +168,21 @@ def test_a_body_released_at_the_pad_lands_there(tmp_path):
     booster = res.body("booster")
     assert float(booster.events["landing_time_s"][0]) < 1.5  # separated at burnout + 1 s
     assert abs(float(booster.events["landing_north_m"][0])) < 0.1
+
+
+def test_a_stage_s_own_knobs_disperse_its_own_motor(tmp_path, nominal):
+    # stages.<name>.motor.thrust_scale / burn_time_scale: the sustainer's thrust moves only what
+    # follows its ignition; the booster's burn time moves its burnout and so its separation
+    def dispersed(booster, sustainer, data):
+        data["uncertainty"] = {"dispersions": {
+            "stages.sustainer.motor.thrust_scale": {"distribution": "uniform", "low": 0.9, "high": 1.1},
+            "stages.booster.motor.burn_time_scale": {"distribution": "uniform", "low": 0.95, "high": 1.05}}}
+    res = srtfs.open_results(run(det(dispersed), tmp_path / "k.h5", flights=12, workers=1))
+    thrust = np.asarray(res.params["stages.sustainer.motor.thrust_scale"])
+    stretch = np.asarray(res.params["stages.booster.motor.burn_time_scale"])
+    assert np.ptp(thrust) > 0.05 and np.ptp(stretch) > 0.02
+    burn = float(nominal[0].body("booster").events["burnout_time_s"][0])  # the booster's, unscaled
+    np.testing.assert_allclose(res.events["separation_time_s"], burn * stretch + 1.0, atol=1e-6)
+    # a hotter sustainer flies higher: the apogee rises with it over the flights' own scatter
+    apogee = np.asarray(res.events["apogee_agl_m"])
+    assert np.corrcoef(thrust, apogee)[0, 1] > 0.9

@@ -23,6 +23,7 @@ WIND = ("wind.speed", "wind.direction", "wind.reference_height", "wind.exponent"
         "wind.roughness_length", "wind.turbulence_intensity")
 KNOBS = ("motor.thrust_scale", "motor.burn_time_scale", "rocket.aerodynamics.cd_scale",
          "rocket.aerodynamics.cn_scale", "atmosphere.density_scale", "atmosphere.temperature_offset")
+STAGE_KNOBS = KNOBS[:4]  # a stage's own: its motor's thrust and burn time, its tables' CD and CN
 ROCKET = ("rocket.diameter", "rocket.dry_mass", "rocket.dry_cg", "rocket.dry_pitch_inertia",
           "rocket.aerodynamics.cd")
 MOTOR = ("motor.position", "motor.propellant_mass", "motor.propellant_cg", "motor.diameter",
@@ -41,8 +42,8 @@ def per_flight_paths(cfg: Config) -> list[str]:
     a stage's own as ``stages.<name>.<path>``)."""
     if cfg.rocket is None and getattr(cfg, "stages", None):
         paths = list(SITE + LAUNCH + WIND + KNOBS)
-        for st in cfg.stages:
-            for path in _vehicle_paths(stage_config(cfg, st)):
+        for st in cfg.stages:  # (a stage's knobs scale its own motor and its stack's tables)
+            for path in _vehicle_paths(stage_config(cfg, st)) + list(STAGE_KNOBS):
                 paths.append(path if path.startswith("recovery.") else f"stages.{st.name}.{path}")
         return paths
     return list(SITE + LAUNCH + WIND + KNOBS) + _vehicle_paths(cfg)
