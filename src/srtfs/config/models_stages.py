@@ -16,6 +16,7 @@ from srtfs.config.models_base import StrictModel
 from srtfs.config.models_motor import Motor, RecoveryDevice
 from srtfs.config.models_rocket import Rocket, within_body
 from srtfs.config.units import Angle, Area, Dimensionless, Length, Speed, Time
+from srtfs.core.records import RESERVED_BODY_NAMES
 
 MOTOR_OVERHANG = 0.1  # the nozzle exit may stand out aft of the body by up to 10 % of its length
 # Drag coefficient of a cylinder broadside to the flow at Re ~ 1e4-1e5 (Hoerner, Fluid-Dynamic
@@ -88,6 +89,9 @@ class Stage(StrictModel):
     def _consistent(self) -> Stage:
         if not _NAME.match(self.name):
             raise ValueError(f"name: {self.name!r} must be a word (letters, digits, _ or -)")
+        if self.name in RESERVED_BODY_NAMES:  # a separated body's store group sits beside those datasets
+            raise ValueError(f"name: {self.name!r} is the name of a stored event or variable; choose "
+                             "another (e.g. booster, sustainer)")
         if self.motor is None:
             raise ValueError("motor: every stage needs a motor (thrust_curve, position)")
         check_motor_in_body(self.motor, self.rocket.length)

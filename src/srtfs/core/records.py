@@ -51,6 +51,8 @@ TRAJECTORY_UNITS: dict[str, str] = {
     "thrust_n": "N",
     "mass_kg": "kg",
 }
+# a separated body's group sits beside these datasets (/events/<body>/..., /trajectories/<body>/...)
+RESERVED_BODY_NAMES = frozenset({"status", "time_s", *EVENT_UNITS, *TRAJECTORY_UNITS})
 TRAJECTORY_VARS: tuple[str, ...] = tuple(TRAJECTORY_UNITS)
 
 # The knobs that per-step noise may move: their config paths and the kernel's knob slots, in

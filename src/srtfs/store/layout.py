@@ -203,7 +203,6 @@ def create_history(f: h5py.File) -> None:
             create_history_stat(sub, stat, units)
 
 
-RESERVED_BODY_NAMES = frozenset({"status", "time_s", *EVENT_UNITS, *TRAJECTORY_UNITS})
 
 
 def body_names(attrs, groups=()) -> list[str]:

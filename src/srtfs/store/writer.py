@@ -12,13 +12,18 @@ import h5py
 import numpy as np
 
 from srtfs._version import __version__
-from srtfs.core.records import EVENT_UNITS, STATUS_NOT_FLOWN, TRAJECTORY_VARS, ChunkResult
+from srtfs.core.records import (
+    EVENT_UNITS,
+    RESERVED_BODY_NAMES,
+    STATUS_NOT_FLOWN,
+    TRAJECTORY_VARS,
+    ChunkResult,
+)
 from srtfs.errors import InputError, StoreError
 from srtfs.store import accumulators, repair
 from srtfs.store.layout import (
     FORMAT,
     FORMAT_VERSION,
-    RESERVED_BODY_NAMES,
     body_names,
     check_format,
     create_events,
