@@ -244,6 +244,15 @@ def test_dispersions_of_stage_keys():
             load(data)
 
 
+def test_a_percent_noise_spread_on_a_stages_config_is_refused_naming_it():
+    # no top-level nominal to take the % of: exit 2 at load, not a crash in check or run
+    data = stacked()
+    data["uncertainty"]["noise"] = {"motor.thrust_scale": {"process": "gaussian", "sigma": "1 %"}}
+    with pytest.raises(ConfigError, match=r"uncertainty.noise.motor.thrust_scale: '%' needs a nominal value.*"
+                                          r"give the spread as a number \(1 % of a scale is 0.01\)"):
+        load(data)
+
+
 @pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")  # (the sustainer's min_speed inhibits it)
 def test_per_step_noise_on_a_stack_acts_on_each_stage_motor(tmp_path):
     # the noise terms are knobs of the flight, not of a section: on a stages config

@@ -197,7 +197,10 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         if path not in NOISE_TARGETS:
             raise ValueError(f"{key}: per-step noise applies only to {', '.join(NOISE_TARGETS)}")
         _inert_wind(cfg, path, key, final)
-        _resolve_fields(spec, SPREAD_FIELDS, field_marker(path), _nominal(cfg, path), key)
+        if not _resolve_fields(spec, SPREAD_FIELDS, field_marker(path), _nominal(cfg, path), key) and final:
+            raise ValueError(f"{key}: '%' needs a nominal value, and this config sets no top-level {path} (a "
+                             "stages config: each stage has its own); give the spread as a number (1 % of a "
+                             "scale is 0.01)")
         for field in SPREAD_FIELDS:
             value = getattr(spec, field)
             if isinstance(value, float) and value <= 0.0:
