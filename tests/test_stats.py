@@ -128,6 +128,8 @@ def test_constant_sample_has_its_value_as_mean_and_no_spread(value):
     assert no_spread(x) and no_spread(x * (1 + 1e-15))
     assert not no_spread(x + np.arange(100) * 1e-9 * max(1.0, abs(value)))
     assert not no_spread([np.nan])
+    # a value that is 0 in every flight but for round-off (a landing north of a flight with no cross wind)
+    assert no_spread([1.1e-13, -0.9e-13, 2e-14]) and not no_spread([0.0, 2e-9])
 
 
 def test_mean_of_a_sample_stays_within_min_and_max():

@@ -16,6 +16,7 @@ ENVELOPE_KEYS: tuple[str, ...] = ("mean", "std", "min", "max", "count")
 # A spread below this fraction of the values' magnitude is round-off, not spread: the sample
 # standard deviation of a constant is a few ulps, not zero, once its mean is summed.
 SPREAD_RTOL = 1e-12
+SPREAD_ATOL = 1e-9  # SI (a nanometre, a nanosecond): the round-off of a value that is 0 in every flight
 
 
 def summary(values) -> dict:
@@ -42,14 +43,14 @@ def summary(values) -> dict:
 
 
 def no_spread(values) -> bool:
-    """True when the finite values are one number, to within ``SPREAD_RTOL`` of their size
-    (False when there is none)."""
+    """True when the finite values are one number, to within ``SPREAD_RTOL`` of their size or
+    ``SPREAD_ATOL`` (False when there is none)."""
     x = np.asarray(values, dtype=float).ravel()
     x = x[np.isfinite(x)]
     if x.size == 0:
         return False
     lo, hi = float(x.min()), float(x.max())
-    return hi - lo <= SPREAD_RTOL * max(abs(lo), abs(hi))
+    return hi - lo <= max(SPREAD_RTOL * max(abs(lo), abs(hi)), SPREAD_ATOL)
 
 
 def event_values(results) -> dict[str, np.ndarray]:
