@@ -228,3 +228,23 @@ def test_weather_command_netcdf_site(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "era5.nc" in err and "outside the grid" in err
     assert main(["weather", str(tmp_path)]) == 2  # a folder, not a file
+
+
+def test_the_pad_gets_the_wind_between_the_levels_around_it():
+    # a level 50 m below the pad (3 m/s from the south), one 100 m above (15 m/s from the west):
+    # the pad's wind is a third of the way between them, per component, not the upper one's
+    from types import SimpleNamespace
+
+    from srtfs.flight import _profile_wind
+
+    snd = SimpleNamespace(height_m=[1450.0, 1600.0, 3000.0], wind_speed_mps=[3.0, 15.0, 20.0],
+                          wind_direction_deg=[180.0, 270.0, 270.0])
+    table = _profile_wind(snd, 1500.0)
+    np.testing.assert_allclose(table[0], [0.0, 100.0, 1500.0])
+    east, north = 15.0 / 3.0, 3.0 * 2.0 / 3.0  # toward the east and the north
+    np.testing.assert_allclose(table[1, 0], np.hypot(east, north), rtol=1e-12)
+    np.testing.assert_allclose(table[2, 0], np.degrees(np.arctan2(-east, -north)) % 360.0, rtol=1e-12)
+    np.testing.assert_allclose(table[1:3, 1:], [[15.0, 20.0], [270.0, 270.0]])
+    level = _profile_wind(SimpleNamespace(height_m=[1500.0, 1600.0], wind_speed_mps=[3.0, 15.0],
+                                          wind_direction_deg=[180.0, 270.0]), 1500.0)
+    np.testing.assert_allclose(level[0], [0.0, 100.0])  # a level at the pad itself: kept as it is

@@ -14,6 +14,7 @@ from srtfs.config.paths import in_schema
 from srtfs.core import atmosphere, propulsion
 from srtfs.core.engine import Settings
 from srtfs.core.vehicle import FlightParams, Vehicle, broadcast_params
+from srtfs.core.wind import wind_components
 from srtfs.errors import ConfigError
 
 # Dotted config paths the engine reads per flight (what can be dispersed).
@@ -91,11 +92,24 @@ def _profiles(cfg: Config, profiles):
 
 
 def _profile_wind(snd, elevation_m: float) -> np.ndarray:
-    """A sounding's winds as a (4, P) table above the pad: height, speed, direction, intensity
-    (NaN: the wind section's turbulence intensity applies)."""
+    """A sounding's winds as a (4, P) table from the pad up: height, speed, direction, intensity
+    (NaN: the wind section's turbulence intensity applies). Levels below the pad are left out;
+    where one lies below and one above, the pad gets the wind interpolated between them (per
+    component, as the flight interpolates between levels), so the lowest level above the pad
+    does not blow unchanged down to the ground."""
     z = np.asarray(snd.height_m, float) - elevation_m
-    table = np.array([z, snd.wind_speed_mps, snd.wind_direction_deg, np.full(z.size, np.nan)])
-    return table[:, z >= 0.0] if np.sum(z >= 0.0) >= 2 else table
+    speed, direction = np.asarray(snd.wind_speed_mps, float), np.asarray(snd.wind_direction_deg, float)
+    below, above = np.flatnonzero(z < 0.0), np.flatnonzero(z >= 0.0)
+    if below.size and above.size and z[above].min() > 0.0:
+        lo, hi = below[np.argmax(z[below])], above[np.argmin(z[above])]
+        east, north = wind_components(speed[[lo, hi]], direction[[lo, hi]])
+        w = -z[lo] / (z[hi] - z[lo])
+        e0, n0 = east[0] + w * (east[1] - east[0]), north[0] + w * (north[1] - north[0])
+        z, speed = np.append(z, 0.0), np.append(speed, np.hypot(e0, n0))
+        direction = np.append(direction, np.degrees(np.arctan2(-e0, -n0)) % 360.0)
+    table = np.array([z, speed, direction, np.full(z.size, np.nan)])
+    table = table[:, np.argsort(table[0], kind="stable")]
+    return table[:, table[0] >= 0.0] if np.sum(table[0] >= 0.0) >= 2 else table
 
 
 def _padded(tables: list[np.ndarray]) -> np.ndarray:
