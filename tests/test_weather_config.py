@@ -248,3 +248,17 @@ def test_the_pad_gets_the_wind_between_the_levels_around_it():
     level = _profile_wind(SimpleNamespace(height_m=[1500.0, 1600.0], wind_speed_mps=[3.0, 15.0],
                                           wind_direction_deg=[180.0, 270.0]), 1500.0)
     np.testing.assert_allclose(level[0], [0.0, 100.0])  # a level at the pad itself: kept as it is
+
+
+def test_the_site_s_air_under_a_forecast_is_noted_as_unused(tmp_path):
+    # the forecast gives the air: site.temperature (and a dispersion of it) change no flight
+    wk.write_json(tmp_path / "om.json", wk.open_meteo(wk.hours()))
+    atm = {"model": "forecast", "file": "om.json", "time": "2026-06-20T02:30Z", "member": 0}
+    data = _tiny(atmosphere=atm)
+    data["site"]["temperature"] = "30 degC"
+    data["uncertainty"] = {"dispersions": {"site.temperature": {"distribution": "normal", "sigma": "5 K"}}}
+    cfg = _load(tmp_path, data)
+    assert any(n.startswith("site: site.temperature unused: the air's temperature") for n in cfg.notes), cfg.notes
+    assert any(n.startswith("uncertainty.dispersions.site.temperature changes no flight") for n in cfg.notes)
+    res = srtfs.simulate(cfg, flights=4, seed=1)
+    assert np.ptp(res.params["site.temperature"]) > 1.0 and np.ptp(res.events["apogee_agl_m"]) == 0.0

@@ -156,14 +156,23 @@ def wind_source(cfg) -> str | None:
     return None
 
 
+SITE_AIR = ("site.temperature", "site.pressure", "site.relative_humidity")
+
+
 def _inert_wind(cfg, path: str, key: str, final: bool) -> None:
     """A note (``srtfs check``, ``srtfs run``) for a dispersion or noise of a wind key the wind
-    source leaves unused: it changes no flight."""
-    source = wind_source(cfg) if final and path in WIND_KNOBS else None
+    source leaves unused, or of the site's air under a sounding or forecast: it changes no flight."""
     notes = getattr(cfg, "_notes", None)
-    if source is not None and notes is not None:
+    if not final or notes is None:
+        return
+    source = wind_source(cfg) if path in WIND_KNOBS else None
+    if source is not None:
         notes.append(f"{key} changes no flight: the winds come from {source}, not {path} "
                      "(wind.turbulence_intensity's gusts still apply)")
+    atm = cfg.atmosphere
+    if path in SITE_AIR and atm.model in ("sounding", "forecast"):
+        notes.append(f"{key} changes no flight: the air's temperature, pressure and humidity come from "
+                     f"{atm.sounding or atm.file}, not {path}")
 
 
 def resolve_uncertainty(cfg, final: bool) -> None:

@@ -105,7 +105,7 @@ def attach_forecast(cfg, source: str | None, previous=None) -> None:
 
 
 def weather_notes(cfg) -> None:
-    """Say once which wind keys a sounding or forecast leaves unused."""
+    """Say once which wind and site keys a sounding or forecast leaves unused."""
     wind, atm = cfg.wind, cfg.atmosphere
     if atm.model not in ("sounding", "forecast"):
         return
@@ -120,6 +120,12 @@ def weather_notes(cfg) -> None:
             f"wind: {', '.join(f'wind.{k}' for k in sorted(given))} unused: the winds come from "
             f"{file}; wind.turbulence_intensity still applies"
         )
+    site = cfg.site
+    air = [k for k in ("temperature", "pressure") if getattr(site, k) is not None]
+    air += ["relative_humidity"] if site.relative_humidity != 0.0 else []
+    if air:
+        cfg._notes.append(f"site: {', '.join(f'site.{k}' for k in air)} unused: the air's temperature, "
+                          f"pressure and humidity come from {file}")
 
 
 def attach_weather(cfg, source: str | None, previous=None) -> None:

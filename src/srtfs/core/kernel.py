@@ -331,8 +331,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             apo_z = hermite(y[U], k[0, U], y1[U], f1[U], h, s_apo)
             apo_e = hermite(y[E], k[0, E], y1[E], f1[E], h, s_apo)
             apo_n = hermite(y[N], k[0, N], y1[N], f1[N], h, s_apo)
-        if land_c:  # (from the ground or below it: at once)
-            s_land = hermite_root(y[U], k[0, U], y1[U], f1[U], h) if y[U] > 0.0 else 0.0
+        if land_c:  # (from below the ground: at once)
+            s_land = hermite_root(y[U], k[0, U], y1[U], f1[U], h) if y[U] >= 0.0 else 0.0
         t_apogee = t + s_apo * h if apo_c else ev[I_APO_T]
         s_sep = math.inf  # a separation ending this segment: at a time, or at an altitude climbing
         if seg < n_seg - 1:
