@@ -199,6 +199,13 @@ def test_weather_command(tmp_path, capsys):
     assert main(["weather", str(tmp_path / "ens.json"), "-o", str(png), "--overwrite"]) == 0
     assert main(["weather", str(tmp_path / "ens.json"), "--time", "2026-07-01T00:00Z"]) == 2
     assert "ens.json" in capsys.readouterr().err
+    assert main(["weather", str(tmp_path / "ens.json"), "--time", "soon"]) == 2
+    assert "error: --time: expected a UTC time" in capsys.readouterr().err
+    broken = wk.open_meteo(wk.hours())
+    broken["latitude"] = "forty"
+    wk.write_json(tmp_path / "broken.json", broken)  # the file's fault, not --time's
+    assert main(["weather", str(tmp_path / "broken.json"), "--time", "2026-06-20T01:30Z"]) == 2
+    assert "broken.json: cannot be read as an Open-Meteo response" in capsys.readouterr().err
     sounding = tmp_path / "s.csv"
     sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
                         "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")

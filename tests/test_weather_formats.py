@@ -131,6 +131,30 @@ def test_bad_open_meteo_files(tmp_path):
     (tmp_path / "bad.json").write_text("{nope", encoding="utf-8")
     with pytest.raises(FormatError, match="not valid JSON"):
         read_forecast(tmp_path / "bad.json")
+    # layouts the reader did not foresee: named as the file's, never an internal error
+    for name, change, words in (
+            ("null_units.json", lambda d: d.update(hourly_units=None), None),
+            ("one_time.json", lambda d: d["hourly"].update(time="2026-06-20T00:00"), "expected a list of times"),
+            ("list_unit.json", lambda d: d["hourly_units"].update(wind_speed_850hPa=["km/h"]),
+             "cannot be read as an Open-Meteo response"),
+            ("text_latitude.json", lambda d: d.update(latitude="forty"), "cannot be read as an Open-Meteo")):
+        data = wk.open_meteo(wk.hours())
+        data.setdefault("hourly_units", {})
+        change(data)
+        path = wk.write_json(tmp_path / name, data)
+        if words is None:  # no units at all: Open-Meteo's defaults
+            assert read_forecast(path).times.size == 6
+        else:
+            with pytest.raises(FormatError, match=words):
+                read_forecast(path)
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["time"] = [t + "Z" for t in data["hourly"]["time"]]  # UTC marked: read as UTC, no warning
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        times = read_forecast(wk.write_json(tmp_path / "zulu.json", data)).times
+    np.testing.assert_array_equal(times, _om(tmp_path).times)
 
 
 def test_absurd_weather_values_are_refused_naming_them(tmp_path):

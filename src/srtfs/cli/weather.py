@@ -65,11 +65,18 @@ def weather(
         file, config_time, config_member, lat0, lon0 = _from_config(file)
         lat, lon = (lat0, lon0) if lat is None else (lat, lon)
     output_file(out, "-o", inputs=[given, file], overwrite=overwrite)  # before the report: nothing is lost
+    if time is not None:
+        from srtfs.formats.forecast import utc_time
+
+        try:
+            utc_time(time)
+        except ValueError as exc:  # a time that does not parse
+            raise InputError(f"--time: {exc}") from None
     try:
         report = weather_report(file, time or config_time,
                                 config_member if member is None else member, lat, lon)
-    except ValueError as exc:  # a time that does not parse
-        raise InputError(f"--time: {exc}") from None
+    except ValueError as exc:  # (the readers name their files; anything else is the file's too)
+        raise InputError(f"{file}: {exc}") from None
     if out is not None:
         from srtfs.render.weather import weather_figure
 

@@ -315,7 +315,19 @@ def read_forecast(path: str | Path, latitude_deg: float | None = None,
         if latitude_deg is None or longitude_deg is None:
             raise FormatError(str(p), None, "a gridded netCDF forecast needs the site's "
                               "latitude and longitude to pick its grid point")
-        return read_netcdf_forecast(p, latitude_deg, longitude_deg)
+        return _readable(p, "an ERA5/GFS pressure-level netCDF",
+                         lambda: read_netcdf_forecast(p, latitude_deg, longitude_deg))
     from srtfs.formats.openmeteo import read_open_meteo
 
-    return read_open_meteo(p)
+    return _readable(p, "an Open-Meteo response", lambda: read_open_meteo(p))
+
+
+def _readable(p: Path, what: str, read):
+    """``read()``, with a file whose layout the reader did not foresee (a null where a table is
+    due, a value of the wrong type, a variable without its dimension) named as unreadable."""
+    try:
+        return read()
+    except FormatError:
+        raise
+    except (AttributeError, IndexError, KeyError, TypeError, ValueError) as exc:
+        raise FormatError(str(p), None, f"cannot be read as {what} ({type(exc).__name__}: {exc})") from None

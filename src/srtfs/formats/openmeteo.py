@@ -75,7 +75,10 @@ def _response(path: Path) -> dict:
 
 def _times(path: Path, data: dict) -> np.ndarray:
     raw = data["hourly"]["time"]
-    units = data.get("hourly_units", {}).get("time", "iso8601")
+    if not isinstance(raw, list):
+        raise FormatError(str(path), None, f"hourly.time: expected a list of times, got {type(raw).__name__}")
+    raw = [r[:-1] if isinstance(r, str) and r.endswith(("Z", "z")) else r for r in raw]  # (Z: UTC, as numpy reads it)
+    units = (data.get("hourly_units") or {}).get("time", "iso8601")
     try:
         if units == "unixtime" or (raw and isinstance(raw[0], (int, float))):
             times = np.array(raw, dtype="int64").astype("datetime64[s]")
@@ -98,7 +101,7 @@ def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
     if not isinstance(raw, list) or len(raw) != n:
         got = len(raw) if isinstance(raw, list) else type(raw).__name__
         raise FormatError(str(path), None, f"hourly.{name} has {got} values, hourly.time has {n}")
-    unit = data.get("hourly_units", {}).get(name, _DEFAULT_UNIT[kind])
+    unit = (data.get("hourly_units") or {}).get(name, _DEFAULT_UNIT[kind])
     if unit not in _UNITS[kind]:
         raise FormatError(str(path), None, f"hourly_units.{name}: unknown unit '{unit}' "
                           f"(expected one of {', '.join(_UNITS[kind])})")
