@@ -251,3 +251,24 @@ def test_a_results_store_is_named_as_one(tmp_path):
                       flights=1, workers=1)
     with pytest.raises(FormatError, match=r"r\.h5: is an srtfs results store, not a weather file"):
         read_forecast(store, 40.0, -105.0)
+
+
+def test_a_grid_across_the_meridian_its_longitudes_wrap_at(tmp_path):
+    # GFS's 0..360 longitudes around Greenwich (359.5 ... 0.5): the same grid as -0.5 ... 0.5
+    import xarray as xr
+
+    lons = (-0.5, -0.25, 0.0, 0.25, 0.5)
+    plain = wk.write_era5(tmp_path / "plain.nc", wk.hours(n=2), lats=(43.5, 43.0), lons=lons)
+    with xr.open_dataset(plain) as ds:
+        wrapped = ds.load().assign_coords(longitude=[359.5, 359.75, 0.0, 0.25, 0.5])
+    wrapped.to_netcdf(tmp_path / "wrapped.nc", engine="h5netcdf")
+    ref = read_forecast(plain, 43.2, -0.1).profile(wk.hours(n=1)[0])
+    for lon in (-0.1, 359.9):
+        got = read_forecast(tmp_path / "wrapped.nc", 43.2, lon).profile(wk.hours(n=1)[0])
+        np.testing.assert_allclose(got.wind_speed_mps, ref.wind_speed_mps, rtol=1e-12)
+        np.testing.assert_allclose(got.wind_direction_deg, ref.wind_direction_deg, rtol=1e-12)
+    np.testing.assert_allclose(ref.wind_speed_mps[0], np.hypot(5.0 + 0.4, -2.0), rtol=1e-9)  # u grows eastward
+    for lon in (180.0, -90.0, 1.0):  # far side of the globe, elsewhere, just east of the grid
+        with pytest.raises(FormatError, match=r"wrapped.nc: the site's longitude .* is outside the grid, "
+                                              r"which covers -0.5 to 0.5 deg"):
+            read_forecast(tmp_path / "wrapped.nc", 43.2, lon)

@@ -63,6 +63,9 @@ def _axis_weights(path, coord: np.ndarray, value: float, what: str):
         k = int(np.argmin(np.abs(c - value)))
         return [int(order[k])], [1.0]
     k = int(np.searchsorted(c, value) - 1)
+    if c[k + 1] - c[k] > 1.5 * float(np.median(np.diff(c))):  # a gap: the grid's two sides, not neighbours
+        raise FormatError(str(path), None, f"the site's {what} {value:g} deg is outside the "
+                          f"grid, which covers {c[0]:g} to {c[-1]:g} deg")
     w = (value - c[k]) / (c[k + 1] - c[k])
     return [int(order[k]), int(order[k + 1])], [1.0 - w, w]
 
@@ -100,9 +103,18 @@ def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
                               f"(dimensions: {', '.join(ref.dims)})")
     lats = np.asarray(ds[latdim].values, float)
     lons = np.asarray(ds[londim].values, float)
-    site_lon = lon % 360.0 if lons.max() > 180.0 else ((lon + 180.0) % 360.0) - 180.0
     li, lw = _axis_weights(path, lats, lat, "latitude")
-    oi, ow = _axis_weights(path, lons, site_lon, "longitude")
+    # longitudes as east of the site, in [-180, 180): a grid in 0..360 or -180..180, or one across
+    # the meridian its numbers wrap at (359.5, ..., 0.5), is then one straight axis through 0
+    east_of_site = (lons - lon + 180.0) % 360.0 - 180.0
+    try:
+        oi, ow = _axis_weights(path, east_of_site, 0.0, "longitude")
+    except FormatError:  # (the grid's extent about its own middle, in -180..180)
+        mid = math.degrees(math.atan2(np.sin(np.radians(lons)).mean(), np.cos(np.radians(lons)).mean()))
+        about = (lons - mid + 180.0) % 360.0 - 180.0
+        west, east = (float((mid + d + 180.0) % 360.0 - 180.0) for d in (about.min(), about.max()))
+        raise FormatError(str(path), None, f"the site's longitude {lon:g} deg is outside the grid, "
+                          f"which covers {west:g} to {east:g} deg") from None
     member_dim = "number" if "number" in dims else None
     order = [tdim, *([member_dim] if member_dim else []), ldim, latdim, londim]
 
