@@ -34,12 +34,13 @@ TARGET_RATIO = 1.3
 SEED = 2017
 
 
-def _forecast_file(path: Path, elevation_m: float) -> None:
+def _forecast_file(path: Path, elevation_m: float, latitude_deg: float, longitude_deg: float) -> None:
     sys.path.insert(0, str(REPO / "tests"))
     import weatherkit as wk  # the tests' writer of Open-Meteo responses in their real structure
 
     data = wk.open_meteo(wk.hours(), members=range(5), member_speed=lambda m: 3.0 + 2.0 * m,
                          direction_deg=270.0, surface_elevation=elevation_m)
+    data["latitude"], data["longitude"] = latitude_deg, longitude_deg  # (downloaded for the site)
     wk.write_json(path, data)
 
 
@@ -60,7 +61,9 @@ def main(flights: int = 300) -> dict:
                 aero[key] = str(base / value)
         constant = tmp / "constant.yaml"
         constant.write_text(yaml.safe_dump(data))
-        _forecast_file(tmp / "ens.json", float(str(data["site"]["elevation"]).split()[0]))
+        site = data["site"]
+        _forecast_file(tmp / "ens.json", *(float(str(site[k]).split()[0]) for k in ("elevation", "latitude",
+                                                                                     "longitude")))
         data["atmosphere"] = {"model": "forecast", "file": str(tmp / "ens.json"),
                               "time": "2026-06-20T02:00Z", "member": "all"}
         forecast = tmp / "forecast.yaml"

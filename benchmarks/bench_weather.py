@@ -26,6 +26,7 @@ HERE = Path(__file__).resolve().parent
 RESULT = HERE / "results" / "weather.json"
 sys.path.insert(0, str(HERE.parent / "tests"))
 TARGET_S = 1.0
+SITE = (33.0, -107.0)  # latitude, longitude the forecasts are read at
 
 
 def _write_json(path: Path) -> int:
@@ -33,6 +34,7 @@ def _write_json(path: Path) -> int:
 
     data = wk.open_meteo(wk.hours(n=168), members=range(12), member_speed=lambda m: 3.0 + m,
                          rh=0.4, surface_elevation=1400.0)
+    data["latitude"], data["longitude"] = SITE  # (downloaded for the site it is read at)
     rand = np.random.default_rng(1)
     for name, values in data["hourly"].items():  # realistic digits, not repeated constants
         if name != "time":
@@ -80,7 +82,7 @@ def main() -> dict:
             pass
         for name, path, write in cases:
             size = write(path)
-            got = in_fresh_process(_read, str(path), 33.0, -107.0)
+            got = in_fresh_process(_read, str(path), *SITE)
             rows.append({"case": name, "bytes": size, **got})
     out = {
         "python": platform.python_version(), "machine": platform.machine(), "results": rows,

@@ -272,3 +272,12 @@ def test_a_grid_across_the_meridian_its_longitudes_wrap_at(tmp_path):
         with pytest.raises(FormatError, match=r"wrapped.nc: the site's longitude .* is outside the grid, "
                                               r"which covers -0.5 to 0.5 deg"):
             read_forecast(tmp_path / "wrapped.nc", 43.2, lon)
+
+
+def test_a_forecast_for_another_place_is_refused(tmp_path):
+    # the JSON's grid point (40, -105) against the site: a few km is the grid, 800 km a mistake
+    path = wk.write_json(tmp_path / "om.json", wk.open_meteo(wk.hours()))
+    assert read_forecast(path, 40.1, -105.1).times.size == 6
+    with pytest.raises(FormatError, match=r"om.json: is a forecast for 40, -105, 79\d km from the site "
+                                          r"\(32.99, -106.97\); download it with the site's latitude="):
+        read_forecast(path, 32.99, -106.97)
