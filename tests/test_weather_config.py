@@ -92,6 +92,8 @@ def test_wind_levels_csv_in_config(tmp_path):
     ({"levels": {"table": [[0, 1, 2, 0], [0, 1, 2, 0]]}}, "strictly increase"),
     ({"levels": {"table": [[0, "3 kg", 2, 0]]}}, "expected a speed"),
     ({"levels": {"table": [[0, 1, 2, 0]]}, "profile": "table", "table": [[0, 1, 2]]}, "not both"),
+    ({"levels": {"table": [[0, 1, 2, 0], [1000, "900 kt", 2, 0]]}}, "speed 463 m/s is implausible"),
+    ({"profile": "table", "table": [[0, 5, 270], [3000, 500, 270]]}, "speed 500 m/s is implausible"),
 ])
 def test_wind_levels_errors(tmp_path, wind, words):
     with pytest.raises(ConfigError, match=words):

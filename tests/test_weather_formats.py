@@ -178,6 +178,15 @@ def test_absurd_weather_values_are_refused_naming_them(tmp_path):
                         "400,96000,10,3,270\n1000,89900,1e9,8,360\n", encoding="utf-8")
     with pytest.raises(FormatError, match=r"s.csv:3: temperature 1e\+09 K lies outside"):
         read_sounding(sounding)
+    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+                        "1619,838,10,3,270\n3000,700,1,8,360\n", encoding="utf-8")  # hPa in the Pa column
+    with pytest.raises(FormatError, match=r"s.csv:2: pressure 838 Pa at 1619 m is implausible below 10 km"):
+        read_sounding(sounding)
+    levels = tmp_path / "levels.csv"
+    levels.write_text("altitude_m,speed_kt,direction_deg,turbulence_intensity\n0,10,270,0.1\n3000,900,270,0.1\n",
+                      encoding="utf-8")
+    with pytest.raises(FormatError, match=r"levels.csv:3: speed 463 m/s is implausible"):
+        read_wind_levels(levels)
     assert read_forecast(wk.write_json(tmp_path / "ok.json", wk.open_meteo(wk.hours(), speed_mps=90.0)))
 
 

@@ -27,6 +27,7 @@ from srtfs.config.units import (
     UnitMismatch,
     convert,
 )
+from srtfs.formats.winds import MAX_SPEED_MPS
 
 MIN_TEMPERATURE_K = 150.0  # below any surface or sounding temperature; a bare "30" is a degC slip
 
@@ -152,6 +153,10 @@ class Wind(StrictModel):
                 raise ValueError("table: heights must be >= 0 and strictly increasing")
             if any(row[1] < 0 for row in self.table):
                 raise ValueError("table: speeds must be >= 0")
+            fast = next((row[1] for row in self.table if row[1] > MAX_SPEED_MPS), None)
+            if fast is not None:
+                raise ValueError(f"table: speed {fast:g} m/s is implausible (at most {MAX_SPEED_MPS:g} m/s: "
+                                 "a unit slip?)")
         elif self.table is not None:
             raise ValueError(f"table: given but profile is {self.profile!r} (set profile: table)")
         if self.profile == "log_law" and self.reference_height <= self.roughness_length:

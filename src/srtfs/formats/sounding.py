@@ -24,6 +24,9 @@ PLAUSIBLE = {"temperature": (100.0, 400.0, "K"), "pressure": (1.0, 1.2e5, "Pa"),
              "wind speed": (0.0, 200.0, "m/s")}
 
 
+LOW_HEIGHT_M, LOW_PRESSURE_PA = 10_000.0, 20_000.0  # no level below 10 km MSL holds less than 20 kPa
+
+
 def check_plausible(source: str, name: str, values, line=None, where="") -> None:
     """FormatError naming ``name``'s first finite value outside its ``PLAUSIBLE`` bounds: its
     line when ``line(i)`` gives it (i the flat index), and ``where`` before the message (text,
@@ -195,6 +198,12 @@ def _finish(path, numbers, height, pressure, temperature, dewpoint, speed, direc
     for name, values in (("pressure", pressure), ("temperature", temperature), ("temperature", dewpoint),
                          ("wind speed", speed)):
         check_plausible(str(path), name, values, lambda i: numbers[i])
+    low = np.flatnonzero((np.asarray(height) < LOW_HEIGHT_M) & (np.asarray(pressure) < LOW_PRESSURE_PA))
+    if low.size:  # (US 1976: 26.4 kPa at 10 km; a hPa column read as Pa gives about 1 kPa there)
+        i = int(low[0])
+        raise FormatError(str(path), numbers[i], f"pressure {pressure[i]:g} Pa at {height[i]:g} m is implausible "
+                          f"below {LOW_HEIGHT_M / 1000:g} km (at least {LOW_PRESSURE_PA / 1000:g} kPa there): "
+                          "hPa in a Pa column?")
     speed, direction = _fill_wind(path, height, speed, direction)
     arrays = [
         np.asarray(a, dtype=float)

@@ -128,15 +128,21 @@ def read_wind_levels(path: str | Path) -> WindLevels:
     return WindLevels(data[:, 0], data[:, 1], data[:, 2] % 360.0, data[:, 3], source=str(path))
 
 
+MAX_SPEED_MPS = 200.0  # as a weather file's wind (``sounding.PLAUSIBLE``) and wind.speed
+
+
 def check_levels(altitude_m, speed_mps, intensity) -> tuple[int, str] | None:
     """(row index, message) of the first bad level, or None: altitudes strictly increasing,
-    speeds >= 0, turbulence intensity in [0, 1]."""
+    speeds in [0, MAX_SPEED_MPS], turbulence intensity in [0, 1]."""
     for i in range(len(altitude_m)):
         if i and altitude_m[i] <= altitude_m[i - 1]:
             return i, (f"altitudes must strictly increase: {altitude_m[i]:g} m after "
                        f"{altitude_m[i - 1]:g} m")
         if speed_mps[i] < 0:
             return i, f"speed must not be negative, got {speed_mps[i]:g} m/s"
+        if speed_mps[i] > MAX_SPEED_MPS:
+            return i, (f"speed {speed_mps[i]:g} m/s is implausible (at most {MAX_SPEED_MPS:g} m/s, twice the "
+                       "fastest jet streams: a unit slip?)")
         if not 0.0 <= intensity[i] <= 1.0:
             return i, f"turbulence_intensity must be in [0, 1], got {intensity[i]:g}"
     return None
