@@ -290,3 +290,22 @@ def test_a_forecast_for_another_place_is_refused(tmp_path):
     with pytest.raises(FormatError, match=r"om.json: is a forecast for 40, -105, 79\d km from the site "
                                           r"\(32.99, -106.97\); download it with the site's latitude="):
         read_forecast(path, 32.99, -106.97)
+
+
+def test_a_point_cut_from_a_grid_and_a_site_on_a_grid_line(tmp_path):
+    # ds.sel(latitude=..., longitude=...) keeps them as scalar coordinates: one grid point; a
+    # site on a grid row reads that row alone, whatever its neighbour holds (NaN here)
+    import xarray as xr
+
+    grid = wk.write_era5(tmp_path / "grid.nc", wk.hours(n=2))
+    when = wk.hours(n=1)[0]
+    ref = read_forecast(grid, 40.0, -105.0).profile(when)
+    with xr.open_dataset(grid) as ds:
+        point = ds.load().sel(latitude=40.0, longitude=-105.0)
+        holed = ds.load()
+    point.to_netcdf(tmp_path / "point.nc", engine="h5netcdf")
+    holed["u"].loc[{"latitude": 39.5}] = np.nan
+    holed.to_netcdf(tmp_path / "holed.nc", engine="h5netcdf")
+    for name in ("point.nc", "holed.nc"):
+        got = read_forecast(tmp_path / name, 40.0, -105.0).profile(when)
+        np.testing.assert_allclose(got.wind_speed_mps, ref.wind_speed_mps, rtol=1e-12, err_msg=name)

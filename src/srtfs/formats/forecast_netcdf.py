@@ -67,6 +67,8 @@ def _axis_weights(path, coord: np.ndarray, value: float, what: str):
         raise FormatError(str(path), None, f"the site's {what} {value:g} deg is outside the "
                           f"grid, which covers {c[0]:g} to {c[-1]:g} deg")
     w = (value - c[k]) / (c[k + 1] - c[k])
+    if w == 0.0 or w == 1.0:  # on a grid line: its row alone (a neighbour's missing values weigh nothing)
+        return [int(order[k] if w == 0.0 else order[k + 1])], [1.0]
     return [int(order[k]), int(order[k + 1])], [1.0 - w, w]
 
 
@@ -81,7 +83,7 @@ def read_netcdf_forecast(path: str | Path, latitude_deg: float, longitude_deg: f
 
 
 def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
-    for name in (*_TIME, *_LEVEL):  # a single time or level saved as a scalar coordinate
+    for name in (*_TIME, *_LEVEL, *_LAT, *_LON):  # a single time, level or point saved as a scalar coordinate
         if name in ds.coords and ds[name].ndim == 0:
             ds = ds.expand_dims(name)
     names = set(ds.variables)
