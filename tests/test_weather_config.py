@@ -115,6 +115,13 @@ def test_times_outside_the_file_refused(tmp_path):
     assert main(["check", str(tmp_path / "bad.yaml")]) == 2
 
 
+def test_a_member_is_a_number_or_all(tmp_path):
+    wk.write_json(tmp_path / "ens.json", wk.open_meteo(wk.hours(), members=range(3)))
+    atm = {"model": "forecast", "file": "ens.json", "time": "2026-06-20T02:00Z", "member": True}
+    with pytest.raises(ConfigError, match=r"atmosphere.member: expected an ensemble member number"):
+        _load(tmp_path, _tiny(atmosphere=atm))
+
+
 def test_member_drawn_per_flight_at_the_right_rate(tmp_path):
     cfg = _forecast_cfg(tmp_path, "ens.json", time=WINDOW, member="all", members=range(5))
     assert cfg.atmosphere.per_flight_weather and cfg.atmosphere.sounding_data is None

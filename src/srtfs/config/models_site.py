@@ -187,12 +187,19 @@ def _launch_time(value: Any) -> str | list[str]:
 _FORECAST_SUFFIXES = (".json", ".nc", ".nc4", ".netcdf", ".cdf")
 
 
+def _member(value):
+    """``true``/``false`` are no member (pydantic would read them as 1 and 0)."""
+    if isinstance(value, bool):
+        raise ValueError(f"expected an ensemble member number (0: the control run) or 'all', got {value}")
+    return value
+
+
 class Atmosphere(StrictModel):
     model: Literal["standard", "sounding", "forecast"] | None = None
     sounding: FilePath | None = None
     file: FilePath | None = None
     time: Annotated[Any, BeforeValidator(_launch_time)] = None
-    member: Literal["all"] | Annotated[int, Field(ge=0)] = 0
+    member: Annotated[Literal["all"] | Annotated[int, Field(ge=0)], BeforeValidator(_member)] = 0
     density_scale: Annotated[Dimensionless, Field(gt=0.0), Plausible(high=100.0)] = 1.0
     temperature_offset: Annotated[TemperatureDelta, Plausible(low=-200.0, high=200.0, unit="K")] = 0.0
     _sounding_data: object = PrivateAttr(default=None)
