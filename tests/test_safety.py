@@ -127,6 +127,29 @@ def test_keep_in_polygon_and_kml(stack, tmp_path, capsys):
                    "</LinearRing></outerBoundaryIs></Polygon></Placemark></kml>")
     again = run_json(capsys, "safety", str(path), "--json", "--keep-in", str(kml))
     assert again["bodies"]["booster"]["outside_keep_in"] == 0.0
+    # a hole in the zone (a road, a lake) is not in it: the landings inside the hole are outside
+    from srtfs.store import open_results
+
+    res = open_results(path)
+    east, north = (np.asarray(res.events[k]) for k in ("landing_east_m", "landing_north_m"))
+    ok = np.isfinite(east) & np.isfinite(north)  # every landing, failed flights' too
+    ce, cn = float(np.median(east[ok])), float(np.median(north[ok]))
+    half = float(np.median(np.hypot(east[ok] - ce, north[ok] - cn)))  # a hole around half the landings
+    hole = []
+    for e, n in [(ce - half, cn - half), (ce - half, cn + half), (ce + half, cn + half), (ce + half, cn - half)]:
+        lat, lon = geo.enu_to_geodetic(32.99, -106.97, e, n)
+        hole.append(f"{float(np.ravel(lon)[0])},{float(np.ravel(lat)[0])},0")
+    kml.write_text(f'<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><name>box</name>'
+                   f"<Polygon><outerBoundaryIs><LinearRing><coordinates>{coords}</coordinates>"
+                   "</LinearRing></outerBoundaryIs><innerBoundaryIs><LinearRing><coordinates>"
+                   f"{' '.join([*hole, hole[0]])}</coordinates></LinearRing></innerBoundaryIs></Polygon>"
+                   "</Placemark></kml>")
+    holed = run_json(capsys, "safety", str(path), "--json", "--keep-in", str(kml))
+    in_hole = (np.abs(east - ce) < half) & (np.abs(north - cn) < half)  # the hole is near square in ENU
+    expected = float(np.mean(in_hole[ok]))
+    assert 0.1 < expected < 0.9
+    np.testing.assert_allclose(holed["bodies"]["sustainer"]["outside_keep_in"], expected, atol=1.5 / ok.sum())
+    assert "1 hole(s) outside it" in holed["keep_in"]
 
 
 def test_safety_table_and_bad_zone(stack, capsys):
@@ -296,3 +319,20 @@ def test_outcomes_count_what_went_wrong_first():
     assert got["upper_stage_not_ignited_speed_below_ignition_min_speed"] == 1
     assert got["stages_never_separated"] == 1
     assert got["nominal"] == 0 and sum(got.values()) == status.size
+
+
+def test_a_zone_s_hole_is_outside_it_and_its_edge_a_boundary():
+    from srtfs.analysis import zones
+
+    def ring(half, cx=0.0):
+        e = np.array([-half, half, half, -half]) + cx
+        n = np.array([-half, -half, half, half])
+        return zones.Polygon("r", e, n, e, n)
+
+    hole = ring(100.0, cx=200.0)
+    zone = zones.Polygon("z", *([ring(1000.0).east_m, ring(1000.0).north_m] * 2), holes=(hole,))
+    inside = zones.contains([0.0, 200.0, 310.0, 1500.0], [0.0, 0.0, 0.0, 0.0], zone)
+    np.testing.assert_array_equal(inside, [True, False, True, False])
+    np.testing.assert_allclose(zones.edge_distance_m([200.0, 0.0], [0.0, 0.0], zone), [100.0, 100.0])
+    # the centroid of the square with its hole taken out: (0·4e6 − 200·4e4) / (4e6 − 4e4)
+    np.testing.assert_allclose(zones.centroid_m([zone]), (-200.0 * 4e4 / (4e6 - 4e4), 0.0), atol=1e-9)

@@ -165,12 +165,14 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
     lat0, lon0 = site["latitude_deg"], site["longitude_deg"]
     if text.strip().lower().endswith(".kml") or Path(text).is_file():
         found = read_polygons(text)
-        for poly in found:
-            for lat, lon in zip(np.asarray(poly.lat_deg, float), np.asarray(poly.lon_deg, float),
+        for ring in (r for poly in found for r in (poly, *poly.holes)):
+            for lat, lon in zip(np.asarray(ring.lat_deg, float), np.asarray(ring.lon_deg, float),
                                 strict=True):
                 check_lat_lon(float(lat), float(lon), f"--keep-in {Path(text).name}")
         polygons = to_enu(found, site)
-        return KeepIn(f"{Path(text).name} ({len(polygons)} polygon(s))", polygons=tuple(polygons))
+        holes = sum(len(poly.holes) for poly in polygons)
+        label = f"{len(polygons)} polygon(s)" + (f", {holes} hole(s) outside it" if holes else "")
+        return KeepIn(f"{Path(text).name} ({label})", polygons=tuple(polygons))
     usage = ("--keep-in: expected ZONE.kml, LAT,LON,RADIUS (a circle, e.g. "
              "'32.99,-106.97,1.5 km') or LAT,LON;LAT,LON;LAT,LON (a polygon), got " + repr(text))
     parts = [p.strip() for p in text.split(",")]

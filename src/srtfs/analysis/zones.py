@@ -1,7 +1,8 @@
 """Recovery zones and hazards: KML polygons, and where a CEP ring lies relative to them.
 
 Polygons are read from any KML ``Polygon/outerBoundaryIs/LinearRing/coordinates`` (namespace
-tolerant; inner boundaries, i.e. holes, are ignored) and converted to east/north metres about
+tolerant), with their ``innerBoundaryIs`` rings as holes (not part of the zone: a building, a
+road or a lake inside a recovery area), and converted to east/north metres about
 the pad with :func:`srtfs.geo.geodetic_to_enu`. The geometry is planar in that frame: exact
 for a disc (a CEP ring) and a polygon of straight edges in the pad's horizontal plane.
 
@@ -23,13 +24,15 @@ RING_SAMPLES = 360  # points on a CEP ring when measuring its excursion outside 
 
 @dataclass(frozen=True)
 class Polygon:
-    """One polygon: name and its closed outer ring, in degrees and in metres about the pad."""
+    """One polygon: name and its closed outer ring, in degrees and in metres about the pad, and
+    its holes (each a ``Polygon`` of its own ring)."""
 
     name: str
     lon_deg: np.ndarray
     lat_deg: np.ndarray
     east_m: np.ndarray | None = None
     north_m: np.ndarray | None = None
+    holes: tuple = ()
 
 
 def _local(tag: str) -> str:
@@ -67,7 +70,8 @@ def _placemark_name(elem, parents: dict) -> str:
 
 
 def read_polygons(path: str | Path) -> list[Polygon]:
-    """Every Polygon's outer ring in a KML file, named after its Placemark (or numbered)."""
+    """Every Polygon of a KML file (its outer ring and holes), named after its Placemark (or
+    numbered)."""
     path = Path(path)
     try:
         root = ET.parse(path).getroot()
@@ -84,7 +88,10 @@ def read_polygons(path: str | Path) -> list[Polygon]:
             raise FormatError(path, None, "a KML Polygon without outerBoundaryIs coordinates")
         lon, lat = _coordinates(outer[0].text, path)
         name = _placemark_name(poly, parents) or f"polygon {len(polygons) + 1}"
-        polygons.append(Polygon(name, lon, lat))
+        holes = tuple(Polygon(f"{name}, hole {k + 1}", *_coordinates(ring.text, path))
+                      for k, ring in enumerate(e for b in _children(poly, "innerBoundaryIs") for e in b.iter()
+                                               if _local(e.tag) == "coordinates"))
+        polygons.append(Polygon(name, lon, lat, holes=holes))
     if not polygons:
         raise FormatError(path, None, "no Polygon in this KML file")
     return polygons
@@ -98,14 +105,13 @@ def to_enu(polygons: list[Polygon], site: dict) -> list[Polygon]:
     for p in polygons:
         east, north = geo.geodetic_to_enu(site["latitude_deg"], site["longitude_deg"],
                                           p.lat_deg, p.lon_deg)
-        out.append(Polygon(p.name, p.lon_deg, p.lat_deg, np.ravel(east), np.ravel(north)))
+        out.append(Polygon(p.name, p.lon_deg, p.lat_deg, np.ravel(east), np.ravel(north),
+                           tuple(to_enu(list(p.holes), site))))
     return out
 
 
-def contains(east_m, north_m, poly: Polygon) -> np.ndarray:
-    """Whether each point lies inside the polygon (even-odd ray casting)."""
-    x, y = np.atleast_1d(np.asarray(east_m, float)), np.atleast_1d(np.asarray(north_m, float))
-    xe, ye = poly.east_m, poly.north_m
+def _in_ring(x, y, xe, ye) -> np.ndarray:
+    """Whether each point lies inside one closed ring (even-odd ray casting)."""
     x0, y0 = xe[:, None], ye[:, None]
     x1, y1 = np.roll(xe, -1)[:, None], np.roll(ye, -1)[:, None]
     crosses = (y0 > y) != (y1 > y)
@@ -114,15 +120,29 @@ def contains(east_m, north_m, poly: Polygon) -> np.ndarray:
     return np.count_nonzero(crosses & (x < x_cross), axis=0) % 2 == 1
 
 
-def edge_distance_m(east_m, north_m, poly: Polygon) -> np.ndarray:
-    """Distance from each point to the polygon's boundary (nearest edge)."""
+def contains(east_m, north_m, poly: Polygon) -> np.ndarray:
+    """Whether each point lies inside the polygon: inside its outer ring and in none of its holes."""
     x, y = np.atleast_1d(np.asarray(east_m, float)), np.atleast_1d(np.asarray(north_m, float))
-    xe, ye = poly.east_m[:, None], poly.north_m[:, None]
-    dx, dy = np.roll(poly.east_m, -1)[:, None] - xe, np.roll(poly.north_m, -1)[:, None] - ye
+    inside = _in_ring(x, y, poly.east_m, poly.north_m)
+    for hole in poly.holes:
+        inside &= ~_in_ring(x, y, hole.east_m, hole.north_m)
+    return inside
+
+
+def _ring_distance_m(x, y, east, north) -> np.ndarray:
+    xe, ye = east[:, None], north[:, None]
+    dx, dy = np.roll(east, -1)[:, None] - xe, np.roll(north, -1)[:, None] - ye
     length2 = dx**2 + dy**2
     with np.errstate(divide="ignore", invalid="ignore"):
         t = np.clip(np.where(length2 > 0, ((x - xe) * dx + (y - ye) * dy) / length2, 0.0), 0, 1)
     return np.min(np.hypot(x - (xe + t * dx), y - (ye + t * dy)), axis=0)
+
+
+def edge_distance_m(east_m, north_m, poly: Polygon) -> np.ndarray:
+    """Distance from each point to the polygon's boundary (the nearest edge of its outer ring
+    or of a hole)."""
+    x, y = np.atleast_1d(np.asarray(east_m, float)), np.atleast_1d(np.asarray(north_m, float))
+    return np.min([_ring_distance_m(x, y, r.east_m, r.north_m) for r in (poly, *poly.holes)], axis=0)
 
 
 def signed_distance_m(east_m, north_m, poly: Polygon) -> np.ndarray:
@@ -153,20 +173,27 @@ def ring_clearance_m(center_east_m: float, center_north_m: float, radius_m: floa
                      for p in hazards))
 
 
+def _area_centroid(x, y) -> tuple[float, float, float]:
+    """(signed area, centroid east, centroid north) of one ring (shoelace formula)."""
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    area = 0.5 * cross.sum()
+    if abs(area) < 1e-9:  # degenerate: its vertices' mean
+        return 0.0, float(x.mean()), float(y.mean())
+    return float(area), float(((x + x1) * cross).sum() / (6.0 * area)), float(((y + y1) * cross).sum() / (6.0 * area))
+
+
 def centroid_m(polygons: list[Polygon]) -> tuple[float, float]:
-    """Area-weighted centroid (east_m, north_m) of the polygons (shoelace formula)."""
+    """Area-weighted centroid (east_m, north_m) of the polygons, their holes taken out."""
     weights, cxs, cys = [], [], []
     for p in polygons:
-        x, y = p.east_m, p.north_m
-        x1, y1 = np.roll(x, -1), np.roll(y, -1)
-        cross = x * y1 - x1 * y
-        area = 0.5 * cross.sum()
-        if abs(area) < 1e-9:  # degenerate: its vertices' mean, no weight from area
-            weights.append(1e-9)
-            cxs.append(x.mean())
-            cys.append(y.mean())
-            continue
-        weights.append(abs(area))
-        cxs.append(((x + x1) * cross).sum() / (6.0 * area))
-        cys.append(((y + y1) * cross).sum() / (6.0 * area))
+        area, cx, cy = _area_centroid(p.east_m, p.north_m)
+        area = abs(area)
+        for hole in p.holes:
+            a, hx, hy = _area_centroid(hole.east_m, hole.north_m)
+            a = min(abs(a), 0.999 * area) if area > 0 else 0.0
+            cx, cy, area = (area * cx - a * hx) / (area - a), (area * cy - a * hy) / (area - a), area - a
+        weights.append(area if area > 0 else 1e-9)
+        cxs.append(cx)
+        cys.append(cy)
     return float(np.average(cxs, weights=weights)), float(np.average(cys, weights=weights))
