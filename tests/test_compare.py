@@ -88,3 +88,29 @@ def test_compare_log_on_real_flights(shared_data):
     # a measurement 3σ above the band is outside it
     out = compare_apogee(_results(rng.normal(1000.0, 10.0, 4001)), 1030.0)
     assert out["within_2sigma"] is False and out["percentile"] > 99.0
+
+
+def test_a_log_without_its_apogee_is_refused_and_pad_time_is_noted():
+    grid = np.arange(0.0, 30.0, 0.5)
+    res = _results(np.full(50, 100.0) + np.arange(50), apogee_time_s=np.full(50, 10.0), time_s=grid,
+                   mean_altitude_m=np.interp(grid, [0, 10, 30], [0, 100, 0]))
+    climbing = types.SimpleNamespace(time_s=np.array([0.0, 1.0, 2.0]), altitude_m=np.array([0.0, 20.0, 35.0]),
+                                     source="cut.csv")
+    with pytest.raises(InputError, match=r"cut.csv: holds no apogee: its highest altitude, 35.0 m, is its last"):
+        compare_log(res, climbing)
+    t = np.arange(0.0, 20.0, 0.5)
+    flown = np.interp(t, [0, 10, 20], [0, 100, 10])
+    assert compare_log(res, types.SimpleNamespace(time_s=t, altitude_m=flown, source="ok.csv"))["notes"] == []
+    waited = types.SimpleNamespace(time_s=t, altitude_m=np.interp(t, [0, 5, 15, 20], [0, 0.5, 100, 60]),
+                                   source="pad.csv")  # 5 s on the pad first
+    notes = compare_log(res, waited)["notes"]
+    assert len(notes) == 1 and "stays within 2 m of its start for 5.5 s" in notes[0], notes
+
+
+def test_a_decimal_comma_apogee_is_refused():
+    from srtfs.cli.results import parse_length_m
+
+    assert parse_length_m("8777 ft", "--apogee") == pytest.approx(2675.2296)
+    for text in ("0,459 km", "459,0"):  # (0.0 m and 4590 m before)
+        with pytest.raises(InputError, match="a decimal point, not a comma"):
+            parse_length_m(text, "--apogee")

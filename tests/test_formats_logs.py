@@ -244,3 +244,47 @@ def test_readers_raise_only_format_errors(tmp_path_factory, text, sounding):
         (read_sounding if sounding else read_flight_log)(path)
     except FormatError as err:
         assert "\n" not in str(err)
+
+
+FLIGHT = [(0.0, 0.0), (0.5, 40.0), (1.0, 70.0), (1.5, 80.0), (2.0, 60.0)]
+
+
+@pytest.mark.parametrize(("header", "sep", "scale"), [
+    ("time (s);altitude (m)", ";", 1.0),  # a European spreadsheet: decimal commas below
+    ('"time (s)","altitude (m)"', ",", 1.0),  # every cell quoted
+    ("time_ms,altitude_ft", ",", 0.3048),
+    ("TimeMs,AltitudeFt", ",", 0.3048),
+    ("Time (us)\tHeight AGL (cm)", "\t", 0.01),
+    ("time (min),Alt (ft.)", ",", 0.3048),
+    ("Time (s),Altitude MSL (m),Height AGL (m)", ",", 1.0),  # the AGL column, not the MSL one
+])
+def test_headers_as_exports_write_them(tmp_path, header, sep, scale):
+    time_unit = {"ms": 1e3, "Ms": 1e3, "us": 1e6, "min": 1 / 60}.get(
+        next((u for u in ("us", "min", "Ms", "ms") if u in header), ""), 1.0)
+    rows = []
+    for t, z in FLIGHT:
+        cells = [repr(t * time_unit), *([repr(z + 1500.0)] if "MSL" in header else []), repr(z / scale)]
+        if sep == ";":
+            cells = [c.replace(".", ",") for c in cells]
+        if header.startswith('"'):
+            cells = [f'"{c}"' for c in cells]
+        rows.append(sep.join(cells))
+    log = read_flight_log(_log(tmp_path, "\n".join([header, *rows]) + "\n"))
+    np.testing.assert_allclose(log.time_s, [t for t, _ in FLIGHT], rtol=1e-12)
+    np.testing.assert_allclose(log.altitude_m, [z for _, z in FLIGHT], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize(("text", "words"), [
+    ("time (s),Altitude (ft MSL)\n0,5000\n1,5100\n", "is the altitude above sea level"),
+    ("time (s),Altitude (furlongs)\n0,0\n1,1\n", "unit 'furlongs' is not a length"),
+    ("time (s),altitude (m)\n0,0\n0,10\n0,20\n", "does not advance over the log's 3 rows"),
+])
+def test_logs_a_reader_would_misread_are_refused(tmp_path, text, words):
+    with pytest.raises(FormatError, match=words):
+        read_flight_log(_log(tmp_path, text))
+
+
+def test_comments_and_a_title_above_the_header(tmp_path):
+    body = "time (s),altitude (m)\n0,0\n1,70\n2,60\n"
+    for text in ("# StratoLogger export\n# apogee 230 ft\n" + body, "Flight 3 data\n\n" + body):
+        np.testing.assert_allclose(read_flight_log(_log(tmp_path, text)).altitude_m, [0, 70, 60])

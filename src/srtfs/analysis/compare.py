@@ -84,6 +84,9 @@ def altitude_rms_m(results, time_s, altitude_m) -> tuple[float, int]:
     return float(np.sqrt(np.mean(diff**2))), int(diff.size)
 
 
+PAD_BAND_M, PAD_WAIT_S = 2.0, 1.0  # a log that stays this near its start this long began on the pad
+
+
 def compare_log(results, log) -> dict:
     """A flight log (``srtfs.formats.read_flight_log``) against the prediction: its apogee,
     the time of its apogee and the RMS altitude difference from the predicted mean history."""
@@ -92,10 +95,20 @@ def compare_log(results, log) -> dict:
     good = np.isfinite(t) & np.isfinite(z)
     if not good.any():
         raise InputError(f"{getattr(log, 'source', 'flight log')}: no finite altitude sample")
-    i = int(np.flatnonzero(good)[np.argmax(z[good])])
+    rows = np.flatnonzero(good)
+    i = int(rows[np.argmax(z[good])])
+    if i == rows[-1]:  # a download cut short, or a log of the ascent alone
+        raise InputError(f"{getattr(log, 'source', 'flight log')}: holds no apogee: its highest altitude, "
+                         f"{z[i]:.1f} m, is its last sample (t = {t[i]:g} s), the rocket still climbing")
     out = compare_apogee(results, float(z[i]))
     out["apogee_time_s"] = compare_values(_successful(results, "apogee_time_s"), float(t[i]))
     rms, samples = altitude_rms_m(results, t, z)
     out["altitude_rms_m"] = rms
     out["rms_samples"] = samples
+    still = np.flatnonzero(np.abs(z[good] - z[rows[0]]) > PAD_BAND_M)
+    waited = float(t[rows[still[0]]] - t[rows[0]]) if still.size else 0.0
+    out["notes"] = [] if waited <= PAD_WAIT_S else [
+        f"the log stays within {PAD_BAND_M:g} m of its start for {waited:.1f} s: time on the pad before "
+        "lift-off; its times are taken from the log's zero, so the apogee time and the RMS compare a "
+        "shifted flight (trim the log to start at lift-off)"]
     return out

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 import typer
 
-from srtfs.cli.app import app, out_console
+from srtfs.cli.app import app, err_console, out_console
 from srtfs.cli.outputs import output_file, output_folder
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.errors import InputError, RunError, StoreError
@@ -118,24 +118,16 @@ def parse_levels(text: str) -> tuple[float, ...]:
     raise AssertionError  # unreachable: fail() exits
 
 
-def _units():
-    from srtfs.formats.units import registry
-
-    return registry()
-
-
 def parse_length_m(text: str, option: str) -> float:
-    """A length with optional units (``8777 ft``, ``2.6 km``; metres when bare)."""
-    import pint
+    """A length with optional units (``8777 ft``, ``2.6 km``; metres when bare), read as the
+    config reads its lengths (a decimal comma is no number)."""
+    from srtfs.config import parse_quantity
 
-    ureg = _units()
     try:
-        q = ureg.Quantity(text.strip())
-        value_m = float(q.magnitude) if q.dimensionless else float(q.to("m").magnitude)
-    except (pint.errors.PintError, ValueError, TypeError, AttributeError, AssertionError):
-        fail(f"{option}: expected a length such as 2675 or '8777 ft', got {text!r}")
-    if not math.isfinite(value_m):
-        fail(f"{option}: expected a finite length, got {text!r}")
+        value_m = parse_quantity(text.strip(), "m")
+    except InputError:
+        fail(f"{option}: expected a length such as 2675 or '8777 ft' (a decimal point, not a comma), "
+             f"got {text!r}")
     return value_m
 
 
@@ -432,6 +424,8 @@ def compare(
 
         log = read_flight_log(flight_log)
         out = comparison.compare_log(res, log)
+        for note in out["notes"]:
+            err_console.print(f"note: {flight_log}: {note}", markup=False)
         if plot_path is not None:
             from srtfs.analysis.stats import history_envelope
             from srtfs.render.plots import log_overlay

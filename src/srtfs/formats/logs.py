@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import csv
 import math
 import re
 from dataclasses import dataclass, field
@@ -10,12 +11,16 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.errors import FormatError
-from srtfs.formats.tables import FOOT_M, read_lines, split_row, to_float
+from srtfs.formats.tables import FOOT_M, read_lines, to_float
 
-_SECONDS = re.compile(r"[(\[]\s*(s|sec|secs|second|seconds)\s*[)\]]|\bsec")
-_MILLISECONDS = re.compile(r"[(\[]\s*(ms|msec)\s*[)\]]")
-_FEET = re.compile(r"\b(ft|feet|foot)\b")
-_KILOMETRES = re.compile(r"[(\[]\s*km\s*[)\]]")
+# a column's unit: in brackets, "Altitude (ft)", "time [ms]"; a suffix, "altitude_ft", "AltitudeFt";
+# or its last word, "Altitude ft". Unknown units in brackets are refused, not read as metres.
+LENGTHS = {"m": 1.0, "meter": 1.0, "meters": 1.0, "metre": 1.0, "metres": 1.0, "ft": FOOT_M, "feet": FOOT_M,
+           "foot": FOOT_M, "km": 1000.0, "kft": 1000.0 * FOOT_M, "cm": 0.01, "mm": 0.001, "mi": 1609.344}
+TIMES = {"s": 1.0, "sec": 1.0, "secs": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3, "msec": 1e-3,
+         "us": 1e-6, "µs": 1e-6, "usec": 1e-6, "min": 60.0, "mins": 60.0, "minute": 60.0, "minutes": 60.0}
+_BRACKETS = re.compile(r"[(\[]\s*([^)\]]*?)\s*[)\]]")
+_REFERENCES = ("agl", "msl", "asl", "amsl", "above", "ground", "level", "sea")
 
 
 @dataclass(frozen=True, eq=False)
@@ -33,25 +38,66 @@ def _bare(header: str) -> str:
     return re.sub(r"[(\[][^)\]]*[)\]]", "", header.lower()).strip()
 
 
+def _unit(header: str, units: dict) -> tuple[float | None, str | None]:
+    """(SI factor of a column's unit or None when it gives none, the bracketed text when it is no
+    unit of ``units``)."""
+    bracket = _BRACKETS.search(header)
+    if bracket:
+        words = [w.strip(".") for w in re.split(r"[\s,/-]+", bracket.group(1).lower())]
+        words = [w for w in words if w and w not in _REFERENCES]
+        if not words:
+            return None, None
+        if len(words) == 1 and words[0] in units:
+            return units[words[0]], None
+        return None, bracket.group(1)
+    camel = re.search(r"[a-z]([A-Z][a-z]*)$", header.strip())
+    for token in (re.split(r"[_\s]", header.strip())[-1].lower(), camel.group(1).lower() if camel else ""):
+        if token in units and token != header.strip().lower():
+            return units[token], None
+    return None, None
+
+
+def _scale(path, line: int, header: str, units: dict, what: str) -> float:
+    factor, unknown = _unit(header, units)
+    if unknown is not None:
+        known = ", ".join(sorted(set(units) - {"meters", "metres", "secs", "mins"}))
+        raise FormatError(str(path), line, f"column '{header}': unit '{unknown}' is not a {what} srtfs "
+                          f"reads ({known})")
+    return 1.0 if factor is None else factor
+
+
 def _time_score(header: str) -> int | None:
-    """How surely a header names the time in seconds (None: not a time column)."""
+    """How surely a header names the time (None: not a time column): 2 with a time unit, 0
+    without one; a bracketed unit that is no time ("Time-Axial Accel (Gs)") is no time column."""
     low = header.lower()
     if "time" not in low and _bare(header) != "t":
         return None
-    return 2 if _SECONDS.search(low) else 1 if _MILLISECONDS.search(low) else 0
+    factor, unknown = _unit(header, TIMES)
+    return None if unknown is not None else 2 if factor is not None else 0
 
 
 def _is_altitude(header: str) -> bool:
-    return "alt" in header.lower() or _bare(header) in ("z", "h", "height")
+    bare = _bare(header)
+    return "alt" in header.lower() or bare in ("z", "h") or bare.startswith("height")
 
 
-def _altitude_scale(header: str) -> float:
-    low = header.lower()
-    return FOOT_M if _FEET.search(low) else 1000.0 if _KILOMETRES.search(low) else 1.0
+def _delimiter(header_line: str) -> str | None:
+    """The header's separator: ';' (then a decimal comma is read), a tab, ',', else whitespace."""
+    for sep in (";", "\t", ","):
+        if sep in header_line:
+            return sep
+    return None
 
 
-def _time_scale(header: str) -> float:
-    return 1e-3 if _MILLISECONDS.search(header.lower()) else 1.0
+def _cells(line: str, sep: str | None) -> list[str]:
+    if sep is None:
+        return line.split()
+    cells = [c.strip() for c in next(csv.reader([line.strip()], delimiter=sep, skipinitialspace=True), [])]
+    if sep == ";":  # a spreadsheet's decimal comma: 0,06 is 0.06 there
+        cells = [c.replace(",", ".") if re.fullmatch(r"[-+]?\d*,\d+(?:[eE][-+]?\d+)?", c) else c for c in cells]
+    while cells and not cells[-1]:
+        cells.pop()
+    return cells
 
 
 def _table(path: str | Path, lines: list[str]) -> tuple[int, list[str], list[tuple[int, list]]]:
@@ -59,18 +105,38 @@ def _table(path: str | Path, lines: list[str]) -> tuple[int, list[str], list[tup
     start = next((i for i, line in enumerate(lines) if line.strip()), None)
     if start is None:
         raise FormatError(str(path), None, "the file is empty")
-    header = split_row(lines[start])
+    sep = _delimiter(lines[start])
+    header = _cells(lines[start], sep)
     if all(to_float(c) is not None for c in header):
         raise FormatError(str(path), start + 1, "expected a header line naming the columns")
     rows = []
     for number, line in enumerate(lines[start + 1 :], start=start + 2):
         if line.strip():
-            cells = split_row(line)
+            cells = _cells(line, sep)
             values = [to_float(cells[j]) if j < len(cells) else None for j in range(len(header))]
             rows.append((number, values))
     if not rows:
         raise FormatError(str(path), None, "no data rows after the header")
     return start + 1, header, rows
+
+
+PREAMBLE_LINES = 10  # header lines tried below a preamble
+
+
+def _header(path, lines: list[str]) -> tuple[int, list[str], list]:
+    """The table from the first line that names a time and an altitude column (the first
+    non-empty line when none of the first few does)."""
+    starts = [i for i, raw in enumerate(lines) if raw.strip()][:PREAMBLE_LINES]
+    for start in starts:
+        try:
+            line, header, rows = _table(path, [""] * start + lines[start:])
+        except FormatError:
+            continue
+        header = [h.strip() for h in header]
+        if _pick(header, rows, _time_score) is not None and _pick(header, rows, _altitude_score) is not None:
+            return line, header, rows
+    line, header, rows = _table(path, lines)
+    return line, [h.strip() for h in header], rows
 
 
 def _named(path, header: list[str], wanted: str, line: int) -> int:
@@ -93,11 +159,16 @@ def _pick(header: list[str], rows, accept) -> int | None:
 
 
 def _altitude_score(name: str) -> int | None:
-    """2 for a header with "alt" (3 if it also says AGL), 1 for a bare z/h/height."""
+    """2 for a header with "alt" (3 if it also says AGL, 0 if it says MSL), 1 for a bare
+    z/h/height (2 with AGL)."""
     if not _is_altitude(name):
         return None
     low = name.lower()
-    return (2 if "alt" in low else 1) + (1 if "agl" in low else 0)
+    return 0 if _above_sea(name) else (2 if "alt" in low else 1) + (1 if "agl" in low else 0)
+
+
+def _above_sea(name: str) -> bool:
+    return re.search(r"\b(msl|amsl|asl)\b", name.lower()) is not None
 
 
 def read_flight_log(
@@ -106,9 +177,11 @@ def read_flight_log(
     """Time and altitude AGL of an altimeter CSV; columns found from the header (or named).
 
     Rows whose time or altitude is not a finite number are skipped; time must not decrease.
+    Lines starting with '#' are comments; a preamble above the header (a title line) is
+    skipped when a later line among the first few names a time and an altitude column.
     """
-    line, header, rows = _table(path, read_lines(path))
-    header = [h.strip() for h in header]
+    lines = [("" if raw.lstrip().startswith("#") else raw) for raw in read_lines(path)]
+    line, header, rows = _header(path, lines)
     it = (
         _named(path, header, time_column, line) if time_column else _pick(header, rows, _time_score)
     )
@@ -126,14 +199,20 @@ def read_flight_log(
     kept = [(n, v) for n, v in rows if _finite(v[it]) and _finite(v[ia])]
     if not kept:
         raise FormatError(str(path), None, f"no numeric rows in '{header[it]}' and '{header[ia]}'")
-    time = np.array([v[it] for _, v in kept]) * _time_scale(header[it])
+    if _above_sea(header[ia]):
+        raise FormatError(str(path), line, f"column '{header[ia]}' is the altitude above sea level; give the "
+                          "altitude above the pad (AGL), e.g. a column 'Altitude AGL (m)'")
+    time = np.array([v[it] for _, v in kept]) * _scale(path, line, header[it], TIMES, "time unit")
     back = np.flatnonzero(np.diff(time) < 0)
     if back.size:
         n = kept[back[0] + 1][0]
         raise FormatError(
             str(path), n, f"time decreases: {time[back[0] + 1]:g} s after {time[back[0]]:g} s"
         )
-    altitude = np.array([v[ia] for _, v in kept]) * _altitude_scale(header[ia])
+    if time[-1] <= time[0]:
+        raise FormatError(str(path), None, f"'{header[it]}' does not advance over the log's {len(kept)} rows "
+                          f"(from {time[0]:g} to {time[-1]:g} s): not a flight's times")
+    altitude = np.array([v[ia] for _, v in kept]) * _scale(path, line, header[ia], LENGTHS, "length")
     return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}))
 
 
