@@ -148,3 +148,9 @@ def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monke
     with pytest.raises(srtfs.errors.InputError, match=r"kept trajectories of about \d+ samples.*raise output_dt"):
         run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)
     assert not (tmp_path / "small.h5").exists()
+    # too little even for one chunk's room: --force would not help, the chunk size would
+    room = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK).chunk_room_bytes
+    free["bytes"] = int(room * 0.9)
+    with pytest.raises(srtfs.errors.InputError, match=r"each chunk needs about .* free as it is written: lower "
+                                                      r"simulation.chunk_size"):
+        run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)

@@ -259,11 +259,11 @@ def test_a_canopy_open_on_the_pad_with_too_weak_a_motor_ends_there():
     # deployed at t = 0 under a motor of 0.9 times the weight (above its 0.87 along a 60° rail,
     # so it does start): the canopy's point mass, pushed straight up from rest, never leaves
     # the ground, which holds it while the motor burns; the flight ends there at burnout (it
-    # sank below the ground until max_time before)
+    # sank below the ground until max_time before), a flight that never left the rail
     weight_n = (8.0 + 0.4) * g_of(0.0)
     res = flightkit.run(devices=(("main", "time", 2.0, 0.0, 0.0, 0.0),), dry_mass_kg=8.0,
                         propellant_mass_kg=0.4, elevation_rad=np.radians(60.0),
                         veh_kw={"thrust": ((0.0, 0.9 * weight_n), (1.0, 0.9 * weight_n), (1.001, 0.0))})
-    assert res.status[0] == 0
+    assert res.status[0] == 2  # "never left the rail", as without the canopy
     np.testing.assert_allclose(res.events["landing_time_s"][0], 1.001, atol=0.011)
     assert res.events["apogee_agl_m"][0] < 1e-3

@@ -183,11 +183,12 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     units.update({name: FAILED_UNITS for name in failure_paths(cfg)})  # recovery.<name>.failed
     sim = cfg.simulation
     bound = budget.samples_bound(sim.max_time, sim.output_dt)
-    est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers)
+    bodies = len(cfg.stage_list())
+    est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers, bodies)
     refused = None if force else budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:  # sized again on the batch's first flights (most land long before max_time)
         est = budget.estimate(flights, keep, pilot_samples(cfg, seed, flights, bound), len(names), chunk_size,
-                              workers)
+                              workers, bodies)
         refused = budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:
         raise InputError(refused)

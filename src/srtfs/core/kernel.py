@@ -424,6 +424,8 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             code = (ign_code if ign_code != 0 else ST_OK) if apogee_done else ST_NO_APOGEE
             if seg < n_seg - 1 and apogee_done:  # (above the apogee; after a burnout that never came)
                 code = ign_code if ign_code != 0 else ST_NO_SEPARATION
+            if code == ST_OK and math.isnan(ev[I_RAIL_T]) and ev[I_APO_Z] < p.rail_length_m * se:
+                code = ST_RAIL  # a canopy opened on the rail, and the rocket never rose above it
             phase = DONE
         elif t_new >= max_time - TIME_TOL_S:
             code = ST_TIMEOUT if apogee_done else ST_NO_APOGEE

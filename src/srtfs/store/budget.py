@@ -33,6 +33,7 @@ class Estimate:
     disk_bytes: int
     memory_bytes: int
     samples: int
+    chunk_room_bytes: int = 0  # of disk_bytes: the free room the per-chunk check asks for at the end
 
 
 def samples_bound(max_time_s: float, output_dt_s: float) -> int:
@@ -41,22 +42,24 @@ def samples_bound(max_time_s: float, output_dt_s: float) -> int:
 
 
 def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int,
-             workers: int = 1) -> Estimate:
-    """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``."""
+             workers: int = 1, bodies: int = 1) -> Estimate:
+    """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``, for
+    each of its ``bodies`` (a multi-stage flight's stages)."""
     variables = len(TRAJECTORY_VARS)
-    per_flight = per_flight_bytes(params)
-    trajectories = keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
+    per_flight = per_flight_bytes(params) + (bodies - 1) * per_flight_bytes(0)
+    trajectories = bodies * keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
     history = variables * samples * 8 * HISTORY_FIELDS * 3  # /history, folded and pending sums
     chunk = min(chunk_size, flights)
-    # what the store ends with, and the room the per-chunk check (``check_room``) asks for
-    room = 2 * (min(chunk, keep) * samples * variables * 4 + chunk * per_flight
-                + variables * samples * 8 * HISTORY_FIELDS) + ROOM_MARGIN_BYTES
-    disk = max(flights * per_flight + trajectories + history, room)
+    # the last chunk is checked (``check_room``) with the rest of the store written: the store's
+    # size and that chunk's arrays, uncompressed
+    room = (bodies * min(chunk, keep) * samples * variables * 4 + chunk * per_flight
+            + variables * samples * 8 * HISTORY_FIELDS) + ROOM_MARGIN_BYTES
+    disk = flights * per_flight + trajectories + history + room
     in_flight = min(2 * max(1, workers), math.ceil(flights / max(1, chunk))) + 1
     per_chunk = (chunk * STATE_BYTES_PER_FLIGHT + min(chunk, keep) * samples * variables * 8
                  + variables * samples * 8 * HISTORY_FIELDS)
     memory = in_flight * per_chunk + history
-    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples)
+    return Estimate(int(disk * MARGIN), int(memory * MARGIN), samples, int(room))
 
 
 def per_flight_bytes(params: int) -> int:
@@ -92,6 +95,9 @@ def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True
     folder, free = free_bytes(out) if disk else (None, None)
     what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
     hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
+    if free is not None and est.chunk_room_bytes > free:  # --force cannot help: every chunk is checked
+        hint = (f"each chunk needs about {human(est.chunk_room_bytes)} free as it is written: lower "
+                "simulation.chunk_size or simulation.keep_trajectories, or raise output_dt")
     if free is not None and est.disk_bytes > free:
         return (f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
                 f"{folder} has {human(free)} free; {hint}")
@@ -136,11 +142,11 @@ def free_text(out: Path) -> str:
 
 
 def check_room(out: Path, chunk) -> None:
-    """DiskFull unless the store's folder has room for ``chunk`` twice over plus a margin, and
+    """DiskFull unless the store's folder has room for ``chunk`` (its arrays uncompressed) plus a margin, and
     the process's file-size limit (``ulimit -f``) lets the store grow as much: a write that
     meets a full disk can leave an HDF5 file unreadable, and one past the limit crashes HDF5
     itself (a segmentation fault in its flush), so the run stops first."""
-    need = 2 * chunk_bytes(chunk) + ROOM_MARGIN_BYTES
+    need = chunk_bytes(chunk) + ROOM_MARGIN_BYTES  # (uncompressed: more than gzip writes)
     allowed = size_limit_room(out)
     if allowed is not None and allowed < need:
         raise DiskFull(f"the file-size limit of this process (ulimit -f) leaves {Path(out)} "
