@@ -244,6 +244,19 @@ def test_dispersions_of_stage_keys():
             load(data)
 
 
+def test_a_top_level_stage_key_points_at_the_stages():
+    # a stages config has no top-level motor: a dispersion or a sweep of motor.* says where it is
+    from srtfs.config import with_values
+
+    data = stacked()
+    data["uncertainty"]["dispersions"]["motor.thrust_scale"] = {"distribution": "normal", "sigma": 0.02}
+    with pytest.raises(ConfigError, match=r"no top-level motor: give it per stage, as "
+                                          r"stages.<name>.motor.thrust_scale \(stages: booster, sustainer"):
+        load(data)
+    with pytest.raises(ConfigError, match=r"e.g. stages.sustainer.rocket.aerodynamics.cd_scale"):
+        with_values(load(stacked()), {"rocket.aerodynamics.cd_scale": 1.1})
+
+
 def test_a_percent_noise_spread_on_a_stages_config_is_refused_naming_it():
     # no top-level nominal to take the % of: exit 2 at load, not a crash in check or run
     data = stacked()

@@ -117,9 +117,10 @@ def test_times_outside_the_file_refused(tmp_path):
 
 def test_a_member_is_a_number_or_all(tmp_path):
     wk.write_json(tmp_path / "ens.json", wk.open_meteo(wk.hours(), members=range(3)))
-    atm = {"model": "forecast", "file": "ens.json", "time": "2026-06-20T02:00Z", "member": True}
-    with pytest.raises(ConfigError, match=r"atmosphere.member: expected an ensemble member number"):
-        _load(tmp_path, _tiny(atmosphere=atm))
+    for member in (True, -1, 1.5, "two"):
+        atm = {"model": "forecast", "file": "ens.json", "time": "2026-06-20T02:00Z", "member": member}
+        with pytest.raises(ConfigError, match=r"atmosphere.member: expected an ensemble member number >= 0"):
+            _load(tmp_path, _tiny(atmosphere=atm))
 
 
 def test_member_drawn_per_flight_at_the_right_rate(tmp_path):

@@ -147,14 +147,18 @@ def test_bad_open_meteo_files(tmp_path):
         else:
             with pytest.raises(FormatError, match=words):
                 read_forecast(path)
-    data = wk.open_meteo(wk.hours())
-    data["hourly"]["time"] = [t + "Z" for t in data["hourly"]["time"]]  # UTC marked: read as UTC, no warning
     import warnings
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        times = read_forecast(wk.write_json(tmp_path / "zulu.json", data)).times
-    np.testing.assert_array_equal(times, _om(tmp_path).times)
+    reference = _om(tmp_path).times
+    for mark, shift in (("Z", 0), ("+02:00", 7200)):  # times carrying their zone: no further offset
+        data = wk.open_meteo(wk.hours())
+        data["utc_offset_seconds"] = 7200  # (the local hours would be two ahead)
+        data["hourly"]["time"] = [str(np.datetime64(t) + np.timedelta64(shift, "s")) + mark
+                                  for t in data["hourly"]["time"]]
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            times = read_forecast(wk.write_json(tmp_path / "zoned.json", data)).times
+        np.testing.assert_array_equal(times, reference, err_msg=mark)
 
 
 def test_absurd_weather_values_are_refused_naming_them(tmp_path):

@@ -188,10 +188,12 @@ _FORECAST_SUFFIXES = (".json", ".nc", ".nc4", ".netcdf", ".cdf")
 
 
 def _member(value):
-    """``true``/``false`` are no member (pydantic would read them as 1 and 0)."""
-    if isinstance(value, bool):
-        raise ValueError(f"expected an ensemble member number (0: the control run) or 'all', got {value}")
-    return value
+    """'all' or a whole number ≥ 0 (``true``/``false`` are no member: pydantic read them as 1 and 0)."""
+    if value == "all" or (isinstance(value, int) and not isinstance(value, bool) and value >= 0):
+        return value
+    if isinstance(value, float) and value.is_integer() and value >= 0:
+        return int(value)
+    raise ValueError(f"expected an ensemble member number >= 0 (0: the control run) or 'all', got {value!r}")
 
 
 class Atmosphere(StrictModel):

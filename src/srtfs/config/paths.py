@@ -227,6 +227,18 @@ def numeric_paths(cfg) -> list[str]:
     return out
 
 
+def per_stage_hint(cfg, path: str) -> str | None:
+    """For ``rocket.*``/``motor.*`` on a stages config (which has no top-level rocket or motor):
+    where the key lives there instead, else None."""
+    stages = getattr(cfg, "stages", None)
+    section = path.split(".", 1)[0]
+    if not stages or section not in ("rocket", "motor"):
+        return None
+    names = [st.name for st in stages]
+    return (f"a stages config has no top-level {section}: give it per stage, as "
+            f"stages.<name>.{path} (stages: {', '.join(names)}; e.g. stages.{names[-1]}.{path})")
+
+
 def with_values(cfg, values: dict[str, Any]):
     """A re-validated copy of ``cfg`` with ``values`` (numbers in SI or strings with units).
 
@@ -244,6 +256,9 @@ def with_values(cfg, values: dict[str, Any]):
     values = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (str, list)) else v)
               for k, v in values.items()}  # numpy numbers (np.arange's) as Python's
     for dotted, value in values.items():
+        hint = per_stage_hint(cfg, dotted)
+        if hint is not None:
+            raise ConfigError(cfg.source_name, dotted, hint)
         if _schema_walk(dotted) is None or (
             dotted.startswith("recovery.") and dotted not in candidates
         ):

@@ -134,6 +134,11 @@ def _unknown_target(key: str, path: str, allowed, cfg=None) -> ValueError:
         if path.startswith(NOT_DISPERSIBLE):  # a key of the whole batch, not of a flight
             return ValueError(f"{key}: {path!r} is shared by every flight and cannot be dispersed "
                               "(sweep it with srtfs sweep --vary)")
+        from srtfs.config.paths import per_stage_hint
+
+        hint = per_stage_hint(cfg, path) if cfg is not None else None
+        if hint is not None:
+            return ValueError(f"{key}: {hint}")
         return ValueError(f"{key}: {path!r} is not set in this config; give it a value to disperse it")
     close = difflib.get_close_matches(path, list(allowed), n=3, cutoff=0.5)
     hint = f"; did you mean {', '.join(close)}?" if close else ""

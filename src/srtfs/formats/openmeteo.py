@@ -77,8 +77,16 @@ def _times(path: Path, data: dict) -> np.ndarray:
     raw = data["hourly"]["time"]
     if not isinstance(raw, list):
         raise FormatError(str(path), None, f"hourly.time: expected a list of times, got {type(raw).__name__}")
-    raw = [r[:-1] if isinstance(r, str) and r.endswith(("Z", "z")) else r for r in raw]  # (Z: UTC, as numpy reads it)
     units = (data.get("hourly_units") or {}).get("time", "iso8601")
+    zoned = any(isinstance(r, str) and re.search(r"(Z|z|[+-]\d\d:?\d\d)$", r.strip()) for r in raw)
+    if zoned:  # times that carry their zone (Z, +02:00) are UTC once converted: no offset to apply
+        from srtfs.formats.forecast import utc_time
+
+        try:
+            raw = [int(utc_time(r).astype("int64")) for r in raw]
+        except (ValueError, TypeError):
+            raise FormatError(str(path), None, "hourly.time: expected ISO 8601 times") from None
+        units = "unixtime"
     try:
         if units == "unixtime" or (raw and isinstance(raw[0], (int, float))):
             times = np.array(raw, dtype="int64").astype("datetime64[s]")
