@@ -218,3 +218,20 @@ def test_a_wind_key_the_wind_source_leaves_unused_gets_a_note(wind):
     data["wind"] = {"speed": "5 m/s", "direction": "270 deg"}
     cfg = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
     assert not [n for n in cfg.notes if "changes no flight" in n]
+
+
+def test_an_azimuth_dispersion_wraps_past_north():
+    # 359° ± 2°: draws past 360° point where they minus 360° do (it was refused, and optimize
+    # crashed on a candidate between 350° and 360°)
+    data = yaml.safe_load(SMALL.read_text())
+    data.pop("uncertainty", None)
+    data["wind"] = {"speed": "4 m/s", "direction": "200 deg", "profile": "constant"}
+    data["launch"]["azimuth"] = "359 deg"
+    data["uncertainty"] = {"dispersions": {"launch.azimuth": {"distribution": "choice", "values": [361.0]}}}
+    wrapped = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
+    data["launch"]["azimuth"] = "1 deg"
+    data.pop("uncertainty")
+    plain = load_config_text(yaml.safe_dump(data), base_dir=SMALL.parent, source_name=str(SMALL))
+    a, b = (srtfs.simulate(c, flights=1, seed=3).events for c in (wrapped, plain))
+    for name in ("apogee_agl_m", "landing_east_m", "landing_north_m"):
+        np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-6, err_msg=name)

@@ -101,13 +101,16 @@ def _support(spec, nominal) -> tuple[float, float, str] | None:
     return None
 
 
+WRAPPING = ("launch.azimuth",)  # an angle: a draw past 360° points where it minus 360° does
+
+
 def _check_range(cfg, path: str, spec, nominal, key: str) -> None:
     """Every draw of a dispersion must lie in the key's valid range (plausible.key_range)."""
     from srtfs.config.paths import quantity_unit
     from srtfs.config.plausible import key_range
 
     support = _support(spec, nominal)
-    if support is None:
+    if support is None or path in WRAPPING:
         return
     lo, hi, what = support
     valid = key_range(cfg, path)
