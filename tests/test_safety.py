@@ -336,3 +336,31 @@ def test_a_zone_s_hole_is_outside_it_and_its_edge_a_boundary():
     np.testing.assert_allclose(zones.edge_distance_m([200.0, 0.0], [0.0, 0.0], zone), [100.0, 100.0])
     # the centroid of the square with its hole taken out: (0·4e6 − 200·4e4) / (4e6 − 4e4)
     np.testing.assert_allclose(zones.centroid_m([zone]), (-200.0 * 4e4 / (4e6 - 4e4), 0.0), atol=1e-9)
+
+
+def test_a_disc_over_a_hole_reaches_outside_and_a_stray_hole_is_refused(tmp_path):
+    from srtfs.analysis import zones
+    from srtfs.errors import FormatError
+
+    def square(half, cx=0.0):
+        e = np.array([-half, half, half, -half]) + cx
+        n = np.array([-half, -half, half, half])
+        return e, n
+
+    lake = zones.Polygon("lake", *square(300.0), *square(300.0))
+    zone = zones.Polygon("z", *square(4000.0), *square(4000.0), holes=(lake,))
+    plain = zones.Polygon("z", *square(4000.0), *square(4000.0))
+    # a 2 km disc about a point 600 m from the lake's centre covers the whole lake: it reaches out
+    # by the lake's depth in from its shore at its centre, 300 m
+    np.testing.assert_allclose(zones.ring_excursion_m(600.0, 0.0, 2000.0, [zone]), 300.0, atol=1e-6)
+    assert zones.ring_excursion_m(600.0, 0.0, 2000.0, [plain]) == 0.0
+    assert zones.ring_excursion_m(2000.0, 2000.0, 500.0, [zone]) == 0.0  # a disc clear of the lake
+    ring = lambda lons, lats: " ".join(f"{a},{b}" for a, b in zip([*lons, lons[0]], [*lats, lats[0]], strict=True))
+    kml = tmp_path / "stray.kml"
+    kml.write_text('<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><name>box</name><Polygon>'
+                   f"<outerBoundaryIs><LinearRing><coordinates>{ring([0, 1, 1, 0], [0, 0, 1, 1])}"
+                   "</coordinates></LinearRing></outerBoundaryIs><innerBoundaryIs><LinearRing><coordinates>"
+                   f"{ring([5, 6, 6, 5], [0, 0, 1, 1])}</coordinates></LinearRing></innerBoundaryIs>"
+                   "</Polygon></Placemark></kml>")
+    with pytest.raises(FormatError, match="box, hole 1: an inner boundary .* must lie inside"):
+        zones.read_polygons(kml)

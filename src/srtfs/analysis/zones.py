@@ -11,6 +11,7 @@ Signed distance convention: positive inside a polygon, negative outside.
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
@@ -20,6 +21,7 @@ import numpy as np
 from srtfs.errors import FormatError
 
 RING_SAMPLES = 360  # points on a CEP ring when measuring its excursion outside a zone
+DISC_RADII, DISC_STRIDE = 8, 5  # with holes: the disc's inside on 7 circles of 72 points
 
 
 @dataclass(frozen=True)
@@ -91,6 +93,10 @@ def read_polygons(path: str | Path) -> list[Polygon]:
         holes = tuple(Polygon(f"{name}, hole {k + 1}", *_coordinates(ring.text, path))
                       for k, ring in enumerate(e for b in _children(poly, "innerBoundaryIs") for e in b.iter()
                                                if _local(e.tag) == "coordinates"))
+        for hole in holes:  # (planar in degrees: a hole is well inside a zone of a few km)
+            if not np.all(_in_ring(hole.lon_deg, hole.lat_deg, lon, lat)):
+                raise FormatError(path, None, f"{hole.name}: an inner boundary (a hole) must lie inside "
+                                  f"its polygon's outer boundary")
         polygons.append(Polygon(name, lon, lat, holes=holes))
     if not polygons:
         raise FormatError(path, None, "no Polygon in this KML file")
@@ -153,11 +159,20 @@ def signed_distance_m(east_m, north_m, poly: Polygon) -> np.ndarray:
 
 def ring_excursion_m(center_east_m: float, center_north_m: float, radius_m: float,
                      zone: list[Polygon]) -> float:
-    """How far the ring of ``radius_m`` reaches outside the union of the zone polygons (0 when
-    it lies inside): the largest distance of a ring point (or the centre) from the zone."""
+    """How far the disc of ``radius_m`` reaches outside the union of the zone polygons (0 when
+    it lies inside): the largest distance from the zone of a point of its ring or its centre,
+    and with holes of points inside the disc and of each hole's centre in it (a disc over a
+    lake reaches out by the lake's depth in from its shore)."""
     theta = np.linspace(0.0, 2.0 * np.pi, RING_SAMPLES, endpoint=False)
     x = np.append(center_east_m + radius_m * np.cos(theta), center_east_m)
     y = np.append(center_north_m + radius_m * np.sin(theta), center_north_m)
+    if any(poly.holes for poly in zone):  # the disc's inside too, and each hole's centre in it
+        r, a = np.meshgrid(radius_m * np.arange(1, DISC_RADII) / DISC_RADII, theta[::DISC_STRIDE])
+        x, y = np.append(x, center_east_m + (r * np.cos(a)).ravel()), np.append(y, center_north_m + (r * np.sin(a)).ravel())
+        for hole in (h for poly in zone for h in poly.holes):
+            _, hx, hy = _area_centroid(hole.east_m, hole.north_m)
+            if math.hypot(hx - center_east_m, hy - center_north_m) < radius_m:
+                x, y = np.append(x, hx), np.append(y, hy)
     depth = np.max([signed_distance_m(x, y, p) for p in zone], axis=0)  # best polygon per point
     return float(max(0.0, -depth.min()))
 
