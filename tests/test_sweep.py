@@ -309,3 +309,14 @@ def test_a_dispersion_clipped_at_a_point_is_a_note(tiny, tmp_path, capsys):
     assert ("note: point 1 (wind.speed=0): uncertainty.dispersions.wind.speed: its bounds moved with it "
             "to [-2, 2] and were clipped to the valid [0, 2] (m/s)") in err
     assert "point 2 (" not in err.replace("point 2/2", "")
+    # a key whose range excludes 0 (a drag area > 0): clipped just inside it, not to 0 and refused
+    from srtfs.config import with_values
+
+    data["recovery"][0]["cd_area"] = "4 m^2"
+    data["uncertainty"]["dispersions"]["recovery.drogue.cd_area"] = {"distribution": "uniform", "low": "3 m^2",
+                                                                      "high": "5 m^2"}
+    path.write_text(yaml.safe_dump(data))
+    moved = with_values(srtfs.load_config(path), {"recovery.drogue.cd_area": 0.5})
+    spec = moved.uncertainty.dispersions["recovery.drogue.cd_area"]
+    assert 0.0 < spec.low < 1e-300 and spec.high == 1.5
+    assert any("were clipped to the valid (0, 1.5] (m^2)" in n for n in moved.notes), moved.notes

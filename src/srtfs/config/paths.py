@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+import math
 import typing
 from collections.abc import Mapping
 from typing import Any
@@ -308,7 +309,9 @@ def _clip_bounds(raw: dict, valid) -> tuple[str, str] | None:
     if not all(isinstance(v, (int, float)) for v in (low, high)):
         return None
     was = f"[{float(low):g}, {float(high):g}]"
-    low, high = max(float(low), valid.low), min(float(high), valid.high)
+    inner_low = math.nextafter(valid.low, math.inf) if valid.low_open else valid.low  # (> 0: just above it)
+    inner_high = math.nextafter(valid.high, -math.inf) if valid.high_open else valid.high
+    low, high = max(float(low), inner_low), min(float(high), inner_high)
     if not low < high:
         return None
     changed = (low, high) != (raw["low"], raw["high"])
@@ -316,7 +319,9 @@ def _clip_bounds(raw: dict, valid) -> tuple[str, str] | None:
     for field in ("mean", "mode"):
         if isinstance(raw.get(field), (int, float)):
             raw[field] = min(max(float(raw[field]), low), high)
-    return (was, f"[{low:g}, {high:g}]") if changed else None
+    left = f"({valid.low:g}" if low == inner_low and valid.low_open else f"[{low:g}"  # (an open bound as such)
+    right = f"{valid.high:g})" if high == inner_high and valid.high_open else f"{high:g}]"
+    return (was, f"{left}, {right}") if changed else None
 
 
 def _percent(raw) -> bool:
