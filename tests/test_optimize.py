@@ -168,6 +168,7 @@ def test_newton_steps_land_on_a_reachable_target(tiny_cfg, evaluator):
                           elevation_deg=(80.0, 90.0), azimuth_deg=(0.0, 360.0), azimuth_step_deg=90.0)
     assert result["target_distance_m"] <= opt.AIM_TOL_M, result
     assert result["refine"]["converged"] and 1 <= result["refine"]["evaluations"] <= 8, result["refine"]
+    assert result["succeeded"] + sum(result["failures"].values()) == result["flights"]
     assert abs(result["best"]["launch.elevation"] - 83.3) < 0.2
     assert _bearing_gap_deg(result["best"]["launch.azimuth"], 121.7) < 1.0
 

@@ -99,13 +99,16 @@ class LandingEvaluator:
 
         cfg = with_values(self.cfg, {"launch.elevation": elevation_deg,
                                      "launch.azimuth": azimuth_deg})
+        from srtfs.analysis.stats import failure_breakdown
+
         res = simulate(cfg, flights=self.flights, seed=self.seed, workers=self.workers)
         try:
             zone = landing_zone(res, LEVELS)
+            failures = failure_breakdown(res)
         finally:
             res.close()  # the batch's temporary store is removed now, not at exit
         return {"mean_landing": zone["mean_landing"], "cep_m": zone["cep_m"],
-                "flights": zone["flights"]}
+                "flights": zone["flights"], "failures": failures}
 
 
 def score(objective: Objective, zone: dict) -> tuple[float, dict]:
@@ -356,4 +359,7 @@ def _in_range(key, elevation_deg, azimuth_deg) -> bool:
 
 
 def _entry(zone: dict, metrics: dict) -> dict:
-    return {"mean_landing": zone["mean_landing"], **metrics, "cep_m": zone["cep_m"]}
+    """A pointing's landing zone (of its successful flights: ``succeeded``) and its failures by
+    reason (an inhibited upper stage, a drawn failure: the zone leaves them out)."""
+    return {"mean_landing": zone["mean_landing"], **metrics, "cep_m": zone["cep_m"],
+            "succeeded": zone["flights"], "failures": zone.get("failures", {})}

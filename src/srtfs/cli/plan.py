@@ -268,6 +268,11 @@ def optimize(
         from srtfs.render.plan_kml import optimize_kml
 
         optimize_kml(kml, result, _site(cfg), objective, name=f"{cfg.name} optimize")
+    failed = result["flights"] - result["succeeded"]
+    if failed > 0:  # (on stderr with --json too: a pointing that loses flights is the team's to weigh)
+        reasons = ", ".join(f"{n} {why}" for why, n in result["failures"].items())
+        err_console.print(f"warning: at the best pointing {failed} of {result['flights']} flights failed "
+                          f"({reasons}); its landing zone is of the {result['succeeded']} others", markup=False)
     if as_json:
         _print_json(result)
         return
