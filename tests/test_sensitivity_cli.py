@@ -297,3 +297,28 @@ def test_no_numpy_warnings_for_too_few_flights(small, tmp_path):
     rc, out, err = cli("sensitivity", sparse, "--target", "main_time_s")
     assert rc == 0 and "warning" not in err, err
     assert "no spread (or too few flights) to analyse for main_time_s" in out
+
+
+def test_sensitivity_of_a_booster(tmp_path, capsys):
+    # --body: the booster's own landing, driven by its own chute's failures (which the top stage's
+    # landing knows nothing of)
+    import pathlib
+
+    import yaml
+
+    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
+    data = yaml.safe_load(config.read_text())
+    data["stages"][0]["recovery"][0]["failure_probability"] = 0.3
+    for stage in data["stages"]:
+        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(data))
+    store = tmp_path / "two.h5"
+    assert main(["run", str(path), "--flights", "120", "--workers", "1", "-o", str(store), "-q"]) == 0
+    capsys.readouterr()
+    assert main(["sensitivity", str(store), "--body", "booster", "--target", "landing_time_s", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    inputs = out["targets"]["landing_time_s"]["inputs"]
+    assert out["body"] == "booster"
+    assert max(inputs, key=lambda k: inputs[k]["share"] or 0.0) == "recovery.booster_chute.failed", inputs
+    assert main(["sensitivity", str(store), "--body", "nobody"]) == 2

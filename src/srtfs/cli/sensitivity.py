@@ -9,7 +9,7 @@ import typer
 from srtfs.cli.app import app, out_console
 from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
-from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open, _require_success
+from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open_body, _require_success, body_option
 
 
 @app.command()
@@ -21,6 +21,7 @@ def sensitivity(
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
     plot: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                              help="Also write a tornado chart of the shares."),
+    body: str | None = body_option(),
     overwrite: bool = OVERWRITE,
 ) -> None:
     """Each dispersed input's share of each target's variance: standardised regression
@@ -34,9 +35,11 @@ def sensitivity(
 
     chosen = check_targets(target)
     output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
-    res = _open(results)
+    res = _open_body(results, body)
     _require_success(res, results)
     out = analyse(res, chosen)
+    if body is not None:
+        out["body"] = body
     if plot is not None:
         from srtfs.render.sensitivity import tornado
 
@@ -46,6 +49,8 @@ def sensitivity(
         return
     from srtfs.render.sensitivity import sensitivity_tables
 
+    if body is not None:
+        out_console.print(f"body: {body}", markup=False)
     out_console.print(sensitivity_tables(out, ranked))
     if plot is not None:
         out_console.print(f"wrote {plot}")
