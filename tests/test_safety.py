@@ -355,7 +355,10 @@ def test_a_disc_over_a_hole_reaches_outside_and_a_stray_hole_is_refused(tmp_path
     np.testing.assert_allclose(zones.ring_excursion_m(600.0, 0.0, 2000.0, [zone]), 300.0, atol=1e-6)
     assert zones.ring_excursion_m(600.0, 0.0, 2000.0, [plain]) == 0.0
     assert zones.ring_excursion_m(2000.0, 2000.0, 500.0, [zone]) == 0.0  # a disc clear of the lake
-    ring = lambda lons, lats: " ".join(f"{a},{b}" for a, b in zip([*lons, lons[0]], [*lats, lats[0]], strict=True))
+
+    def ring(lons, lats):
+        return " ".join(f"{a},{b}" for a, b in zip([*lons, lons[0]], [*lats, lats[0]], strict=True))
+
     kml = tmp_path / "stray.kml"
     kml.write_text('<kml xmlns="http://www.opengis.net/kml/2.2"><Placemark><name>box</name><Polygon>'
                    f"<outerBoundaryIs><LinearRing><coordinates>{ring([0, 1, 1, 0], [0, 0, 1, 1])}"
