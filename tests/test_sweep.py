@@ -320,3 +320,17 @@ def test_a_dispersion_clipped_at_a_point_is_a_note(tiny, tmp_path, capsys):
     spec = moved.uncertainty.dispersions["recovery.drogue.cd_area"]
     assert 0.0 < spec.low < 1e-300 and spec.high == 1.5
     assert any("were clipped to the valid (0, 1.5] (m^2)" in n for n in moved.notes), moved.notes
+
+
+def test_a_sobol_sweep_says_how_many_flights_a_point_flies(tiny, tmp_path, capsys):
+    import yaml
+
+    data = yaml.safe_load(tiny.read_text())
+    data["uncertainty"]["design"] = "sobol"
+    path = tmp_path / "sobol.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["sweep", str(path), "--vary", "wind.speed=2,4", "--flights", "11", "--workers", "1",
+                 "-o", str(tmp_path / "s.h5"), "--json"]) == 0
+    captured = capsys.readouterr()
+    flown = json.loads(captured.out)["points"][0]["flights"]
+    assert "flies N·(D+2) = " in captured.err and f"= {flown} flights (asked 11)" in captured.err, captured.err

@@ -31,6 +31,14 @@ def _vary_texts(vary: list[str], extra: list[str]) -> list[str]:
                      "quote each one: --vary 'wind.speed=0:10:2 m/s'")
 
 
+def _sobol_note(cfg, flights: int | None) -> None:
+    """A Sobol design flies N·(D+2) flights a point or batch: said once, as `srtfs run` says it."""
+    if cfg.uncertainty.design == "sobol":
+        from srtfs.cli.run import _sobol_flights
+
+        _sobol_flights(cfg, flights or cfg.simulation.flights, quiet=False)
+
+
 def sweep_table(result: dict) -> Table:
     """Apogee mean ± 2σ, mean landing point, landing distance and CEP50/90 per point."""
     from srtfs.config import quantity_unit
@@ -100,6 +108,7 @@ def sweep(
     if len(grid) != len(texts):
         raise InputError("--vary: each key may be given once")
     cfg = load_config(config)
+    _sobol_note(cfg, flights)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
     inputs = [config, *config_files(cfg)]
     output_file(out, "-o", inputs=inputs, overwrite=overwrite or resume)
@@ -255,6 +264,7 @@ def optimize(
         raise InputError("--azimuth: a range spans at most 360°")
     lat_lon = parse_target(target) if target is not None else None
     cfg = load_config(config)
+    _sobol_note(cfg, flights)
     output_file(kml, "--kml", inputs=[config, keep_in, avoid, *config_files(cfg)],
                 overwrite=overwrite)
     if lat_lon is not None:
