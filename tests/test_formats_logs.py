@@ -93,6 +93,10 @@ def test_no_altitude_column_lists_header(tmp_path):
         ("time (s),alt (m)\nx,y\n", "no altitude column"),
         ("time (s),alt (m)\n1,0\n0.5,2\n", "time decreases"),
         ("", "empty"),
+        # logs a reader would misread: refused rather than read as metres and seconds
+        ("time (s),Altitude (ft MSL)\n0,5000\n1,5100\n", "is the altitude above sea level"),
+        ("time (s),Altitude (furlongs)\n0,0\n1,1\n", "unit 'furlongs' is not a length"),
+        ("time (s),altitude (m)\n0,0\n0,10\n0,20\n", "does not advance over the log's 3 rows"),
     ],
 )
 def test_log_errors(tmp_path, text, words):
@@ -272,16 +276,6 @@ def test_headers_as_exports_write_them(tmp_path, header, sep, scale):
     log = read_flight_log(_log(tmp_path, "\n".join([header, *rows]) + "\n"))
     np.testing.assert_allclose(log.time_s, [t for t, _ in FLIGHT], rtol=1e-12)
     np.testing.assert_allclose(log.altitude_m, [z for _, z in FLIGHT], rtol=1e-12, atol=1e-12)
-
-
-@pytest.mark.parametrize(("text", "words"), [
-    ("time (s),Altitude (ft MSL)\n0,5000\n1,5100\n", "is the altitude above sea level"),
-    ("time (s),Altitude (furlongs)\n0,0\n1,1\n", "unit 'furlongs' is not a length"),
-    ("time (s),altitude (m)\n0,0\n0,10\n0,20\n", "does not advance over the log's 3 rows"),
-])
-def test_logs_a_reader_would_misread_are_refused(tmp_path, text, words):
-    with pytest.raises(FormatError, match=words):
-        read_flight_log(_log(tmp_path, text))
 
 
 def test_comments_and_a_title_above_the_header(tmp_path):
