@@ -334,3 +334,31 @@ def test_a_sobol_sweep_says_how_many_flights_a_point_flies(tiny, tmp_path, capsy
     captured = capsys.readouterr()
     flown = json.loads(captured.out)["points"][0]["flights"]
     assert "flies N·(D+2) = " in captured.err and f"= {flown} flights (asked 11)" in captured.err, captured.err
+
+
+def test_a_multi_stage_sweep_reports_every_body(tmp_path, capsys):
+    # the booster's chute swept: the booster's landings move, the sustainer's do not
+    import pathlib
+
+    import yaml
+
+    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
+    data = yaml.safe_load(config.read_text())
+    data.pop("uncertainty")
+    for stage in data["stages"]:
+        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
+        for device in stage.get("recovery", []):
+            device.pop("failure_probability", None)
+        stage.get("ignition", {}).pop("failure_probability", None)
+    path = tmp_path / "two.yaml"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "b.h5"
+    assert main(["sweep", str(path), "--vary", "recovery.booster_chute.cd_area=0.8,1.6", "--flights", "3",
+                 "--workers", "1", "-o", str(out), "--json"]) == 0
+    points = json.loads(capsys.readouterr().out)["points"]
+    top = [p["mean_landing"]["east_m"] for p in points]
+    booster = [p["bodies"]["booster"]["mean_landing"]["east_m"] for p in points]
+    assert top[0] == top[1] and abs(booster[1] - booster[0]) > 10.0
+    store = srtfs.open_results(out.with_name("b_points") / "p0001.h5").body("booster")
+    ok = np.asarray(store.status) == 0
+    np.testing.assert_allclose(booster[1], np.mean(np.asarray(store.events["landing_east_m"])[ok]), rtol=1e-12)

@@ -152,13 +152,11 @@ def grid_points(vary: dict[str, list[float]]) -> list[dict[str, float]]:
     return [dict(zip(keys, combo, strict=True)) for combo in itertools.product(*vary.values())]
 
 
-def point_summary(results, vary_point: dict[str, float]) -> dict:
-    """One entry of ``{"points": [...]}`` (SPEC §4) from a point's results (NaN: no success)."""
+def _landings(results) -> dict:
+    """The successful flights' mean landing point, mean landing distance and CEP50/90."""
     from srtfs.analysis.cep import cep, level_key
-    from srtfs.analysis.stats import summary
 
     ok = np.asarray(results.status) == 0
-    apogee = summary(np.asarray(results.events["apogee_agl_m"], dtype=float)[ok])
     east = np.asarray(results.events["landing_east_m"], dtype=float)[ok]
     north = np.asarray(results.events["landing_north_m"], dtype=float)[ok]
     nan = float("nan")
@@ -169,14 +167,31 @@ def point_summary(results, vary_point: dict[str, float]) -> dict:
                 "cep_m": {level_key(p): nan for p in SWEEP_LEVELS}}
     distance = np.hypot(east, north)
     distance = distance[np.isfinite(distance)]
-    return {
+    return {"mean_landing": zone["mean_landing"],
+            "landing_distance_m": {"mean": float(distance.mean()) if distance.size else nan},
+            "cep_m": zone["cep_m"]}
+
+
+def point_summary(results, vary_point: dict[str, float]) -> dict:
+    """One entry of ``{"points": [...]}`` (SPEC §4) from a point's results (NaN: no success);
+    a multi-stage store adds ``bodies``: each lower body's succeeded flights and landings."""
+    from srtfs.analysis.stats import summary
+
+    ok = np.asarray(results.status) == 0
+    apogee = summary(np.asarray(results.events["apogee_agl_m"], dtype=float)[ok])
+    out = {
         "vary": {k: float(v) for k, v in vary_point.items()},
         "flights": int(ok.size), "succeeded": int(ok.sum()),
         "apogee_agl_m": {"mean": apogee["mean"], "std": apogee["std"]},
-        "mean_landing": zone["mean_landing"],
-        "landing_distance_m": {"mean": float(distance.mean()) if distance.size else nan},
-        "cep_m": zone["cep_m"],
+        **_landings(results),
     }
+    lower = list(getattr(results, "bodies", []))[1:]
+    if lower:
+        out["bodies"] = {}
+        for name in lower:
+            body = results.body(name)
+            out["bodies"][name] = {"succeeded": int(np.sum(np.asarray(body.status) == 0)), **_landings(body)}
+    return out
 
 
 def points_dir(out: Path) -> Path:
