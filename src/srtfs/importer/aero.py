@@ -17,7 +17,7 @@ import numpy as np
 from srtfs.core import barrowman as bm
 from srtfs.core.atmosphere import dynamic_viscosity_pa_s, standard_atmosphere
 from srtfs.formats.openrocket import Placed, Simulation, walk
-from srtfs.formats.openrocket.layout import fin_points, polygon_area_centroid, profile
+from srtfs.formats.openrocket.layout import fin_count, fin_points, polygon_area_centroid, profile
 
 # OpenRocket ExternalComponent.Finish: roughness in metres.
 FINISH_ROUGHNESS_M = {
@@ -105,7 +105,7 @@ def _nose(node: Placed, notes: list[str]) -> dict:
 
 def _fin_dict(node: Placed, body_radius_m: float, notes: list[str]) -> dict:
     part = node.part
-    count = int(part.number("fincount", part.number("instancecount", 1)))
+    count = fin_count(part)
     thickness = part.number("thickness")
     if part.kind == "trapezoidfinset":
         root, tip = part.number("rootchord"), part.number("tipchord")

@@ -21,9 +21,10 @@ from pathlib import Path
 
 import numpy as np
 
+from srtfs.config.models_stages import BROADSIDE_CD
 from srtfs.formats.openrocket import Placed, combine, stage_mass, walk
-from srtfs.formats.openrocket.layout import fin_points, polygon_area_centroid, profile
-from srtfs.formats.openrocket.mass import Body, overrides
+from srtfs.formats.openrocket.layout import fin_count, fin_points, polygon_area_centroid, profile
+from srtfs.formats.openrocket.mass import Body, outer_samples, overrides
 from srtfs.importer import aero, conditions
 from srtfs.importer.common import casing, motor_notes, the_mount, write_motor, write_table
 from srtfs.importer.motor import (
@@ -54,7 +55,6 @@ class StageRow:
 # silhouette (nose cones, transitions and body tubes: the integral of 2 r over their length)
 TUMBLE_CD_FINS, TUMBLE_CD_BODIES = 1.42, 0.56
 FIN_EFFICIENCY = (0.0, 0.5, 1.0, 1.41, 1.81, 1.73, 1.90, 1.85)  # by fin count; more than 7 take the last
-SILHOUETTE_SLICES = 128  # as OpenRocket integrates a body's planform
 
 
 def tumble_cd_area(tree: Placed) -> float:
@@ -62,13 +62,11 @@ def tumble_cd_area(tree: Placed) -> float:
     fins = bodies = 0.0
     for node in walk(tree):
         if node.kind.endswith("finset"):
-            count = int(node.part.number("fincount", node.part.number("instancecount", 1)))
+            count = fin_count(node.part)
             one_fin = polygon_area_centroid(fin_points(node.part))[0]
             fins += one_fin * FIN_EFFICIENCY[min(max(count, 0), len(FIN_EFFICIENCY) - 1)]
-        elif node.kind in ("nosecone", "transition", "bodytube"):
-            shape = profile(node.part)
-            xs = np.linspace(0.0, shape.length_m, SILHOUETTE_SLICES + 1)
-            radii = np.array([shape.radius_m(x) for x in xs])
+        elif node.kind in ("nosecone", "transition", "bodytube"):  # (as OpenRocket integrates a planform)
+            xs, radii = outer_samples(profile(node.part))
             bodies += float(np.sum((radii[:-1] + radii[1:]) * np.diff(xs)))  # ∫ 2 r dx, trapezoids
     return TUMBLE_CD_FINS * fins + TUMBLE_CD_BODIES * bodies
 
@@ -338,7 +336,7 @@ def build_stages(design, design_path, sim, config_id, flying, motors_dir, drag_f
                          "OpenRocket's tumble model (C_D 1.42 on the fins' side area times the "
                          "fin-count efficiency, 0.56 on the bodies' side silhouette), used while it "
                          "has no recovery open after separation; srtfs's broadside default would be "
-                         f"{1.2 * tree.length_m * diameter:.3g} m² (C_D 1.2 on length x diameter)")
+                         f"{BROADSIDE_CD * tree.length_m * diameter:.3g} m² (C_D {BROADSIDE_CD:g} on length x diameter)")
         entries.append(entry)
         rows.append(StageRow(name, tree.part.name, offset, rocket, motor, sep_text[k], ign_text[k]))
     notes.append("aerodynamics: each lower stage's tables are its stack's (that stage and every "

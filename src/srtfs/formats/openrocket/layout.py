@@ -318,6 +318,11 @@ def ring_radii_m(node: Placed) -> tuple[float, float]:
 ELLIPSE_POINTS = 31  # OpenRocket EllipticalFinSet.POINTS
 
 
+def fin_count(part: Part) -> int:
+    """The fins of a fin set (its ``fincount``, else its ``instancecount``, else one)."""
+    return int(part.number("fincount", part.number("instancecount", 1)))
+
+
 def fin_points(part: Part) -> list[tuple[float, float]]:
     """The outline of one fin from the root leading edge (x aft, y outward), root closing it."""
     kind = part.kind

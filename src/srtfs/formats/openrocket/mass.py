@@ -23,6 +23,7 @@ from srtfs.formats.openrocket.layout import (
     Placed,
     body_radius_at_m,
     end_radii_m,
+    fin_count,
     fin_points,
     is_filled,
     polygon_area_centroid,
@@ -74,6 +75,12 @@ def _ring(outer: float, inner: float, length: float, density: float, x0: float) 
     return Body(mass, x0 + length / 2, inertia)
 
 
+def outer_samples(prof) -> tuple[np.ndarray, np.ndarray]:
+    """(x, outer radius) at OpenRocket's ``DIVISIONS`` + 1 stations along a symmetric component."""
+    x = np.linspace(0.0, prof.length_m, DIVISIONS + 1)
+    return x, np.array([prof.radius_m(v) for v in x])
+
+
 def _symmetric(node: Placed) -> Body:
     """Shell (or filled solid) of revolution by OpenRocket's 128 frusta, plus shoulders."""
     part, prof = node.part, profile(node.part)
@@ -81,8 +88,7 @@ def _symmetric(node: Placed) -> Body:
     thickness, filled = part.number("thickness"), is_filled(part)
     bodies = []
     if length > 0:
-        x = np.linspace(0.0, length, DIVISIONS + 1)
-        r = np.array([prof.radius_m(v) for v in x])
+        x, r = outer_samples(prof)
         dx = np.diff(x)
         r1o, r2o = r[:-1], r[1:]
         height = thickness * np.hypot(r2o - r1o, dx) / dx
@@ -125,7 +131,7 @@ def _symmetric(node: Placed) -> Body:
 
 def _fins(node: Placed) -> Body:
     part = node.part
-    count = int(part.number("fincount", part.number("instancecount", 1)))
+    count = fin_count(part)
     thickness, density = part.number("thickness"), _density(node)
     section = CROSS_SECTION_VOLUME.get((part.text("crosssection") or "square").lower(), 1.0)
     area, cx, cy = polygon_area_centroid(fin_points(part))
