@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from srtfs.config import Config, get_path
-from srtfs.config.paths import in_schema
+from srtfs.config import Config
+from srtfs.config.paths import nominal as nominal_of
 from srtfs.core import atmosphere, propulsion
 from srtfs.core.engine import Settings
 from srtfs.core.vehicle import FlightParams, Vehicle, broadcast_params
@@ -151,15 +151,6 @@ def build_vehicle(cfg: Config, profiles=None) -> Vehicle:
     )
 
 
-def _nominal(cfg: Config, path: str):
-    if not in_schema(path):  # e.g. recovery.<name>.failed: a per-flight draw, never a field
-        return None
-    try:
-        return get_path(cfg, path)
-    except ConfigError:
-        return None
-
-
 def _sounding_layers(snd) -> np.ndarray:
     """A sounding's layers (4, L): geopotential base heights, lapse rates, base T and p."""
     h = atmosphere.geopotential_height_m(np.asarray(snd.height_m, float))
@@ -197,7 +188,7 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
     def v(path, default=None):
         if path in values:
             return np.asarray(values[path], float)
-        nominal = _nominal(cfg, path)
+        nominal = nominal_of(cfg, path)
         return default if nominal is None else nominal
 
     elev = v("site.elevation", 0.0)

@@ -94,10 +94,10 @@ def _spec_text(d: dict) -> str:
 def uncertainty_summary(cfg) -> dict:
     """Every dispersion and noise as resolved (SI values, the unit, the nominal it is about)."""
     from srtfs.config import quantity_unit
-    from srtfs.config.uncertainty import _nominal
+    from srtfs.config.paths import nominal as nominal_of
 
     def entry(spec, path, fields) -> dict:
-        nominal = _nominal(cfg, path)
+        nominal = nominal_of(cfg, path)
         out = {k: getattr(spec, k) for k in fields if getattr(spec, k) is not None}
         return {**out, "unit": quantity_unit(path) if quantity_unit(path) != "1" else "",
                 "nominal": float(nominal) if isinstance(nominal, int | float) else None}

@@ -109,7 +109,7 @@ class WindLevelsSpec(StrictModel):
 
 
 class Wind(StrictModel):
-    speed: Annotated[Speed, Field(ge=0.0), Plausible(high=200.0, unit="m/s")] = 0.0
+    speed: Annotated[Speed, Field(ge=0.0), Plausible(high=MAX_SPEED_MPS, unit="m/s")] = 0.0
     direction: Angle = 0.0
     reference_height: Annotated[Length, Field(gt=0.0), Plausible(high=1e5, unit="m")] = 10.0
     profile: Literal["constant", "power_law", "log_law", "table"] = "power_law"
@@ -201,7 +201,7 @@ class Atmosphere(StrictModel):
     sounding: FilePath | None = None
     file: FilePath | None = None
     time: Annotated[Any, BeforeValidator(_launch_time)] = None
-    member: Annotated[Literal["all"] | Annotated[int, Field(ge=0)], BeforeValidator(_member)] = 0
+    member: Annotated[Literal["all"] | int, BeforeValidator(_member)] = 0  # (``_member`` checks it)
     density_scale: Annotated[Dimensionless, Field(gt=0.0), Plausible(high=100.0)] = 1.0
     temperature_offset: Annotated[TemperatureDelta, Plausible(low=-200.0, high=200.0, unit="K")] = 0.0
     _sounding_data: object = PrivateAttr(default=None)

@@ -116,6 +116,17 @@ def in_schema(dotted: str) -> bool:
     return _schema_walk(dotted) is not None
 
 
+def nominal(cfg, dotted: str):
+    """The value at a dotted path, or None where the config sets none (a key outside the schema,
+    such as ``recovery.<name>.failed``, a per-flight draw: without ``get_path``'s did-you-mean)."""
+    if not in_schema(dotted):
+        return None
+    try:
+        return get_path(cfg, dotted)
+    except ConfigError:
+        return None
+
+
 def _unknown(dotted: str, candidates: list[str]) -> ConfigError:
     close = difflib.get_close_matches(dotted, candidates, n=3, cutoff=0.5)
     hint = f" (did you mean {', '.join(close)}?)" if close else ""

@@ -55,16 +55,6 @@ def _resolve_fields(spec, fields, marker, nominal, key: str) -> bool:
     return complete
 
 
-def _nominal(cfg, path: str):
-    from srtfs.config.paths import get_path
-    from srtfs.errors import ConfigError
-
-    try:
-        return get_path(cfg, path)
-    except ConfigError:
-        return None
-
-
 def _check_dispersion(spec, nominal, key: str) -> None:
     for field in SPREAD_FIELDS:
         value = getattr(spec, field)
@@ -167,7 +157,7 @@ def wind_source(cfg) -> str | None:
 SITE_AIR = ("site.temperature", "site.pressure", "site.relative_humidity")
 
 
-def _inert_wind(cfg, path: str, key: str, final: bool) -> None:
+def _changes_no_flight(cfg, path: str, key: str, final: bool) -> None:
     """A note (``srtfs check``, ``srtfs run``) for a dispersion or noise of a wind key the wind
     source leaves unused, or of the site's air under a sounding or forecast: it changes no flight."""
     notes = getattr(cfg, "_notes", None)
@@ -190,18 +180,19 @@ def resolve_uncertainty(cfg, final: bool) -> None:
     not yet read; the loader calls again with ``final=True`` once the files are attached.
     """
     from srtfs.config.paths import field_marker, numeric_paths
+    from srtfs.config.paths import nominal as nominal_of
 
     allowed = numeric_paths(cfg)
     for path, spec in cfg.uncertainty.dispersions.items():
         key = f"uncertainty.dispersions.{path}"
         if path not in allowed:
             raise _unknown_target(key, path, allowed, cfg)
-        _inert_wind(cfg, path, key, final)
+        _changes_no_flight(cfg, path, key, final)
         if path.endswith(".failure_probability"):
             raise ValueError(f"{key}: each flight already draws this failure with that probability; a "
                              "distribution over the probability flies as its mean: set the mean as "
                              f"{path} (or compare values with `srtfs sweep --vary {path}=...`)")
-        marker, nominal = field_marker(path), _nominal(cfg, path)
+        marker, nominal = field_marker(path), nominal_of(cfg, path)
         fields = (*LEVEL_FIELDS, *SPREAD_FIELDS, "values")
         done = _resolve_fields(spec, fields, marker, nominal, key)
         if not done and final:
@@ -213,8 +204,8 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         key = f"uncertainty.noise.{path}"
         if path not in NOISE_TARGETS:
             raise ValueError(f"{key}: per-step noise applies only to {', '.join(NOISE_TARGETS)}")
-        _inert_wind(cfg, path, key, final)
-        if not _resolve_fields(spec, SPREAD_FIELDS, field_marker(path), _nominal(cfg, path), key) and final:
+        _changes_no_flight(cfg, path, key, final)
+        if not _resolve_fields(spec, SPREAD_FIELDS, field_marker(path), nominal_of(cfg, path), key) and final:
             raise ValueError(f"{key}: '%' needs a nominal value, and this config sets no top-level {path} (a "
                              "stages config: each stage has its own); give the spread as a number (1 % of a "
                              "scale is 0.01)")

@@ -331,12 +331,12 @@ FAR_KM = 150.0  # the grid point of the coarsest ensemble (1°) lies within ≈ 
 def _near_the_site(p: Path, fc, latitude_deg: float, longitude_deg: float) -> None:
     """A forecast downloaded for another place is refused (a netCDF grid is interpolated to the
     site and refuses a site outside it; a JSON holds one grid point)."""
+    from srtfs.geo import WGS84
+
     lat0, lon0 = fc.latitude_deg, fc.longitude_deg
     if not (math.isfinite(lat0) and math.isfinite(lon0)):
         return
-    p1, p2 = math.radians(lat0), math.radians(latitude_deg)
-    a = math.sin((p2 - p1) / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(math.radians(longitude_deg - lon0) / 2) ** 2
-    km = 2.0 * 6371.0 * math.asin(min(1.0, math.sqrt(a)))
+    km = WGS84.inv(lon0, lat0, longitude_deg, latitude_deg)[2] / 1000.0
     if km > FAR_KM:
         raise FormatError(str(p), None, f"is a forecast for {lat0:.6g}, {lon0:.6g}, {km:,.0f} km from the site "
                           f"({latitude_deg:.6g}, {longitude_deg:.6g}); download it with the site's "

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.errors import FormatError
+from srtfs.formats.sounding import PLAUSIBLE
 from srtfs.formats.tables import read_lines, split_row, to_float
 
 # Column names accepted for each quantity (first word of the header cell, lower case).
@@ -128,7 +129,7 @@ def read_wind_levels(path: str | Path) -> WindLevels:
     return WindLevels(data[:, 0], data[:, 1], data[:, 2] % 360.0, data[:, 3], source=str(path))
 
 
-MAX_SPEED_MPS = 200.0  # as a weather file's wind (``sounding.PLAUSIBLE``) and wind.speed
+MAX_SPEED_MPS = PLAUSIBLE["wind speed"][1]  # a weather file's bound, for levels and tables too
 
 
 def check_levels(altitude_m, speed_mps, intensity) -> tuple[int, str] | None:
