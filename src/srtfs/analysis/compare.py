@@ -93,12 +93,13 @@ def compare_log(results, log) -> dict:
     t = np.asarray(log.time_s, dtype=float)
     z = np.asarray(log.altitude_m, dtype=float)
     good = np.isfinite(t) & np.isfinite(z)
+    source = getattr(log, "source", "flight log")
     if not good.any():
-        raise InputError(f"{getattr(log, 'source', 'flight log')}: no finite altitude sample")
+        raise InputError(f"{source}: no finite altitude sample")
     rows = np.flatnonzero(good)
     i = int(rows[np.argmax(z[good])])
     if i == rows[-1]:  # a download cut short, or a log of the ascent alone
-        raise InputError(f"{getattr(log, 'source', 'flight log')}: holds no apogee: its highest altitude, "
+        raise InputError(f"{source}: holds no apogee: its highest altitude, "
                          f"{z[i]:.1f} m, is its last sample (t = {t[i]:g} s), the rocket still climbing")
     out = compare_apogee(results, float(z[i]))
     out["apogee_time_s"] = compare_values(_successful(results, "apogee_time_s"), float(t[i]))

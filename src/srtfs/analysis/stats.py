@@ -90,6 +90,11 @@ def failure_breakdown(results) -> dict[str, int]:
             for i in order}
 
 
+def failure_text(counts: dict[str, int]) -> str:
+    """'2 never left the rail, 1 non-finite state' (``failure_breakdown``'s counts)."""
+    return ", ".join(f"{n} {reason}" for reason, n in counts.items())
+
+
 def history_envelope(results, var: str) -> dict:
     """{time_s, mean, std, min, max, count} of ``var`` over every flight still flying."""
     hist = results.history

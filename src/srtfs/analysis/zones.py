@@ -204,11 +204,13 @@ def centroid_m(polygons: list[Polygon]) -> tuple[float, float]:
     for p in polygons:
         area, cx, cy = _area_centroid(p.east_m, p.north_m)
         area = abs(area)
-        for hole in p.holes:
+        moment_x, moment_y = area * cx, area * cy
+        for hole in p.holes:  # (each inside its polygon: read_polygons refuses one that is not)
             a, hx, hy = _area_centroid(hole.east_m, hole.north_m)
-            a = min(abs(a), 0.999 * area) if area > 0 else 0.0
-            cx, cy, area = (area * cx - a * hx) / (area - a), (area * cy - a * hy) / (area - a), area - a
-        weights.append(area if area > 0 else 1e-9)
+            area, moment_x, moment_y = area - abs(a), moment_x - abs(a) * hx, moment_y - abs(a) * hy
+        if area > 0:
+            cx, cy = moment_x / area, moment_y / area
+        weights.append(max(area, 1e-9))  # (a degenerate polygon: its vertices' mean, no weight)
         cxs.append(cx)
         cys.append(cy)
     return float(np.average(cxs, weights=weights)), float(np.average(cys, weights=weights))

@@ -278,11 +278,13 @@ def optimize(
         from srtfs.render.plan_kml import optimize_kml
 
         optimize_kml(kml, result, _site(cfg), objective, name=f"{cfg.name} optimize")
-    failed = result["flights"] - result["succeeded"]
+    failed = sum(result["failures"].values())  # (a Sobol batch flies more than result["flights"])
     if failed > 0:  # (on stderr with --json too: a pointing that loses flights is the team's to weigh)
-        reasons = ", ".join(f"{n} {why}" for why, n in result["failures"].items())
-        err_console.print(f"warning: at the best pointing {failed} of {result['flights']} flights failed "
-                          f"({reasons}); its landing zone is of the {result['succeeded']} others", markup=False)
+        from srtfs.analysis.stats import failure_text
+
+        err_console.print(f"warning: at the best pointing {failed} of {failed + result['succeeded']} flights "
+                          f"failed ({failure_text(result['failures'])}); its landing zone is of the "
+                          f"{result['succeeded']} others", markup=False)
     if as_json:
         _print_json(result)
         return

@@ -46,8 +46,6 @@ def _open(path: pathlib.Path):
 
 def _say_incomplete(res, path) -> None:
     """A warning (stderr) that the numbers come from part of the batch: an interrupted run."""
-    from srtfs.cli.app import err_console
-
     flown = np.asarray(res.flown)
     if 0 < flown.sum() < flown.size:
         err_console.print(f"warning: {path} is incomplete: {int(flown.sum())} of {flown.size} "
@@ -150,16 +148,16 @@ def require_flown(res, path) -> None:
 
 
 def _require_success(res, path) -> None:
-    from srtfs.analysis.stats import failure_breakdown
+    from srtfs.analysis.stats import failure_breakdown, failure_text
 
     status = np.asarray(res.status)
     if not np.any(status == 0):
         require_flown(res, path)
         unflown = int(np.sum(~np.asarray(res.flown)))
-        reasons = [f"{n} {r}" for r, n in failure_breakdown(res).items()]
-        reasons += [f"{unflown} not flown yet"] if unflown else []
+        reasons = ", ".join(filter(None, [failure_text(failure_breakdown(res)),
+                                          f"{unflown} not flown yet" if unflown else ""]))
         raise RunError(f"{path}: no successful flight among {status.size}"
-                       + (f" ({', '.join(reasons)})" if reasons else ""))
+                       + (f" ({reasons})" if reasons else ""))
 
 
 def _kml_body(res, name: str | None, levels) -> dict:

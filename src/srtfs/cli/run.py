@@ -132,15 +132,16 @@ def run(
     criteria = _until(until) if until else None
     scheduler_address(scheduler)
     if resume:
+        given = load_config(config) if config is not None else None
         if out is None:
-            if config is None:
+            if given is None:
                 raise InputError("--resume needs the store: srtfs run CONFIG -o OUT.h5 --resume")
-            out = Path(f"{load_config(config).name}.h5")
+            out = Path(f"{given.name}.h5")
         with StoreWriter.resume(out, flights=flights, seed=seed, repair_now=False) as w:
             total, start_done = w.flights, w.done_flights
             stored = w.attrs.get("until")
             stored_config = w.attrs.get("config_yaml")
-        if config is not None and load_config(config).resolved_yaml() != stored_config:
+        if given is not None and given.resolved_yaml() != stored_config:
             err_console.print(f"warning: {config} differs from the config {out} was started with; a "
                               "resume flies the stored one (a new run of CONFIG needs --overwrite)", markup=False)
         if stored:  # an interrupted --until run goes on converging on its own criteria
@@ -211,7 +212,7 @@ def _all_failed(path: Path) -> None:
 
     if any_succeeded(path):
         return
-    from srtfs.analysis.stats import failure_breakdown
+    from srtfs.analysis.stats import failure_breakdown, failure_text
     from srtfs.errors import RunError
 
     res = open_results(path)
@@ -220,7 +221,7 @@ def _all_failed(path: Path) -> None:
         from srtfs.core.records import STATUS_CODES
 
         counts = failure_breakdown(res)
-        reasons = ", ".join(f"{n} {r}" for r, n in counts.items())
+        reasons = failure_text(counts)
         numerical = next(iter(counts), None) == STATUS_CODES[ST_NAN]  # the most frequent reason
         hint = ("a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them; "
                 "`srtfs check` warns of steps too long") if numerical else \

@@ -57,11 +57,12 @@ def sweep_kml(path, result: dict, site: dict, name: str = "srtfs sweep") -> path
 
 def _polygons_folder(kml, polygons, title: str, rgb) -> None:
     folder = kml.newfolder(name=title)
+    def ring(p):  # closed, counter-clockwise
+        return _ccw(np.append(p.lon_deg, p.lon_deg[0]), np.append(p.lat_deg, p.lat_deg[0]))
+
     for p in polygons:
-        ring = _ccw(np.append(p.lon_deg, p.lon_deg[0]), np.append(p.lat_deg, p.lat_deg[0]))
-        pol = _polygon(folder, p.name, ring, rgb)
-        pol.innerboundaryis = [_ccw(np.append(h.lon_deg, h.lon_deg[0]), np.append(h.lat_deg, h.lat_deg[0]))[::-1]
-                               for h in p.holes]  # (a hole's ring runs the other way)
+        pol = _polygon(folder, p.name, ring(p), rgb)
+        pol.innerboundaryis = [ring(h)[::-1] for h in p.holes]  # (a hole's ring runs the other way)
 
 
 def optimize_kml(path, result: dict, site: dict, objective, name: str = "srtfs optimize"

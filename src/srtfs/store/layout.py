@@ -203,8 +203,6 @@ def create_history(f: h5py.File) -> None:
             create_history_stat(sub, stat, units)
 
 
-
-
 def body_names(attrs, groups=()) -> list[str]:
     """The root attr ``bodies`` (JSON list, top stage first); a store written before
     multi-stage runs holds one body, ``"rocket"``. ``groups``: body groups found in /events."""
