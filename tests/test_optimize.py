@@ -17,7 +17,7 @@ from srtfs import geo
 from srtfs.analysis import optimize as opt
 from srtfs.analysis import zones
 from srtfs.cli import main
-from srtfs.errors import FormatError, InputError
+from srtfs.errors import FormatError, InputError, RunError
 
 # The same small rocket as tests/test_sweep.py: wind 6 m/s FROM the east (90°), the config's
 # rail points north at 85°: a cross wind. Drift under the drogue carries it ~200 m west.
@@ -262,3 +262,83 @@ def test_both_angles_fixed_has_nothing_to_refine(tiny_cfg, evaluator):
     result = opt.optimize(tiny_cfg, objective, evaluator=evaluator, elevation_deg=(80.0, 80.0),
                           azimuth_deg=(90.0, 90.0))
     assert result["refine"] == {"evaluations": 0, "converged": True, "limit": opt.REFINE_EVALUATIONS}
+
+
+# --- multi-stage: every body that comes down ---------------------------------------------------
+
+def _zone(east_m: float, north_m: float, ring_m: float, flights: int = 5) -> dict:
+    return {"mean_landing": {"east_m": east_m, "north_m": north_m}, "cep_m": {"99": ring_m},
+            "flights": flights, "failures": {}}
+
+
+def test_keep_in_and_avoid_weigh_the_worst_body():
+    # the sustainer's CEP99 ring (radius 50 m about the zone's centre) fits in a 400 m square;
+    # the booster's (50 m about 1000 m east) is 850 m out of it: the pointing is 850 m outside
+    batch = {**_zone(0.0, 0.0, 50.0), "body": "sustainer", "bodies": {"booster": _zone(1000.0, 0.0, 50.0)}}
+    zone = opt.Objective("keep_in", 0.0, 0.0, None, [_square(200.0)])
+    value, metrics = opt.score(zone, batch)
+    np.testing.assert_allclose(metrics["excursion_m"], 1000.0 + 50.0 - 200.0, rtol=1e-3)
+    assert metrics["bodies"]["sustainer"]["excursion_m"] == 0.0
+    assert value >= opt.KEEP_IN_WEIGHT * 800.0
+    only_top = opt.Objective("keep_in", 0.0, 0.0, None, [_square(200.0)], body="sustainer")
+    assert opt.score(only_top, batch)[1]["excursion_m"] == 0.0
+    # a hazard under the booster's landings: overlapped by 250 m (its centre 200 m inside + 50 m)
+    hazard = opt.Objective("avoid", polygons=[_square(200.0, 1000.0)])
+    np.testing.assert_allclose(opt.score(hazard, batch)[1]["clearance_m"], -250.0, atol=1e-9)
+    # a body without a successful landing has no ring to weigh; aimed at, it is an error
+    batch["bodies"]["booster"] = {**_zone(math.nan, math.nan, math.nan, 0), "mean_landing": None, "cep_m": None}
+    assert opt.score(zone, batch)[1]["excursion_m"] == 0.0
+    with pytest.raises(RunError, match="booster: no successful landing"):
+        opt.score(opt.Objective("target", 0.0, 0.0, body="booster"), batch)
+
+
+@pytest.fixture(scope="module")
+def two_stage(tmp_path_factory):
+    """configs/two_stage.yaml without its dispersions and drawn failures (every flight lands)."""
+    import yaml
+
+    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
+    data = yaml.safe_load(config.read_text())
+    data.pop("uncertainty")
+    for stage in data["stages"]:
+        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
+        for device in stage.get("recovery", []):
+            device.pop("failure_probability", None)
+        stage.get("ignition", {}).pop("failure_probability", None)
+    path = tmp_path_factory.mktemp("two") / "two.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_optimize_on_stages_scores_every_body(two_stage, tmp_path, capsys):
+    """keep-in: a zone about the sustainer's landing that the booster misses: the command's
+    excursion is the booster's; --target with --body aims the booster."""
+    fixed = ["--elevation", "87", "--azimuth", "90", "--flights", "3", "--workers", "1", "--json"]
+    assert main(["optimize", str(two_stage), "--target", "32.99,-106.97", *fixed]) == 0
+    first = json.loads(capsys.readouterr().out)
+    top, booster = first["bodies"]["sustainer"], first["bodies"]["booster"]
+    assert first["body"] == "sustainer" and top["succeeded"] == booster["succeeded"] == 3
+    assert first["mean_landing"] == top["mean_landing"]
+    # the booster comes down short of the sustainer, downwind (east) of the pad
+    assert 200.0 < top["mean_landing"]["east_m"] - booster["mean_landing"]["east_m"]
+    site = (32.99, -106.97)
+    kml = _write_kml(tmp_path / "zone.kml", site, [(top["mean_landing"]["east_m"],
+                                                     top["mean_landing"]["north_m"], 2.0 * top["cep_m"]["99"])])
+    assert main(["optimize", str(two_stage), "--keep-in", str(kml), *fixed]) == 0
+    kept = json.loads(capsys.readouterr().out)
+    assert kept["bodies"]["sustainer"]["excursion_m"] == 0.0 < kept["bodies"]["booster"]["excursion_m"]
+    assert kept["excursion_m"] == kept["bodies"]["booster"]["excursion_m"]
+    assert main(["optimize", str(two_stage), "--keep-in", str(kml), *fixed[:-1]]) == 0
+    text = capsys.readouterr().out
+    assert "best: booster" in text and "every body's (sustainer, booster) CEP99 ring" in text
+    assert "m outside the zone (the booster's)" in text
+    assert main(["optimize", str(two_stage), "--keep-in", str(kml), "--body", "sustainer", *fixed]) == 0
+    assert json.loads(capsys.readouterr().out)["excursion_m"] == 0.0
+    lat, lon = geo.enu_to_geodetic(*site, booster["mean_landing"]["east_m"], booster["mean_landing"]["north_m"])
+    aim = f"{float(np.ravel(lat)[0])},{float(np.ravel(lon)[0])}"
+    assert main(["optimize", str(two_stage), "--target", aim, "--body", "booster", *fixed]) == 0
+    aimed = json.loads(capsys.readouterr().out)
+    assert aimed["body"] == "booster" and aimed["target_distance_m"] < 1.0
+    assert aimed["mean_landing"] == aimed["bodies"]["booster"]["mean_landing"]
+    assert main(["optimize", str(two_stage), "--target", aim, "--body", "payload", *fixed]) == 2
+    assert "--body: the config has no body named 'payload' (bodies: sustainer, booster)" in capsys.readouterr().err

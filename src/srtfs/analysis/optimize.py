@@ -8,6 +8,10 @@ Objectives (each a number to minimise):
   (the tie-break once the ring is inside);
 - ``avoid``: minus the clearance between the CEP99 ring and the nearest hazard polygon.
 
+On a multi-stage config a keep-in or avoid objective is about every body that comes down (the
+worst body's excursion or clearance counts), a target about the top stage; ``Objective.body``
+names one body instead (``--body``).
+
 Search: a coarse grid (azimuth every ``azimuth_step_deg``, elevation at the range's ends and
 middle), then a bounded Nelder–Mead refinement from the best grid point. Every candidate flies
 the same seed, so flight i has the same random draws everywhere (common random numbers) and the
@@ -22,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srtfs.analysis import zones
-from srtfs.errors import InputError
+from srtfs.errors import InputError, RunError
 
 DEFAULT_FLIGHTS = 100  # per candidate unless given: at most simulation.flights
 ZONE_LEVEL = 99  # the CEP ring a keep-in / avoid objective is about
@@ -45,6 +49,7 @@ class Objective:
     target_north_m: float = float("nan")
     target_deg: tuple[float, float] | None = None  # (latitude, longitude) for --target
     polygons: list = field(default_factory=list)  # zones.Polygon with east_m/north_m
+    body: str | None = None  # the one body scored (None: every body for keep_in/avoid, the top for target)
 
 
 def _site(cfg) -> dict:
@@ -52,8 +57,19 @@ def _site(cfg) -> dict:
             "elevation_m": cfg.site.elevation}
 
 
-def target_objective(cfg, latitude_deg: float, longitude_deg: float) -> Objective:
-    """Bring the mean landing point close to (latitude_deg, longitude_deg)."""
+def check_body(cfg, body: str | None) -> str | None:
+    """``body`` if the config has a body of that name (InputError listing them), else None."""
+    if body is None:
+        return None
+    names = [stage.name for stage in reversed(cfg.stage_list())]  # top stage first, as stores list them
+    if body not in names:
+        raise InputError(f"--body: the config has no body named {body!r} (bodies: {', '.join(names)})")
+    return body
+
+
+def target_objective(cfg, latitude_deg: float, longitude_deg: float, body: str | None = None) -> Objective:
+    """Bring the mean landing point (of the top stage, or ``body``) close to (latitude_deg,
+    longitude_deg)."""
     from srtfs import geo
     from srtfs.analysis.safety import check_lat_lon
 
@@ -62,16 +78,37 @@ def target_objective(cfg, latitude_deg: float, longitude_deg: float) -> Objectiv
     east, north = geo.geodetic_to_enu(site["latitude_deg"], site["longitude_deg"],
                                       latitude_deg, longitude_deg)
     return Objective("target", float(np.ravel(east)[0]), float(np.ravel(north)[0]),
-                     (float(latitude_deg), float(longitude_deg)))
+                     (float(latitude_deg), float(longitude_deg)), body=check_body(cfg, body))
 
 
-def zone_objective(cfg, kind: str, kml_path) -> Objective:
-    """``keep_in`` or ``avoid`` the polygons of a KML file."""
+def zone_objective(cfg, kind: str, kml_path, body: str | None = None) -> Objective:
+    """``keep_in`` or ``avoid`` the polygons of a KML file, with every body (or ``body``)."""
     if kind not in ("keep_in", "avoid"):
         raise ValueError(f"kind must be keep_in or avoid, got {kind!r}")
+    body = check_body(cfg, body)
     polygons = zones.to_enu(zones.read_polygons(kml_path), _site(cfg))
     east, north = zones.centroid_m(polygons) if kind == "keep_in" else (math.nan, math.nan)
-    return Objective(kind, east, north, None, polygons)
+    return Objective(kind, east, north, None, polygons, body)
+
+
+def _body_zone(results) -> dict:
+    """A body's landing zone (of its successful flights) and its failures by reason; a body
+    without one successful landing has ``flights`` 0 and no zone."""
+    from srtfs.analysis.cep import landing_zone
+    from srtfs.analysis.stats import failure_breakdown
+
+    failures = failure_breakdown(results)
+    if not np.any((np.asarray(results.status) == 0)
+                  & np.isfinite(np.asarray(results.events["landing_east_m"], dtype=float))):
+        return {"mean_landing": None, "cep_m": None, "flights": 0, "failures": failures}
+    zone = landing_zone(results, LEVELS)
+    return {"mean_landing": zone["mean_landing"], "cep_m": zone["cep_m"], "flights": zone["flights"],
+            "failures": failures}
+
+
+def zone_of(zone: dict, body: str | None) -> dict:
+    """The landing zone of ``body`` (None: the top stage) in a ``LandingEvaluator`` batch."""
+    return zone if body is None or body == zone["body"] else zone["bodies"][body]
 
 
 class LandingEvaluator:
@@ -93,37 +130,60 @@ class LandingEvaluator:
         return self.memo[k]
 
     def _fly(self, elevation_deg: float, azimuth_deg: float) -> dict:
+        """The top stage's landing zone, with ``body`` its name and ``bodies`` every lower
+        body's (a multi-stage config)."""
         from srtfs.analysis.cep import landing_zone
         from srtfs.config import with_values
         from srtfs.runner import simulate
 
         cfg = with_values(self.cfg, {"launch.elevation": elevation_deg,
                                      "launch.azimuth": azimuth_deg})
-        from srtfs.analysis.stats import failure_breakdown
-
         res = simulate(cfg, flights=self.flights, seed=self.seed, workers=self.workers)
         try:
-            zone = landing_zone(res, LEVELS)
-            failures = failure_breakdown(res)
+            landing_zone(res, LEVELS)  # (no successful top-stage landing: RunError, as before)
+            zone = {**_body_zone(res), "body": res.top_body,
+                    "bodies": {name: _body_zone(res.body(name)) for name in res.bodies[1:]}}
         finally:
             res.close()  # the batch's temporary store is removed now, not at exit
-        return {"mean_landing": zone["mean_landing"], "cep_m": zone["cep_m"],
-                "flights": zone["flights"], "failures": failures}
+        return zone
+
+
+def scored_bodies(objective: Objective, zone: dict) -> list[str]:
+    """The bodies whose rings an objective weighs: ``objective.body``, else the top stage for a
+    target and every body for a keep-in or avoid (a booster must come down inside the zone too)."""
+    if objective.body is not None:
+        return [objective.body]
+    return [zone["body"]] + ([] if objective.kind == "target" else list(zone["bodies"]))
 
 
 def score(objective: Objective, zone: dict) -> tuple[float, dict]:
-    """(value to minimise, metrics) of a landing zone under the objective."""
-    east, north = zone["mean_landing"]["east_m"], zone["mean_landing"]["north_m"]
-    radius_m = zone["cep_m"][str(ZONE_LEVEL)]
+    """(value to minimise, metrics) of a batch's landing zones under the objective. A keep-in or
+    avoid over several bodies counts the worst one; ``bodies`` has each one's measure. A body
+    without a successful landing has no ring to weigh."""
+    aimed = zone_of(zone, objective.body)
+    if not aimed["flights"]:
+        raise RunError(f"{objective.body}: no successful landing to compute a landing zone from")
+    east, north = aimed["mean_landing"]["east_m"], aimed["mean_landing"]["north_m"]
     distance_m = math.hypot(east - objective.target_east_m, north - objective.target_north_m)
     if objective.kind == "target":
-        return distance_m, {"target_distance_m": distance_m}
+        return distance_m, {"target_distance_m": distance_m,
+                            "bodies": {objective.body or zone["body"]: {"target_distance_m": distance_m}}}
+    measure = zones.ring_excursion_m if objective.kind == "keep_in" else zones.ring_clearance_m
+    per_body = {}
+    for name in scored_bodies(objective, zone):
+        body = zone_of(zone, name)
+        if body["flights"]:
+            ring = (body["mean_landing"]["east_m"], body["mean_landing"]["north_m"],
+                    body["cep_m"][str(ZONE_LEVEL)])
+            per_body[name] = measure(*ring, objective.polygons)
+    key = "excursion_m" if objective.kind == "keep_in" else "clearance_m"
+    metrics = {"bodies": {name: {key: v} for name, v in per_body.items()}}
     if objective.kind == "keep_in":
-        excursion_m = zones.ring_excursion_m(east, north, radius_m, objective.polygons)
+        excursion_m = max(per_body.values())
         return (KEEP_IN_WEIGHT * excursion_m + distance_m,
-                {"target_distance_m": distance_m, "excursion_m": excursion_m})
-    clearance_m = zones.ring_clearance_m(east, north, radius_m, objective.polygons)
-    return -clearance_m, {"target_distance_m": None, "clearance_m": clearance_m}
+                {"target_distance_m": distance_m, "excursion_m": excursion_m, **metrics})
+    clearance_m = min(per_body.values())
+    return -clearance_m, {"target_distance_m": None, "clearance_m": clearance_m, **metrics}
 
 
 def parse_range(text: str, option: str, low: float, high: float) -> tuple[float, float]:
@@ -205,15 +265,16 @@ def _refine(f, start, elevation_deg, azimuth_deg, step_deg, evaluations: int) ->
 
 
 def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
-         evaluations: int) -> tuple[int, bool]:
+         evaluations: int, body: str | None = None) -> tuple[int, bool]:
     """Newton steps on the mean landing point toward ``aim`` (east, north m) in tilt coordinates,
     the Jacobian fitted to the pointings ``flown`` so far and updated by Broyden's rule; stops
     within 0.5 m of the aim, on a step below 0.001°, or after ``evaluations`` batches. The
     landing point is a smooth, nearly linear function of the tilt (common random numbers), so
     a few batches land on the aim where a simplex creeps along the objective's cone. Returns
-    (the batches flown, whether the landing point reached the aim)."""
+    (the batches flown, whether the landing point reached the aim). ``body``: whose landing
+    point (None: the top stage's)."""
     def landing(key) -> np.ndarray:
-        m = evaluator(*key)["mean_landing"]
+        m = zone_of(evaluator(*key), body)["mean_landing"]
         return np.array([m["east_m"], m["north_m"]])
 
     x, at = _tilt(start), landing(start)
@@ -323,7 +384,8 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         aimed, reached = _aim(evaluator, value, best, np.array([objective.target_east_m,
                                                                objective.target_north_m]),
                               list(scores), elevation_deg, azimuth_deg,
-                              max(refine_evaluations // 2, refine_evaluations - POLISH_EVALUATIONS))
+                              max(refine_evaluations // 2, refine_evaluations - POLISH_EVALUATIONS),
+                              objective.body)
         best = min(scores, key=lambda k: scores[k][0])
         elev_step = min(elev_step, 2.0 * AIMED_SIMPLEX_DEG) if aimed else elev_step
     if reached and objective.kind == "target":  # on the target: nothing left to refine
@@ -337,11 +399,11 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]
     best = min(searched, key=lambda k: scores[k][0])
     baseline = {"launch.elevation": baseline_key[0], "launch.azimuth": baseline_key[1],
-                **_entry(evaluator(*baseline_key), scores[baseline_key][1])}
+                **_entry(evaluator(*baseline_key), scores[baseline_key][1], objective.body)}
     return {
         "objective": objective.kind,
         "best": {"launch.elevation": best[0], "launch.azimuth": best[1]},
-        **_entry(evaluator(*best), scores[best][1]),
+        **_entry(evaluator(*best), scores[best][1], objective.body),
         "evaluated": len(scores),
         "refine": {**refined, "limit": int(refine_evaluations)},
         "flights": evaluator.flights,
@@ -358,8 +420,22 @@ def _in_range(key, elevation_deg, azimuth_deg) -> bool:
     return elevation_deg[0] - tol <= elev <= elevation_deg[1] + tol and inside_azimuth
 
 
-def _entry(zone: dict, metrics: dict) -> dict:
-    """A pointing's landing zone (of its successful flights: ``succeeded``) and its failures by
-    reason (an inhibited upper stage, a drawn failure: the zone leaves them out)."""
-    return {"mean_landing": zone["mean_landing"], **metrics, "cep_m": zone["cep_m"],
-            "succeeded": zone["flights"], "failures": zone.get("failures", {})}
+def _entry(zone: dict, metrics: dict, body: str | None = None) -> dict:
+    """A pointing's landing zone of ``body`` (None: the top stage; of its successful flights:
+    ``succeeded``) and its failures by reason (an inhibited upper stage, a drawn failure: the
+    zone leaves them out). A multi-stage batch adds ``body`` (that name) and ``bodies``: every
+    body's zone and failures, top stage first, with its measure where the objective weighs it."""
+    aimed = zone_of(zone, body)
+    weighed = metrics.get("bodies", {})
+    metrics = {k: v for k, v in metrics.items() if k != "bodies"}
+    out = {"mean_landing": aimed["mean_landing"], **metrics, "cep_m": aimed["cep_m"],
+           "succeeded": aimed["flights"], "failures": aimed["failures"]}
+    if zone["bodies"]:
+        out["body"] = body or zone["body"]
+        out["bodies"] = {}
+        for name in (zone["body"], *zone["bodies"]):
+            one = zone_of(zone, name)
+            out["bodies"][name] = {"mean_landing": one["mean_landing"], "cep_m": one["cep_m"],
+                                   "succeeded": one["flights"], "failures": one["failures"],
+                                   **weighed.get(name, {})}
+    return out

@@ -183,11 +183,17 @@ def optimize_table(result: dict) -> Table:
     heads = ["", "elev. (°)", "azim. (°)", "east (m)", "north (m)", "CEP50 (m)", "CEP90 (m)", "CEP99 (m)",
              _metric_name(result)]
     base = result["baseline"]
-    rows = [[label, f"{point['launch.elevation']:.2f}", f"{point['launch.azimuth']:.2f}",
-             _fmt(entry["mean_landing"]["east_m"]), _fmt(entry["mean_landing"]["north_m"]),
-             *(_fmt(entry["cep_m"][k]) for k in ("50", "90", "99")),
-             _fmt(_metric(entry, result["objective"]), 1)]
-            for label, point, entry in (("best", result["best"], result), ("config", base, base))]
+    rows = []
+    for label, point, entry in (("best", result["best"], result), ("config", base, base)):
+        angles = [f"{point['launch.elevation']:.2f}", f"{point['launch.azimuth']:.2f}"]
+        # a multi-stage config: a row per body (its measure where the objective weighs it)
+        bodies = entry.get("bodies") or {None: entry}
+        for name, one in bodies.items():
+            where = one["mean_landing"]
+            rows.append([label if name is None else f"{label}: {name}", *angles,
+                         *((_fmt(None),) * 2 if where is None else (_fmt(where["east_m"]), _fmt(where["north_m"]))),
+                         *(_fmt((one["cep_m"] or {}).get(k)) for k in ("50", "90", "99")),
+                         _fmt(_metric(one, result["objective"]), 1)])
     return _number_table(f"Rail pointing ({result['objective'].replace('_', '-')}; east, north: the "
                          "mean landing point)", heads, rows)
 
@@ -198,13 +204,36 @@ def _metric_name(result: dict) -> str:
 
 
 def _metric(entry: dict, kind: str):
-    return entry[{"target": "target_distance_m", "keep_in": "excursion_m",
-                  "avoid": "clearance_m"}[kind]]
+    """The objective's measure of a pointing or of one of its bodies (None: a body it does not weigh)."""
+    return entry.get({"target": "target_distance_m", "keep_in": "excursion_m",
+                      "avoid": "clearance_m"}[kind])
+
+
+def _worst(entry: dict, kind: str) -> str:
+    """' (the booster's)': the body whose ring sets a keep-in's or avoid's measure of a pointing,
+    when several count."""
+    weighed = {name: _metric(one, kind) for name, one in entry.get("bodies", {}).items()
+               if _metric(one, kind) is not None}
+    if len(weighed) < 2:
+        return ""
+    worst = (max if kind == "keep_in" else min)(weighed, key=weighed.get)
+    return f" (the {worst}'s)"
 
 
 def _verdict(result: dict) -> str:
     kind = result["objective"]
     best, base = _metric(result, kind), _metric(result["baseline"], kind)
+    if kind != "target" and result.get("bodies"):
+        weighed = [n for n, one in result["bodies"].items() if _metric(one, kind) is not None]
+        if len(weighed) > 1:
+            whose = f"every body's ({', '.join(weighed)}) CEP99 ring"
+            if kind == "keep_in":
+                where = "inside the zone" if best == 0 else f"{best:,.0f} m outside the zone{_worst(result, kind)}"
+                return (f"{whose} {where} (config's pointing: {base:,.0f} m outside{_worst(result['baseline'], kind)}); "
+                        f"mean landing of the {result['body']} {result['target_distance_m']:,.0f} m from "
+                        "the zone's centroid")
+            return (f"{whose} clears the hazards by {best:,.0f} m{_worst(result, kind)} (config's pointing: "
+                    f"{base:,.0f} m{_worst(result['baseline'], kind)}; negative means overlap)")
     if kind == "target":
         return (f"lands {best:,.0f} m from the target, {base - best:,.0f} m closer than the "
                 f"config's pointing ({base:,.0f} m)")
@@ -214,6 +243,20 @@ def _verdict(result: dict) -> str:
                 f"mean landing {result['target_distance_m']:,.0f} m from the zone's centroid")
     return (f"CEP99 ring clears the hazards by {best:,.0f} m (config's pointing: "
             f"{base:,.0f} m; negative means overlap)")
+
+
+def _warn_lost(result: dict) -> None:
+    """On stderr (with --json too: a pointing that loses flights is the team's to weigh): the
+    flights the best pointing lost, of every body of a multi-stage config."""
+    from srtfs.analysis.stats import failure_text
+
+    for name, entry in (result.get("bodies") or {None: result}).items():
+        failed = sum(entry["failures"].values())  # (a Sobol batch flies more than result["flights"])
+        if failed > 0:
+            whose = "flights" if name is None else f"flights of the {name}"
+            err_console.print(f"warning: at the best pointing {failed} of {failed + entry['succeeded']} "
+                              f"{whose} failed ({failure_text(entry['failures'])}); its landing zone "
+                              f"is of the {entry['succeeded']} others", markup=False)
 
 
 @app.command()
@@ -242,6 +285,10 @@ def optimize(
     workers: int | None = typer.Option(None, "--workers", min=1, help="Threads of the flight kernel (default: the cores)."),
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the best zone and the target/zones."),
+    body: str | None = typer.Option(None, "--body", metavar="NAME",
+                                    help="Score only this body of a multi-stage config (default: "
+                                         "the top stage for --target, every body for --keep-in "
+                                         "and --avoid)."),
     as_json: bool = typer.Option(False, "--json", help="Print only the result object."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing --kml file."),
 ) -> None:
@@ -268,9 +315,9 @@ def optimize(
     output_file(kml, "--kml", inputs=[config, keep_in, avoid, *config_files(cfg)],
                 overwrite=overwrite)
     if lat_lon is not None:
-        objective = opt.target_objective(cfg, *lat_lon)
+        objective = opt.target_objective(cfg, *lat_lon, body=body)
     else:
-        objective = opt.zone_objective(cfg, "keep_in" if keep_in else "avoid", keep_in or avoid)
+        objective = opt.zone_objective(cfg, "keep_in" if keep_in else "avoid", keep_in or avoid, body=body)
     result = opt.optimize(cfg, objective, elevation_deg, azimuth_deg, flights=flights, seed=seed,
                           workers=workers, azimuth_step_deg=azimuth_step,
                           refine_evaluations=refine)
@@ -278,13 +325,7 @@ def optimize(
         from srtfs.render.plan_kml import optimize_kml
 
         optimize_kml(kml, result, _site(cfg), objective, name=f"{cfg.name} optimize")
-    failed = sum(result["failures"].values())  # (a Sobol batch flies more than result["flights"])
-    if failed > 0:  # (on stderr with --json too: a pointing that loses flights is the team's to weigh)
-        from srtfs.analysis.stats import failure_text
-
-        err_console.print(f"warning: at the best pointing {failed} of {failed + result['succeeded']} flights "
-                          f"failed ({failure_text(result['failures'])}); its landing zone is of the "
-                          f"{result['succeeded']} others", markup=False)
+    _warn_lost(result)
     if as_json:
         _print_json(result)
         return

@@ -65,6 +65,18 @@ def _polygons_folder(kml, polygons, title: str, rgb) -> None:
         pol.innerboundaryis = [ring(h)[::-1] for h in p.holes]  # (a hole's ring runs the other way)
 
 
+def _body_rings(folder, site, entry: dict, label: str, rgb=None) -> None:
+    """A pointing's rings: of its one body, or of every body of a multi-stage config that landed."""
+    bodies = entry.get("bodies")
+    if not bodies:
+        _zone_rings(folder, site, entry["mean_landing"], entry["cep_m"], label, rgb)
+        return
+    for name, one in bodies.items():
+        if one["mean_landing"] is not None:
+            _zone_rings(folder.newfolder(name=name), site, one["mean_landing"], one["cep_m"],
+                        f"{label} {name}", rgb)
+
+
 def optimize_kml(path, result: dict, site: dict, objective, name: str = "srtfs optimize"
                  ) -> pathlib.Path:
     """The best pointing's landing zone, the config pointing's, and the target or zones."""
@@ -82,11 +94,11 @@ def optimize_kml(path, result: dict, site: dict, objective, name: str = "srtfs o
     best = result["best"]
     folder = kml.newfolder(name=(f"Best: elevation {best['launch.elevation']:.1f}°, "
                                  f"azimuth {best['launch.azimuth']:.1f}°"))
-    _zone_rings(folder, site, result["mean_landing"], result["cep_m"], "best")
+    _body_rings(folder, site, result, "best")
     base = result["baseline"]
     folder = kml.newfolder(name=(f"Config pointing: elevation {base['launch.elevation']:.1f}°, "
                                  f"azimuth {base['launch.azimuth']:.1f}°"))
-    _zone_rings(folder, site, base["mean_landing"], base["cep_m"], "config", BASELINE_RGB)
+    _body_rings(folder, site, base, "config", BASELINE_RGB)
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path
