@@ -168,3 +168,26 @@ def test_a_run_whose_flights_all_blew_up_points_at_the_step(tmp_path):
     with pytest.raises(RunError, match=r"every flight failed \(10 non-finite state.*\); a smaller "
                                        r"simulation.dt, or simulation.integrator: rkf45-adaptive"):
         _all_failed(path)
+
+
+def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
+    # tiny.yaml's motor burns 1.1 s; a drogue timed at 0.5 s opens while it burns: the flights are
+    # "ok", but under the canopy the thrust is pushed along the path (docs/physics.md), so say so
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    early = text.replace("deploy: apogee, delay: 1 s", "deploy: time, time: 0.5 s")
+    assert early != text
+    (tmp_path / "early.yaml").write_text(early, encoding="utf-8")
+    out = tmp_path / "early.h5"
+    assert main(["run", str(tmp_path / "early.yaml"), "-o", str(out), "--flights", "4", "-q",
+                 "--workers", "1"]) == 0
+    err = capsys.readouterr().err
+    assert re.search(r"warning: in 4 of 4 flights the drogue opened while its motor burned "
+                     r"\(from 0\.50 s; burnout at 1\.1\d s\)", err), err
+    from srtfs.analysis.stats import opened_under_thrust
+
+    hit = opened_under_thrust(srtfs.open_results(out))
+    assert hit["rocket"]["flights"] == 4 and hit["rocket"]["earliest_s"] == 0.5
+    (tmp_path / "late.yaml").write_text(text, encoding="utf-8")  # at apogee + 1 s: nothing to say
+    assert main(["run", str(tmp_path / "late.yaml"), "-o", str(tmp_path / "late.h5"), "--flights", "2",
+                 "-q", "--workers", "1"]) == 0
+    assert "opened while" not in capsys.readouterr().err

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from srtfs.core.records import STATUS_CODES
+from srtfs.core.records import STATUS_CODES, STATUS_NOT_FLOWN
 from srtfs.errors import InputError
 
 # The events SPEC §4 lists first, in this order; any other finite event follows.
@@ -107,3 +107,36 @@ def history_envelope(results, var: str) -> dict:
     out = {"time_s": time_s[:n]}
     out.update({k: v[:n] for k, v in stats.items()})
     return out
+
+
+def opened_under_thrust(results) -> dict[str, dict]:
+    """Per body: the flights whose drogue or main opened before that body's motor burned out
+    (``drogue_time_s`` or ``main_time_s`` < ``burnout_time_s``), as {"flights", "of", "device",
+    "earliest_s", "burnout_s"} (the earliest such opening, the median burnout of those flights);
+    bodies without one are left out. Under a canopy the flight engine pushes a burning motor's
+    thrust along the flight path (docs/physics.md), a rough model of such a flight."""
+    found = {}
+    for name in results.bodies:
+        body = results.body(name)
+        ev = body.events
+        if "burnout_time_s" not in ev:
+            continue
+        burnout = np.asarray(ev["burnout_time_s"], dtype=float)
+        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
+        early = {}
+        for device in ("drogue", "main"):
+            key = f"{device}_time_s"
+            if key in ev:
+                opened = np.asarray(ev[key], dtype=float)
+                with np.errstate(invalid="ignore"):
+                    early[device] = flown & np.isfinite(opened) & (opened < burnout)
+        hit = np.logical_or.reduce(list(early.values())) if early else np.zeros(0, bool)
+        if not hit.any():
+            continue
+        times = [np.asarray(ev[f"{d}_time_s"], dtype=float)[m] for d, m in early.items() if m.any()]
+        first = np.concatenate(times)
+        found[name] = {
+            "flights": int(hit.sum()), "of": int(flown.sum()),
+            "device": " or ".join(d for d, m in early.items() if m.any()),
+            "earliest_s": float(first.min()), "burnout_s": float(np.median(burnout[hit]))}
+    return found

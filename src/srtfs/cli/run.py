@@ -188,7 +188,23 @@ def run(
         from srtfs.runner import interrupted_at_the_end
 
         raise interrupted_at_the_end(total, out) from None
+    _opened_under_thrust(path)
     _all_failed(path)
+
+
+def _opened_under_thrust(path: Path) -> None:
+    """Warn (with --quiet and --json too) of canopies that opened while their motor burned."""
+    from srtfs.analysis.stats import opened_under_thrust
+    from srtfs.store import open_results
+
+    res = open_results(path)
+    for name, hit in opened_under_thrust(res).items():
+        whose = "the " if len(res.bodies) == 1 else f"the {name}'s "
+        err_console.print(
+            f"warning: in {hit['flights']} of {hit['of']} flights {whose}{hit['device']} opened while its "
+            f"motor burned (from {hit['earliest_s']:.2f} s; burnout at {hit['burnout_s']:.2f} s): the "
+            "thrust then pushes along the flight path, a rough model of such a flight; a later "
+            "deployment (recovery.*.deploy, delay) avoids it", markup=False)
 
 
 def _resume_safely(resume: bool, out: Path, fly):
