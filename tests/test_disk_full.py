@@ -131,11 +131,11 @@ def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monke
     cfg.simulation.keep_trajectories = FLIGHTS
     sim = cfg.simulation
     bound = budget.samples_bound(sim.max_time, sim.output_dt)
-    pilot = pilot_samples(cfg, sim.seed, FLIGHTS, bound)
-    assert pilot < bound / 2
+    pilot, mean = pilot_samples(cfg, sim.seed, FLIGHTS, bound)
+    assert mean <= pilot < bound / 2
     params = len(cfg.uncertainty.dispersions)
     crude = budget.estimate(FLIGHTS, FLIGHTS, bound, params, CHUNK).disk_bytes
-    measured = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK).disk_bytes
+    measured = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK, mean_samples=mean).disk_bytes
     usage = collections.namedtuple("usage", "total used free")
     free = {"bytes": int((crude * measured) ** 0.5)}
     monkeypatch.setattr(budget.shutil, "disk_usage", lambda path: usage(10**12, 0, free["bytes"]))
@@ -149,7 +149,7 @@ def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monke
         run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)
     assert not (tmp_path / "small.h5").exists()
     # too little even for one chunk's room: --force would not help, the chunk size would
-    room = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK).chunk_room_bytes
+    room = budget.estimate(FLIGHTS, FLIGHTS, pilot, params, CHUNK, mean_samples=mean).chunk_room_bytes
     free["bytes"] = int(room * 0.9)
     with pytest.raises(srtfs.errors.InputError, match=r"each chunk needs about .* free as it is written: lower "
                                                       r"simulation.chunk_size"):

@@ -187,8 +187,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers, bodies)
     refused = None if force else budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:  # sized again on the batch's first flights (most land long before max_time)
-        est = budget.estimate(flights, keep, pilot_samples(cfg, seed, flights, bound), len(names), chunk_size,
-                              workers, bodies)
+        longest, mean = pilot_samples(cfg, seed, flights, bound)
+        est = budget.estimate(flights, keep, longest, len(names), chunk_size, workers, bodies, mean)
         refused = budget.refusal(out, est, flights, keep, disk=not memory)
     if refused is not None:
         raise InputError(refused)

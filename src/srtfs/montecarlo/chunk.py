@@ -66,15 +66,29 @@ PILOT_FLIGHTS = 8  # flown to size a run whose max_time bound would not fit (``p
 PILOT_HEADROOM = 1.25  # the run's flights may fly this much longer than the pilot's longest
 
 
-def pilot_samples(cfg: Config, seed: int, flights: int, bound: int) -> int:
+def pilot_samples(cfg: Config, seed: int, flights: int, bound: int) -> tuple[int, int]:
     """The output samples to size the store for, from the batch's first flights (flown here,
-    not stored): their longest plus a quarter, at most the max_time bound. The run's per-chunk
-    room check still guards what the estimate misses (docs/store.md)."""
+    not stored): (their longest, the mean length of a body's trajectory), each plus a quarter,
+    at most the max_time bound. A kept trajectory's samples after its landing are NaN, which
+    the store's compression all but removes, so the store is sized on the mean and a chunk's
+    arrays on the longest. The run's per-chunk room check still guards what the estimate
+    misses (docs/store.md)."""
     n = min(PILOT_FLIGHTS, flights)
     pilot = fly_chunk(ChunkTask(cfg, seed, 0, 0, n, keep_trajectories=n))
-    longest = int(np.flatnonzero(pilot.history.count)[-1]) + 1 if pilot.history.count.any() else bound
-    for body in pilot.bodies.values():
-        for track in body.trajectories.values():
-            finite = np.flatnonzero(np.isfinite(track).any(axis=0))
-            longest = max(longest, int(finite[-1]) + 1 if finite.size else 0)
-    return min(bound, math.ceil(PILOT_HEADROOM * longest))
+    lengths = [_flown_samples(pilot.trajectories)]
+    lengths += [_flown_samples(body.trajectories) for body in pilot.bodies.values()]
+    flown = np.concatenate(lengths)
+    if not flown.any():
+        return bound, bound
+    return (min(bound, math.ceil(PILOT_HEADROOM * int(flown.max()))),
+            min(bound, math.ceil(PILOT_HEADROOM * float(flown.mean()))))
+
+
+def _flown_samples(trajectories: dict) -> np.ndarray:
+    """Per kept row: the samples up to its last finite one (0 for a row never sampled)."""
+    tracks = [np.isfinite(t) for t in trajectories.values()]
+    if not tracks:
+        return np.zeros(0, int)
+    finite = np.logical_or.reduce(tracks)
+    last = finite.shape[1] - np.argmax(finite[:, ::-1], axis=1)
+    return np.where(finite.any(axis=1), last, 0)

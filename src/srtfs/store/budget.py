@@ -26,6 +26,7 @@ STATE_BYTES_PER_FLIGHT = 4096  # engine arrays per flight of a chunk (k x N floa
 HISTORY_FIELDS = 5  # mean/std/min/max/count and the five accumulator sums
 MARGIN = 1.1  # headroom on top of the estimate
 ROOM_MARGIN_BYTES = 2_000_000  # HDF5's own records, the history written at the end
+NAN_SHRINK = 256  # the NaN after a kept trajectory's landing: gzip's limit is ~1000x, counted as 256x
 
 
 @dataclass(frozen=True)
@@ -42,18 +43,22 @@ def samples_bound(max_time_s: float, output_dt_s: float) -> int:
 
 
 def estimate(flights: int, keep: int, samples: int, params: int, chunk_size: int,
-             workers: int = 1, bodies: int = 1) -> Estimate:
+             workers: int = 1, bodies: int = 1, mean_samples: int | None = None) -> Estimate:
     """Disk and memory of a run of ``flights`` keeping ``keep`` trajectories of ``samples``, for
-    each of its ``bodies`` (a multi-stage flight's stages)."""
+    each of its ``bodies`` (a multi-stage flight's stages); ``mean_samples`` (default
+    ``samples``): the mean length of a body's trajectory before its landing (the rest, NaN up
+    to the chunk's longest, is what compression all but removes)."""
     variables = len(TRAJECTORY_VARS)
+    flown = samples if mean_samples is None else min(samples, mean_samples)
     per_flight = per_flight_bytes(params) + (bodies - 1) * per_flight_bytes(0)
-    trajectories = bodies * keep * samples * variables * 4 * TRAJECTORY_COMPRESSION
+    track_bytes = variables * 4 * (flown + (samples - flown) / NAN_SHRINK)  # a kept row, uncompressed
+    trajectories = bodies * keep * track_bytes * TRAJECTORY_COMPRESSION
     history = variables * samples * 8 * HISTORY_FIELDS * 3  # /history, folded and pending sums
     chunk = min(chunk_size, flights)
     # the last chunk is checked (``check_room``) with the rest of the store written: the store's
     # size and that chunk's arrays, uncompressed
-    room = (bodies * min(chunk, keep) * samples * variables * 4 + chunk * per_flight
-            + variables * samples * 8 * HISTORY_FIELDS) + ROOM_MARGIN_BYTES
+    room = int(bodies * min(chunk, keep) * track_bytes + chunk * per_flight
+               + variables * samples * 8 * HISTORY_FIELDS) + ROOM_MARGIN_BYTES
     disk = flights * per_flight + trajectories + history + room
     in_flight = min(2 * max(1, workers), math.ceil(flights / max(1, chunk))) + 1
     per_chunk = (chunk * STATE_BYTES_PER_FLIGHT + min(chunk, keep) * samples * variables * 8
@@ -114,8 +119,9 @@ class DiskFull(Exception):
 
 
 def chunk_bytes(chunk) -> int:
-    """The bytes a flown chunk adds to its store at most (uncompressed; trajectories as the
-    float32 the store keeps them in)."""
+    """The bytes a flown chunk adds to its store at most: its arrays uncompressed, the
+    trajectories' finite samples as the float32 the store keeps them in and their NaN (after
+    each flight's landing, up to the chunk's longest) at ``NAN_SHRINK`` times less."""
     tracks = [*chunk.trajectories.values()]
     arrays = [*chunk.events.values(), *chunk.params.values(), chunk.status]
     for body in getattr(chunk, "bodies", {}).values():
@@ -123,7 +129,9 @@ def chunk_bytes(chunk) -> int:
         arrays += [*body.events.values(), body.status]
     history = chunk.history
     arrays += [history.count, history.total, history.total_sq, history.minimum, history.maximum]
-    return int(sum(np.asarray(a).size * 4 for a in tracks) + sum(np.asarray(a).nbytes for a in arrays))
+    finite = sum(int(np.count_nonzero(np.isfinite(a))) for a in tracks)
+    padding = sum(np.asarray(a).size for a in tracks) - finite
+    return int(4 * (finite + padding / NAN_SHRINK) + sum(np.asarray(a).nbytes for a in arrays))
 
 
 def free_bytes(out: Path) -> tuple[Path, int | None]:
