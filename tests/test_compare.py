@@ -114,3 +114,20 @@ def test_a_decimal_comma_apogee_is_refused():
     for text in ("0,459 km", "459,0"):  # (0.0 m and 4590 m before)
         with pytest.raises(InputError, match="a decimal point, not a comma"):
             parse_length_m(text, "--apogee")
+
+
+def test_a_log_in_feet_under_a_bare_altitude_header_is_noted(tmp_path):
+    # the rocket flew to 100 m (328 ft); an altimeter that logs feet under a bare "Altitude"
+    # header is read as metres (nothing in the file says otherwise), 3.28 times the prediction
+    from srtfs.formats import read_flight_log
+
+    grid = np.arange(0.0, 30.0, 0.5)
+    res = _results(np.full(50, 100.0) + np.linspace(-5, 5, 50), time_s=grid,
+                   mean_altitude_m=np.interp(grid, [0, 10, 30], [0, 100, 0]))
+    t = np.arange(0.0, 20.0, 0.5)
+    feet = np.interp(t, [0, 10, 20], [0, 100, 10]) / 0.3048
+    for header, noted in (("Time,Altitude", True), ("Time,Altitude (ft)", False), ("Time,Altitude (m)", False)):
+        path = tmp_path / "log.csv"
+        path.write_text(header + "\n" + "".join(f"{a:g},{b:.2f}\n" for a, b in zip(t, feet, strict=True)))
+        notes = compare_log(res, read_flight_log(path))["notes"]
+        assert any("names no unit and was read as metres" in n and "3.28 times" in n for n in notes) == noted, notes

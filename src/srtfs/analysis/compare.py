@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from srtfs.analysis.stats import summary
@@ -85,6 +87,7 @@ def altitude_rms_m(results, time_s, altitude_m) -> tuple[float, int]:
 
 
 PAD_BAND_M, PAD_WAIT_S = 2.0, 1.0  # a log that stays this near its start this long began on the pad
+FEET_RATIO_BAND = (2.8, 3.8)  # a log apogee this many times the predicted mean: feet read as metres? (1 m = 3.28 ft)
 
 
 def compare_log(results, log) -> dict:
@@ -112,4 +115,10 @@ def compare_log(results, log) -> dict:
         f"the log stays within {PAD_BAND_M:g} m of its start for {waited:.1f} s: time on the pad before "
         "lift-off; its times are taken from the log's zero, so the apogee time and the RMS compare a "
         "shifted flight (trim the log to start at lift-off)"]
+    ratio = float(z[i]) / out["predicted"]["mean"] if out["predicted"]["mean"] > 0.0 else math.nan
+    if getattr(log, "altitude_unit", "") is None and FEET_RATIO_BAND[0] <= ratio <= FEET_RATIO_BAND[1]:
+        out["notes"].append(
+            f"the log's apogee, {z[i]:,.0f} m, is {ratio:.2f} times the predicted mean: its altitude "
+            "header names no unit and was read as metres; if the altimeter logs feet, say so in the "
+            "header (e.g. 'Altitude (ft)' or 'altitude_ft')")
     return out

@@ -31,6 +31,7 @@ class FlightLog:
     altitude_m: np.ndarray  # AGL, as the altimeter recorded it
     source: str
     columns: dict[str, np.ndarray] = field(default_factory=dict)
+    altitude_unit: str | None = None  # the altitude header's unit as written (None: it gives none, metres assumed)
 
 
 def _bare(header: str) -> str:
@@ -213,7 +214,9 @@ def read_flight_log(
         raise FormatError(str(path), None, f"'{header[it]}' does not advance over the log's {len(kept)} rows "
                           f"(from {time[0]:g} to {time[-1]:g} s): not a flight's times")
     altitude = np.array([v[ia] for _, v in kept]) * _scale(path, line, header[ia], LENGTHS, "length")
-    return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}))
+    unit = _unit(header[ia], LENGTHS)[0]
+    return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}),
+                     None if unit is None else header[ia])
 
 
 def _finite(value: float | None) -> bool:
