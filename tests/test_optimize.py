@@ -285,11 +285,10 @@ def test_keep_in_and_avoid_weigh_the_worst_body():
     # a hazard under the booster's landings: overlapped by 250 m (its centre 200 m inside + 50 m)
     hazard = opt.Objective("avoid", polygons=[_square(200.0, 1000.0)])
     np.testing.assert_allclose(opt.score(hazard, batch)[1]["clearance_m"], -250.0, atol=1e-9)
-    # a body without a successful landing has no ring to weigh; aimed at, it is an error
+    # a body without a successful landing has no ring to weigh; aimed at, the pointing is the worst
     batch["bodies"]["booster"] = {**_zone(math.nan, math.nan, math.nan, 0), "mean_landing": None, "cep_m": None}
     assert opt.score(zone, batch)[1]["excursion_m"] == 0.0
-    with pytest.raises(RunError, match="booster: no successful landing"):
-        opt.score(opt.Objective("target", 0.0, 0.0, body="booster"), batch)
+    assert opt.score(opt.Objective("target", 0.0, 0.0, body="booster"), batch)[0] == math.inf
 
 
 @pytest.fixture(scope="module")
@@ -342,3 +341,39 @@ def test_optimize_on_stages_scores_every_body(two_stage, tmp_path, capsys):
     assert aimed["mean_landing"] == aimed["bodies"]["booster"]["mean_landing"]
     assert main(["optimize", str(two_stage), "--target", aim, "--body", "payload", *fixed]) == 2
     assert "--body: the config has no body named 'payload' (bodies: sustainer, booster)" in capsys.readouterr().err
+
+
+class _Zones:
+    """An evaluator of made-up batches: ``zone(elevation, azimuth)`` gives each pointing's."""
+
+    flights = 10
+    key = staticmethod(opt.LandingEvaluator.key)
+
+    def __init__(self, zone):
+        self.zone = zone
+
+    def __call__(self, elevation_deg, azimuth_deg):
+        return {**self.zone(*self.key(elevation_deg, azimuth_deg)), "body": "rocket", "bodies": {}}
+
+
+def test_a_pointing_that_loses_flights_ranks_behind_one_that_loses_none(tiny_cfg):
+    # below 85° half the flights are lost (an upper stage inhibited by its tilt, say) but the
+    # others land on the target; from 85° up every flight lands, 500 m off: the search keeps them
+    def zone(elevation_deg, azimuth_deg):
+        lost = 5 if elevation_deg < 85.0 else 0
+        return {**_zone(0.0 if lost else 500.0, 0.0, 50.0, 10 - lost),
+                "failures": {"upper stage not ignited: tilt beyond ignition.max_tilt": lost} if lost else {}}
+
+    objective = opt.Objective("target", 0.0, 0.0)
+    result = opt.optimize(tiny_cfg, objective, evaluator=_Zones(zone), elevation_deg=(80.0, 90.0),
+                          azimuth_step_deg=90.0, refine_evaluations=0)
+    assert result["best"]["launch.elevation"] >= 85.0 and result["failures"] == {}
+    value, _ = opt.score(objective, _Zones(zone)(80.0, 0.0))
+    np.testing.assert_allclose(value, opt.LOST_WEIGHT * 0.5)
+    # a pointing that lost every flight has no zone: behind all; when all did, nothing to choose
+    assert opt.score(objective, {**_zone(0, 0, 0, 0), "mean_landing": None})[0] == math.inf
+    with pytest.raises(RunError, match=r"optimize: the flights failed at every pointing searched .*at the "
+                                       r"config's: 10 never left the rail"):
+        opt.optimize(tiny_cfg, objective, evaluator=_Zones(lambda e, a: {
+            **_zone(0, 0, 0, 0), "mean_landing": None, "cep_m": None, "failures": {"never left the rail": 10}}),
+            elevation_deg=(80.0, 90.0), azimuth_step_deg=90.0, refine_evaluations=0)

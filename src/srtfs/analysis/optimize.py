@@ -32,6 +32,7 @@ DEFAULT_FLIGHTS = 100  # per candidate unless given: at most simulation.flights
 ZONE_LEVEL = 99  # the CEP ring a keep-in / avoid objective is about
 LEVELS = (50, 90, ZONE_LEVEL)
 KEEP_IN_WEIGHT = 1000.0  # metres of excursion outweigh any centroid-distance tie-break
+LOST_WEIGHT = 1e9  # per unit share of flights lost (10,000 km per 1 %): fewer lost flights come first
 ANGLE_DECIMALS = 3  # candidates closer than 0.001° are the same batch (memo key)
 REFINE_EVALUATIONS = 16
 REFINE_XATOL_DEG = 0.25
@@ -132,7 +133,6 @@ class LandingEvaluator:
     def _fly(self, elevation_deg: float, azimuth_deg: float) -> dict:
         """The top stage's landing zone, with ``body`` its name and ``bodies`` every lower
         body's (a multi-stage config)."""
-        from srtfs.analysis.cep import landing_zone
         from srtfs.config import with_values
         from srtfs.runner import simulate
 
@@ -140,7 +140,6 @@ class LandingEvaluator:
                                      "launch.azimuth": azimuth_deg})
         res = simulate(cfg, flights=self.flights, seed=self.seed, workers=self.workers)
         try:
-            landing_zone(res, LEVELS)  # (no successful top-stage landing: RunError, as before)
             zone = {**_body_zone(res), "body": res.top_body,
                     "bodies": {name: _body_zone(res.body(name)) for name in res.bodies[1:]}}
         finally:
@@ -157,12 +156,24 @@ def scored_bodies(objective: Objective, zone: dict) -> list[str]:
 
 
 def score(objective: Objective, zone: dict) -> tuple[float, dict]:
-    """(value to minimise, metrics) of a batch's landing zones under the objective. A keep-in or
-    avoid over several bodies counts the worst one; ``bodies`` has each one's measure. A body
+    """(value to minimise, metrics) of a batch's landing zones under the objective, plus
+    ``LOST_WEIGHT`` times the share of its flights that failed: a pointing that loses flights
+    (an upper stage inhibited by its tilt) ranks behind every one that loses fewer, since
+    the drawn failures are the same flights at every pointing (common random numbers). A keep-in
+    or avoid over several bodies counts the worst one; ``bodies`` has each one's measure. A body
     without a successful landing has no ring to weigh."""
+    value, metrics = _measure(objective, zone)
+    lost = sum(zone["failures"].values())
+    return (value if lost == 0 else value + LOST_WEIGHT * lost / (lost + zone["flights"])), metrics
+
+
+def _measure(objective: Objective, zone: dict) -> tuple[float, dict]:
+    """``score`` without the lost flights' weight."""
     aimed = zone_of(zone, objective.body)
-    if not aimed["flights"]:
-        raise RunError(f"{objective.body}: no successful landing to compute a landing zone from")
+    if not aimed["flights"]:  # every flight of the aimed body lost: no zone, behind every pointing with one
+        return math.inf, {"target_distance_m": None,
+                          **({"excursion_m": None} if objective.kind == "keep_in" else {}),
+                          **({"clearance_m": None} if objective.kind == "avoid" else {})}
     east, north = aimed["mean_landing"]["east_m"], aimed["mean_landing"]["north_m"]
     distance_m = math.hypot(east - objective.target_east_m, north - objective.target_north_m)
     if objective.kind == "target":
@@ -273,11 +284,14 @@ def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
     a few batches land on the aim where a simplex creeps along the objective's cone. Returns
     (the batches flown, whether the landing point reached the aim). ``body``: whose landing
     point (None: the top stage's)."""
-    def landing(key) -> np.ndarray:
+    def landing(key) -> np.ndarray | None:
         m = zone_of(evaluator(*key), body)["mean_landing"]
-        return np.array([m["east_m"], m["north_m"]])
+        return None if m is None else np.array([m["east_m"], m["north_m"]])
 
     x, at = _tilt(start), landing(start)
+    flown = [k for k in flown if landing(k) is not None]  # (a pointing that lost every flight: no landing)
+    if at is None or len(flown) < 3:
+        return 0, False
     tilts = np.array([_tilt(k) - x for k in flown])
     fit = np.linalg.lstsq(np.c_[tilts, np.ones(len(flown))], np.array([landing(k) for k in flown]),
                           rcond=None)[0]
@@ -294,6 +308,8 @@ def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
         value(*key)
         used += 1
         now = landing(key)
+        if now is None:
+            break
         jac = jac + np.outer(now - at - jac @ moved, moved) / (moved @ moved)
         x, at = x + moved, now
     return used, bool(np.hypot(*(aim - at)) <= AIM_TOL_M)
@@ -398,6 +414,11 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     refined["evaluations"] += aimed
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]
     best = min(searched, key=lambda k: scores[k][0])
+    if math.isinf(scores[best][0]):
+        whose = f"the {objective.body}'s" if objective.body else "the"
+        raise RunError(f"optimize: {whose} flights failed at every pointing searched ({len(scores)} batches; "
+                       f"at the config's: {_failed_text(evaluator(*baseline_key), objective.body)}); no "
+                       "landing zone to choose from")
     baseline = {"launch.elevation": baseline_key[0], "launch.azimuth": baseline_key[1],
                 **_entry(evaluator(*baseline_key), scores[baseline_key][1], objective.body)}
     return {
@@ -409,6 +430,12 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         "flights": evaluator.flights,
         "baseline": baseline,
     }
+
+
+def _failed_text(zone: dict, body: str | None) -> str:
+    from srtfs.analysis.stats import failure_text
+
+    return failure_text(zone_of(zone, body)["failures"]) or "no flight"
 
 
 def _in_range(key, elevation_deg, azimuth_deg) -> bool:
