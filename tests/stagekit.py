@@ -90,3 +90,23 @@ def write_store(path, batch: StackBatch, chunk_size: int = 10) -> None:
         for chunk in batch.chunks(chunk_size):
             writer.write_chunk(chunk)
         writer.finalize(True)
+
+
+def certain_two_stage(folder):
+    """configs/two_stage.yaml without its dispersions and drawn failures (every flight lands the
+    same way), written into ``folder`` as two.yaml with absolute motor paths: its path."""
+    import pathlib
+
+    import yaml
+
+    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
+    data = yaml.safe_load(config.read_text())
+    data.pop("uncertainty")
+    for stage in data["stages"]:
+        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
+        for device in stage.get("recovery", []):
+            device.pop("failure_probability", None)
+        stage.get("ignition", {}).pop("failure_probability", None)
+    path = pathlib.Path(folder) / "two.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path

@@ -293,20 +293,9 @@ def test_keep_in_and_avoid_weigh_the_worst_body():
 
 @pytest.fixture(scope="module")
 def two_stage(tmp_path_factory):
-    """configs/two_stage.yaml without its dispersions and drawn failures (every flight lands)."""
-    import yaml
+    from stagekit import certain_two_stage
 
-    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
-    data = yaml.safe_load(config.read_text())
-    data.pop("uncertainty")
-    for stage in data["stages"]:
-        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
-        for device in stage.get("recovery", []):
-            device.pop("failure_probability", None)
-        stage.get("ignition", {}).pop("failure_probability", None)
-    path = tmp_path_factory.mktemp("two") / "two.yaml"
-    path.write_text(yaml.safe_dump(data))
-    return path
+    return certain_two_stage(tmp_path_factory.mktemp("two"))
 
 
 def test_optimize_on_stages_scores_every_body(two_stage, tmp_path, capsys):

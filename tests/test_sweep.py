@@ -338,20 +338,9 @@ def test_a_sobol_sweep_says_how_many_flights_a_point_flies(tiny, tmp_path, capsy
 
 def test_a_multi_stage_sweep_reports_every_body(tmp_path, capsys):
     # the booster's chute swept: the booster's landings move, the sustainer's do not
-    import pathlib
+    from stagekit import certain_two_stage
 
-    import yaml
-
-    config = pathlib.Path(__file__).resolve().parents[1] / "configs" / "two_stage.yaml"
-    data = yaml.safe_load(config.read_text())
-    data.pop("uncertainty")
-    for stage in data["stages"]:
-        stage["motor"]["thrust_curve"] = str(config.parent / stage["motor"]["thrust_curve"])
-        for device in stage.get("recovery", []):
-            device.pop("failure_probability", None)
-        stage.get("ignition", {}).pop("failure_probability", None)
-    path = tmp_path / "two.yaml"
-    path.write_text(yaml.safe_dump(data))
+    path = certain_two_stage(tmp_path)
     out = tmp_path / "b.h5"
     assert main(["sweep", str(path), "--vary", "recovery.booster_chute.cd_area=0.8,1.6", "--flights", "3",
                  "--workers", "1", "-o", str(out), "--json"]) == 0
