@@ -191,3 +191,15 @@ def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
     assert main(["run", str(tmp_path / "late.yaml"), "-o", str(tmp_path / "late.h5"), "--flights", "2",
                  "-q", "--workers", "1"]) == 0
     assert "opened while" not in capsys.readouterr().err
+
+
+def test_the_sobol_rounding_note_shows_with_quiet(tmp_path, capsys):
+    # --quiet silences progress and the summary, not notes (docs/cli.md)
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    (tmp_path / "s.yaml").write_text(text.replace("uncertainty:\n", "uncertainty:\n  design: sobol\n"),
+                                     encoding="utf-8")
+    assert main(["run", str(tmp_path / "s.yaml"), "-o", str(tmp_path / "s.h5"), "--flights", "7", "-q",
+                 "--workers", "1"]) == 0
+    captured = capsys.readouterr()
+    assert captured.out == "" and "note: a Sobol design over 3 inputs" in captured.err, captured.err
+    assert "= 10 flights (asked 7)" in captured.err

@@ -322,3 +322,23 @@ def test_sensitivity_of_a_booster(tmp_path, capsys):
     assert out["body"] == "booster"
     assert max(inputs, key=lambda k: inputs[k]["share"] or 0.0) == "recovery.booster_chute.failed", inputs
     assert main(["sensitivity", str(store), "--body", "nobody"]) == 2
+
+
+def test_an_input_whose_changes_all_failed_has_no_sobol_index(tmp_path):
+    # a sustainer ignition failure is status 8: every base sample in which the design flips it
+    # is left out, so nothing estimates its share (SALib would call it exactly 0)
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][1]["ignition"]["failure_probability"] = 0.3
+    data["uncertainty"] = {"design": "sobol", "dispersions": {"wind.direction": {"distribution": "normal",
+                                                                                "sigma": "20 deg"}}}
+    path.write_text(yaml.safe_dump(data))
+    res = srtfs.open_results(run(srtfs.load_config(path), tmp_path / "s.h5", flights=64, workers=1))
+    out = sensitivity(res, ["landing_distance_m"])
+    entry = out["targets"]["landing_distance_m"]
+    flag = "stages.sustainer.ignition.failed"
+    assert entry["unmoved"] == [flag] and entry["inputs"][flag]["sobol_total"] is None
+    assert entry["inputs"]["wind.direction"]["sobol_total"] is not None
+    assert any(n.startswith(f"{flag}: every base sample in which the design changed it") for n in out["notes"])

@@ -103,13 +103,24 @@ def _entry(src_i=None, share=None, first=None, total=None) -> dict:
 
 
 def _sobol_target(results, names, y, ok, level, resamples, seed):
+    """(indices, base samples used, the inputs none of whose kept samples moved them). An input
+    whose every change between A and AB_i lies in a dropped sample (a failure flag whose flights
+    all failed: an ignition failure is status 8) has no estimate; SALib would call it 0."""
     base = int(results.attrs["design_base_samples"])
     d = len(names)
     rows = y.reshape(d + 2, base).T  # (N, D+2): A, AB_1..AB_D, B of each base sample
     good = np.all(ok.reshape(d + 2, base).T & np.isfinite(rows), axis=1)
     if good.sum() < 4 or no_spread(rows[good]):
-        return None, int(good.sum())
-    return sobol_indices(names, rows[good].reshape(-1), level, resamples, seed), int(good.sum())
+        return None, int(good.sum()), []
+    indices = sobol_indices(names, rows[good].reshape(-1), level, resamples, seed)
+    unmoved = []
+    for i, name in enumerate(names):
+        if name in results.params:
+            drawn = np.asarray(results.params[name], float).reshape(d + 2, base).T
+            if not np.any(good & (drawn[:, 0] != drawn[:, 1 + i])):
+                unmoved.append(name)
+                indices.pop(name)
+    return indices, int(good.sum()), unmoved
 
 
 def sensitivity(results, targets=None, level: float = 0.95, resamples: int = 100, seed: int = 0) -> dict:
@@ -144,9 +155,12 @@ def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> d
         entry = {"r2": r2, "flights_used": int(ok.sum()),
                  "residual": 1.0 - r2 if np.isfinite(r2) else None,
                  "low_r2": bool(np.isfinite(r2) and r2 < LOW_R2), "inputs": {}}
-        indices, used = _sobol_target(results, names, y, ok, level, resamples, seed) if sobol else (None, 0)
+        indices, used, unmoved = _sobol_target(results, names, y, ok, level, resamples, seed) if sobol \
+            else (None, 0, [])
         if sobol:
             entry["base_samples_used"] = used
+        if unmoved:
+            entry["unmoved"] = unmoved
         for i, name in enumerate(inputs):
             c = float(coef[i]) if np.isfinite(coef[i]) else None
             if indices and name in indices:
@@ -175,6 +189,11 @@ def _notes(out: dict, noisy: bool, sobol: bool, lumped: bool) -> list[str]:
     if lumped:
         notes.append("'noise' is every per-step noise term, the gust series and the failures together "
                      "(a store of an earlier version: one random stream per flight drives them all)")
+    unmoved = sorted({name for e in out["targets"].values() for name in e.get("unmoved", [])})
+    if unmoved:
+        notes.append(f"{', '.join(unmoved)}: every base sample in which the design changed it was left "
+                     "out (its flights failed: status not 0), so its share cannot be told and is null; "
+                     "`srtfs stats` counts those failures")
     dead = [t for t, e in out["targets"].items() if e["r2"] is None or not np.isfinite(e["r2"])]
     if dead:
         notes.append(f"no spread (or too few flights) to analyse for {', '.join(dead)}")

@@ -36,7 +36,7 @@ def _sobol_note(cfg, flights: int | None) -> None:
     if cfg.uncertainty.design == "sobol":
         from srtfs.cli.run import _sobol_flights
 
-        _sobol_flights(cfg, flights or cfg.simulation.flights, quiet=False)
+        _sobol_flights(cfg, flights or cfg.simulation.flights)
 
 
 def sweep_table(result: dict) -> Table:

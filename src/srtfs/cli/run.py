@@ -167,7 +167,7 @@ def run(
             raise InputError(f"{out} exists; use --overwrite or --resume")
         total, start_done = flights or cfg.simulation.flights, 0
         if cfg.uncertainty.design == "sobol":
-            total = _sobol_flights(cfg, total, quiet)
+            total = _sobol_flights(cfg, total)
     if not quiet:
         _compile_notice()
     for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
@@ -254,14 +254,15 @@ def _compile_notice() -> None:
         err_console.print("compiling the flight engine (first run only; a minute or two)", markup=False)
 
 
-def _sobol_flights(cfg, asked: int, quiet: bool) -> int:
-    """A Sobol design flies N·(D+2) flights: say when that rounds the asked number up."""
+def _sobol_flights(cfg, asked: int) -> int:
+    """A Sobol design flies N·(D+2) flights: say when that rounds the asked number up (a note:
+    with --quiet too)."""
     from srtfs.montecarlo import design
 
     inputs = design.inputs(cfg)
     n = design.base_samples(asked, len(inputs))
     total = n * (len(inputs) + 2)
-    if total != asked and not quiet:
+    if total != asked:
         err_console.print(f"note: a Sobol design over {len(inputs)} inputs ({', '.join(inputs)}) flies "
                           f"N·(D+2) = {n}·{len(inputs) + 2} = {total} flights (asked {asked})", markup=False)
     return total
