@@ -12,6 +12,7 @@ import math
 import os
 import shutil
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -67,7 +68,11 @@ def _active_stages(design, config_id: str | None, trees: list[Placed]) -> list[P
         if el.get("configid") == config_id:
             inactive = {int(s.get("number", -1)) for s in el.findall("stage")
                         if (s.get("active") or "true").lower() == "false"}
-            return [t for i, t in enumerate(trees) if i not in inactive]
+            active = [t for i, t in enumerate(trees) if i not in inactive]
+            if not active:
+                raise DesignError(f"{design.path}: every stage is inactive in the motor configuration "
+                                  f"of the simulation; nothing flies (activate a stage in OpenRocket)")
+            return active
     return trees
 
 
@@ -145,6 +150,7 @@ def import_ork(
     try:
         config_path, notes_path, files, notes, stage_props, liftoff, sim = _write_import(
             design, design_path, stage, simulation, motors_dir, drag_from_simulation)
+        _validate(config_path, design_path)  # (before anything reaches the folder)
         moved, unchanged = _move_into(stage, out, overwrite)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
@@ -154,6 +160,20 @@ def import_ork(
     return ImportResult(config_path, notes_path, [config_path, *(moved[f] for f in files), notes_path],
                         load_config(config_path), notes, stage_props, liftoff.mass_kg,
                         liftoff.cg_m, dict(sim.summary) if sim is not None else {}, unchanged)
+
+
+def _validate(staged: Path, design_path: Path) -> None:
+    """Load the staged config as ``srtfs check`` would: a design whose values make no valid
+    config (a parachute of no area, a rod of no length) is refused naming the design, with the
+    config key and the value it gave, and nothing is written."""
+    from srtfs.config import load_config
+    from srtfs.errors import SrtfsError
+
+    try:
+        load_config(staged)
+    except SrtfsError as exc:
+        text = str(exc).replace(f"{staged}: ", "").replace(str(staged), staged.name)
+        raise DesignError(f"{design_path}: its values make no valid config: {text}") from None
 
 
 def _move_into(stage: Path, out: Path, overwrite: bool) -> tuple[dict[Path, Path], list[Path]]:
@@ -185,6 +205,12 @@ def _write_import(design, design_path, out, simulation, motors_dir, drag_from_si
     stage properties, liftoff mass properties, the simulation used)."""
     notes = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
     sim = design.simulation(simulation)
+    if sim is not None and sim.status == "outdated":
+        warnings.warn(f"{design_path}: simulation '{sim.name}' is outdated in the design (changed since it "
+                      "was run): OpenRocket's stored figures, and a motor rebuilt from its series, are of "
+                      "the design as it was then; run it again in OpenRocket and save", stacklevel=2)
+        notes.append(f"simulation '{sim.name}' is outdated in the design: its stored figures are of an "
+                     "earlier version of it")
     config_id = sim.config_id if sim is not None else _default_config_id(design)
     trees, stage_props, flying = _flying_stages(design, config_id)
     name = slug(design.name)

@@ -17,7 +17,13 @@ import numpy as np
 from srtfs.core import barrowman as bm
 from srtfs.core.atmosphere import dynamic_viscosity_pa_s, standard_atmosphere
 from srtfs.formats.openrocket import Placed, Simulation, walk
-from srtfs.formats.openrocket.layout import fin_count, fin_points, polygon_area_centroid, profile
+from srtfs.formats.openrocket.layout import (
+    fin_count,
+    fin_points,
+    polygon_area_centroid,
+    profile,
+    shape_of,
+)
 
 # OpenRocket ExternalComponent.Finish: roughness in metres.
 FINISH_ROUGHNESS_M = {
@@ -75,7 +81,7 @@ class Airframe:
 
 def _nose(node: Placed, notes: list[str]) -> dict:
     part = node.part
-    shape = (part.text("shape") or "conical").lower()
+    shape = shape_of(part)
     param = part.number("shapeparameter")
     out = {"length": part.number("length")}
     if shape == "haack":
@@ -125,6 +131,8 @@ def _fin_dict(node: Placed, body_radius_m: float, notes: list[str]) -> dict:
             f"trapezoid of the same root chord, span and area (tip chord {tip:.4g} m, sweep "
             f"{sweep:.4g} m)"
         )
+    if not (root > 0.0 and span > 0.0):
+        raise part.refuse(f"fins of no size (root chord {root:g} m, span {span:g} m)")
     if abs(part.number("cant")) > 1e-9:
         notes.append(f"fins '{part.name}': cant {part.number('cant'):g} deg ignored (no roll)")
     if body_radius_m <= 0:
@@ -137,6 +145,8 @@ def _roughness(bodies: list[Placed], notes: list[str]) -> float:
     finishes: dict[str, float] = {}
     for node in bodies:
         finish = (node.part.text("finish") or "normal").lower()
+        if finish not in FINISH_ROUGHNESS_M:
+            raise node.part.refuse(f"<finish> {finish!r} is none of OpenRocket's ({', '.join(FINISH_ROUGHNESS_M)})")
         finishes[finish] = finishes.get(finish, 0.0) + node.length_m
     if not finishes:
         return FINISH_ROUGHNESS_M["normal"]
@@ -144,7 +154,7 @@ def _roughness(bodies: list[Placed], notes: list[str]) -> float:
     if len(finishes) > 1:
         notes.append(f"surface finish: mixed ({', '.join(sorted(finishes))}); the longest, "
                      f"'{finish}', is used for the whole body")
-    return FINISH_ROUGHNESS_M.get(finish, FINISH_ROUGHNESS_M["normal"])
+    return FINISH_ROUGHNESS_M[finish]
 
 
 def airframe(tree: Placed, every_fin: bool = False) -> Airframe:
@@ -160,6 +170,10 @@ def airframe(tree: Placed, every_fin: bool = False) -> Airframe:
     length = sum(n.length_m for n in bodies)
     noses = [n for n in bodies if n.kind == "nosecone"]
     nose = _nose(noses[0], notes) if noses else {"shape": "conical", "length": 1e-3}
+    for other in noses[1:]:  # (a flipped one aft: a tail cone)
+        how = " (flipped: a tail cone)" if other.part.flag("isflipped") else ""
+        notes.append(f"nose cone '{other.part.name}'{how}: a second nose cone, not in the Barrowman "
+                     "geometry (its mass counts)")
     if noses and 2 * profile(noses[0].part).aft_m < diameter * (1 - 1e-6):
         notes.append("nose base is narrower than the widest body: Barrowman uses the widest")
     fin_nodes = [n for n in nodes if n.kind.endswith("finset")]

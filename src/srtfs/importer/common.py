@@ -4,6 +4,7 @@ casing and file, the tables written beside the config."""
 from __future__ import annotations
 
 import re
+import unicodedata
 from pathlib import Path
 
 from srtfs.errors import InputError
@@ -16,8 +17,26 @@ class DesignError(InputError):
     """The design cannot be imported (refused components, a stage without a motor, ...)."""
 
 
+def word(text: str, fallback: str, used: set[str] | None = None, lower: bool = False) -> str:
+    """A config name (an ASCII word: letters, digits, _ or -, a letter or _ first) from a design's
+    name: accents dropped (Été → Ete), other characters to _, ``fallback`` when nothing is left,
+    and numbered _2, _3, ... past the names in ``used`` (then added to it)."""
+    plain = unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode("ascii")
+    base = re.sub(r"[^A-Za-z0-9_-]+", "_", plain).strip("_-")
+    base = (base.lower() if lower else base)[:40] or fallback
+    if not re.match(r"[A-Za-z_]", base):
+        base = f"{fallback}_{base}"
+    if used is None:
+        return base
+    name, i = base, 2
+    while name in used:
+        name, i = f"{base[:36]}_{i}", i + 1
+    used.add(name)
+    return name
+
+
 def slug(text: str) -> str:
-    return re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_").lower() or "rocket"
+    return word(text, "rocket", lower=True)
 
 
 def casing(motor: ImportedMotor, nozzle_m: float) -> Body:

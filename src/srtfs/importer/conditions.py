@@ -8,10 +8,11 @@ turbulence intensity as sigma/U. "Launch into wind" points the rod toward the wi
 from __future__ import annotations
 
 import math
-import re
+import warnings
 
 from srtfs.formats.openrocket import MountedMotor, Placed, Simulation, walk
 from srtfs.formats.openrocket.reader import Part
+from srtfs.importer.common import word
 
 STREAMER_MAX_CD = 0.4  # OpenRocket Streamer.MAX_COMPUTED_CD
 PARACHUTE_DEFAULT_CD = 0.8  # OpenRocket Parachute.DEFAULT_CD ("auto")
@@ -96,33 +97,33 @@ def _wind(sim: Simulation, elevation_m: float, notes: list[str]) -> dict:
             "turbulence_intensity": ti, "_from_deg": direction}
 
 
-def _name(text: str, used: set[str]) -> str:
-    base = re.sub(r"[^A-Za-z0-9_-]+", "_", text).strip("_-") or "device"
-    if not re.match(r"[A-Za-z_]", base):
-        base = f"d_{base}"
-    name, i = base[:40], 2
-    while name in used:
-        name, i = f"{base[:36]}_{i}", i + 1
-    used.add(name)
-    return name
+# OpenRocket's deployment events (DeployEvent, as its files spell them)
+DEPLOY_EVENTS = ("launch", "ejection", "apogee", "altitude", "currentstageseparation",
+                 "lowerstageseparation", "never")
 
 
 def _deployment(part: Part, config_id: str | None) -> tuple[str, float, float]:
-    """(event, altitude, delay), the motor configuration's own settings first."""
+    """(event, altitude, delay), the motor configuration's own settings first; no event
+    element is OpenRocket's default, the ejection charge."""
     el = part.element
     for dep in el.findall("deploymentconfiguration"):
         if dep.get("configid") == config_id:
             el = dep
             break
-    event = (el.findtext("deployevent") or "ejection").strip().lower()
-    return event, float(el.findtext("deployaltitude") or 0.0), float(el.findtext("deploydelay") or 0.0)
+    raw = el.findtext("deployevent")
+    event = "ejection" if raw is None else raw.strip().lower().replace("_", "").replace(" ", "")
+    if event not in DEPLOY_EVENTS:
+        raise part.refuse(f"<deployevent> {raw!r} is none of OpenRocket's ({', '.join(DEPLOY_EVENTS)})")
+    number = {tag: part.checked(tag, (el.findtext(tag) or "0").strip() or "0")
+              for tag in ("deployaltitude", "deploydelay")}
+    return event, number["deployaltitude"], number["deploydelay"]
 
 
 def _cd_area(part: Part, notes: list[str]) -> float:
     cd_text = (part.text("cd") or "auto").lower()
     if part.kind == "parachute":
         area = math.pi * (part.number("diameter") / 2) ** 2
-        cd = PARACHUTE_DEFAULT_CD if cd_text.startswith("auto") else float(cd_text)
+        cd = PARACHUTE_DEFAULT_CD if cd_text.startswith("auto") else part.checked("cd", cd_text)
         if cd_text.startswith("auto"):
             notes.append(f"recovery '{part.name}': CD auto, taken as OpenRocket's {cd:g}")
         return cd * area
@@ -133,7 +134,7 @@ def _cd_area(part: Part, notes: list[str]) -> float:
         cd = min(0.034 * ((density + 0.025) / 0.105) * (length + 1) / length, STREAMER_MAX_CD)
         notes.append(f"recovery '{part.name}': streamer CD {cd:.3g} from OpenRocket's estimate")
     else:
-        cd = float(cd_text)
+        cd = part.checked("cd", cd_text)
     return cd * length * width
 
 
@@ -147,14 +148,17 @@ def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
     device names already taken (names are unique across the stages)."""
     flight = "one-stage flight" if used is None else "flight"
     used = set() if used is None else used
-    out = []
+    out, left_out = [], []
     for tree in trees:
         for node in walk(tree):
             part = node.part
             if part.kind not in ("parachute", "streamer"):
                 continue
             event, altitude, delay = _deployment(part, config_id)
-            device = {"name": _name(part.name, used), "cd_area": _cd_area(part, notes)}
+            device = {"name": word(part.name, "device", used), "cd_area": _cd_area(part, notes)}
+            if device["name"] != part.name:
+                notes.append(f"recovery '{part.name}' is named '{device['name']}' in the config "
+                             "(names there are ASCII words: letters, digits, _ or -)")
             if event == "apogee":
                 device.update(deploy="apogee", delay=delay)
             elif event == "altitude":
@@ -165,6 +169,9 @@ def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
                 notes.append(f"recovery '{part.name}': deploys at the ejection charge, burnout "
                              f"{burnout_s:.3g} s + delay {motor.delay_s:g} s = {eject:.3g} s "
                              "after launch")
+            elif event == "launch":  # (launch + delay: always fires)
+                device.update(deploy="time", time=delay, delay=0.0)
+                notes.append(f"recovery '{part.name}': deploys {delay:g} s after launch")
             elif event == "lowerstageseparation" and separation_s is not None:
                 device.update(deploy="time", time=separation_s, delay=delay)
                 notes.append(f"recovery '{part.name}': deploys at the separation of the stage "
@@ -174,6 +181,10 @@ def recovery(trees: list[Placed], motor: MountedMotor | None, burnout_s: float,
                 notes.append(f"recovery '{part.name}' is left out: {why} never fires in a "
                              f"{flight}")
                 used.discard(device["name"])
+                left_out.append(part.name)
                 continue
             out.append(device)
+    if left_out and not out:
+        warnings.warn(f"recovery: no device of the design deploys in this flight ({', '.join(left_out)} "
+                      "left out, IMPORT_NOTES.md says why): the config flies without recovery", stacklevel=2)
     return out

@@ -185,8 +185,42 @@ def from_window(motor: MountedMotor, sim: Simulation, window: tuple[float, float
     )
 
 
+IMPULSE_CLASS_A_NS = (1.25, 2.5)  # NAR/TRA: each letter after A doubles the total impulse
+
+
+def impulse_class(total_ns: float) -> str:
+    """The letter of a total impulse (N·s): A for 1.26–2.5, B for 2.51–5, ... (¼A, ½A below)."""
+    if total_ns <= IMPULSE_CLASS_A_NS[0]:
+        return "½A" if total_ns > 0.625 else "¼A"
+    n = max(0, int(np.ceil(np.log2(total_ns / IMPULSE_CLASS_A_NS[1]) - 1e-12)))
+    return chr(ord("A") + n) if n < 26 else "beyond Z"
+
+
+def _check_class(motor: MountedMotor, imported: ImportedMotor, sim: Simulation | None) -> None:
+    """Warn when the curve's impulse is not of its designation's class (C6 with an A8's
+    curve: a stored simulation of another motor configuration, or a mislabelled file)."""
+    letter = re.search(r"(?<![A-Za-z])([A-O])\d", motor.designation.upper())
+    if letter is None:
+        return
+    per_motor = float(np.trapezoid(imported.thrust_n, imported.time_s)) / max(motor.count, 1)
+    found = impulse_class(per_motor)
+    if found != letter.group(1):
+        stale = (f" (simulation '{sim.name}' is {sim.status} in the design)"
+                 if sim is not None and sim.status not in ("", "uptodate", "loaded") else "")
+        warnings.warn(f"motor {motor.manufacturer} {motor.designation}: its curve ({imported.source}) "
+                      f"gives {per_motor:.3g} N·s, a class {found} impulse, not class {letter.group(1)}"
+                      f"{stale}; check the motor, or give --motors DIR with its file", stacklevel=2)
+
+
 def resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) -> ImportedMotor:
-    """The motor from ``folder`` (by designation), else rebuilt from ``sim``; else exit 2."""
+    """The motor from ``folder`` (by designation), else rebuilt from ``sim``; else exit 2.
+    Warns when its curve's total impulse is not of its designation's class."""
+    found = _resolve(motor, sim, folder)
+    _check_class(motor, found, sim)
+    return found
+
+
+def _resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) -> ImportedMotor:
     if folder is not None:
         if not folder.is_dir():
             raise InputError(f"--motors {folder}: not a folder")
@@ -202,7 +236,9 @@ def resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) ->
     if rebuilt is not None:
         return rebuilt
     where = f"in {folder} (.eng, .rse)" if folder is not None else "(no --motors folder given)"
-    how = "no stored simulation" if sim is None else f"simulation '{sim.name}' has no Thrust series"
+    missing = [] if sim is None else [k for k in ("Time", "Thrust", "Motor mass") if k not in sim.series]
+    how = ("no stored simulation" if sim is None else
+           f"simulation '{sim.name}' has no {' or '.join(missing) or 'positive Thrust'} series")
     raise MotorNotFound(
         f"motor {motor.manufacturer} {motor.designation} (mount '{motor.mount}') not found "
         f"{where}, and {how} to rebuild it from; give --motors DIR with its .eng or .rse file"

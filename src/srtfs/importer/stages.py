@@ -26,7 +26,7 @@ from srtfs.formats.openrocket import Placed, combine, stage_mass, walk
 from srtfs.formats.openrocket.layout import fin_count, fin_points, polygon_area_centroid, profile
 from srtfs.formats.openrocket.mass import Body, outer_samples, overrides
 from srtfs.importer import aero, conditions
-from srtfs.importer.common import casing, motor_notes, the_mount, write_motor, write_table
+from srtfs.importer.common import casing, motor_notes, the_mount, word, write_motor, write_table
 from srtfs.importer.motor import (
     ImportedMotor,
     MotorNotFound,
@@ -82,23 +82,15 @@ def _separation_setting(stage: Placed, config_id: str | None) -> tuple[str, floa
         if conf.get("configid") == config_id:
             el = conf
             break
+    part = stage.part
     return (_event(el.findtext("separationevent"), "upperignition"),
-            float(el.findtext("separationdelay") or 0.0),
-            float(el.findtext("separationaltitude") or 0.0))
+            part.checked("separationdelay", (el.findtext("separationdelay") or "0").strip() or "0"),
+            part.checked("separationaltitude", (el.findtext("separationaltitude") or "0").strip() or "0"))
 
 
 def _names(order: list[Placed]) -> list[str]:
-    used, out = set(), []
-    for tree in order:
-        base = re.sub(r"[^A-Za-z0-9_-]+", "_", tree.part.name).strip("_-").lower() or "stage"
-        if not re.match(r"[a-z_]", base):
-            base = f"stage_{base}"
-        name, i = base, 2
-        while name in used:
-            name, i = f"{base}_{i}", i + 1
-        used.add(name)
-        out.append(name)
-    return out
+    used: set[str] = set()
+    return [word(tree.part.name, "stage", used, lower=True) for tree in order]
 
 
 def _motors(order, mounts, sim, folder: Path | None) -> list[ImportedMotor]:

@@ -7,6 +7,7 @@ config_id) -> [MountedMotor]``. The config builder is :mod:`srtfs.importer`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from srtfs.formats.openrocket.layout import Placed, place, walk
@@ -31,13 +32,19 @@ class MountedMotor:
     ignition_delay_s: float
 
 
-def _delay(text: str | None) -> float | None:
-    if text is None or text.strip().lower() in ("none", ""):
+def _delay(part, text: str | None) -> float | None:
+    """A motor's ejection delay (s); None for a plugged motor (OpenRocket writes ``none``)."""
+    if text is None or text.strip().lower() == "none":
         return None
     try:
-        return float(text)
+        float(text)
     except ValueError:
-        return None
+        raise part.refuse(f"motor <delay> {text.strip()!r}: seconds, or 'none' for a plugged motor") from None
+    return part.checked("motor delay", text.strip())
+
+
+def _number(part, tag: str, text: str | None, default: float) -> float:
+    return default if text is None or not text.strip() else part.checked(tag, text.strip())
 
 
 def motor_mounts(tree: Placed, config_id: str | None) -> list[MountedMotor]:
@@ -59,21 +66,22 @@ def motor_mounts(tree: Placed, config_id: str | None) -> list[MountedMotor]:
         )
         event = (ignition if ignition is not None else mount).findtext("ignitionevent") or "automatic"
         delay = (ignition if ignition is not None else mount).findtext("ignitiondelay") or "0"
-        overhang = float(mount.findtext("overhang") or 0.0)
+        part = node.part
+        overhang = _number(part, "overhang", mount.findtext("overhang"), 0.0)
         count = cluster_count(node.part.text("clusterconfiguration")) if node.kind == "innertube" else 1
         out.append(
             MountedMotor(
                 mount=node.part.name,
                 manufacturer=(chosen.findtext("manufacturer") or "").strip(),
                 designation=(chosen.findtext("designation") or "").strip(),
-                diameter_m=float(chosen.findtext("diameter") or "nan"),
-                length_m=float(chosen.findtext("length") or "nan"),
-                delay_s=_delay(chosen.findtext("delay")),
+                diameter_m=_number(part, "motor diameter", chosen.findtext("diameter"), math.nan),
+                length_m=_number(part, "motor length", chosen.findtext("length"), math.nan),
+                delay_s=_delay(part, chosen.findtext("delay")),
                 nozzle_m=node.x_m + node.length_m + overhang,
                 count=count,
                 stage=node.stage,
                 ignition_event=event.strip(),
-                ignition_delay_s=float(delay),
+                ignition_delay_s=_number(part, "ignitiondelay", delay, 0.0),
             )
         )
     return out

@@ -248,11 +248,21 @@ class Profile:
         return (low + high) / 2
 
 
+SHAPES = ("conical", "ogive", "ellipsoid", "power", "parabolic", "haack")  # OpenRocket's Transition.Shape
+
+
+def shape_of(part: Part) -> str:
+    """A nose cone's or transition's shape (conical when the file gives none); refused when it
+    is none of OpenRocket's."""
+    shape = (part.text("shape") or "conical").lower()
+    if shape not in SHAPES:
+        raise part.refuse(f"<shape> {shape!r} is none of OpenRocket's ({', '.join(SHAPES)})")
+    return shape
+
+
 def profile(part: Part) -> Profile:
     fore, aft = end_radii_m(part)
-    shape = (part.text("shape") or "conical").lower()
-    if part.kind == "bodytube":
-        shape = "conical"
+    shape = "conical" if part.kind == "bodytube" else shape_of(part)
     clipped = (part.text("clipped") or "true").lower() != "false"
     return Profile(shape, part.number("shapeparameter"), part.number("length"), fore, aft, clipped)
 
@@ -320,7 +330,10 @@ ELLIPSE_POINTS = 31  # OpenRocket EllipticalFinSet.POINTS
 
 def fin_count(part: Part) -> int:
     """The fins of a fin set (its ``fincount``, else its ``instancecount``, else one)."""
-    return int(part.number("fincount", part.number("instancecount", 1)))
+    count = int(part.number("fincount", part.number("instancecount", 1)))
+    if count < 1:
+        raise part.refuse(f"{count} fins: a fin set has at least one")
+    return count
 
 
 def fin_points(part: Part) -> list[tuple[float, float]]:
@@ -344,14 +357,13 @@ def fin_points(part: Part) -> list[tuple[float, float]]:
     pts_el = part.element.find("finpoints")
     out = []
     for point in [] if pts_el is None else pts_el.findall("point"):
-        try:
-            out.append((float(point.get("x", "0")), float(point.get("y", "0"))))
-        except ValueError:
-            continue
-    if out:
-        x0 = out[0][0]
-        out = [(x - x0, y) for x, y in out]
-    return out
+        out.append((part.checked("finpoints x", point.get("x", "0")),
+                    part.checked("finpoints y", point.get("y", "0"))))
+    if len(out) < 3 or max(y for _, y in out) <= 0.0:
+        raise part.refuse(f"<finpoints> gives {len(out)} points and no span: a free-form fin needs at "
+                          "least three, one of them off the body")
+    x0 = out[0][0]
+    return [(x - x0, y) for x, y in out]
 
 
 def polygon_area_centroid(points: list[tuple[float, float]]) -> tuple[float, float, float]:

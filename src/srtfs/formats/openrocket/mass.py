@@ -261,10 +261,7 @@ def _override(node: Placed, what: str) -> tuple[float | None, bool]:
     value = part.text(f"override{what}")
     if value is None:
         return None, False
-    try:
-        number = float(value)
-    except ValueError:
-        return None, False
+    number = part.checked(f"override{what}", value)
     sub = part.text(f"overridesubcomponents{what}")
     sub = part.text("overridesubcomponents") if sub is None else sub
     return number, (sub or "").lower() == "true"

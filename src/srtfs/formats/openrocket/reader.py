@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.errors import FormatError
+from srtfs.formats.files import not_regular
 
 # Component elements the reader knows, by OpenRocket's XML tag.
 BODY_KINDS = ("nosecone", "transition", "bodytube")
@@ -27,6 +28,10 @@ MASS_KINDS = ("masscomponent", "shockcord", "parachute", "streamer")
 EXTERNAL_KINDS = ("launchlug", "railbutton")
 ASSEMBLY_KINDS = ("stage",)
 KNOWN_KINDS = BODY_KINDS + FIN_KINDS + RING_KINDS + MASS_KINDS + EXTERNAL_KINDS + ASSEMBLY_KINDS
+# A component's number fields are SI values of a model rocket's size; anything larger (1e308
+# overflows the mass model) or not finite is a damaged or hand-made file, refused.
+LARGEST_FIELD = 1e6
+SIGNED_FIELDS = ("sweeplength", "cant", "overridecg", "overhang", "finpoints x", "finpoints y")  # the others are sizes, counts, masses: >= 0
 # Kinds that are refused: the flight model has no place for them.
 REFUSED_KINDS = {
     "tubefinset": "tube fins",
@@ -52,6 +57,11 @@ class Part:
     element: ET.Element = field(repr=False)
     children: list[Part] = field(default_factory=list)
     radii_m: tuple[float, float] | None = None  # (fore, aft) once auto radii are resolved
+    source: str = ""  # the design file, for errors
+
+    def refuse(self, what: str) -> FormatError:
+        """The error naming this component and ``what`` is wrong in it."""
+        return FormatError(self.source, None, f"{self.kind} '{self.name}': {what}")
 
     def text(self, tag: str, default: str | None = None) -> str | None:
         value = self.element.findtext(tag)
@@ -63,20 +73,31 @@ class Part:
         return value
 
     def auto_number(self, tag: str, default: float = 0.0) -> tuple[float, bool]:
-        """(value, is_auto): 'auto' alone gives (default, True)."""
+        """(value, is_auto): 'auto' alone gives (default, True). A value that is no finite number
+        of at most ``LARGEST_FIELD`` (negative but for ``SIGNED_FIELDS``) is refused."""
         raw = self.text(tag)
-        if raw is None or raw == "":
+        if raw is None:
             return default, False
         auto = raw.lower().startswith("auto")
         rest = raw[4:].strip() if auto else raw
-        if rest == "":
+        if rest == "" and auto:
             return default, auto
         if rest.lower() == "filled":
             return default, auto
+        return self.checked(tag, rest), auto
+
+    def checked(self, tag: str, raw: str) -> float:
+        """``raw`` of the field ``tag`` as a number, or the error naming the component."""
         try:
-            return float(rest), auto
+            value = float(raw)
         except ValueError:
-            return default, auto
+            raise self.refuse(f"<{tag}> {raw!r} is not a number (OpenRocket writes SI numbers with "
+                              "a decimal point, e.g. 0.3)") from None
+        if not abs(value) <= LARGEST_FIELD:
+            raise self.refuse(f"<{tag}> {raw!r} is not a finite number of at most {LARGEST_FIELD:g}")
+        if value < 0.0 and tag not in SIGNED_FIELDS:
+            raise self.refuse(f"<{tag}> {raw!r} is negative")
+        return value
 
     def flag(self, tag: str) -> bool:
         return (self.text(tag) or "").lower() == "true"
@@ -85,10 +106,9 @@ class Part:
         el = self.element.find(tag)
         if el is None:
             return None
-        try:
-            density = float(el.get("density", "0"))
-        except ValueError:
-            density = 0.0
+        if el.get("density") is None:
+            raise self.refuse(f"<{tag}> '{(el.text or '').strip()}' has no density")
+        density = self.checked(f"{tag} density", el.get("density"))
         return Material((el.text or "").strip(), el.get("type", "bulk"), density)
 
     def axial(self) -> tuple[str, float]:
@@ -110,6 +130,7 @@ class Simulation:
     summary: dict[str, float]  # flightdata attributes: maxaltitude, timetoapogee, ...
     series: dict[str, np.ndarray]  # first databranch (the sustainer): type -> values
     events: list[tuple[float, str]]
+    status: str = ""  # OpenRocket's: uptodate, loaded, outdated, ... (outdated: the design changed since)
 
     def condition(self, tag: str, default: float | None = None) -> float | None:
         value = self.conditions.findtext(tag)
@@ -140,14 +161,24 @@ class Design:
         """The named stored simulation (case-insensitive), or the first one when name is None."""
         if name is None:
             return self.simulations[0] if self.simulations else None
-        for sim in self.simulations:
-            if sim.name.strip().lower() == name.strip().lower():
-                return sim
+        same = [i for i, sim in enumerate(self.simulations) if sim.name.strip().lower() == name.strip().lower()]
+        if len(same) > 1:
+            raise FormatError(self.path, None, f"{len(same)} stored simulations are named {name!r} (the "
+                              f"{', '.join(_ordinal(i + 1) for i in same)}); rename them apart in OpenRocket")
+        if same:
+            return self.simulations[same[0]]
         names = ", ".join(repr(s.name) for s in self.simulations) or "none"
         raise FormatError(self.path, None, f"no simulation named {name!r}; stored: {names}")
 
 
+def _ordinal(n: int) -> str:
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th')}"
+
+
 def _xml_bytes(path: Path) -> bytes:
+    problem = not_regular(path, "an OpenRocket design (.ork)")  # (a FIFO would block the read)
+    if problem is not None:
+        raise FormatError(str(path), None, f"cannot read the design: {problem}")
     try:
         raw = path.read_bytes()
     except OSError as exc:
@@ -187,7 +218,7 @@ def _parse(path: Path) -> ET.Element:
     return root
 
 
-def _part(el: ET.Element, unknown: list[str], refused: list[str]) -> Part | None:
+def _part(el: ET.Element, unknown: list[str], refused: list[str], source: str = "") -> Part | None:
     name = (el.findtext("name") or el.tag).strip()
     if el.tag in REFUSED_KINDS:
         refused.append(f"{REFUSED_KINDS[el.tag]} '{name}'")
@@ -195,12 +226,12 @@ def _part(el: ET.Element, unknown: list[str], refused: list[str]) -> Part | None
     if el.tag not in KNOWN_KINDS and el.tag != "rocket":
         unknown.append(f"<{el.tag}> '{name}'")
         return None
-    part = Part(el.tag, name, el)
+    part = Part(el.tag, name, el, source=source)
     subs = el.find("subcomponents")
     if subs is not None:
         for child in subs:
             if isinstance(child.tag, str):
-                sub = _part(child, unknown, refused)
+                sub = _part(child, unknown, refused, source)
                 if sub is not None:
                     part.children.append(sub)
     return part
@@ -245,7 +276,8 @@ def _simulations(root: ET.Element) -> list[Simulation]:
             branch = data.find("databranch")
             if branch is not None:
                 series, events = _series(branch)
-        out.append(Simulation((el.findtext("name") or "").strip(), cond, summary, series, events))
+        out.append(Simulation((el.findtext("name") or "").strip(), cond, summary, series, events,
+                              (el.get("status") or "").strip().lower()))
     return out
 
 
@@ -258,7 +290,7 @@ def read_ork(path: str | Path) -> Design:
         raise FormatError(str(path), None, "the design holds no <rocket> element")
     unknown: list[str] = []
     refused: list[str] = []
-    rocket = _part(rocket_el, unknown, refused)
+    rocket = _part(rocket_el, unknown, refused, str(path))
     stages = [c for c in rocket.children if c.kind == "stage"]
     if not stages:
         raise FormatError(str(path), None, "the rocket has no stage")
