@@ -3,6 +3,9 @@ uninterrupted run writes (SPEC §3), byte for byte, /history included (chunk-ord
 
 from __future__ import annotations
 
+import hashlib
+import json
+import pathlib
 import signal
 import subprocess
 import sys
@@ -15,6 +18,7 @@ import srtfs
 from mckit import SMALL, datasets
 from srtfs.cli import main
 from srtfs.config import load_config
+from srtfs.config.paths import input_digests
 from srtfs.errors import InputError
 from srtfs.store import StoreWriter
 
@@ -179,3 +183,37 @@ def test_resume_with_another_config_says_it_flies_the_stored_one(setup, tmp_path
     same = _empty_store(tmp_path / "same.h5", cfg_path)
     assert main(["run", str(cfg_path), "-o", str(same), "--resume"]) == 0
     assert "differs" not in capsys.readouterr().err
+
+
+def test_a_motor_file_changed_before_the_resume_is_refused(tmp_path, capsys):
+    # the store's first flights flew the file as it was: a resume with other thrust would mix
+    # two motors in one store (620 of 2000 flights of the first, 5.8 km apogees of the second)
+    import shutil
+
+    folder = tmp_path / "c"
+    shutil.copytree(pathlib.Path(__file__).resolve().parents[1] / "configs", folder)
+    cfg_path = folder / "example.yaml"
+    out = _empty_store(tmp_path / "part.h5", cfg_path, flights=4)
+    writer = StoreWriter.resume(out)
+    writer.set_attrs(input_digests=json.dumps(input_digests(load_config(cfg_path))))
+    writer.close()
+    motor = folder / "motors" / "N2500_example.eng"
+    motor.write_text(motor.read_text().replace("\n", "\n; edited\n", 1))
+    assert main(["run", "-o", str(out), "--resume", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"{out}: {motor} changed since this store was begun" in err and "--overwrite" in err, err
+    assert srtfs.open_results(out).flown.sum() == 0  # nothing flown, and no lock left behind
+    assert not list(tmp_path.glob(".part.h5.lock"))
+
+
+def test_a_store_records_the_digests_of_its_input_files(tmp_path):
+    import shutil
+
+    folder = tmp_path / "c"
+    shutil.copytree(pathlib.Path(__file__).resolve().parents[1] / "configs", folder)
+    cfg = load_config(folder / "example.yaml")
+    out = srtfs.run(cfg, tmp_path / "s.h5", flights=2, workers=1)
+    digests = json.loads(srtfs.open_results(out).attrs["input_digests"])
+    motor = folder / "motors" / "N2500_example.eng"
+    assert digests[str(motor)] == hashlib.sha256(motor.read_bytes()).hexdigest()
+    assert str(folder / "aero" / "example_cd.csv") in digests

@@ -32,6 +32,7 @@ import numpy as np
 
 from srtfs import geo
 from srtfs.config import Config, load_config, load_config_text, quantity_unit
+from srtfs.config.paths import changed_inputs, input_digests
 from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
@@ -146,6 +147,11 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
             writer.close()
             raise InputError(f"{out}: --resume keeps the stored {name} ({stored}); got {asked}")
     cfg = load_config_text(writer.config_yaml, base_dir=out.parent, source_name=str(out))
+    changed = changed_inputs(writer.attrs.get("input_digests"), cfg)
+    if changed:
+        writer.close()
+        raise InputError(f"{out}: {changed[0]} changed since this store was begun (its flights so far flew "
+                         "the earlier file); restore it to resume, or fly the store again with --overwrite")
     flown_by, now = writer.attrs.get("engine"), engine_label()
     if flown_by and flown_by != now:  # two kernels' flights in one store: said, and recorded
         writer.set_attrs(engine_resumed=now)
@@ -198,7 +204,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
         param_units=units,
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
         resizable=until is not None,
-        attrs={"engine": engine_label(), "model": cfg.simulation.model},
+        attrs={"engine": engine_label(), "model": cfg.simulation.model,
+               "input_digests": json.dumps(input_digests(cfg))},  # (a resume checks them)
         bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )
     if memory:

@@ -49,25 +49,6 @@ def output_file(path: Path | None, option: str, *, inputs=(), overwrite: bool = 
         raise InputError(f"{option} {path}: folder {parent} is not writable")
 
 
-def config_files(cfg) -> list[Path]:
-    """Every file a loaded config reads (motors, aero tables, weather and wind files, of every
-    stage): the absolute paths of its resolved data that name files. No output may replace one."""
-    found: list[Path] = []
-
-    def walk(node) -> None:
-        if isinstance(node, dict):
-            for value in node.values():
-                walk(value)
-        elif isinstance(node, (list, tuple)):
-            for value in node:
-                walk(value)
-        elif isinstance(node, str) and os.path.isabs(node) and os.path.isfile(node):
-            found.append(Path(node))
-
-    walk(cfg.model_dump(mode="json"))
-    return found
-
-
 def output_folder(path: Path, option: str, names, *, inputs=(), overwrite: bool = False) -> None:
     """Refuse an output folder that is a file, or whose files ``names`` exist (unless --overwrite)."""
     path = Path(path)

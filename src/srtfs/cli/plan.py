@@ -10,8 +10,9 @@ import typer
 from rich.table import Table
 
 from srtfs.cli.app import app, err_console, out_console
-from srtfs.cli.outputs import config_files, output_file
+from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
+from srtfs.config.paths import input_files
 from srtfs.errors import InputError, RunError
 
 CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show_default=False)
@@ -110,7 +111,7 @@ def sweep(
     cfg = load_config(config)
     _sobol_note(cfg, flights)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
-    inputs = [config, *config_files(cfg)]
+    inputs = [config, *input_files(cfg)]
     output_file(out, "-o", inputs=inputs, overwrite=overwrite or resume)
     output_file(kml, "--kml", inputs=[*inputs, out], overwrite=overwrite or resume)
     _points_free(out, [*inputs, kml], overwrite or resume)
@@ -312,7 +313,7 @@ def optimize(
     lat_lon = parse_target(target) if target is not None else None
     cfg = load_config(config)
     _sobol_note(cfg, flights)
-    output_file(kml, "--kml", inputs=[config, keep_in, avoid, *config_files(cfg)],
+    output_file(kml, "--kml", inputs=[config, keep_in, avoid, *input_files(cfg)],
                 overwrite=overwrite)
     if lat_lon is not None:
         objective = opt.target_objective(cfg, *lat_lon, body=body)

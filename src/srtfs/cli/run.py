@@ -11,7 +11,8 @@ from pathlib import Path
 import typer
 
 from srtfs.cli.app import app, err_console, out_console
-from srtfs.cli.outputs import config_files, output_file
+from srtfs.cli.outputs import output_file
+from srtfs.config.paths import input_files
 
 LINE_EVERY_S = 5.0  # plain progress lines (not a terminal): at most this often ...
 LINE_EVERY_FRACTION = 0.1  # ... or whenever another tenth of the batch is done
@@ -162,7 +163,7 @@ def run(
         out = out or Path(f"{cfg.name}.h5")
         if out.exists() and config.exists() and out.samefile(config):
             raise InputError(f"-o {out}: is the config itself; choose another name")
-        output_file(out, "-o", inputs=config_files(cfg), overwrite=True)  # a motor, aero or weather file
+        output_file(out, "-o", inputs=input_files(cfg), overwrite=True)  # a motor, aero or weather file
         if out.exists() and not overwrite:  # (the writer's own refusal, before any compile notice)
             raise InputError(f"{out} exists; use --overwrite or --resume")
         total, start_done = flights or cfg.simulation.flights, 0

@@ -3,9 +3,13 @@
 from __future__ import annotations
 
 import difflib
+import hashlib
+import json
 import math
+import os
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel
@@ -340,3 +344,37 @@ def _percent(raw) -> bool:
     from srtfs.config.uncertainty import _is_percent
 
     return any(_is_percent(v) for v in raw) if isinstance(raw, list) else _is_percent(raw)
+
+
+def input_files(cfg) -> list[Path]:
+    """Every file a loaded config reads (motors, aero tables, weather and wind files, of every
+    stage): the absolute paths of its resolved data that name files. No output may replace one,
+    and a resumed store checks that none changed (``input_digests``)."""
+    found: list[Path] = []
+
+    def walk(node) -> None:
+        if isinstance(node, dict):
+            for value in node.values():
+                walk(value)
+        elif isinstance(node, (list, tuple)):
+            for value in node:
+                walk(value)
+        elif isinstance(node, str) and os.path.isabs(node) and os.path.isfile(node):
+            found.append(Path(node))
+
+    walk(cfg.model_dump(mode="json"))
+    return found
+
+
+def input_digests(cfg) -> dict[str, str]:
+    """{absolute path: SHA-256 of its bytes} of the files the config reads (``input_files``)."""
+    return {str(path): hashlib.sha256(path.read_bytes()).hexdigest() for path in input_files(cfg)}
+
+
+def changed_inputs(stored, cfg) -> list[str]:
+    """The files ``cfg`` reads whose bytes differ from ``stored`` (``input_digests`` as JSON, as
+    a store records them when it is begun; none recorded, by an earlier version: none)."""
+    if not stored:
+        return []
+    now = input_digests(cfg)
+    return [path for path, digest in json.loads(str(stored)).items() if path in now and now[path] != digest]
