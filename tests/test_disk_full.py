@@ -154,3 +154,20 @@ def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monke
     with pytest.raises(srtfs.errors.InputError, match=r"each chunk needs about .* free as it is written: lower "
                                                       r"simulation.chunk_size"):
         run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)
+
+
+def test_a_disk_too_full_for_the_lock_file_is_an_input_error(tmp_path, monkeypatch):
+    # the first byte a run writes is its lock's PID: a full disk there was an internal error
+    # (exit 1) that left an empty lock file behind
+    import errno
+    import os
+
+    from srtfs.store import lock
+
+    def full(fd, data):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(lock.os, "write", full)
+    with pytest.raises(srtfs.errors.InputError, match=r"cannot lock the output \(No space left on device"):
+        run(config(), tmp_path / "s.h5", flights=2, workers=1)
+    assert os.listdir(tmp_path) == []

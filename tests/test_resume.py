@@ -217,3 +217,14 @@ def test_a_store_records_the_digests_of_its_input_files(tmp_path):
     motor = folder / "motors" / "N2500_example.eng"
     assert digests[str(motor)] == hashlib.sha256(motor.read_bytes()).hexdigest()
     assert str(folder / "aero" / "example_cd.csv") in digests
+
+
+def test_resuming_a_store_hdf5_cannot_open_says_it_is_damaged(setup, tmp_path, capsys):
+    # (the resume holds the store's lock itself: that is no other run writing it)
+    _, ref = setup
+    out = tmp_path / "trunc.h5"
+    out.write_bytes(pathlib.Path(ref).read_bytes()[:2048])
+    assert main(["run", "-o", str(out), "--resume", "-q"]) == 2
+    err = capsys.readouterr().err
+    assert f"damaged store: {out}: cannot be opened" in err and "--overwrite" in err, err
+    assert "is writing" not in err and not (tmp_path / ".trunc.h5.lock").exists()

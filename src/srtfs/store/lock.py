@@ -19,6 +19,9 @@ except ImportError:  # pragma: no cover - not POSIX: no lock
     fcntl = None
 
 
+_HELD: set[Path] = set()  # the sidecars this process holds: its own lock is no other writer
+
+
 def lock_path(path: Path) -> Path:
     path = Path(path)
     return path.with_name(f".{path.name}.lock")
@@ -34,6 +37,8 @@ def being_written(path) -> bool:
 
 
 def _locked(lock: Path) -> bool:
+    if lock.resolve() in _HELD:  # (a resume opening the store it has locked)
+        return False
     try:
         fd = os.open(lock, os.O_RDONLY)
     except OSError:
@@ -78,9 +83,16 @@ class OutputLock:
             except FileNotFoundError:
                 same = False
             if same:
-                os.ftruncate(fd, 0)
-                os.write(fd, f"{os.getpid()}\n".encode())
+                try:
+                    os.ftruncate(fd, 0)
+                    os.write(fd, f"{os.getpid()}\n".encode())
+                except OSError as exc:  # a full disk: no lock left behind
+                    os.close(fd)
+                    self.file.unlink(missing_ok=True)
+                    raise InputError(f"{self.path}: cannot lock the output ({exc.strerror or exc}; "
+                                     "nothing was changed)") from None
                 self.fd = fd
+                _HELD.add(self.file.resolve())
                 return self
             os.close(fd)
         raise InputError(f"{self.path}: cannot lock the output (the lock file keeps changing)")
@@ -88,6 +100,7 @@ class OutputLock:
     def release(self) -> None:
         if self.fd is None:
             return
+        _HELD.discard(self.file.resolve())
         try:
             os.unlink(self.file)
         except FileNotFoundError:
