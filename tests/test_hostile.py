@@ -443,3 +443,27 @@ def test_runtime_warnings_are_one_line_without_source_paths(capsys):
     err = capsys.readouterr().err
     assert err == "warning: numerical problem: overflow encountered in multiply\n"
     assert warnings.showwarning is not show  # installed only while a command runs
+
+
+def test_damage_a_resume_cannot_mend_points_at_overwrite(reference, tmp_path):
+    # a flipped byte in /events/status: which flights were flown is lost, so the readers' hint is
+    # to fly the store again (they promised a repair that the resume then refused)
+    _, ref = reference
+    out = tmp_path / "s.h5"
+    out.write_bytes(ref.read_bytes())
+    flip(out, "events/status", 0)
+    rc, _, err = cli("stats", out)
+    assert_contract(rc, err)
+    assert rc == 2 and "--overwrite" in err and "repairs it" not in err, err
+
+
+def test_a_complete_store_with_a_flight_not_flown_resumes_it(reference, tmp_path):
+    # the readers say "--resume flies the rest"; the resume refused a store marked complete
+    _, ref = reference
+    out = tmp_path / "s.h5"
+    out.write_bytes(ref.read_bytes())
+    with h5py.File(out, "r+") as f:
+        f["events/status"][3] = -1
+    rc, _, err = cli("run", "-o", out, "--resume", "--quiet", "--workers", 1)
+    assert rc == 0, err
+    assert same_store(ref, out)

@@ -53,9 +53,12 @@ def repair_hint(path) -> str:
     return f"`srtfs run -o {path} --resume` repairs it"
 
 
-def damaged(path, what: str) -> StoreError:
-    """The one message of a store whose data fails its checksums or structure."""
-    return StoreError(f"damaged store: {path}: {what}; {repair_hint(path)}")
+def damaged(path, what: str, repairable: bool = True) -> StoreError:
+    """The one message of a store whose data fails its checksums or structure: a resume
+    repairs damaged flights' chunks (it flies them again); a store whose structure, shapes or
+    root attributes are damaged is flown again."""
+    hint = repair_hint(path) if repairable else "fly it again with `srtfs run CONFIG -o OUT --overwrite`"
+    return StoreError(f"damaged store: {path}: {what}; {hint}")
 
 
 def open_file(path, mode: str) -> h5py.File:

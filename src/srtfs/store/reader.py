@@ -50,7 +50,7 @@ def _damage(f, path, include_trajectories: bool = True):
         return damaged(path, repair.describe(ranges))
     if other:
         return damaged(path, f"checksum failure in {', '.join(other[:3])}")
-    return damaged(path, "its structure cannot be read")
+    return damaged(path, "its structure cannot be read", repairable=False)
 
 
 def _missing(path, what: str) -> StoreError:
@@ -71,13 +71,13 @@ def _check_shapes(f, path) -> None:
         expected.update({f"history/{v}/{s}": samples for v in f["history"] for s in f["history"][v]})
     for name, shape in expected.items():
         if f[name].shape != shape:
-            raise damaged(path, f"{name} has shape {f[name].shape}, expected {shape}")
+            raise damaged(path, f"{name} has shape {f[name].shape}, expected {shape}", repairable=False)
     keep = int(f.attrs.get("keep_trajectories", min(flights, 1 << 62)))
     for var in TRAJECTORY_VARS:
         ds = f[f"trajectories/{var}"]
         if ds.ndim != 2 or ds.shape[0] != min(keep, flights) or ds.shape[1] != samples[0]:
             raise damaged(path, f"trajectories/{var} has shape {ds.shape}, expected "
-                          f"({min(keep, flights)}, {samples[0]})")
+                          f"({min(keep, flights)}, {samples[0]})", repairable=False)
 
 
 class TrajectoryArray:
@@ -186,7 +186,7 @@ class Results:
             except StoreError:
                 raise
             except Exception:  # noqa: BLE001
-                raise damaged(self.path, "its root attributes cannot be read") from None
+                raise damaged(self.path, "its root attributes cannot be read", repairable=False) from None
             try:
                 self._read(f)
             except KeyError as exc:

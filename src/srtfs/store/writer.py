@@ -215,7 +215,8 @@ class StoreWriter:
                     if asked is not None and int(asked) != int(probe.attrs[name]):
                         raise InputError(f"{path}: --resume keeps the stored {name} "
                                          f"({int(probe.attrs[name])}); got {asked}")
-                if bool(probe.attrs.get("complete", False)) and not repair.needed(probe):
+                unflown = np.any(probe["events/status"][()] == STATUS_NOT_FLOWN)
+                if bool(probe.attrs.get("complete", False)) and not repair.needed(probe) and not unflown:
                     raise store_error(path, "the run is already complete; nothing to resume")
             f = open_file(path, "r+" if repair_now else "r")
             try:
