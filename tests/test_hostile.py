@@ -467,3 +467,18 @@ def test_a_complete_store_with_a_flight_not_flown_resumes_it(reference, tmp_path
     rc, _, err = cli("run", "-o", out, "--resume", "--quiet", "--workers", 1)
     assert rc == 0, err
     assert same_store(ref, out)
+
+
+@pytest.mark.parametrize("removed", ["params", "params/wind.speed"])
+def test_a_missing_params_group_or_input_is_named(reference, tmp_path, removed):
+    # a deleted /params garbled h5py's words into the message; a deleted input went unseen and
+    # sensitivity silently dropped it
+    _, ref = reference
+    out = tmp_path / "s.h5"
+    out.write_bytes(ref.read_bytes())
+    with h5py.File(out, "r+") as f:
+        assert "params/wind.speed" in f
+        del f[removed]
+    rc, _, err = cli("stats", out)
+    assert_contract(rc, err)
+    assert rc == 2 and f"damaged store: {out}: {removed} is missing; fly it again" in err, err

@@ -7,7 +7,9 @@ no open HDF5 handle and can be pickled to a worker.
 
 from __future__ import annotations
 
+import json
 import pathlib
+import re
 import shutil
 import weakref
 from collections.abc import Iterator, Mapping
@@ -190,7 +192,9 @@ class Results:
             try:
                 self._read(f)
             except KeyError as exc:
-                raise _missing(self.path, str(exc).strip("'\"")) from None
+                text = str(exc).strip("'\"")
+                named = re.search(r"object '([^']+)' doesn't exist", text)  # (h5py's words for a missing group)
+                raise _missing(self.path, named.group(1) if named else text) from None
             except StoreError:
                 raise
             except Exception:  # noqa: BLE001 - any other failure to read is a damaged structure
@@ -224,6 +228,9 @@ class Results:
         self._bodies = read_bodies(f, self.path,
                                    body_names(self.attrs, [n for n, d in events.items()
                                                            if is_group(d)]))
+        for name in json.loads(str(self.attrs.get("param_names", "[]"))):
+            if name not in f["params"]:
+                raise KeyError(f"params/{name}")
         self.params = {name: ds[()] for name, ds in f["params"].items()}
         self.units.update({f"params/{n}": str(d.attrs.get("units", ""))
                            for n, d in f["params"].items()})

@@ -67,6 +67,7 @@ def _skeleton(
         "site_latitude_deg": float(site["latitude_deg"]),
         "site_longitude_deg": float(site["longitude_deg"]),
         "site_elevation_m": float(site["elevation_m"]),
+        "param_names": json.dumps(list(param_names)),  # (a reader names one that went missing)
     })
     per_chunk = flight_rows(chunk_size, flights)
     create_events(f, flights, per_chunk, resizable)
