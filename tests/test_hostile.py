@@ -482,3 +482,23 @@ def test_a_missing_params_group_or_input_is_named(reference, tmp_path, removed):
     rc, _, err = cli("stats", out)
     assert_contract(rc, err)
     assert rc == 2 and f"damaged store: {out}: {removed} is missing; fly it again" in err, err
+
+
+@pytest.mark.parametrize(("damage", "command", "words"), [
+    ("f.attrs['format_version'] = np.array([2, 2])", "resume", "its attribute format_version is [2, 2], not a number"),
+    ("f.attrs['bodies'] = '[]'", "safety", "its attribute bodies is '[]', not a list of body names"),
+    ("f.attrs['site_latitude_deg'] = 'north'", "safety", "its attribute site_latitude_deg is 'north', not a number"),
+    ("del f['events/apogee_agl_m']; f['events/apogee_agl_m'] = np.array([b'x'] * len(f['events/status']))",
+     "stats", "events/apogee_agl_m holds |S1, not numbers"),
+    ("del f['history']; f['history'] = np.zeros(3)", "resume", "cannot be resumed (AttributeError"),
+])
+def test_hand_damaged_stores_are_named_not_internal_errors(reference, tmp_path, damage, command, words):
+    _, ref = reference
+    out = tmp_path / "s.h5"
+    out.write_bytes(ref.read_bytes())
+    with h5py.File(out, "r+") as f:
+        exec(damage, {"f": f, "np": np})  # noqa: S102 - the damage, as written above
+    args = ("run", "-o", out, "--resume", "--quiet") if command == "resume" else (command, out)
+    rc, _, err = cli(*args)
+    assert_contract(rc, err)
+    assert rc == 2 and f"damaged store: {out}: {words}" in err and "--overwrite" in err, err

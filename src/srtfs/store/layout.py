@@ -90,10 +90,33 @@ def open_file(path, mode: str) -> h5py.File:
                          "`srtfs run ... --overwrite`") from None
 
 
+NUMBER_ATTRS = ("format_version", "seed", "flights", "chunk_size", "keep_trajectories", "output_dt_s",
+                "site_latitude_deg", "site_longitude_deg", "site_elevation_m")
+
+
+def _check_attrs(f: h5py.File, path) -> None:
+    """A damaged store (no repair) where a root attribute a reader uses is of the wrong kind."""
+    for key in NUMBER_ATTRS:
+        if key in f.attrs:
+            value = f.attrs[key]
+            if np.ndim(value) != 0 or not np.issubdtype(np.asarray(value).dtype, np.number):
+                raise damaged(path, f"its attribute {key} is {plain(value)!r}, not a number", repairable=False)
+    if "bodies" in f.attrs:
+        try:
+            names = json.loads(plain(f.attrs["bodies"]))
+        except (TypeError, ValueError):
+            names = None
+        if not (isinstance(names, list) and names and all(isinstance(n, str) and n for n in names)):
+            raise damaged(path, f"its attribute bodies is {plain(f.attrs['bodies'])!r}, not a list of "
+                          "body names", repairable=False)
+
+
 def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
-    """StoreError unless ``f`` is an srtfs store this version reads (writes, if ``exact``)."""
+    """StoreError unless ``f`` is an srtfs store this version reads (writes, if ``exact``) and its
+    root attributes are of their kinds."""
     if f.attrs.get("format") != FORMAT:
         raise store_error(path, "not an srtfs results store (no format='srtfs' attribute)")
+    _check_attrs(f, path)
     version = int(f.attrs.get("format_version", -1))
     if version > FORMAT_VERSION:
         raise store_error(

@@ -222,6 +222,9 @@ class Results:
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
         datasets = {n: d for n, d in events.items() if n != "status" and not is_group(d)}
+        for ds in [*datasets.values(), *f["params"].values()]:
+            if not is_group(ds) and ds.dtype.kind not in "fiub":  # (text where numbers belong)
+                raise damaged(self.path, f"{ds.name.lstrip('/')} holds {ds.dtype}, not numbers", repairable=False)
         self.events = {name: ds[()] for name, ds in datasets.items()}
         self.units = {f"events/{n}": str(d.attrs.get("units", "")) for n, d in datasets.items()}
         self.units["events/status"] = str(events["status"].attrs.get("units", ""))

@@ -17,6 +17,7 @@ import h5py
 import numpy as np
 
 from srtfs.core.records import STATUS_NOT_FLOWN
+from srtfs.errors import StoreError
 from srtfs.store import accumulators
 
 
@@ -200,3 +201,25 @@ def repair(f: h5py.File, path) -> list[int]:
         f.attrs["complete"] = False  # the resume flies what is missing and rewrites /history
     f.flush()
     return discarded
+
+
+def resumable(f: h5py.File, path) -> None:
+    """StoreError unless what a resume needs first can be read (attributes, status)."""
+    try:
+        for name in ("format", "config_yaml", "seed", "flights", "chunk_size",
+                     "keep_trajectories", "output_dt_s", "site_latitude_deg",
+                     "site_longitude_deg", "site_elevation_m"):
+            f.attrs[name]
+        status = f["events/status"]
+        if status.shape != (int(f.attrs["flights"]),):
+            raise ValueError("status shape")
+        status[()]
+        _ = f["trajectories/time_s"].shape
+        f["_accumulators"].attrs["folded_chunks"]
+    except Exception as exc:  # noqa: BLE001 - any failure here is damage a resume cannot mend
+        raise unresumable(path, exc) from None
+
+
+def unresumable(path, exc: Exception) -> StoreError:
+    return StoreError(f"damaged store: {path}: cannot be resumed ({type(exc).__name__}: {exc}); fly it "
+                      "again with `srtfs run CONFIG -o OUT --overwrite`")

@@ -80,25 +80,6 @@ def _skeleton(
     f.flush()
 
 
-def _readable(f: h5py.File, path) -> None:
-    """StoreError unless what a resume needs first can be read (attributes, status)."""
-    try:
-        for name in ("format", "config_yaml", "seed", "flights", "chunk_size",
-                     "keep_trajectories", "output_dt_s", "site_latitude_deg",
-                     "site_longitude_deg", "site_elevation_m"):
-            f.attrs[name]
-        status = f["events/status"]
-        if status.shape != (int(f.attrs["flights"]),):
-            raise ValueError("status shape")
-        status[()]
-        _ = f["trajectories/time_s"].shape
-        f["_accumulators"].attrs["folded_chunks"]
-    except Exception as exc:  # noqa: BLE001 - any failure here is damage a resume cannot mend
-        raise StoreError(f"damaged store: {path}: cannot be resumed ({type(exc).__name__}: "
-                         f"{exc}); fly it again with `srtfs run CONFIG -o OUT --overwrite`"
-                         ) from None
-
-
 class StoreWriter:
     """The one writer of a results store. Use ``create`` or ``resume``, then ``write_chunk``."""
 
@@ -209,15 +190,18 @@ class StoreWriter:
                 except StoreError:
                     raise
                 except Exception:  # noqa: BLE001 - unreadable root attributes
-                    _readable(probe, path)
+                    repair.resumable(probe, path)
                     raise
-                _readable(probe, path)
+                repair.resumable(probe, path)
                 for name, asked in (("flights", flights), ("seed", seed)):
                     if asked is not None and int(asked) != int(probe.attrs[name]):
                         raise InputError(f"{path}: --resume keeps the stored {name} "
                                          f"({int(probe.attrs[name])}); got {asked}")
-                unflown = np.any(probe["events/status"][()] == STATUS_NOT_FLOWN)
-                if bool(probe.attrs.get("complete", False)) and not repair.needed(probe) and not unflown:
+                try:  # (a group that is a dataset, a link to nowhere: damage no repair mends)
+                    mended = repair.needed(probe) or np.any(probe["events/status"][()] == STATUS_NOT_FLOWN)
+                except Exception as exc:  # noqa: BLE001
+                    raise repair.unresumable(path, exc) from None
+                if bool(probe.attrs.get("complete", False)) and not mended:
                     raise store_error(path, "the run is already complete; nothing to resume")
             f = open_file(path, "r+" if repair_now else "r")
             try:
