@@ -14,6 +14,7 @@ import srtfs
 from srtfs.cli import main
 from srtfs.config import load_config
 from srtfs.errors import RunError
+from srtfs.montecarlo import stops
 from srtfs.runner import run
 from srtfs.store import budget
 from srtfs.store.writer import StoreWriter
@@ -87,10 +88,9 @@ def test_a_write_the_disk_refuses_stops_the_run_in_one_line(tmp_path, monkeypatc
 def test_a_stop_whose_interrupt_was_swallowed_still_stops_the_run(tmp_path, reference):
     # a KeyboardInterrupt raised inside a garbage-collector callback is only printed; the stop
     # flag the CLI's signal handler sets stops the run after the chunk it is writing
-    from srtfs import runner
 
     def swallowed(progress):
-        runner.stop_requested.set()  # (as the handler does; its raise lost)
+        stops.stop_requested.set()  # (as the handler does; its raise lost)
 
     out = tmp_path / "stopped.h5"
     with pytest.raises(RunError, match=r"interrupted: 20 of 60 flights are saved"):

@@ -129,3 +129,26 @@ def test_ctrl_c_while_the_summary_prints_says_the_store_is_complete(tmp_path, mo
     err = capsys.readouterr().err
     assert rc == 1 and errors(err) == [f"error: interrupted as the run ended: all 6 flights are saved in {out}"]
     assert srtfs.open_results(out).attrs["complete"]
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_signal_while_the_store_is_made_stops_the_run_with_the_store_closed(tmp_path, monkeypatch, capsys, sig):
+    # a stop while the store was created was sometimes lost (the run then flew every flight and
+    # exited 0), or ended as "interrupted", exit 130, with a 0-flight store and its lock left
+    create = store_writer.StoreWriter.create
+
+    def signalled(*args, **kwargs):
+        writer = create(*args, **kwargs)
+        os.kill(os.getpid(), sig)  # held until the store is made, then seen before the first chunk
+        return writer
+
+    monkeypatch.setattr(store_writer.StoreWriter, "create", staticmethod(signalled))
+    out = tmp_path / "s.h5"
+    rc = main(["run", str(SMALL), "--flights", "6", "-o", str(out), "--workers", "1", "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert errors(err) == [f"error: interrupted: 0 of 6 flights are saved in {out}; `srtfs run -o {out} "
+                           "--resume` flies the rest"], err
+    assert not (tmp_path / ".s.h5.lock").exists()
+    assert main(["run", "-o", str(out), "--resume", "-q", "--workers", "1"]) == 0
+    assert (srtfs.open_results(out).status == 0).all()

@@ -18,10 +18,8 @@ import contextlib
 import json
 import math
 import shutil
-import signal
 import sys
 import tempfile
-import threading
 import time
 import warnings
 from collections.abc import Callable
@@ -46,6 +44,7 @@ from srtfs.montecarlo.dispersions import (
     weather_paths,
 )
 from srtfs.montecarlo.executors import WorkerLost, check_cluster, cluster, default_workers, execute
+from srtfs.montecarlo.stops import signals_deferred, stop_requested
 from srtfs.store import StoreWriter, budget, open_results
 from srtfs.store.teardown import quiet_h5py_teardown
 from srtfs.store.writer import check_seed
@@ -109,35 +108,6 @@ def _keep(cfg: Config, flights: int) -> int:
     return flights if k == "all" else min(int(k), flights)
 
 
-@contextlib.contextmanager
-def _signals_deferred():
-    """Hold SIGINT/SIGTERM (when Python handles them) until the block ends, then deliver them.
-
-    Used around every store write, so an interruption never leaves half a chunk behind.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    caught: list[int] = []
-    previous = {}
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        handler = signal.getsignal(sig)
-        if callable(handler):  # Ctrl-C's default handler raises KeyboardInterrupt
-            previous[sig] = signal.signal(sig, lambda signum, frame: caught.append(signum))
-    try:
-        yield
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    for sig in dict.fromkeys(caught):
-        stop_requested.set()
-        previous[sig](sig, None)
-
-
-# Set by a stop signal (the CLI's SIGINT/SIGTERM handler, a deferred one above): the run stops
-# after the chunk it is writing even when the KeyboardInterrupt raised for it was swallowed (one
-# raised inside a callback of the garbage collector is only printed, "Exception ignored").
-stop_requested = threading.Event()
 
 
 def _open_resumed(out: Path, flights: int | None, seed: int | None):
@@ -278,11 +248,12 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
         if client is not None:  # before any store is opened: a refused cluster changes no file
             check_cluster(client, scheduler)
-        if resume:
-            writer, cfg = _open_resumed(out, flights, seed)
-            only = writer.missing_flights()
-        else:
-            writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
+        with signals_deferred(deliver=False):  # (a stop now is seen by _fly_into, which closes the store)
+            if resume:
+                writer, cfg = _open_resumed(out, flights, seed)
+                only = writer.missing_flights()
+            else:
+                writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
         _fly_into(writer, cfg, only, workers, client, on_progress, until)
     from srtfs.store import any_succeeded
 
@@ -307,23 +278,26 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
     site = _site(cfg)
     keep = writer.keep_trajectories
     shifts = {}
-    if writer.attrs.get("design") == "sobol":
-        tasks, shifts = design.tasks(cfg, seed, json.loads(writer.attrs["design_inputs"]),
-                                     writer.read("design/unit_rows"), chunk_size, keep, only)
-    else:
-        tasks = _tasks(cfg, seed, flights, chunk_size, keep, only)
+    with signals_deferred(deliver=False):
+        if writer.attrs.get("design") == "sobol":
+            tasks, shifts = design.tasks(cfg, seed, json.loads(writer.attrs["design_inputs"]),
+                                         writer.read("design/unit_rows"), chunk_size, keep, only)
+        else:
+            tasks = _tasks(cfg, seed, flights, chunk_size, keep, only)
     state = {"done": flights - sum(t.stop - t.start for t in tasks), "failed": 0,
              "t0": time.perf_counter(), "check": None}
     complete = False
 
     def fly(batch):
+        if stop_requested.is_set():  # (a stop while the store was made, or a swallowed one)
+            raise KeyboardInterrupt
         chunks = execute(batch, workers, client)
         try:
             for chunk in chunks:
                 chunk = _with_geodetic(design.placed(chunk, shifts), site)
                 if not memory:  # (a write that meets a full disk can leave the file unreadable)
                     budget.check_room(out, chunk)
-                with _signals_deferred():
+                with signals_deferred():
                     try:
                         writer.write_chunk(chunk)
                     except (OSError, RuntimeError) as exc:  # the disk or file system refused it
@@ -338,11 +312,10 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                     raise KeyboardInterrupt
         finally:
             if hasattr(chunks, "close"):
-                with _signals_deferred():
+                with signals_deferred():
                     chunks.close()
 
     hooks = sys.unraisablehook, sys.excepthook
-    stop_requested.clear()
     if not memory:
         quiet_h5py_teardown()
     try:
@@ -362,10 +335,12 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
             f"`srtfs run -o {out} --resume` flies the rest"
         )
         error.broken_store = bool(state.get("broken"))  # the CLI then exits without h5py's teardown
+        error.interrupted = isinstance(exc, KeyboardInterrupt)
         raise error from None
     finally:
+        stop_requested.clear()  # (the next run in this process starts unstopped)
         try:
-            with _signals_deferred():
+            with signals_deferred():
                 try:
                     _end(writer, complete, bool(state.get("broken")))
                 finally:
@@ -435,7 +410,7 @@ def _fly_until(writer, until, tasks, workers: int, fly, state, on_progress) -> N
         reason = f"converged: every interval within its tolerance after {flown} flights"
     else:
         reason = f"reached the cap of {writer.flights} flights before every interval was within its tolerance"
-    with _signals_deferred():
+    with signals_deferred():
         if flown < writer.flights:
             writer.truncate(flown)
         writer.write_convergence(

@@ -196,8 +196,10 @@ def _run(argv: list[str], debug: bool) -> int:
             raise
         err_console.print(f"error: {one_line(exc)}", markup=False)
         # h5py's teardown of a file the disk refused can crash; an interrupted run's dropped chunk
-        # (or the engine's first compile, minutes) would hold the exit: end now, files closed
-        if getattr(exc, "broken_store", False) or (state.get("process") and _still_flying()):
+        # (or the engine's first compile, minutes) would hold the exit, and a stop at the wrong
+        # instant has left the kernel's idle helper thread unjoinable: end now, files closed
+        if getattr(exc, "broken_store", False) or (state.get("process") and (
+                _still_flying() or getattr(exc, "interrupted", False))):
             sys.stdout.flush()
             sys.stderr.flush()
             os._exit(exc.exit_code)

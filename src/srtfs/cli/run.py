@@ -74,7 +74,7 @@ class _Display:
 
 
 def _raise_interrupt(signum, frame) -> None:
-    from srtfs.runner import stop_requested
+    from srtfs.montecarlo.stops import stop_requested
 
     stop_requested.set()  # (the run checks it after every chunk: a swallowed interrupt still stops it)
     raise KeyboardInterrupt
@@ -84,6 +84,9 @@ def _raise_interrupt(signum, frame) -> None:
 def _sigterm_as_interrupt():
     """SIGTERM (a batch system's stop) saves the store like Ctrl-C does; both also set the
     runner's stop flag."""
+    from srtfs.montecarlo.stops import stop_requested
+
+    stop_requested.clear()  # (a stop from now on is this run's)
     try:
         previous = {sig: signal.signal(sig, _raise_interrupt) for sig in (signal.SIGTERM, signal.SIGINT)}
     except ValueError:  # not the main thread
