@@ -180,7 +180,7 @@ def test_bad_files_exit_2(tmp_path, capsys):
 def test_missing_motor_names_it_and_where(tmp_path, capsys):
     code, _, err = run_cli(["import", str(DATA / "base.ork"), "-o", str(tmp_path)], capsys)
     assert code == 2
-    assert "motor Test T100" in err and "no --motors folder given" in err
+    assert f"error: {DATA / 'base.ork'}: motor Test T100" in err and "no --motors folder given" in err
     code, _, err = run_cli(["import", str(DATA / "base.ork"), "--motors", str(tmp_path),
                             "-o", str(tmp_path)], capsys)
     assert code == 2 and f"not found in {tmp_path}" in err

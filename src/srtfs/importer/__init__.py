@@ -148,8 +148,11 @@ def import_ork(
     except OSError as exc:
         raise InputError(f"-o {out}: cannot write there ({exc.strerror or exc})") from None
     try:
-        config_path, notes_path, files, notes, stage_props, liftoff, sim = _write_import(
-            design, design_path, stage, simulation, motors_dir, drag_from_simulation)
+        try:
+            config_path, notes_path, files, notes, stage_props, liftoff, sim = _write_import(
+                design, design_path, stage, simulation, motors_dir, drag_from_simulation)
+        except MotorNotFound as exc:  # (named with the design it is missing from)
+            raise MotorNotFound(str(exc) if str(exc).startswith("--motors") else f"{design_path}: {exc}") from None
         _validate(config_path, design_path)  # (before anything reaches the folder)
         moved, unchanged = _move_into(stage, out, overwrite)
     finally:
