@@ -122,16 +122,20 @@ def chunk_bytes(chunk) -> int:
     """The bytes a flown chunk adds to its store at most: its arrays uncompressed, the
     trajectories' finite samples as the float32 the store keeps them in and their NaN (after
     each flight's landing, up to the chunk's longest) at ``NAN_SHRINK`` times less."""
-    tracks = [*chunk.trajectories.values()]
+    sets = [chunk.trajectories]
     arrays = [*chunk.events.values(), *chunk.params.values(), chunk.status]
     for body in getattr(chunk, "bodies", {}).values():
-        tracks += [*body.trajectories.values()]
+        sets.append(body.trajectories)
         arrays += [*body.events.values(), body.status]
     history = chunk.history
     arrays += [history.count, history.total, history.total_sq, history.minimum, history.maximum]
-    finite = sum(int(np.count_nonzero(np.isfinite(a))) for a in tracks)
-    padding = sum(np.asarray(a).size for a in tracks) - finite
-    return int(4 * (finite + padding / NAN_SHRINK) + sum(np.asarray(a).nbytes for a in arrays))
+    size = finite = 0
+    for tracks in sets:  # (the rows' flown samples from one variable: NaN after landing in all)
+        if tracks:
+            first = np.asarray(tracks.get("altitude_agl_m", next(iter(tracks.values()))))
+            size += first.size * len(tracks)
+            finite += int(np.count_nonzero(np.isfinite(first))) * len(tracks)
+    return int(4 * (finite + (size - finite) / NAN_SHRINK) + sum(np.asarray(a).nbytes for a in arrays))
 
 
 def free_bytes(out: Path) -> tuple[Path, int | None]:
