@@ -351,3 +351,15 @@ def test_a_multi_stage_sweep_reports_every_body(tmp_path, capsys):
     store = srtfs.open_results(out.with_name("b_points") / "p0001.h5").body("booster")
     ok = np.asarray(store.status) == 0
     np.testing.assert_allclose(booster[1], np.mean(np.asarray(store.events["landing_east_m"])[ok]), rtol=1e-12)
+    np.testing.assert_allclose(points[1]["bodies"]["booster"]["apogee_agl_m"]["mean"],
+                               np.mean(np.asarray(store.events["apogee_agl_m"])[ok]), rtol=1e-12)
+    # --body booster: the table is the booster's (its landings move with its chute); the sweep's
+    # points are kept, so the second command flies nothing again
+    assert main(["sweep", str(path), "--vary", "recovery.booster_chute.cd_area=0.8,1.6", "--flights", "3",
+                 "--workers", "1", "-o", str(out), "--resume", "--body", "booster"]) == 0
+    table = capsys.readouterr().out
+    assert "the booster's east, north" in table
+    assert f"{booster[0]:,.0f}" in table and f"{booster[1]:,.0f}" in table
+    assert main(["sweep", str(path), "--vary", "wind.speed=1,2", "-o", str(tmp_path / "c.h5"),
+                 "--body", "payload"]) == 2
+    assert "--body: the config has no body named 'payload'" in capsys.readouterr().err

@@ -172,25 +172,25 @@ def _landings(results) -> dict:
             "cep_m": zone["cep_m"]}
 
 
-def point_summary(results, vary_point: dict[str, float]) -> dict:
-    """One entry of ``{"points": [...]}`` (SPEC §4) from a point's results (NaN: no success);
-    a multi-stage store adds ``bodies``: each lower body's succeeded flights and landings."""
+def _body_summary(results) -> dict:
+    """A body's succeeded flights, apogee mean and σ, and landings (NaN: no success)."""
     from srtfs.analysis.stats import summary
 
     ok = np.asarray(results.status) == 0
     apogee = summary(np.asarray(results.events["apogee_agl_m"], dtype=float)[ok])
-    out = {
-        "vary": {k: float(v) for k, v in vary_point.items()},
-        "flights": int(ok.size), "succeeded": int(ok.sum()),
-        "apogee_agl_m": {"mean": apogee["mean"], "std": apogee["std"]},
-        **_landings(results),
-    }
+    return {"succeeded": int(ok.sum()), "apogee_agl_m": {"mean": apogee["mean"], "std": apogee["std"]},
+            **_landings(results)}
+
+
+def point_summary(results, vary_point: dict[str, float]) -> dict:
+    """One entry of ``{"points": [...]}`` (SPEC §4) from a point's results (NaN: no success);
+    a multi-stage store adds ``bodies``: each lower body's succeeded flights, apogee and
+    landings."""
+    out = {"vary": {k: float(v) for k, v in vary_point.items()},
+           "flights": int(np.asarray(results.status).size), **_body_summary(results)}
     lower = list(getattr(results, "bodies", []))[1:]
     if lower:
-        out["bodies"] = {}
-        for name in lower:
-            body = results.body(name)
-            out["bodies"][name] = {"succeeded": int(np.sum(np.asarray(body.status) == 0)), **_landings(body)}
+        out["bodies"] = {name: _body_summary(results.body(name)) for name in lower}
     return out
 
 

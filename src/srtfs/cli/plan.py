@@ -40,8 +40,9 @@ def _sobol_note(cfg, flights: int | None) -> None:
         _sobol_flights(cfg, flights or cfg.simulation.flights)
 
 
-def sweep_table(result: dict) -> Table:
-    """Apogee mean ± 2σ, mean landing point, landing distance and CEP50/90 per point."""
+def sweep_table(result: dict, body: str | None = None) -> Table:
+    """Apogee mean ± 2σ, mean landing point, landing distance and CEP50/90 per point: of the top
+    stage, or of the lower body ``body`` of a multi-stage sweep."""
     from srtfs.config import quantity_unit
 
     keys = list(result["points"][0]["vary"]) if result["points"] else []
@@ -49,14 +50,16 @@ def sweep_table(result: dict) -> Table:
              for key in keys]  # (a dotted key may break after its dots)
     heads += ["apogee (m)", "± 2σ (m)", "east (m)", "north (m)", "range (m)", "CEP50 (m)", "CEP90 (m)"]
     rows = []
-    for p in result["points"]:
+    for point in result["points"]:
+        p = {**point, **point["bodies"][body]} if body is not None else point
         two_sigma = 2 * p["apogee_agl_m"]["std"] if p["apogee_agl_m"]["std"] is not None else None
         rows.append([*(f"{p['vary'][k]:g}" for k in keys),
                      _fmt(p["apogee_agl_m"]["mean"]), _fmt(two_sigma),
                      _fmt(p["mean_landing"]["east_m"]), _fmt(p["mean_landing"]["north_m"]),
                      _fmt(p["landing_distance_m"]["mean"]),
                      _fmt(p["cep_m"]["50"]), _fmt(p["cep_m"]["90"])])
-    return _number_table("Sweep (east, north: the mean landing point; range: the mean landing "
+    whose = f"the {body}'s " if body is not None else ""
+    return _number_table(f"Sweep ({whose}east, north: the mean landing point; range: the mean landing "
                          "distance)", heads, rows)
 
 
@@ -96,6 +99,9 @@ def sweep(
                                    help="Replace an existing sweep file, its point stores and KML."),
     resume: bool = typer.Option(False, "--resume",
                                 help="Go on with an interrupted sweep: keep its finished points."),
+    body: str | None = typer.Option(None, "--body", metavar="NAME",
+                                    help="The table of this body of a multi-stage config (default: "
+                                         "the top stage; --json has every body)."),
 ) -> None:
     """A Monte Carlo batch per point of a grid of config keys; apogee, landing point and CEP.
 
@@ -109,6 +115,9 @@ def sweep(
     if len(grid) != len(texts):
         raise InputError("--vary: each key may be given once")
     cfg = load_config(config)
+    from srtfs.analysis.optimize import check_body
+
+    lower = check_body(cfg, body) if body != cfg.stage_list()[-1].name else None  # (the top: the default)
     _sobol_note(cfg, flights)
     out = output or pathlib.Path(f"{cfg.name}_sweep.h5")
     inputs = [config, *input_files(cfg)]
@@ -139,7 +148,7 @@ def sweep(
     if as_json:
         _print_json(result)
     else:
-        out_console.print(sweep_table(result))
+        out_console.print(sweep_table(result, lower))
         out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
     if not any(p["succeeded"] for p in result["points"]):  # (the files are written: for a look)
         raise RunError(f"{out}: every flight of every point failed; see `srtfs check {config}`")

@@ -50,6 +50,8 @@ def sweep_kml(path, result: dict, site: dict, name: str = "srtfs sweep") -> path
         label = _point_label(point["vary"])
         folder = kml.newfolder(name=f"p{i:04d}: {label}")
         _zone_rings(folder, site, point["mean_landing"], point["cep_m"], label)
+        for name, body in point.get("bodies", {}).items():  # (a multi-stage sweep's lower bodies)
+            _zone_rings(folder.newfolder(name=name), site, body["mean_landing"], body["cep_m"], f"{label} {name}")
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path
