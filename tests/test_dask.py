@@ -62,3 +62,54 @@ def test_a_run_holds_one_connection(tmp_path, cluster, monkeypatch):
     rounds = srtfs.open_results(out).attrs.get("convergence_rounds")
     assert rounds and len(json.loads(rounds)["flights"]) >= 3  # flown in several rounds
     assert len(made) == 1 and made[0].status == "closed"
+
+
+@pytest.mark.parametrize("address", ["garbage", "tcp://127.0.0.1", 18786])
+def test_the_api_checks_the_scheduler_address_as_the_command(tmp_path, address):
+    # (it tried to connect, and said that "what answers there is no Dask scheduler")
+    with pytest.raises(srtfs.errors.InputError, match=r"--scheduler: expected an address tcp://HOST:PORT"):
+        srtfs.run(config(flights=4), tmp_path / "s.h5", scheduler=address)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_cluster_without_workers_is_refused(tmp_path, monkeypatch):
+    # its chunks would wait for ever, silently
+    from srtfs.montecarlo import executors
+
+    monkeypatch.setattr(executors, "WORKERS_TIMEOUT_S", 1.0)
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1",
+                                  dashboard_address=None) as empty, \
+            pytest.raises(srtfs.errors.RunError, match=r"the cluster has no workers \(no worker joined within 1 s\)"):
+        srtfs.run(config(flights=4), tmp_path / "s.h5", scheduler=empty.scheduler_address)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_worker_that_cannot_load_the_engine_is_named(tmp_path, monkeypatch):
+    # (numba missing there: it was an internal error that read as if this machine lacked numba)
+    from srtfs.montecarlo import executors
+
+    def unavailable():
+        raise ImportError("No module named numba")
+
+    monkeypatch.setattr(executors, "_worker_kernel", unavailable)
+    with distributed.LocalCluster(n_workers=1, processes=False, protocol="tcp://", host="127.0.0.1",
+                                  dashboard_address=None) as c, \
+            pytest.raises(srtfs.errors.RunError, match=r"worker .* cannot load the flight engine \(No module named "
+                                                      r"numba\); install srtfs with numba on every worker"):
+        srtfs.run(config(flights=4), tmp_path / "s.h5", scheduler=c.scheduler_address)
+
+
+def test_a_cluster_whose_workers_are_all_gone_stops_the_run(monkeypatch):
+    # a run waited for ever once every worker had died: it now stops after NO_WORKERS_S
+    from srtfs.montecarlo import executors
+
+    class Empty:
+        def nthreads(self):
+            return {}
+
+    clock = iter([100.0, 100.0 + executors.NO_WORKERS_S + 1.0])
+    monkeypatch.setattr(executors.time, "monotonic", lambda: next(clock))
+    since = executors._still_served(Empty(), None)
+    assert since == 100.0
+    with pytest.raises(executors.WorkerLost, match=r"every worker of the cluster is gone \(none for 60 s\)"):
+        executors._still_served(Empty(), since)

@@ -185,3 +185,23 @@ def test_a_batch_of_many_flights_is_not_held_in_memory():
     cfg = mckit.config(keep_trajectories=2)
     assert runner._fits_in_memory(cfg, 1000)
     assert not runner._fits_in_memory(cfg, 10**9)
+
+
+def test_an_interrupted_simulate_on_disk_points_at_no_store(monkeypatch):
+    # a batch too big for memory flies into a temporary store, removed when the run fails: its
+    # error must not send the user to `srtfs run -o <that store> --resume`
+    import glob
+    import tempfile
+
+    monkeypatch.setattr(runner, "MEMORY_STORE_MAX_BYTES", 0)
+    made = set(glob.glob(f"{tempfile.gettempdir()}/srtfs-*"))
+
+    def interrupted(cfg, out, **kwargs):
+        raise srtfs.errors.RunError(f"interrupted: 0 of 5 flights are saved in {out}; `srtfs run -o {out} "
+                                    "--resume` flies the rest")
+
+    monkeypatch.setattr(runner, "run", interrupted)
+    with pytest.raises(srtfs.errors.RunError) as info:
+        runner.simulate(mckit.SMALL, flights=5)
+    assert str(info.value) == "interrupted: 0 of 5 flights were flown (srtfs.simulate keeps no store to resume)"
+    assert set(glob.glob(f"{tempfile.gettempdir()}/srtfs-*")) == made

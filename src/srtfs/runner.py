@@ -463,6 +463,13 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
         path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,
                    workers=workers)
         return open_results(path).owning(folder)
+    except RunError as exc:  # (its temporary store goes: no "--resume" to point at)
+        shutil.rmtree(folder, ignore_errors=True)
+        text = str(exc)
+        if " are saved in " not in text:
+            raise
+        raise RunError(text.split(" are saved in ")[0] + " were flown (srtfs.simulate keeps no store to "
+                       "resume)") from None
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise

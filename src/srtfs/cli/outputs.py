@@ -10,14 +10,11 @@ from __future__ import annotations
 import json
 import math
 import os
-import re
 from pathlib import Path
 from typing import Any
 
 from srtfs.errors import InputError
 from srtfs.formats.files import kind
-
-_ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
 
 
 def _same(a: Path, b: Path) -> bool:
@@ -59,16 +56,6 @@ def output_folder(path: Path, option: str, names, *, inputs=(), overwrite: bool 
         return
     for name in names:
         output_file(path / name, option, inputs=inputs, overwrite=overwrite)
-
-
-def scheduler_address(address: str | None) -> None:
-    """A Dask scheduler address: [tcp://]HOST:PORT."""
-    if address is None:
-        return
-    m = _ADDRESS.match(address.strip())
-    if not m or not 0 < int(m.group(3)) < 65536:
-        raise InputError(f"--scheduler: expected an address tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786), "
-                         f"got {address!r}")
 
 
 def jsonable(obj: Any) -> Any:

@@ -126,10 +126,10 @@ def run(
 
     Example: srtfs run configs/example.yaml --until apogee_agl_m.mean:0.5% --until cep90:5% --flights 50000
     """
-    from srtfs.cli.outputs import scheduler_address
     from srtfs.config import load_config
     from srtfs.config.plausible import step_warnings
     from srtfs.errors import InputError
+    from srtfs.montecarlo.executors import scheduler_address
     from srtfs.runner import run as run_batch
     from srtfs.store import StoreWriter
 

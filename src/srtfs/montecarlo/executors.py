@@ -13,7 +13,10 @@ from __future__ import annotations
 
 import contextlib
 import itertools
+import logging
 import os
+import re
+import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
@@ -91,25 +94,49 @@ def still_flying() -> bool:
 def _worker_kernel() -> str:
     """The flight kernel a Dask worker runs (called there by ``client.run``, which ships this
     function by name: ``engine_label`` is looked up in the worker's own srtfs)."""
+    from srtfs import __version__
     from srtfs.core import _jit
 
-    return _jit.engine_label()
+    return f"{_jit.engine_label()} (srtfs {__version__})"
+
+
+_ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
+QUIET_LOGGERS = ("distributed", "asyncio", "tornado")  # their tracebacks of a lost scheduler or worker
+
+
+def scheduler_address(address: str | None) -> None:
+    """A Dask scheduler address: [tcp://]HOST:PORT (InputError otherwise)."""
+    if address is None:
+        return
+    m = _ADDRESS.match(address.strip()) if isinstance(address, str) else None
+    if not m or not 0 < int(m.group(3)) < 65536:
+        raise InputError(f"--scheduler: expected an address tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786), "
+                         f"got {address!r}")
 
 
 @contextlib.contextmanager
 def cluster(address: str):
     """One connection to the Dask scheduler at ``address`` for a whole run: its kernel check
     and every round of chunks (``run --until`` flies in rounds). Not made the session's default
-    Dask client, so a Python caller's own Dask work is not sent there."""
+    Dask client, so a Python caller's own Dask work is not sent there. Dask's own logs of a lost
+    scheduler or worker are held back (the run says what happened in one line)."""
+    scheduler_address(address)
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
-    client = _connect(Client, address)
+    levels = {name: logging.getLogger(name).level for name in QUIET_LOGGERS}
+    for name in QUIET_LOGGERS:
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
     try:
-        yield client
+        client = _connect(Client, address)
+        try:
+            yield client
+        finally:
+            client.close()
     finally:
-        client.close()
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
 
 
 CONNECT_TIMEOUT_S = 30.0  # a server that accepts the connection but never answers as Dask does
@@ -142,11 +169,33 @@ def _connect(client_class, address: str):
                    "(is it a Dask scheduler's address?)")
 
 
+WORKERS_TIMEOUT_S = 30.0  # for a first worker to join a cluster that has none
+NO_WORKERS_S = 60.0  # a run stops when its cluster has had no worker this long
+POLL_S = 5.0  # how often a run waiting on its chunks looks at the cluster
+WAIT_S = 0.02  # between looks at the chunks in flight
+
+
 def check_cluster(client, address: str) -> None:
-    """Before a store is opened: every worker runs this process's flight kernel (a store holds
-    one kernel's flights), else a one-line error."""
-    here = engine_label()
-    other = {w: k for w, k in client.run(_worker_kernel).items() if k != here}
+    """Before a store is opened: the cluster has a worker (one joining within
+    ``WORKERS_TIMEOUT_S``), and every worker loads this process's flight kernel and srtfs (a
+    store holds one kernel's flights), else a one-line error naming the worker."""
+    try:
+        client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
+    except (TimeoutError, OSError) as exc:
+        why = f"no worker joined within {WORKERS_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else str(exc)
+        raise RunError(f"--scheduler {address}: the cluster has no workers ({why}); start some with "
+                       f"`dask worker {address}`") from None
+    from srtfs import __version__
+
+    here = f"{engine_label()} (srtfs {__version__})"  # (what ``_worker_kernel`` gives on a worker)
+    found = client.run(_worker_kernel, on_error="return")
+    broken = {w: k for w, k in found.items() if isinstance(k, BaseException)}
+    if broken:
+        worker, exc = sorted(broken.items(), key=lambda kv: kv[0])[0]
+        why = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+        raise RunError(f"--scheduler {address}: worker {worker} cannot load the flight engine ({why}); "
+                       f"install srtfs with numba on every worker ({len(broken)} cannot)")
+    other = {w: k for w, k in found.items() if k != here}
     if other:
         worker, kernel = sorted(other.items())[0]
         raise RunError(f"--scheduler {address}: worker {worker} runs {kernel}, this srtfs runs {here}; "
@@ -154,27 +203,52 @@ def check_cluster(client, address: str) -> None:
 
 
 def run_dask(tasks: Iterable[ChunkTask], client) -> Iterator[ChunkResult]:
-    """The tasks on the cluster of ``client`` (``cluster``), at most 2 chunks per worker at once."""
+    """The tasks on the cluster of ``client`` (``cluster``), at most 2 chunks per worker at once;
+    WorkerLost when a worker dies, the scheduler goes, or the cluster has had no worker for
+    ``NO_WORKERS_S`` (its chunks would wait for ever)."""
     from concurrent.futures import CancelledError  # (distributed's FutureCancelledError is one)
 
-    from distributed import KilledWorker, as_completed
+    from distributed import KilledWorker
 
     workers = max(1, len(client.scheduler_info().get("workers", {})))
     tasks = iter(tasks)
-    first = [client.submit(fly_chunk, t, pure=False) for t in itertools.islice(tasks, 2 * workers)]
-    seq = as_completed(first, loop=client.loop)
-    for fut in seq:  # (an interrupted run's chunks in flight are dropped when ``cluster`` closes)
-        try:
-            result = fut.result()
-        except KilledWorker:
-            raise WorkerLost("a worker process died (killed or out of memory)") from None
-        except (CancelledError, OSError) as exc:  # the scheduler went away (its connection lost)
-            why = getattr(exc, "reason", None) or type(exc).__name__
-            raise WorkerLost(f"lost the Dask scheduler ({why})") from None
-        yield result
-        task = next(tasks, None)
-        if task is not None:
-            seq.add(client.submit(fly_chunk, task, pure=False))
+    order = itertools.count()
+    pending = {client.submit(fly_chunk, t, pure=False): next(order) for t in itertools.islice(tasks, 2 * workers)}
+    alone_since, looked = None, time.monotonic()
+    while pending:  # (an interrupted run's chunks in flight are dropped when ``cluster`` closes)
+        done = [fut for fut in pending if fut.done()]
+        if not done:  # (a future's state is local: looking costs nothing; the cluster, every POLL_S)
+            if time.monotonic() - looked >= POLL_S:
+                alone_since, looked = _still_served(client, alone_since), time.monotonic()
+            time.sleep(WAIT_S)
+            continue
+        alone_since = None
+        for fut in sorted(done, key=pending.get):
+            del pending[fut]
+            try:
+                result = fut.result()
+            except KilledWorker:
+                raise WorkerLost("a worker process died (killed or out of memory)") from None
+            except (CancelledError, OSError) as exc:  # the scheduler went away (its connection lost)
+                why = getattr(exc, "reason", None) or type(exc).__name__
+                raise WorkerLost(f"lost the Dask scheduler ({why})") from None
+            yield result
+            task = next(tasks, None)
+            if task is not None:
+                pending[client.submit(fly_chunk, task, pure=False)] = next(order)
+
+
+def _still_served(client, alone_since: float | None) -> float | None:
+    """When the cluster has no worker: since when (WorkerLost past ``NO_WORKERS_S``); else None."""
+    try:
+        if client.nthreads():
+            return None
+    except (OSError, TimeoutError) as exc:
+        raise WorkerLost(f"lost the Dask scheduler ({type(exc).__name__})") from None
+    now = time.monotonic()
+    if alone_since is not None and now - alone_since > NO_WORKERS_S:
+        raise WorkerLost(f"every worker of the cluster is gone (none for {NO_WORKERS_S:g} s)")
+    return now if alone_since is None else alone_since
 
 
 def execute(tasks: list[ChunkTask], workers: int = 1, client=None) -> Iterator[ChunkResult]:
