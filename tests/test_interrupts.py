@@ -152,3 +152,36 @@ def test_signal_while_the_store_is_made_stops_the_run_with_the_store_closed(tmp_
     assert not (tmp_path / ".s.h5.lock").exists()
     assert main(["run", "-o", str(out), "--resume", "-q", "--workers", "1"]) == 0
     assert (srtfs.open_results(out).status == 0).all()
+
+
+def test_a_ctrl_c_the_interpreter_could_not_raise_prints_no_traceback_and_stops():
+    # "Exception ignored in: <function WeakValueDictionary...> ... KeyboardInterrupt" after a run:
+    # the command line's hook swallows it and sets the stop flag the run and its end check
+    import types
+
+    from srtfs.cli.app import _stop_not_printed
+    from srtfs.montecarlo.stops import stop_requested
+
+    seen = []
+    hook = _stop_not_printed(seen.append)
+    stop_requested.clear()
+    hook(types.SimpleNamespace(exc_value=KeyboardInterrupt(), exc_type=KeyboardInterrupt))
+    assert stop_requested.is_set() and seen == []
+    stop_requested.clear()
+    other = types.SimpleNamespace(exc_value=ValueError("x"), exc_type=ValueError)
+    hook(other)
+    assert seen == [other] and not stop_requested.is_set()
+
+
+def test_ctrl_c_after_the_summary_says_the_store_is_complete(tmp_path, monkeypatch, capsys):
+    # a stop as the last warnings printed was "error: interrupted", exit 130, for a complete store
+    import srtfs.cli.run as run_cli
+
+    def interrupted(path):
+        os.kill(os.getpid(), signal.SIGINT)  # held until the summary's end, then said
+
+    monkeypatch.setattr(run_cli, "_opened_under_thrust", interrupted)
+    out = tmp_path / "s.h5"
+    rc = main(["run", str(SMALL), "--flights", "6", "-o", str(out), "--workers", "1", "-q"])
+    err = capsys.readouterr().err
+    assert rc == 1 and errors(err) == [f"error: interrupted as the run ended: all 6 flights are saved in {out}"], err

@@ -332,8 +332,8 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                            "(srtfs.simulate keeps no store to resume)") from None
         error = RunError(
             f"{why}: {writer.done_flights} of {writer.flights} flights are saved in {out}; "
-            f"`srtfs run -o {out} --resume` flies the rest"
-        )
+            f"`srtfs run -o {out} --resume` " + ("finishes the store" if writer.done_flights == writer.flights
+                                                 else "flies the rest"))
         error.broken_store = bool(state.get("broken"))  # the CLI then exits without h5py's teardown
         error.interrupted = isinstance(exc, KeyboardInterrupt)
         raise error from None

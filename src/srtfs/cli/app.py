@@ -185,7 +185,27 @@ def run_app(argv: list[str]) -> int:
         warnings.filterwarnings("ignore", category=PendingDeprecationWarning)
         warnings.filterwarnings("ignore", category=FlightsFailedWarning)  # (its commands exit 1, saying why)
         warnings.showwarning = _show_warning_once()
-        return _run(argv, debug)
+        previous = sys.unraisablehook
+        sys.unraisablehook = _stop_not_printed(previous)
+        try:
+            return _run(argv, debug)
+        finally:
+            sys.unraisablehook = previous
+
+
+def _stop_not_printed(previous):
+    """An ``unraisablehook`` for a Ctrl-C the interpreter could not raise (it hit a garbage-
+    collector callback: "Exception ignored in ... KeyboardInterrupt"): no traceback, the run's
+    stop flag set instead, so the command still stops and says so in one line."""
+    def hook(unraisable):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
+            from srtfs.montecarlo.stops import stop_requested
+
+            stop_requested.set()
+            return
+        previous(unraisable)
+
+    return hook
 
 
 def _run(argv: list[str], debug: bool) -> int:

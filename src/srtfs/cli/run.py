@@ -176,6 +176,9 @@ def run(
         _compile_notice()
     for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
         err_console.print(f"warning: {warning}", markup=False)
+    from srtfs.montecarlo.stops import signals_deferred, stop_requested
+    from srtfs.runner import interrupted_at_the_end
+
     t0 = time.perf_counter()
     with _sigterm_as_interrupt():
         display = _Display(total, quiet, start_done)
@@ -183,17 +186,31 @@ def run(
             path = _resume_safely(resume, out, lambda: run_batch(
                 cfg, out, flights=flights, seed=seed, workers=workers, scheduler=scheduler,
                 resume=resume, overwrite=overwrite, on_progress=display, until=criteria, force=force))
+        except KeyboardInterrupt:  # a stop as the run returned, its store complete: say so
+            if _complete(out):
+                raise interrupted_at_the_end(total, out) from None
+            raise
         finally:
             display.close()
-    try:
-        if as_json or not quiet:
-            _summary(path, time.perf_counter() - t0, start_done, as_json)
-    except KeyboardInterrupt:  # the store is complete: say so, as a signal during its close does
-        from srtfs.runner import interrupted_at_the_end
-
-        raise interrupted_at_the_end(total, out) from None
-    _opened_under_thrust(path)
+        with signals_deferred(deliver=False):  # a stop while the summary prints: said after it
+            try:
+                if as_json or not quiet:
+                    _summary(path, time.perf_counter() - t0, start_done, as_json)
+                _opened_under_thrust(path)
+            except KeyboardInterrupt:  # (one raised all the same)
+                stop_requested.set()
+        if stop_requested.is_set():
+            raise interrupted_at_the_end(total, out)
     _all_failed(path)
+
+
+def _complete(out: Path) -> bool:
+    from srtfs.store import open_results
+
+    try:
+        return open_results(out).complete
+    except Exception:  # noqa: BLE001 - not a readable store: not complete
+        return False
 
 
 def _opened_under_thrust(path: Path) -> None:
