@@ -191,6 +191,9 @@ def run_app(argv: list[str]) -> int:
             return _run(argv, debug)
         finally:
             sys.unraisablehook = previous
+            stops = sys.modules.get("srtfs.montecarlo.stops")
+            if stops is not None:  # (a stop does not outlive its command)
+                stops.stop_requested.clear()
 
 
 def _stop_not_printed(previous):

@@ -97,6 +97,7 @@ def _sigterm_as_interrupt():
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        stop_requested.clear()  # (said by now: it does not outlive the command)
 
 
 @app.command()
