@@ -20,6 +20,7 @@ import time
 from collections.abc import Iterable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
+from srtfs._version import __version__
 from srtfs.core._jit import engine_label, set_threads
 from srtfs.core.engine import flies_local_runs, parallel_here
 from srtfs.core.records import ChunkResult
@@ -94,10 +95,13 @@ def still_flying() -> bool:
 def _worker_kernel() -> str:
     """The flight kernel a Dask worker runs (called there by ``client.run``, which ships this
     function by name: ``engine_label`` is looked up in the worker's own srtfs)."""
-    from srtfs import __version__
     from srtfs.core import _jit
 
-    return f"{_jit.engine_label()} (srtfs {__version__})"
+    return _with_version(_jit.engine_label())
+
+
+def _with_version(kernel: str) -> str:
+    return f"{kernel} (srtfs {__version__})"
 
 
 _ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0-9_.\-]+):(\d{1,5})$")
@@ -185,9 +189,7 @@ def check_cluster(client, address: str) -> None:
         why = f"no worker joined within {WORKERS_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else str(exc)
         raise RunError(f"--scheduler {address}: the cluster has no workers ({why}); start some with "
                        f"`dask worker {address}`") from None
-    from srtfs import __version__
-
-    here = f"{engine_label()} (srtfs {__version__})"  # (what ``_worker_kernel`` gives on a worker)
+    here = _with_version(engine_label())  # (what ``_worker_kernel`` gives on a worker)
     found = client.run(_worker_kernel, on_error="return")
     broken = {w: k for w, k in found.items() if isinstance(k, BaseException)}
     if broken:
