@@ -361,8 +361,29 @@ def test_a_pointing_that_loses_flights_ranks_behind_one_that_loses_none(tiny_cfg
     np.testing.assert_allclose(value, opt.LOST_WEIGHT * 0.5)
     # a pointing that lost every flight has no zone: behind all; when all did, nothing to choose
     assert opt.score(objective, {**_zone(0, 0, 0, 0), "mean_landing": None})[0] == math.inf
-    with pytest.raises(RunError, match=r"optimize: the flights failed at every pointing searched .*at the "
-                                       r"config's: 10 never left the rail"):
+    with pytest.raises(RunError, match=r"optimize: the rocket's flights failed at every pointing searched .*at "
+                                       r"the config's: 10 never left the rail"):
         opt.optimize(tiny_cfg, objective, evaluator=_Zones(lambda e, a: {
             **_zone(0, 0, 0, 0), "mean_landing": None, "cep_m": None, "failures": {"never left the rail": 10}}),
             elevation_deg=(80.0, 90.0), azimuth_step_deg=90.0, refine_evaluations=0)
+
+
+def test_newton_steps_into_pointings_that_lose_flights_stop_and_the_refinement_goes_on(tiny_cfg):
+    # the landing moves 100 m east per degree of tilt to the east; beyond 7 deg of tilt half the
+    # flights are lost (an upper stage's max_tilt) while the rest land on the aim: the steps
+    # stopped there and said the aim was reached, and the config's pointing came out best
+    def zone(elevation_deg, azimuth_deg):
+        tilt = 90.0 - elevation_deg
+        east, north = 100.0 * tilt * math.sin(math.radians(azimuth_deg)), 100.0 * tilt * math.cos(
+            math.radians(azimuth_deg))
+        lost = 5 if tilt > 7.0 else 0
+        return {**_zone(east, north, 20.0, 10 - lost), "failures": {"inhibited": lost} if lost else {}}
+
+    objective = opt.Objective("target", 1000.0, 0.0)
+    result = opt.optimize(tiny_cfg, objective, evaluator=_Zones(zone), elevation_deg=(70.0, 90.0),
+                          azimuth_step_deg=90.0, refine_evaluations=16)
+    assert result["failures"] == {}
+    assert 90.0 - result["best"]["launch.elevation"] <= 7.0 + 1e-9
+    # 300 m is the nearest a pointing that loses nothing lands; the grid's best was 500 m off
+    assert 300.0 - 1e-6 <= result["target_distance_m"] < 450.0
+    assert result["refine"]["evaluations"] > 2

@@ -283,10 +283,15 @@ def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
     landing point is a smooth, nearly linear function of the tilt (common random numbers), so
     a few batches land on the aim where a simplex creeps along the objective's cone. Returns
     (the batches flown, whether the landing point reached the aim). ``body``: whose landing
-    point (None: the top stage's)."""
+    point (None: the top stage's). A step to a pointing that loses more flights than the start
+    (an upper stage its tilt inhibits) ends the steps there, the aim not reached: the landing
+    point of the flights left is no landing of the batch, and the refinement takes over."""
     def landing(key) -> np.ndarray | None:
         m = zone_of(evaluator(*key), body)["mean_landing"]
         return None if m is None else np.array([m["east_m"], m["north_m"]])
+
+    def lost(key) -> int:  # (the flights' failures: the top stage's status)
+        return sum(evaluator(*key)["failures"].values())
 
     x, at = _tilt(start), landing(start)
     flown = [k for k in flown if landing(k) is not None]  # (a pointing that lost every flight: no landing)
@@ -308,8 +313,8 @@ def _aim(evaluator, value, start, aim, flown, elevation_deg, azimuth_deg,
         value(*key)
         used += 1
         now = landing(key)
-        if now is None:
-            break
+        if now is None or lost(key) > lost(start):  # (a landing of fewer flights: off the smooth model,
+            break                                    # and behind the start in the ranking: not reached)
         jac = jac + np.outer(now - at - jac @ moved, moved) / (moved @ moved)
         x, at = x + moved, now
     return used, bool(np.hypot(*(aim - at)) <= AIM_TOL_M)
@@ -415,7 +420,7 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]
     best = min(searched, key=lambda k: scores[k][0])
     if math.isinf(scores[best][0]):
-        whose = f"the {objective.body}'s" if objective.body else "the"
+        whose = f"the {objective.body or evaluator(*baseline_key)['body']}'s"
         raise RunError(f"optimize: {whose} flights failed at every pointing searched ({len(scores)} batches; "
                        f"at the config's: {_failed_text(evaluator(*baseline_key), objective.body)}); no "
                        "landing zone to choose from")

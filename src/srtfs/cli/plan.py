@@ -264,9 +264,10 @@ def _warn_lost(result: dict) -> None:
         failed = sum(entry["failures"].values())  # (a Sobol batch flies more than result["flights"])
         if failed > 0:
             whose = "flights" if name is None else f"flights of the {name}"
+            rest = (f"its landing zone is of the {entry['succeeded']} others" if entry["succeeded"]
+                    else "none landed")
             err_console.print(f"warning: at the best pointing {failed} of {failed + entry['succeeded']} "
-                              f"{whose} failed ({failure_text(entry['failures'])}); its landing zone "
-                              f"is of the {entry['succeeded']} others", markup=False)
+                              f"{whose} failed ({failure_text(entry['failures'])}); {rest}", markup=False)
 
 
 @app.command()
