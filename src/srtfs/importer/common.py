@@ -21,7 +21,7 @@ def word(text: str, fallback: str, used: set[str] | None = None, lower: bool = F
     """A config name (an ASCII word: letters, digits, _ or -, a letter or _ first) from a design's
     name: accents dropped (Été → Ete), other characters to _, ``fallback`` when nothing is left,
     and numbered _2, _3, ... past the names in ``used`` (then added to it)."""
-    plain = unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode("ascii")
+    plain = "".join(c for c in unicodedata.normalize("NFKD", text) if not unicodedata.combining(c))
     base = re.sub(r"[^A-Za-z0-9_-]+", "_", plain).strip("_-")
     base = (base.lower() if lower else base)[:40] or fallback
     if not re.match(r"[A-Za-z_]", base):

@@ -114,7 +114,7 @@ def _deployment(part: Part, config_id: str | None) -> tuple[str, float, float]:
     event = "ejection" if raw is None else raw.strip().lower().replace("_", "").replace(" ", "")
     if event not in DEPLOY_EVENTS:
         raise part.refuse(f"<deployevent> {raw!r} is none of OpenRocket's ({', '.join(DEPLOY_EVENTS)})")
-    number = {tag: part.checked(tag, (el.findtext(tag) or "0").strip() or "0")
+    number = {tag: 0.0 if el.findtext(tag) is None else part.checked(tag, el.findtext(tag).strip())
               for tag in ("deployaltitude", "deploydelay")}
     return event, number["deployaltitude"], number["deploydelay"]
 

@@ -199,16 +199,17 @@ def impulse_class(total_ns: float) -> str:
 def _check_class(motor: MountedMotor, imported: ImportedMotor, sim: Simulation | None) -> None:
     """Warn when the curve's impulse is not of its designation's class (C6 with an A8's
     curve: a stored simulation of another motor configuration, or a mislabelled file)."""
-    letter = re.search(r"(?<![A-Za-z])([A-O])\d", motor.designation.upper())
+    letter = re.search(r"(?<![A-Za-z0-9/])(1/[24])?([A-O])\d", motor.designation.upper())
     if letter is None:
         return
+    expected = {"1/2": "½A", "1/4": "¼A"}[letter.group(1)] if letter.group(1) else letter.group(2)
     per_motor = float(np.trapezoid(imported.thrust_n, imported.time_s)) / max(motor.count, 1)
     found = impulse_class(per_motor)
-    if found != letter.group(1):
+    if found != expected:
         stale = (f" (simulation '{sim.name}' is {sim.status} in the design)"
                  if sim is not None and sim.status not in ("", "uptodate", "loaded") else "")
         warnings.warn(f"motor {motor.manufacturer} {motor.designation}: its curve ({imported.source}) "
-                      f"gives {per_motor:.3g} N·s, a class {found} impulse, not class {letter.group(1)}"
+                      f"gives {per_motor:.3g} N·s, a class {found} impulse, not class {expected}"
                       f"{stale}; check the motor, or give --motors DIR with its file", stacklevel=2)
 
 

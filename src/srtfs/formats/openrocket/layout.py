@@ -330,10 +330,10 @@ ELLIPSE_POINTS = 31  # OpenRocket EllipticalFinSet.POINTS
 
 def fin_count(part: Part) -> int:
     """The fins of a fin set (its ``fincount``, else its ``instancecount``, else one)."""
-    count = int(part.number("fincount", part.number("instancecount", 1)))
-    if count < 1:
-        raise part.refuse(f"{count} fins: a fin set has at least one")
-    return count
+    count = part.number("fincount", part.number("instancecount", 1))
+    if count < 1 or count != int(count):
+        raise part.refuse(f"{count:g} fins: a fin set has a whole number of them, at least one")
+    return int(count)
 
 
 def fin_points(part: Part) -> list[tuple[float, float]]:

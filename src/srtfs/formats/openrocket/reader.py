@@ -31,7 +31,8 @@ KNOWN_KINDS = BODY_KINDS + FIN_KINDS + RING_KINDS + MASS_KINDS + EXTERNAL_KINDS 
 # A component's number fields are SI values of a model rocket's size; anything larger (1e308
 # overflows the mass model) or not finite is a damaged or hand-made file, refused.
 LARGEST_FIELD = 1e6
-SIGNED_FIELDS = ("sweeplength", "cant", "overridecg", "overhang", "finpoints x", "finpoints y")  # the others are sizes, counts, masses: >= 0
+AXIAL_METHODS = ("top", "middle", "bottom", "after", "absolute")  # OpenRocket's AxialMethod
+SIGNED_FIELDS = ("axialoffset", "position", "sweeplength", "cant", "overridecg", "overhang", "finpoints x", "finpoints y")  # the others are sizes, counts, masses: >= 0
 # Kinds that are refused: the flight model has no place for them.
 REFUSED_KINDS = {
     "tubefinset": "tube fins",
@@ -116,10 +117,10 @@ class Part:
         for tag, attr in (("axialoffset", "method"), ("position", "type")):
             el = self.element.find(tag)
             if el is not None:
-                try:
-                    return el.get(attr, "top").lower(), float((el.text or "0").strip())
-                except ValueError:
-                    return el.get(attr, "top").lower(), 0.0
+                method = el.get(attr, "top").lower()
+                if method not in AXIAL_METHODS:
+                    raise self.refuse(f"<{tag} {attr}={method!r}> is none of OpenRocket's ({', '.join(AXIAL_METHODS)})")
+                return method, self.checked(tag, (el.text or "0").strip() or "0")
         return "after", 0.0
 
 
