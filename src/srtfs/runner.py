@@ -161,11 +161,11 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     bound = budget.samples_bound(sim.max_time, sim.output_dt)
     bodies = len(cfg.stage_list())
     est = budget.estimate(flights, keep, bound, len(names), chunk_size, workers, bodies)
-    refused = None if force else budget.refusal(out, est, flights, keep, disk=not memory)
+    refused = budget.refusal(out, est, flights, keep, disk=not memory, forced=force)
     if refused is not None:  # sized again on the batch's first flights (most land long before max_time)
         longest, mean = pilot_samples(cfg, seed, flights, bound)
         est = budget.estimate(flights, keep, longest, len(names), chunk_size, workers, bodies, mean)
-        refused = budget.refusal(out, est, flights, keep, disk=not memory)
+        refused = budget.refusal(out, est, flights, keep, disk=not memory, forced=force)
     if refused is not None:
         raise InputError(refused)
     layout = dict(

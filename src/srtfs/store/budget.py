@@ -94,15 +94,21 @@ def human(n_bytes: float) -> str:
     raise AssertionError  # unreachable
 
 
-def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True) -> str | None:
+def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True,
+            forced: bool = False) -> str | None:
     """Why the run would not fit on the disk (a store held in memory: ``disk=False``) or in
-    memory, or None when it fits."""
+    memory, or None when it fits. ``forced`` (``--force``): only a disk that cannot hold one
+    chunk is refused, as the run's per-chunk check would stop it at its first."""
     folder, free = free_bytes(out) if disk else (None, None)
     what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
     hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
     if free is not None and est.chunk_room_bytes > free:  # --force cannot help: every chunk is checked
         hint = (f"each chunk needs about {human(est.chunk_room_bytes)} free as it is written: lower "
                 "simulation.chunk_size or simulation.keep_trajectories, or raise output_dt")
+        if forced:
+            return f"{out}: {folder} has {human(free)} free; {hint} (--force cannot help)"
+    if forced:
+        return None
     if free is not None and est.disk_bytes > free:
         return (f"{out}: the store needs about {human(est.disk_bytes)} ({what}) but "
                 f"{folder} has {human(free)} free; {hint}")
