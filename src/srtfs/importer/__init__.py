@@ -252,7 +252,7 @@ def _write_import(design, design_path, out, simulation, motors_dir, drag_from_si
 def _one_stage(cfg, design, design_path, sim, config_id, trees, stage_props, tree, motors_dir,
                drag_from_simulation, out, name, notes):
     """Fill ``cfg`` with the one stage's rocket, motor and recovery; (files, liftoff, dry)."""
-    mount = the_mount(tree, design_path, config_id)
+    mount = the_mount(tree, design_path, config_id, sim)
     drag_table = aero.simulation_cd(sim) if (drag_from_simulation and sim is not None) else None
     if drag_from_simulation and drag_table is None:
         raise DesignError(f"{design_path}: --drag-from-simulation: no stored simulation with "

@@ -52,11 +52,12 @@ def write_table(path: Path, mach, values, source: str, what: str = "cd") -> None
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
 
 
-def the_mount(tree: Placed, design_path: Path, config_id: str | None):
+def the_mount(tree: Placed, design_path: Path, config_id: str | None, sim=None):
     mounts = motor_mounts(tree, config_id)
     if not mounts:
+        of = f" (simulation '{sim.name}')" if sim is not None else ""
         raise DesignError(f"{design_path}: no motor in the motor configuration "
-                          f"{config_id or '(none)'} of stage '{tree.part.name}'")
+                          f"{config_id or '(none)'}{of} of stage '{tree.part.name}'")
     if len(mounts) > 1:
         names = ", ".join(f"{m.designation} in '{m.mount}'" for m in mounts)
         raise DesignError(f"{design_path}: several motor mounts burn together ({names}); "

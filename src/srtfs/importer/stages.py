@@ -275,7 +275,7 @@ def build_stages(design, design_path, sim, config_id, flying, motors_dir, drag_f
     per-stage rows) of the flying stages ``flying`` (OpenRocket's order, top first)."""
     order = list(reversed(flying))
     n = len(order)
-    mounts = [the_mount(tree, design_path, config_id) for tree in order]
+    mounts = [the_mount(tree, design_path, config_id, sim) for tree in order]
     folder = Path(motors_dir) if motors_dir is not None else None
     motors = _motors(order, mounts, sim, folder)
     names = _names(order)
