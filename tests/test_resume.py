@@ -228,3 +228,27 @@ def test_resuming_a_store_hdf5_cannot_open_says_it_is_damaged(setup, tmp_path, c
     err = capsys.readouterr().err
     assert f"damaged store: {out}: cannot be opened" in err and "--overwrite" in err, err
     assert "is writing" not in err and not (tmp_path / ".trunc.h5.lock").exists()
+
+
+def test_a_project_folder_moved_whole_resumes(tmp_path):
+    # the stored config names its motor and drag table by absolute paths: after the folder moved
+    # (a laptop to a cluster's disk) they are found again beside the store, as they were, and
+    # checked by their digests
+    import shutil
+
+    folder = tmp_path / "project"
+    shutil.copytree(pathlib.Path(__file__).resolve().parents[1] / "configs", folder)
+    data = yaml.safe_load((folder / "example.yaml").read_text())
+    data["simulation"].update(flights=8, chunk_size=4)
+    (folder / "example.yaml").write_text(yaml.safe_dump(data))
+
+    def stop(progress):
+        raise KeyboardInterrupt
+
+    with pytest.raises(srtfs.errors.RunError, match="4 of 8 flights are saved"):
+        srtfs.run(load_config(folder / "example.yaml"), folder / "part.h5", workers=1, on_progress=stop)
+    moved = tmp_path / "elsewhere"
+    shutil.move(folder, moved)
+    assert main(["run", "-o", str(moved / "part.h5"), "--resume", "-q", "--workers", "1"]) == 0
+    res = srtfs.open_results(moved / "part.h5")
+    assert res.complete and (res.status == 0).all()

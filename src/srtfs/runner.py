@@ -30,7 +30,7 @@ import numpy as np
 
 from srtfs import geo
 from srtfs.config import Config, load_config, load_config_text, quantity_unit
-from srtfs.config.paths import changed_inputs, input_digests
+from srtfs.config.paths import changed_inputs, input_digests, moved_inputs
 from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError
@@ -116,8 +116,10 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
         if asked is not None and int(asked) != stored:
             writer.close()
             raise InputError(f"{out}: --resume keeps the stored {name} ({stored}); got {asked}")
-    cfg = load_config_text(writer.config_yaml, base_dir=out.parent, source_name=str(out))
-    changed = changed_inputs(writer.attrs.get("input_digests"), cfg)
+    digests, text = moved_inputs(writer.attrs.get("input_digests"), writer.attrs.get("store_folder"), out,
+                                 writer.config_yaml)
+    cfg = load_config_text(text, base_dir=out.parent, source_name=str(out))
+    changed = changed_inputs(digests, cfg)
     if changed:
         writer.close()
         raise InputError(f"{out}: {changed[0]} changed since this store was begun (its flights so far flew "
@@ -175,7 +177,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
         site=_site(cfg), output_dt_s=cfg.simulation.output_dt, chunk_size=chunk_size,
         resizable=until is not None,
         attrs={"engine": engine_label(), "model": cfg.simulation.model,
-               "input_digests": json.dumps(input_digests(cfg))},  # (a resume checks them)
+               "input_digests": json.dumps(input_digests(cfg)),  # (a resume checks them)
+               "store_folder": str(out.parent.resolve())},  # (a resume finds them in a moved project)
         bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )
     if memory:

@@ -372,9 +372,29 @@ def input_digests(cfg) -> dict[str, str]:
 
 
 def changed_inputs(stored, cfg) -> list[str]:
-    """The files ``cfg`` reads whose bytes differ from ``stored`` (``input_digests`` as JSON, as
-    a store records them when it is begun; none recorded, by an earlier version: none)."""
+    """The files ``cfg`` reads whose bytes differ from ``stored`` (``input_digests``: a dict, or
+    JSON as a store records them when it is begun; none recorded, by an earlier version: none)."""
     if not stored:
         return []
     now = input_digests(cfg)
-    return [path for path, digest in json.loads(str(stored)).items() if path in now and now[path] != digest]
+    stored = json.loads(str(stored)) if isinstance(stored, str) else stored
+    return [path for path, digest in stored.items() if path in now and now[path] != digest]
+
+
+def moved_inputs(stored, store_folder, out, config_yaml: str) -> tuple[dict | None, str]:
+    """A store's input files found again after its project folder moved: (the digests by the
+    paths now, the stored config's text with those paths). A file missing at its recorded path
+    is looked for at the same place relative to the store as when the store was begun; the
+    digests then check it is the same file. Nothing recorded, or nothing moved: as stored."""
+    if not stored or not store_folder:
+        return (json.loads(str(stored)) if stored else None), config_yaml
+    digests, now_folder = json.loads(str(stored)), Path(out).parent.resolve()
+    found = {}
+    for path in digests:
+        if not os.path.exists(path):
+            again = now_folder / os.path.relpath(path, str(store_folder))
+            if again.is_file():
+                found[path] = str(again)
+    for path, again in found.items():
+        config_yaml = config_yaml.replace(path, again)
+    return {found.get(path, path): digest for path, digest in digests.items()}, config_yaml
