@@ -251,6 +251,7 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
         if client is not None:  # before any store is opened: a refused cluster changes no file
             check_cluster(client, scheduler)
+            workers = max(1, sum(client.nthreads().values()))  # (--until's rounds: a chunk per worker thread)
         with signals_deferred(deliver=False):  # (a stop now is seen by _fly_into, which closes the store)
             if resume:
                 writer, cfg = _open_resumed(out, flights, seed)
