@@ -36,8 +36,9 @@ def _same(a, b, where: str) -> None:
 
 
 def _compare(mem, disk) -> None:
-    attrs = {k: v for k, v in disk.attrs.items() if k != "created"}
-    _same({k: v for k, v in mem.attrs.items() if k != "created"}, attrs, "attrs")
+    where = ("created", "store_folder")  # (when, and in which folder: a file's, for a resume)
+    attrs = {k: v for k, v in disk.attrs.items() if k not in where}
+    _same({k: v for k, v in mem.attrs.items() if k not in where}, attrs, "attrs")
     for name in ("status", "events", "params", "units", "time_s", "history", "convergence",
                  "bodies", "design", "site", "flights", "seed", "complete"):
         _same(getattr(mem, name), getattr(disk, name), name)

@@ -178,7 +178,7 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
         resizable=until is not None,
         attrs={"engine": engine_label(), "model": cfg.simulation.model,
                "input_digests": json.dumps(input_digests(cfg)),  # (a resume checks them)
-               "store_folder": str(out.parent.resolve())},  # (a resume finds them in a moved project)
+               **({} if memory else {"store_folder": str(out.parent.resolve())})},  # (moved: found again)
         bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )
     if memory:
