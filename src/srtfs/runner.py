@@ -108,8 +108,6 @@ def _keep(cfg: Config, flights: int) -> int:
     return flights if k == "all" else min(int(k), flights)
 
 
-
-
 def _open_resumed(out: Path, flights: int | None, seed: int | None):
     writer = StoreWriter.resume(out, flights=flights, seed=seed)
     for name, asked, stored in (("flights", flights, writer.flights), ("seed", seed, writer.seed)):

@@ -99,10 +99,10 @@ def _body_zone(results) -> dict:
     from srtfs.analysis.stats import failure_breakdown
 
     failures = failure_breakdown(results)
-    if not np.any((np.asarray(results.status) == 0)
-                  & np.isfinite(np.asarray(results.events["landing_east_m"], dtype=float))):
+    try:
+        zone = landing_zone(results, LEVELS)
+    except RunError:  # (no successful landing, as ``cep.successful_landings`` tells one)
         return {"mean_landing": None, "cep_m": None, "flights": 0, "failures": failures}
-    zone = landing_zone(results, LEVELS)
     return {"mean_landing": zone["mean_landing"], "cep_m": zone["cep_m"], "flights": zone["flights"],
             "failures": failures}
 

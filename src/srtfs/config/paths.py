@@ -371,13 +371,12 @@ def input_digests(cfg) -> dict[str, str]:
     return {str(path): hashlib.sha256(path.read_bytes()).hexdigest() for path in input_files(cfg)}
 
 
-def changed_inputs(stored, cfg) -> list[str]:
-    """The files ``cfg`` reads whose bytes differ from ``stored`` (``input_digests``: a dict, or
-    JSON as a store records them when it is begun; none recorded, by an earlier version: none)."""
+def changed_inputs(stored: dict | None, cfg) -> list[str]:
+    """The files ``cfg`` reads whose bytes differ from ``stored`` (``input_digests``, as
+    ``moved_inputs`` reads them from a store; none recorded, by an earlier version: none)."""
     if not stored:
         return []
     now = input_digests(cfg)
-    stored = json.loads(str(stored)) if isinstance(stored, str) else stored
     return [path for path, digest in stored.items() if path in now and now[path] != digest]
 
 

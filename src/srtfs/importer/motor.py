@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from srtfs.core.propulsion import impulse_class, total_impulse_ns
 from srtfs.errors import FormatError, InputError
 from srtfs.formats import MotorData, read_motor
 from srtfs.formats.openrocket import MountedMotor, Simulation
@@ -185,25 +186,16 @@ def from_window(motor: MountedMotor, sim: Simulation, window: tuple[float, float
     )
 
 
-IMPULSE_CLASS_A_NS = (1.25, 2.5)  # NAR/TRA: each letter after A doubles the total impulse
-
-
-def impulse_class(total_ns: float) -> str:
-    """The letter of a total impulse (N·s): A for 1.26–2.5, B for 2.51–5, ... (¼A, ½A below)."""
-    if total_ns <= IMPULSE_CLASS_A_NS[0]:
-        return "½A" if total_ns > 0.625 else "¼A"
-    n = max(0, int(np.ceil(np.log2(total_ns / IMPULSE_CLASS_A_NS[1]) - 1e-12)))
-    return chr(ord("A") + n) if n < 26 else "beyond Z"
-
-
 def _check_class(motor: MountedMotor, imported: ImportedMotor, sim: Simulation | None) -> None:
     """Warn when the curve's impulse is not of its designation's class (C6 with an A8's
     curve: a stored simulation of another motor configuration, or a mislabelled file)."""
     letter = re.search(r"(?<![A-Za-z0-9/])(1/[24])?([A-O])\d", motor.designation.upper())
     if letter is None:
         return
-    expected = {"1/2": "½A", "1/4": "¼A"}[letter.group(1)] if letter.group(1) else letter.group(2)
-    per_motor = float(np.trapezoid(imported.thrust_n, imported.time_s)) / max(motor.count, 1)
+    expected = f"{letter.group(1)}A" if letter.group(1) else letter.group(2)
+    per_motor = total_impulse_ns(imported.time_s, imported.thrust_n) / max(motor.count, 1)
+    if not per_motor > 0.0:
+        return
     found = impulse_class(per_motor)
     if found != expected:
         stale = (f" (simulation '{sim.name}' is {sim.status} in the design)"
