@@ -490,7 +490,11 @@ def test_a_missing_params_group_or_input_is_named(reference, tmp_path, removed):
     ("f.attrs['site_latitude_deg'] = 'north'", "safety", "its attribute site_latitude_deg is 'north', not a number"),
     ("del f['events/apogee_agl_m']; f['events/apogee_agl_m'] = np.array([b'x'] * len(f['events/status']))",
      "stats", "events/apogee_agl_m holds |S1, not numbers"),
-    ("del f['history']; f['history'] = np.zeros(3)", "resume", "cannot be resumed (AttributeError"),
+    ("del f['history']; f['history'] = np.zeros(3)", "resume", "history is a dataset, not a group"),
+    ("f.attrs['format_version'] = 2.5", "stats", "its attribute format_version is 2.5, not a whole number from 1"),
+    ("f.attrs['format_version'] = 0", "resume", "its attribute format_version is 0, not a whole number from 1"),
+    ("f.attrs['complete'] = 'yes'", "stats", "its attribute complete is 'yes', not true or false"),
+    ("f.attrs['design'] = 'foo'", "sensitivity", "its attribute design is 'foo', not one of random, sobol"),
 ])
 def test_hand_damaged_stores_are_named_not_internal_errors(reference, tmp_path, damage, command, words):
     _, ref = reference

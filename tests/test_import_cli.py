@@ -183,7 +183,16 @@ def test_missing_motor_names_it_and_where(tmp_path, capsys):
     assert f"error: {DATA / 'base.ork'}: motor Test T100" in err and "no --motors folder given" in err
     code, _, err = run_cli(["import", str(DATA / "base.ork"), "--motors", str(tmp_path),
                             "-o", str(tmp_path)], capsys)
-    assert code == 2 and f"not found in {tmp_path}" in err
+    assert code == 2 and f"not found in {tmp_path} (no .eng or .rse file of that designation)" in err
+    # the designation is there, by another maker: say so, not "no file of that designation"
+    motors = tmp_path / "motors"
+    motors.mkdir()
+    text = (DATA / "motors" / "Test_T100.eng").read_text()
+    (motors / "T100.eng").write_text(text.replace(" Test\n", " Cesaroni\n", 1))
+    code, _, err = run_cli(["import", str(DATA / "base.ork"), "--motors", str(motors),
+                            "-o", str(tmp_path / "out")], capsys)
+    assert code == 2, err
+    assert f"not found in {motors} (that designation is only in T100.eng by Cesaroni, not by Test)" in err, err
 
 
 def test_unknown_simulation_name(tmp_path):

@@ -53,6 +53,8 @@ def _import(path, out, capsys, *extra) -> tuple[int, str]:
     ("<deploydelay>0.5</deploydelay>", "<deploydelay>half</deploydelay>", "<deploydelay> 'half' is not a number"),
     ("<delay>4.0</delay>", "<delay>P</delay>", "motor <delay> 'P': seconds, or 'none' for a plugged motor"),
     ("<delay>4.0</delay>", "<delay>NaN</delay>", "<motor delay> 'NaN' is not a finite number"),
+    ("<ignitionevent>automatic</ignitionevent>", "<ignitionevent>whenever</ignitionevent>",
+     "<ignitionevent> 'whenever' is none of OpenRocket's (automatic, launch, ejectioncharge, burnout, never)"),
 ])
 def test_a_value_openrocket_never_writes_is_refused_naming_it(tmp_path, capsys, old, new, words):
     code, err = _import(_edited(tmp_path, old, new), tmp_path / "out", capsys)
@@ -148,3 +150,14 @@ def test_two_simulations_of_one_name_are_refused(tmp_path, capsys):
     path.write_text(SIMULATED[:end] + SIMULATED[start:end] + SIMULATED[end:], encoding="utf-8")
     assert main(["import", str(path), "--simulation", "hand sim", "-o", str(tmp_path / "out")]) == 2
     assert "2 stored simulations are named 'hand sim' (the 1st, 2nd); rename them apart" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("version", ['version="7.3"', ""])
+def test_a_document_version_openrocket_does_not_read_is_warned_and_read(tmp_path, capsys, version):
+    # OpenRocket reads such a file "anyway" with a warning; so does the importer, and says so
+    path = _edited(tmp_path, 'version="1.10"', version)
+    code, err = _import(path, tmp_path / "out", capsys)
+    assert code == 0, err
+    what = "document version '7.3'" if version else "no document version"
+    assert f"{what} (written by 'hand-written test design'), not one OpenRocket reads (1.0–1.11)" in err, err
+    assert "read as 1.11" in (tmp_path / "out" / "IMPORT_NOTES.md").read_text(encoding="utf-8")

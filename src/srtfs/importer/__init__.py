@@ -22,6 +22,7 @@ from srtfs.errors import InputError
 from srtfs.formats.files import kind
 from srtfs.formats.openrocket import MassProperties, Placed, combine, place, read_ork, stage_mass
 from srtfs.formats.openrocket.mass import Body, overrides
+from srtfs.formats.openrocket.reader import FILE_VERSIONS
 from srtfs.importer import aero, conditions
 from srtfs.importer.common import (
     DesignError,
@@ -208,6 +209,13 @@ def _write_import(design, design_path, out, simulation, motors_dir, drag_from_si
     stage properties, liftoff mass properties, the simulation used)."""
     notes = [f"component not read (unknown to the importer): {u}" for u in design.unknown]
     sim = design.simulation(simulation)
+    if design.version not in FILE_VERSIONS:
+        version = "no document version" if design.version is None else f"document version {design.version!r}"
+        warnings.warn(f"{design_path}: {version} (written by '{design.creator}'), not one OpenRocket "
+                      f"reads ({FILE_VERSIONS[0]}–{FILE_VERSIONS[-1]}); read as the newest, so check "
+                      "the imported config", stacklevel=2)
+        notes.append(f"{version} of the design is not one OpenRocket reads; read as "
+                     f"{FILE_VERSIONS[-1]}")
     if sim is not None and sim.status == "outdated":
         warnings.warn(f"{design_path}: simulation '{sim.name}' is outdated in the design (changed since it "
                       "was run): OpenRocket's stored figures, and a motor rebuilt from its series, are of "

@@ -53,19 +53,31 @@ def _same_maker(a: str, b: str) -> bool:
     return not a or not b or a.startswith(b[:4]) or b.startswith(a[:4])
 
 
-def find_in_folder(motor: MountedMotor, folder: Path) -> tuple[MotorData, Path] | None:
-    """The motor file in ``folder`` whose motor has ``motor``'s designation (.eng and .rse)."""
-    candidates = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".eng", ".rse"))
+def _of_designation(motor: MountedMotor, folder: Path) -> list[tuple[MotorData, Path]]:
+    """The motors in ``folder``'s .eng and .rse files that read as ``motor``'s designation."""
     found = []
-    for path in candidates:
+    for path in sorted(p for p in folder.iterdir() if p.suffix.lower() in (".eng", ".rse")):
         try:
-            data = read_motor(path, name=motor.designation)
+            found.append((read_motor(path, name=motor.designation), path))
         except FormatError:
             continue
-        if _same_maker(data.manufacturer, motor.manufacturer):
-            found.append((data, path))
+    return found
+
+
+def find_in_folder(motor: MountedMotor, folder: Path) -> tuple[MotorData, Path] | None:
+    """The motor file in ``folder`` whose motor has ``motor``'s designation (.eng and .rse)."""
+    found = [f for f in _of_designation(motor, folder) if _same_maker(f[0].manufacturer, motor.manufacturer)]
     exact = [f for f in found if _normal(f[0].designation) == _normal(motor.designation)]
     return (exact or found or [None])[0]
+
+
+def not_in_folder(motor: MountedMotor, folder: Path) -> str:
+    """Why ``find_in_folder`` found no file: none of the designation, or only other makers'."""
+    others = _of_designation(motor, folder)
+    if not others:
+        return "no .eng or .rse file of that designation"
+    makers = ", ".join(f"{path.name} by {data.manufacturer or 'no maker'}" for data, path in others[:3])
+    return f"that designation is only in {makers}, not by {motor.manufacturer or 'the design’s maker'}"
 
 
 def from_file(motor: MountedMotor, data: MotorData, path: Path) -> ImportedMotor:
@@ -222,13 +234,14 @@ def _resolve(motor: MountedMotor, sim: Simulation | None, folder: Path | None) -
             return from_file(motor, *hit)
     rebuilt = from_simulation(motor, sim) if sim is not None else None
     if rebuilt is not None and folder is not None:  # asked for a file: say it was not there
-        missed = f"not in --motors {folder} (no .eng or .rse file of that designation)"
+        missed = f"not in --motors {folder} ({not_in_folder(motor, folder)})"
         warnings.warn(f"motor {motor.manufacturer} {motor.designation}: {missed}; {rebuilt.source}",
                       stacklevel=2)
         rebuilt = replace(rebuilt, source=f"{missed}; {rebuilt.source}")
     if rebuilt is not None:
         return rebuilt
-    where = f"in {folder} (.eng, .rse)" if folder is not None else "(no --motors folder given)"
+    where = (f"in {folder} ({not_in_folder(motor, folder)})" if folder is not None
+             else "(no --motors folder given)")
     missing = [] if sim is None else [k for k in ("Time", "Thrust", "Motor mass") if k not in sim.series]
     how = ("no stored simulation" if sim is None else
            f"simulation '{sim.name}' has no {' or '.join(missing) or 'positive Thrust'} series")

@@ -34,6 +34,7 @@ from srtfs.importer.motor import (
     find_in_folder,
     from_file,
     from_window,
+    not_in_folder,
 )
 
 
@@ -122,7 +123,8 @@ def _motors(order, mounts, sim, folder: Path | None) -> list[ImportedMotor]:
             carried = sum(m.total_kg for m in out[k + 1:])
             out[k] = from_window(mount, sim, windows[k], carried)
         if out[k] is None:
-            where = f"in {folder} (.eng, .rse)" if folder is not None else "(no --motors folder given)"
+            where = (f"in {folder} ({not_in_folder(mount, folder)})" if folder is not None
+                     else "(no --motors folder given)")
             how = ("no stored simulation" if sim is None else
                    f"simulation '{sim.name}' holds {len(windows)} motor burns for "
                    f"{len(order)} stages")

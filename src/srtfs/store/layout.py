@@ -90,6 +90,8 @@ def open_file(path, mode: str) -> h5py.File:
                          "`srtfs run ... --overwrite`") from None
 
 
+GROUPS = ("params", "events", "trajectories", "history")  # SPEC §3's groups
+DESIGNS = ("random", "sobol")  # the store's design attribute (config: uncertainty.design)
 NUMBER_ATTRS = ("format_version", "seed", "flights", "chunk_size", "keep_trajectories", "output_dt_s",
                 "site_latitude_deg", "site_longitude_deg", "site_elevation_m")
 
@@ -101,6 +103,19 @@ def _check_attrs(f: h5py.File, path) -> None:
             value = f.attrs[key]
             if np.ndim(value) != 0 or not np.issubdtype(np.asarray(value).dtype, np.number):
                 raise damaged(path, f"its attribute {key} is {plain(value)!r}, not a number", repairable=False)
+    version = f.attrs.get("format_version", None)
+    if version is not None and not (np.isfinite(version) and version == int(version) and version >= 1):
+        raise damaged(path, f"its attribute format_version is {plain(version)!r}, not a whole number "
+                      "from 1", repairable=False)
+    if "complete" in f.attrs and not isinstance(f.attrs["complete"], (bool, np.bool_)):
+        raise damaged(path, f"its attribute complete is {plain(f.attrs['complete'])!r}, not true or "
+                      "false", repairable=False)
+    if "design" in f.attrs and plain(f.attrs["design"]) not in DESIGNS:
+        raise damaged(path, f"its attribute design is {plain(f.attrs['design'])!r}, not one of "
+                      f"{', '.join(DESIGNS)}", repairable=False)
+    for group in GROUPS:
+        if group in f and is_dataset(f[group]):
+            raise damaged(path, f"{group} is a dataset, not a group", repairable=False)
     if "bodies" in f.attrs:
         try:
             names = json.loads(plain(f.attrs["bodies"]))

@@ -43,6 +43,19 @@ def _delay(part, text: str | None) -> float | None:
     return part.checked("motor delay", text.strip())
 
 
+# OpenRocket's IgnitionEvent names as it writes them (lower case, no underscores); "ejection" as
+# older files spell the charge.
+IGNITION_EVENTS = ("automatic", "launch", "ejectioncharge", "ejection", "burnout", "never")
+
+
+def _ignition_event(part, text: str) -> str:
+    event = text.strip()
+    if event.lower().replace("_", "") not in IGNITION_EVENTS:
+        raise part.refuse(f"<ignitionevent> {event!r} is none of OpenRocket's "
+                          f"({', '.join(e for e in IGNITION_EVENTS if e != 'ejection')})")
+    return event
+
+
 def _number(part, tag: str, text: str | None, default: float) -> float:
     return default if text is None or not text.strip() else part.checked(tag, text.strip())
 
@@ -80,7 +93,7 @@ def motor_mounts(tree: Placed, config_id: str | None) -> list[MountedMotor]:
                 nozzle_m=node.x_m + node.length_m + overhang,
                 count=count,
                 stage=node.stage,
-                ignition_event=event.strip(),
+                ignition_event=_ignition_event(part, event),
                 ignition_delay_s=_number(part, "ignitiondelay", delay, 0.0),
             )
         )

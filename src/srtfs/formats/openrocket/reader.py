@@ -31,6 +31,9 @@ KNOWN_KINDS = BODY_KINDS + FIN_KINDS + RING_KINDS + MASS_KINDS + EXTERNAL_KINDS 
 # A component's number fields are SI values of a model rocket's size; anything larger (1e308
 # overflows the mass model) or not finite is a damaged or hand-made file, refused.
 LARGEST_FIELD = 1e6
+# The document versions OpenRocket reads (DocumentConfig.SUPPORTED_VERSIONS); it reads any other
+# "attempting to read file anyway", and so does the importer, with a warning.
+FILE_VERSIONS = tuple(f"1.{minor}" for minor in range(12))
 AXIAL_METHODS = ("top", "middle", "bottom", "after", "absolute")  # OpenRocket's AxialMethod
 SIGNED_FIELDS = ("axialoffset", "position", "sweeplength", "cant", "overridecg", "overhang", "finpoints x", "finpoints y")  # the others are sizes, counts, masses: >= 0
 # Kinds that are refused: the flight model has no place for them.
@@ -152,6 +155,7 @@ class Design:
     path: str
     name: str
     creator: str
+    version: str | None  # the <openrocket version> attribute, None when absent
     rocket: Part
     stages: list[Part]
     simulations: list[Simulation]
@@ -299,6 +303,7 @@ def read_ork(path: str | Path) -> Design:
         path=str(path),
         name=(rocket_el.findtext("name") or path.stem).strip(),
         creator=root.get("creator", "OpenRocket"),
+        version=root.get("version"),
         rocket=rocket,
         stages=stages,
         simulations=_simulations(root),
