@@ -65,3 +65,120 @@ def test_a_progress_callback_that_is_not_callable_is_refused_before_flying(tmp_p
 def test_with_values_takes_a_mapping():
     with pytest.raises(InputError, match="with_values: expected a mapping"):
         with_values(srtfs.load_config(TINY), [("wind.speed", 3)])
+
+
+def test_a_run_from_python_never_replaces_its_own_inputs(tmp_path):
+    # the command line refused it; srtfs.run with overwrite=True turned the motor file into a store
+    import shutil
+
+    from srtfs.config.paths import input_files
+    project = tmp_path / "p"
+    shutil.copytree(TINY.parents[2] / "configs", project, ignore=shutil.ignore_patterns("*.h5", "validation"))
+    cfg = srtfs.load_config(project / "example.yaml")
+    inputs = [project / "example.yaml", *input_files(cfg)]
+    assert len(inputs) >= 3, inputs  # the config, its motor and its drag table
+    for path in inputs:
+        before = path.read_bytes()
+        with pytest.raises(InputError, match=f"{path}: is (the config itself|a file the config reads)"):
+            srtfs.run(cfg, path, flights=2, workers=1, overwrite=True)
+        assert path.read_bytes() == before
+
+
+def test_results_opened_before_an_overwrite_say_so_instead_of_mixing_two_runs(tmp_path):
+    from srtfs.errors import StoreError
+    out = tmp_path / "ow.h5"
+    cfg = srtfs.load_config(TINY)
+    srtfs.run(cfg, out, flights=4, seed=1, workers=1)
+    old = srtfs.open_results(out)
+    first = np.asarray(old.trajectories["altitude_agl_m"][0])
+    srtfs.run(cfg, out, flights=2, seed=99, workers=1, overwrite=True)
+    with pytest.raises(StoreError, match="replaced by another run since these results were opened"):
+        old.trajectories["altitude_agl_m"][0]
+    with pytest.raises(StoreError, match="replaced by another run"):
+        old.trajectories["altitude_agl_m"][3]  # (a row the new store has not: was h5py's IndexError)
+    again = srtfs.open_results(out)
+    assert again.trajectories["altitude_agl_m"].shape[0] == 2
+    assert not np.array_equal(np.asarray(again.trajectories["altitude_agl_m"][0]), first)
+
+
+def test_levels_and_targets_as_a_user_types_them(tmp_path):
+    from srtfs.analysis import cep, intervals, sensitivity
+    from srtfs.analysis.convergence import Until
+    assert Until(["apogee_agl_m.mean:1%"], level=95).level == 0.95  # 95 is 95 %, as --ci takes it
+    with pytest.raises(InputError, match="level: expected a confidence level between 50 and 100 %"):
+        Until(["apogee_agl_m.mean:1%"], level=150)
+    x = np.random.default_rng(1).normal(size=200)
+    assert intervals.event_intervals(x, level=95) == intervals.event_intervals(x, level=0.95)
+    assert cep.check_levels("50") == (50.0,) and cep.check_levels(50) == (50.0,)
+    assert cep.check_levels("50,90") == (50.0, 90.0)
+    with pytest.raises(InputError, match="CEP levels: expected percentages"):
+        cep.check_levels(["fifty"])
+    assert sensitivity.check_targets("apogee_agl_m") == ("apogee_agl_m",)  # not its letters
+
+
+def test_wrong_kinds_of_argument_are_named():
+    from srtfs.config import with_values
+    from srtfs.errors import ConfigError, StoreError
+    with pytest.raises(ConfigError, match="load_config takes a config file's path .* not dict"):
+        srtfs.load_config({"name": "x"})
+    with pytest.raises(ConfigError, match="for YAML text use srtfs.config.load_config_text") as err:
+        srtfs.simulate(TINY.read_text())
+    assert len(str(err.value)) < 200  # (it was the whole YAML, then "config file not found")
+    with pytest.raises(StoreError, match="open_results takes a results file's path .* not int"):
+        srtfs.open_results(5)
+    with pytest.raises(InputError, match="out: expected the store's path .* got int"):
+        srtfs.run(srtfs.load_config(TINY), 5, flights=2)
+    with pytest.raises(InputError, match="with_values: expected a Config"):
+        with_values({"name": "x"}, {"wind.speed": 3})
+    assert srtfs.Progress.__name__ == "Progress"  # (the on_progress error names it)
+
+
+def test_a_resume_given_another_config_says_the_stored_one_flies(tmp_path):
+    import warnings
+
+    from srtfs.errors import RunError
+    out = tmp_path / "r.h5"
+    cfg = with_values(srtfs.load_config(TINY), {"simulation.chunk_size": 5})
+
+    def stop(progress):
+        raise KeyboardInterrupt
+    for given, words in ((cfg, None), (with_values(cfg, {"wind.speed": 9.0}), "config given differs")):
+        out.unlink(missing_ok=True)
+        with pytest.raises(RunError, match="interrupted"):
+            srtfs.run(cfg, out, flights=20, workers=1, on_progress=stop)
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            srtfs.run(given, out, resume=True, workers=1)
+        said = [str(w.message) for w in seen if "config given differs" in str(w.message)]
+        if words is None:
+            assert not said, said  # the same config: no word
+        else:
+            assert said == [f"{out}: a resume flies the config stored in the store; the config given "
+                            "differs from it and is not used"], said
+
+
+def test_values_set_on_a_loaded_config_are_validated_when_it_flies():
+    # pydantic does not check an assignment: 120° flew as status 0, a negative diameter too
+    from srtfs.errors import ConfigError
+    cfg = srtfs.load_config(TINY)
+    cfg.launch.elevation = 120.0
+    with pytest.raises(ConfigError, match="launch.elevation"):
+        srtfs.simulate(cfg, flights=2)
+    cfg = srtfs.load_config(TINY)
+    cfg.launch.elevation = 80.0  # a valid value flies, as with_values would fly it
+    res = srtfs.simulate(cfg, flights=2)
+    assert "elevation: 80" in res.config_yaml
+
+
+def test_errors_from_python_name_its_arguments_not_the_command_line_s_options(tmp_path):
+    from srtfs.errors import StoreError
+    cfg = srtfs.load_config(TINY)
+    out = tmp_path / "a.h5"
+    srtfs.run(cfg, out, flights=2, workers=1)
+    with pytest.raises(StoreError, match=r"a.h5 exists; use overwrite=True or resume=True$"):
+        srtfs.run(cfg, out, flights=2, workers=1)
+    with pytest.raises(InputError, match=r"^srtfs.simulate: the store needs about .* the temporary folder \(.*\) "
+                       r"has .* free; lower flights or .* \(srtfs.run takes force=True\)$"):
+        srtfs.simulate(cfg, flights=10**10)
+    from srtfs.cli import main
+    assert main(["run", str(TINY), "-o", str(out), "--flights", "2", "-q"]) == 2  # the command's words

@@ -36,7 +36,7 @@ def _same(a, b, where: str) -> None:
 
 
 def _compare(mem, disk) -> None:
-    where = ("created", "store_folder")  # (when, and in which folder: a file's, for a resume)
+    where = ("created", "store_id", "store_folder")  # (when, which store, and in which folder)
     attrs = {k: v for k, v in disk.attrs.items() if k not in where}
     _same({k: v for k, v in mem.attrs.items() if k not in where}, attrs, "attrs")
     for name in ("status", "events", "params", "units", "time_s", "history", "convergence",

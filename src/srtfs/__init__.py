@@ -11,7 +11,8 @@ from __future__ import annotations
 
 from srtfs._version import __version__
 
-__all__ = ["__version__", "load_config", "simulate", "run", "open_results", "standard_atmosphere", "cep", "import_ork"]
+__all__ = ["__version__", "load_config", "simulate", "run", "open_results", "standard_atmosphere", "cep", "import_ork",
+           "Progress"]
 
 
 def __getattr__(name: str):  # lazy: `import srtfs` stays cheap for the CLI and for workers
@@ -23,7 +24,7 @@ def __getattr__(name: str):  # lazy: `import srtfs` stays cheap for the CLI and 
         from srtfs.core.atmosphere import standard_atmosphere
 
         return standard_atmosphere
-    if name in ("simulate", "run"):
+    if name in ("simulate", "run", "Progress"):
         from srtfs import runner
 
         return getattr(runner, name)

@@ -2,6 +2,27 @@
 
 from __future__ import annotations
 
+import contextlib
+
+# The library's errors name what the user typed: an option of the command line inside a command
+# (``--force``), the argument of the Python API otherwise (``force=True``).
+_command_line = [False]
+
+
+@contextlib.contextmanager
+def command_line():
+    """Within it (a command of the ``srtfs`` app), errors name the command line's options."""
+    before, _command_line[0] = _command_line[0], True
+    try:
+        yield
+    finally:
+        _command_line[0] = before
+
+
+def said(option: str, argument: str) -> str:
+    """``option`` in a command, ``argument`` from Python: ``said("--force", "force=True")``."""
+    return option if _command_line[0] else argument
+
 
 class SrtfsError(Exception):
     """Base of every error srtfs raises on purpose."""

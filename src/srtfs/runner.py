@@ -17,6 +17,7 @@ from __future__ import annotations
 import contextlib
 import json
 import math
+import os
 import shutil
 import sys
 import tempfile
@@ -29,13 +30,19 @@ from pathlib import Path
 import numpy as np
 
 from srtfs import geo
-from srtfs.config import Config, load_config, load_config_text, quantity_unit
-from srtfs.config.paths import changed_inputs, input_digests, moved_inputs
+from srtfs.config import Config, load_config_text, quantity_unit
+from srtfs.config.paths import (
+    changed_inputs,
+    input_digests,
+    moved_inputs,
+    refuse_output_over_inputs,
+)
 from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
-from srtfs.errors import InputError, RunError
+from srtfs.errors import InputError, RunError, said
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
+from srtfs.montecarlo.arguments import check_arguments, warn_other_config
 from srtfs.montecarlo.chunk import ChunkTask, pilot_samples
 from srtfs.montecarlo.dispersions import (
     FAILED_UNITS,
@@ -113,7 +120,7 @@ def _open_resumed(out: Path, flights: int | None, seed: int | None):
     for name, asked, stored in (("flights", flights, writer.flights), ("seed", seed, writer.seed)):
         if asked is not None and int(asked) != stored:
             writer.close()
-            raise InputError(f"{out}: --resume keeps the stored {name} ({stored}); got {asked}")
+            raise InputError(f"{out}: {said('--resume', 'resume=True')} keeps the stored {name} ({stored}); got {asked}")
     digests, text = moved_inputs(writer.attrs.get("input_digests"), writer.attrs.get("store_folder"), out,
                                  writer.config_yaml)
     cfg = load_config_text(text, base_dir=out.parent, source_name=str(out))
@@ -135,13 +142,15 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     """The writer of a new store at ``out`` (held in memory and named ``out`` if ``memory``)."""
     if cfg is None:
         raise RunError("run needs a config (or resume=True)")
+    if not memory:
+        refuse_output_over_inputs(cfg, out)
     flights = int(flights or cfg.simulation.flights)
     seed = int(cfg.simulation.seed if seed is None else seed)
     check_seed(seed)
     check_dispersible(cfg, cfg.uncertainty.dispersions)
     sobol = cfg.uncertainty.design == "sobol"
     if sobol and until is not None:
-        raise InputError("--until flies independent random flights; it cannot be used with "
+        raise InputError(f"{said('--until', 'until')} flies independent random flights; it cannot be used with "
                          "uncertainty.design: sobol")
     if sobol:
         inputs = design.inputs(cfg)
@@ -199,30 +208,6 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
     return writer
 
 
-def _arguments(cfg, flights, seed, workers, until, resume: bool = False):
-    """The API's arguments checked as the CLI checks its options (InputError naming each): a
-    config (or its path), whole numbers, ``until`` an ``Until``."""
-    from numbers import Integral
-
-    if not resume and isinstance(cfg, (str, Path)):
-        cfg = load_config(cfg)
-    if not resume and cfg is None:
-        raise RunError("run needs a config (or resume=True)")
-    if not resume and not isinstance(cfg, Config):
-        raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, "
-                         f"got {type(cfg).__name__}")
-    for name, value, low in (("flights", flights, 1), ("workers", workers, 1), ("seed", seed, None)):
-        if value is None:
-            continue
-        if isinstance(value, bool) or not isinstance(value, Integral):
-            raise InputError(f"{name}: expected a whole number, got {value!r}")
-        if low is not None and value < low:
-            raise InputError(f"{name}: must be at least {low}, got {value}")
-    if until is not None and not hasattr(until, "specs"):  # (the runner sits below the analysis)
-        raise InputError(f"until: expected srtfs.analysis.convergence.Until([...criteria]), got {until!r}")
-    return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until
-
-
 def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None = None,
         seed: int | None = None, workers: int | None = None, scheduler: str | None = None,
         resume: bool = False, overwrite: bool = False,
@@ -243,8 +228,10 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     docstring, docs/montecarlo.md."""
     if on_progress is not None and not callable(on_progress):  # (checked before any flight)
         raise InputError(f"on_progress: expected a function taking a srtfs.Progress, got {on_progress!r}")
+    if not isinstance(out, (str, os.PathLike)):
+        raise InputError(f"out: expected the store's path (str or pathlib.Path), got {type(out).__name__}")
     out = Path(out)
-    cfg, flights, seed, until = _arguments(cfg, flights, seed, workers, until, resume)
+    cfg, flights, seed, until = check_arguments(cfg, flights, seed, workers, until, resume)
     workers = default_workers() if workers is None else max(1, int(workers))
     with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
         if client is not None:  # before any store is opened: a refused cluster changes no file
@@ -252,8 +239,10 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
             workers = max(1, sum(client.nthreads().values()))  # (--until's rounds: a chunk per worker thread)
         with signals_deferred(deliver=False):  # (a stop now is seen by _fly_into, which closes the store)
             if resume:
+                given = cfg
                 writer, cfg = _open_resumed(out, flights, seed)
                 only = writer.missing_flights()
+                warn_other_config(given, cfg, out)
             else:
                 writer, only = _open_new(cfg, out, flights, seed, overwrite, until, force, workers), None
         _fly_into(writer, cfg, only, workers, client, on_progress, until)
@@ -334,7 +323,8 @@ def _fly_into(writer, cfg: Config, only, workers: int, client, on_progress, unti
                            "(srtfs.simulate keeps no store to resume)") from None
         error = RunError(
             f"{why}: {writer.done_flights} of {writer.flights} flights are saved in {out}; "
-            f"`srtfs run -o {out} --resume` " + ("finishes the store" if writer.done_flights == writer.flights
+            + said(f"`srtfs run -o {out} --resume` ", f"srtfs.run(None, {str(out)!r}, resume=True) ")
+            + ("finishes the store" if writer.done_flights == writer.flights
                                                  else "flies the rest"))
         error.broken_store = bool(state.get("broken"))  # the CLI then exits without h5py's teardown
         error.interrupted = isinstance(exc, KeyboardInterrupt)
@@ -450,7 +440,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
     is removed when the results are closed or collected (or when the run fails). Either way
     nothing is left behind, and the results are the same.
     """
-    cfg, flights, seed, _ = _arguments(cfg, flights, seed, workers, None)
+    cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None)
     if _fits_in_memory(cfg, flights):
         label = Path("<memory>") / f"{cfg.name or 'srtfs'}.h5"
         threads = default_workers() if workers is None else max(1, int(workers))
@@ -472,6 +462,11 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
             raise
         raise RunError(text.split(" are saved in ")[0] + " were flown (srtfs.simulate keeps no store to "
                        "resume)") from None
+    except InputError as exc:  # (a batch too large: in the caller's words, not the temporary store's)
+        shutil.rmtree(folder, ignore_errors=True)
+        text = str(exc).replace(f"{folder / (cfg.name or 'srtfs')}.h5: ", "srtfs.simulate: ")
+        text = text.replace(str(folder), f"the temporary folder ({folder.parent})")
+        raise InputError(text.replace(", or use force=True", " (srtfs.run takes force=True)")) from None
     except BaseException:
         shutil.rmtree(folder, ignore_errors=True)
         raise

@@ -24,8 +24,16 @@ def level_key(level: float) -> str:
 
 
 def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
-    """Sorted, de-duplicated levels, each a percentage strictly between 0 and 100."""
-    out = sorted({float(v) for v in levels})
+    """Sorted, de-duplicated levels, each a percentage strictly between 0 and 100; one level
+    may be given alone (``50``), and a text as the command line takes it (``"50,90"``)."""
+    if isinstance(levels, str):
+        levels = [v for v in levels.split(",") if v.strip()]
+    elif np.ndim(levels) == 0:
+        levels = [levels]
+    try:
+        out = sorted({float(v) for v in levels})
+    except (TypeError, ValueError):
+        raise InputError(f"CEP levels: expected percentages, e.g. 50,90, got {levels!r}") from None
     if not out:
         raise InputError("CEP levels: expected at least one percentage, e.g. 50,90")
     bad = [v for v in out if not (0.0 < v < 100.0) or not np.isfinite(v)]

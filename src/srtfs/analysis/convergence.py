@@ -17,7 +17,7 @@ import numpy as np
 
 from srtfs.analysis import intervals
 from srtfs.core.records import EVENT_UNITS
-from srtfs.errors import InputError
+from srtfs.errors import InputError, said
 
 TARGET_EVENTS = {**EVENT_UNITS, "landing_distance_m": "m"}
 _PERCENTILE = re.compile(r"^p(\d+(?:_\d+)?)$")
@@ -42,12 +42,12 @@ def _statistic(text: str, name: str) -> tuple[str | None, str, float, str]:
     if cep:
         level = float(cep.group(1).replace("_", "."))
         if not 0.0 < level < 100.0:
-            raise InputError(f"--until {text}: CEP level {level:g} is not between 0 and 100")
+            raise InputError(f"{said('--until', 'until')} {text}: CEP level {level:g} is not between 0 and 100")
         return None, "cep", level / 100.0, "m"
     event, _, stat = name.rpartition(".")
     if event not in TARGET_EVENTS:
         known = ", ".join(sorted(TARGET_EVENTS))
-        raise InputError(f"--until {text}: {event or name!r} is not an event (one of {known}, or cepNN)")
+        raise InputError(f"{said('--until', 'until')} {text}: {event or name!r} is not an event (one of {known}, or cepNN)")
     units = TARGET_EVENTS[event]
     if stat in ("mean", "std"):
         return event, stat, float("nan"), units
@@ -56,16 +56,16 @@ def _statistic(text: str, name: str) -> tuple[str | None, str, float, str]:
         q = float(pct.group(1).replace("_", ".")) / 100.0
         if 0.0 < q < 1.0:
             return event, "quantile", q, units
-    raise InputError(f"--until {text}: statistic {stat!r} of {event} is not mean, std or a percentile such as p50, p97_5")
+    raise InputError(f"{said('--until', 'until')} {text}: statistic {stat!r} of {event} is not mean, std or a percentile such as p50, p97_5")
 
 
 def _tolerance(text: str, tol: str, units: str) -> tuple[bool, float]:
     m = _NUMBER.match(tol)
     if not m:
-        raise InputError(f"--until {text}: tolerance {tol.strip()!r} has no number (e.g. 0.5% or 2 m)")
+        raise InputError(f"{said('--until', 'until')} {text}: tolerance {tol.strip()!r} has no number (e.g. 0.5% or 2 m)")
     value, unit = float(m.group(1)), m.group(2).strip()
     if not math.isfinite(value) or value <= 0.0:
-        raise InputError(f"--until {text}: tolerance must be a positive number, got {tol.strip()!r}")
+        raise InputError(f"{said('--until', 'until')} {text}: tolerance must be a positive number, got {tol.strip()!r}")
     if unit in ("%", "percent"):
         return True, value / 100.0
     if not unit:
@@ -79,14 +79,14 @@ def _tolerance(text: str, tol: str, units: str) -> tuple[bool, float]:
     try:
         return False, float(ureg.Quantity(value, unit).to(target).magnitude)
     except (pint.errors.PintError, ValueError, TypeError, AttributeError, AssertionError):
-        raise InputError(f"--until {text}: tolerance unit {unit!r} is not a unit of {units}") from None
+        raise InputError(f"{said('--until', 'until')} {text}: tolerance unit {unit!r} is not a unit of {units}") from None
 
 
 def parse(text: str) -> Criterion:
     """One ``STAT:TOL`` (InputError naming it when malformed)."""
     stat, sep, tol = text.partition(":")
     if not sep or not stat.strip():
-        raise InputError(f"--until {text}: expected STAT:TOL, e.g. apogee_agl_m.mean:0.5% or cep90:5%")
+        raise InputError(f"{said('--until', 'until')} {text}: expected STAT:TOL, e.g. apogee_agl_m.mean:0.5% or cep90:5%")
     event, kind, q, units = _statistic(text, stat.strip())
     relative, tolerance = _tolerance(text, tol, units)
     return Criterion(text, stat.strip(), event, kind, q, relative, tolerance, units)
@@ -122,10 +122,10 @@ class Until:
 
     def __init__(self, specs: list[str] | str, level: float = 0.95):
         self.specs = [specs] if isinstance(specs, str) else list(specs)  # one criterion as a string too
-        self.level = float(level)
+        self.level = intervals.check_level(level, "level")  # (95 is 95 %, as --ci takes it)
         self.criteria = [parse(s) for s in self.specs]
         if not self.criteria:
-            raise InputError("--until: give at least one STAT:TOL")
+            raise InputError(f"{said('--until', 'until')}: give at least one STAT:TOL")
 
     def check(self, events: dict, status: np.ndarray) -> dict:
         """{"met": bool, "flights": flown, "statistics": [row per criterion]}."""

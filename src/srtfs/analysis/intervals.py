@@ -30,13 +30,18 @@ def _finite(values) -> np.ndarray:
     return x[np.isfinite(x)]
 
 
-def check_level(level: float) -> float:
-    """A confidence level as a fraction: 95 → 0.95 (percent when above 1)."""
+def check_level(level: float, name: str = "--ci") -> float:
+    """A confidence level as a fraction: 95 → 0.95 (percent when above 1); ``name`` is the
+    option or argument an error names."""
     from srtfs.errors import InputError
 
-    value = float(level) / 100.0 if float(level) > 1.0 else float(level)
-    if not 0.5 <= value < 1.0:
-        raise InputError(f"--ci: expected a confidence level between 50 and 100 %, got {level:g}")
+    try:
+        value = float(level)
+    except (TypeError, ValueError):
+        raise InputError(f"{name}: expected a confidence level between 50 and 100 %, got {level!r}") from None
+    value = value / 100.0 if value > 1.0 else value
+    if not 0.5 <= value < 1.0:  # (NaN fails it too)
+        raise InputError(f"{name}: expected a confidence level between 50 and 100 %, got {level!r}")
     return value
 
 
@@ -91,6 +96,7 @@ def quantile_interval(values, q: float, level: float = 0.95, sorted_values=None)
 
 def event_intervals(values, level: float = 0.95) -> dict:
     """The ``"ci"`` entry of ``srtfs stats --json --ci``: mean, std and the summary quantiles."""
+    level = check_level(level, "level")
     x = _finite(values)
     xs = np.sort(x)
     out = {"level": level, "mean": list(mean_interval(x, level)), "std": list(std_interval(x, level))}
@@ -103,6 +109,7 @@ def cep_intervals(east_m, north_m, levels: Sequence[float], level: float = 0.95)
     """``"cep_ci_m"`` of ``srtfs cep --json --ci``: {level key: [lo, hi]} of each CEP radius."""
     from srtfs.analysis.cep import level_key
 
+    level = check_level(level, "level")
     east, north = np.asarray(east_m, float), np.asarray(north_m, float)
     keep = np.isfinite(east) & np.isfinite(north)
     east, north = east[keep], north[keep]

@@ -36,6 +36,8 @@ LOW_R2 = 0.7  # below this, a linear model leaves too much unexplained to rank i
 
 
 def check_targets(targets) -> tuple[str, ...]:
+    if isinstance(targets, str):  # (one target alone, not its letters)
+        targets = [targets]
     chosen = tuple(targets) if targets else DEFAULT_TARGETS
     for name in chosen:
         if name not in TARGETS:

@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 from typer._click import exceptions as click_exc
 
-from srtfs.errors import FlightsFailedWarning, SrtfsError
+from srtfs.errors import FlightsFailedWarning, SrtfsError, command_line
 
 app = typer.Typer(
     name="srtfs",
@@ -179,7 +179,7 @@ def run_app(argv: list[str]) -> int:
     debug = "--debug" in argv
     if debug:  # the root option, accepted after the command too (`srtfs stats x.h5 --debug`)
         argv = ["--debug", *(a for a in argv if a != "--debug")]
-    with warnings.catch_warnings():
+    with warnings.catch_warnings(), command_line():  # (errors name options, not the API's arguments)
         warnings.simplefilter("default")
         warnings.filterwarnings("ignore", category=DeprecationWarning)
         warnings.filterwarnings("ignore", category=PendingDeprecationWarning)

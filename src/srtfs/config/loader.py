@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -73,6 +74,12 @@ def load_config(path: str | Path) -> Config:
     """The validated config at ``path``, with its motor, aero and sounding files read."""
     from srtfs.formats.files import not_regular
 
+    if isinstance(path, str) and ("\n" in path or len(path) > 4096):  # YAML text, not a file name
+        raise ConfigError("<text>", None, "load_config takes a config file's path; for YAML text use "
+                          "srtfs.config.load_config_text(text, base_dir)")
+    if not isinstance(path, (str, os.PathLike)):
+        raise ConfigError(repr(path)[:60], None, f"load_config takes a config file's path (str or "
+                          f"pathlib.Path), not {type(path).__name__}")
     path = Path(path)
     problem = not_regular(path, "a YAML config file")
     if problem == "no such file":
@@ -105,7 +112,7 @@ def load_config_text(
     cfg = _validate(data, base, source_name)
     cfg._source_path, cfg._base_dir = source_path, base
     cfg._source_name = source_name if source_path is not None else None
-    return attach_files(cfg, source_name)
+    return attach_files(cfg, source_name).checked()
 
 
 def revalidate(cfg: Config, data: dict) -> Config:
@@ -113,7 +120,7 @@ def revalidate(cfg: Config, data: dict) -> Config:
     source = cfg.source_name
     new = _validate(data, cfg.base_dir, source)
     new._source_path, new._base_dir, new._source_name = cfg.source_path, cfg.base_dir, cfg._source_name
-    return attach_files(new, source, previous=cfg)
+    return attach_files(new, source, previous=cfg).checked()
 
 
 def _same(a, b, fields: tuple[str, ...]) -> bool:

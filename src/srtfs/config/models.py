@@ -73,6 +73,7 @@ class Config(StrictModel):
     _source_name: str | None = PrivateAttr(default=None)  # the file as the user named it
     _base_dir: Path | None = PrivateAttr(default=None)
     _notes: list[str] = PrivateAttr(default_factory=list)
+    _checked: dict | None = PrivateAttr(default=None)  # the values as last validated (``checked``)
 
     @field_validator("name")
     @classmethod
@@ -146,6 +147,19 @@ class Config(StrictModel):
             if device.name == name:
                 return device
         raise KeyError(name)
+
+    def checked(self) -> Config:
+        """This config, its values noted as validated (the loader's last step)."""
+        self._checked = self.model_dump()
+        return self
+
+    def assigned_since_checked(self) -> bool:
+        """Whether an attribute was set directly since the config was validated (pydantic does
+        not validate assignments: ``cfg.launch.elevation = 120`` is seen here)."""
+        try:
+            return self._checked is not None and bool(self.model_dump() != self._checked)
+        except (TypeError, ValueError):  # (values that do not compare: take them as changed)
+            return True
 
     def user_dict(self) -> dict:
         """The config as plain data, with dispersion and noise values as the user wrote them."""

@@ -263,8 +263,11 @@ def with_values(cfg, values: dict[str, Any]):
     did, so a sweep's point flies its dispersion about the swept value. Levels left out follow
     the nominal anyway, and ``%`` levels are re-resolved against it."""
     from srtfs.config.loader import revalidate
+    from srtfs.config.models import Config
     from srtfs.config.plausible import key_range
 
+    if not isinstance(cfg, Config):
+        raise InputError(f"with_values: expected a Config (srtfs.load_config(PATH)), got {type(cfg).__name__}")
     if not isinstance(values, Mapping) or not all(isinstance(k, str) for k in values):
         raise InputError(f"with_values: expected a mapping of dotted keys to values, got {values!r}")
     data = cfg.user_dict()
@@ -364,6 +367,21 @@ def input_files(cfg) -> list[Path]:
 
     walk(cfg.model_dump(mode="json"))
     return found
+
+
+def refuse_output_over_inputs(cfg, out) -> None:
+    """InputError when the store ``out`` would replace the config's own file or a file it
+    reads (the command line says it in its terms first)."""
+    sources = ([cfg.source_path] if cfg.source_path is not None else []) + input_files(cfg)
+    target = Path(out)
+    for source in sources:
+        try:
+            same = target.exists() and os.path.samefile(target, source)
+        except OSError:
+            same = False
+        if same:
+            what = "the config itself" if source == cfg.source_path else f"a file the config reads ({source})"
+            raise InputError(f"{out}: is {what}; a store there would replace it; choose another name")
 
 
 def input_digests(cfg) -> dict[str, str]:

@@ -24,7 +24,7 @@ from srtfs._version import __version__
 from srtfs.core._jit import engine_label, set_threads
 from srtfs.core.engine import flies_local_runs, parallel_here
 from srtfs.core.records import ChunkResult
-from srtfs.errors import InputError, RunError
+from srtfs.errors import InputError, RunError, said
 from srtfs.montecarlo.chunk import ChunkTask, fly_chunk
 
 
@@ -114,7 +114,7 @@ def scheduler_address(address: str | None) -> None:
         return
     m = _ADDRESS.match(address.strip()) if isinstance(address, str) else None
     if not m or not 0 < int(m.group(3)) < 65536:
-        raise InputError(f"--scheduler: expected an address tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786), "
+        raise InputError(f"{said('--scheduler', 'scheduler')}: expected an address tcp://HOST:PORT (e.g. tcp://127.0.0.1:8786), "
                          f"got {address!r}")
 
 
@@ -128,7 +128,7 @@ def cluster(address: str):
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
-        raise InputError("--scheduler needs Dask: pip install 'srtfs[dask]'") from None
+        raise InputError(f"{said('--scheduler', 'scheduler')} needs Dask: pip install 'srtfs[dask]'") from None
     levels = {name: logging.getLogger(name).level for name in QUIET_LOGGERS}
     for name in QUIET_LOGGERS:
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
@@ -168,8 +168,8 @@ def _connect(client_class, address: str):
         exc = got["error"]
         why = str(exc) if isinstance(exc, OSError) else \
             f"what answers there is no Dask scheduler: its reply gave {type(exc).__name__}"
-        raise RunError(f"--scheduler {address}: cannot reach the Dask scheduler ({why.splitlines()[0][:200]})")
-    raise RunError(f"--scheduler {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
+        raise RunError(f"{said('--scheduler', 'scheduler')} {address}: cannot reach the Dask scheduler ({why.splitlines()[0][:200]})")
+    raise RunError(f"{said('--scheduler', 'scheduler')} {address}: no Dask scheduler answered within {CONNECT_TIMEOUT_S:g} s "
                    "(is it a Dask scheduler's address?)")
 
 
@@ -187,7 +187,7 @@ def check_cluster(client, address: str) -> None:
         client.wait_for_workers(1, timeout=WORKERS_TIMEOUT_S)
     except (TimeoutError, OSError) as exc:
         why = f"no worker joined within {WORKERS_TIMEOUT_S:g} s" if isinstance(exc, TimeoutError) else str(exc)
-        raise RunError(f"--scheduler {address}: the cluster has no workers ({why}); start some with "
+        raise RunError(f"{said('--scheduler', 'scheduler')} {address}: the cluster has no workers ({why}); start some with "
                        f"`dask worker {address}`") from None
     here = _with_version(engine_label())  # (what ``_worker_kernel`` gives on a worker)
     found = client.run(_worker_kernel, on_error="return")
@@ -195,12 +195,12 @@ def check_cluster(client, address: str) -> None:
     if broken:
         worker, exc = sorted(broken.items(), key=lambda kv: kv[0])[0]
         why = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
-        raise RunError(f"--scheduler {address}: worker {worker} cannot load the flight engine ({why}); "
+        raise RunError(f"{said('--scheduler', 'scheduler')} {address}: worker {worker} cannot load the flight engine ({why}); "
                        f"install srtfs with numba on every worker ({len(broken)} cannot)")
     other = {w: k for w, k in found.items() if k != here}
     if other:
         worker, kernel = sorted(other.items())[0]
-        raise RunError(f"--scheduler {address}: worker {worker} runs {kernel}, this srtfs runs {here}; "
+        raise RunError(f"{said('--scheduler', 'scheduler')} {address}: worker {worker} runs {kernel}, this srtfs runs {here}; "
                        f"install the same srtfs, numba and numpy on every worker ({len(other)} differ)")
 
 

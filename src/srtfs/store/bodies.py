@@ -28,7 +28,7 @@ class BodyData:
 def read_bodies(f, path, names: list[str]) -> dict[str, BodyData | None]:
     """{name: data} in ``names`` order; None for the top stage (the store's own datasets) and
     for a listed body whose groups are missing (read as never flown)."""
-    from srtfs.store.reader import TrajectoryArray, in_memory
+    from srtfs.store.reader import TrajectoryArray, in_memory, store_identity
 
     out: dict[str, BodyData | None] = {}
     for i, name in enumerate(names):
@@ -45,7 +45,8 @@ def read_bodies(f, path, names: list[str]) -> dict[str, BodyData | None]:
             trajectories={
                 var: TrajectoryArray(path, var, group[var].shape,
                                      str(group[var].attrs.get("units", "")),
-                                     group=f"trajectories/{name}", source=in_memory(group[var]))
+                                     group=f"trajectories/{name}", source=in_memory(group[var]),
+                                     store=store_identity(f))
                 for var in TRAJECTORY_VARS if var in group
             },
         )

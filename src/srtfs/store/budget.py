@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.core.records import EVENT_NAMES, TRAJECTORY_VARS
+from srtfs.errors import said
 
 TRAJECTORY_COMPRESSION = 0.6  # gzip+shuffle keeps ~45-65 % of float32 histories (docs/store.md)
 STATE_BYTES_PER_FLIGHT = 4096  # engine arrays per flight of a chunk (k x N float64 terms)
@@ -101,12 +102,13 @@ def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True
     chunk is refused, as the run's per-chunk check would stop it at its first."""
     folder, free = free_bytes(out) if disk else (None, None)
     what = f"{flights:,} flights, {keep:,} kept trajectories of about {est.samples:,} samples"
-    hint = "lower --flights or simulation.keep_trajectories, raise output_dt, or use --force"
+    hint = (f"lower {said('--flights', 'flights')} or simulation.keep_trajectories, raise output_dt, or use "
+            f"{said('--force', 'force=True')}")
     if free is not None and est.chunk_room_bytes > free:  # --force cannot help: every chunk is checked
         hint = (f"each chunk needs about {human(est.chunk_room_bytes)} free as it is written: lower "
                 "simulation.chunk_size or simulation.keep_trajectories, or raise output_dt")
         if forced:
-            return f"{out}: {folder} has {human(free)} free; {hint} (--force cannot help)"
+            return f"{out}: {folder} has {human(free)} free; {hint} ({said('--force', 'force=True')} cannot help)"
     if forced:
         return None
     if free is not None and est.disk_bytes > free:
@@ -116,7 +118,7 @@ def refusal(out: Path, est: Estimate, flights: int, keep: int, disk: bool = True
     if memory is not None and est.memory_bytes > memory:
         return (f"{out}: the run needs about {human(est.memory_bytes)} of memory ({what}) "
                 f"but {human(memory)} is available; lower simulation.chunk_size or "
-                f"--workers, or use --force")
+                f"{said('--workers', 'workers')}, or use {said('--force', 'force=True')}")
     return None
 
 

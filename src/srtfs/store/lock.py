@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from srtfs.errors import InputError
+from srtfs.errors import InputError, said
 
 try:
     import fcntl
@@ -76,7 +76,7 @@ class OutputLock:
                 os.close(fd)
                 raise InputError(
                     f"{self.path}: another srtfs run is writing this store; wait for it to end "
-                    "or choose another -o (nothing was changed)"
+                    f"or choose another {said('-o', 'out')} (nothing was changed)"
                 ) from None
             try:
                 same = os.path.samestat(os.fstat(fd), os.stat(self.file))

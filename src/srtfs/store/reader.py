@@ -8,6 +8,7 @@ no open HDF5 handle and can be pickled to a worker.
 from __future__ import annotations
 
 import json
+import os
 import pathlib
 import re
 import shutil
@@ -82,12 +83,19 @@ def _check_shapes(f, path) -> None:
                           f"({min(keep, flights)}, {samples[0]})", repairable=False)
 
 
+def store_identity(f) -> str | None:
+    """Which store a file holds: its ``store_id`` (its ``created`` time before there was one)."""
+    value = f.attrs.get("store_id", f.attrs.get("created"))
+    return None if value is None else str(plain(value))
+
+
 class TrajectoryArray:
     """A (K, T) float32 trajectory dataset, read on access: slice it, or ``np.asarray`` it."""
 
     def __init__(self, path: pathlib.Path, var: str, shape: tuple[int, int], units: str,
-                 owner=None, group: str = "trajectories", source=None):
+                 owner=None, group: str = "trajectories", source=None, store=None):
         self.path, self.var, self.shape, self.units = path, var, shape, units
+        self.store = store  # the store's identity when its results were opened (store_identity)
         self.group = group  # "trajectories/<body>" for a separated body
         self.dtype = np.dtype(np.float32)
         self._owner = owner  # keeps a temporary store's folder alive while this array is
@@ -107,6 +115,9 @@ class TrajectoryArray:
             return self._source[key]
         f = open_file(self.path, "r")
         with f:
+            if self.store is not None and store_identity(f) != self.store:
+                raise StoreError(f"{self.path}: replaced by another run since these results were "
+                                 "opened; open it again (srtfs.open_results)")
             ds = f[self.group][self.var]
             try:
                 first, rest = _rows_key(key)
@@ -241,7 +252,8 @@ class Results:
         self.time_s = group["time_s"][()]
         self.trajectories = _Trajectories({
             var: TrajectoryArray(self.path, var, group[var].shape,
-                                 str(group[var].attrs.get("units", "")), source=in_memory(group[var]))
+                                 str(group[var].attrs.get("units", "")), source=in_memory(group[var]),
+                                 store=store_identity(f))
             for var in TRAJECTORY_VARS if var in group and not is_group(group[var])
         })
         if _history_written(f):
@@ -421,5 +433,8 @@ def any_succeeded(path) -> bool:
 
 def open_results(path) -> Results:
     """Read a results store; StoreError (one line, naming the file) when it cannot be read."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise StoreError(f"open_results takes a results file's path (str or pathlib.Path), not "
+                         f"{type(path).__name__}")
     return Results(path)
 

@@ -7,6 +7,7 @@ import glob
 import json
 import os
 import pathlib
+import uuid
 
 import h5py
 import numpy as np
@@ -19,7 +20,7 @@ from srtfs.core.records import (
     TRAJECTORY_VARS,
     ChunkResult,
 )
-from srtfs.errors import InputError, StoreError
+from srtfs.errors import InputError, StoreError, said
 from srtfs.store import accumulators, repair
 from srtfs.store.layout import (
     FORMAT,
@@ -61,6 +62,7 @@ def _skeleton(
         "format": FORMAT, "format_version": FORMAT_VERSION,
         "srtfs_version": __version__,
         "created": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "store_id": uuid.uuid4().hex,  # (results opened before an overwrite see it replaced)
         "config_yaml": config_yaml, "seed": int(seed), "flights": flights,
         "complete": False, "chunk_size": int(chunk_size), "keep_trajectories": rows,
         "output_dt_s": float(output_dt_s),
@@ -115,7 +117,7 @@ class StoreWriter:
         lock = OutputLock(path).acquire()
         try:
             if path.exists() and not overwrite:
-                raise StoreError(f"{path} exists; use --overwrite or --resume")
+                raise StoreError(f"{path} exists; use {said('--overwrite or --resume', 'overwrite=True or resume=True')}")
             for stale in path.parent.glob(f".{glob.escape(path.name)}.partial-*"):
                 stale.unlink(missing_ok=True)  # a killed writer's skeleton: only the lock holder writes one
             tmp = path.with_name(f".{path.name}.partial-{os.getpid()}")
@@ -195,7 +197,7 @@ class StoreWriter:
                 repair.resumable(probe, path)
                 for name, asked in (("flights", flights), ("seed", seed)):
                     if asked is not None and int(asked) != int(probe.attrs[name]):
-                        raise InputError(f"{path}: --resume keeps the stored {name} "
+                        raise InputError(f"{path}: {said('--resume', 'resume=True')} keeps the stored {name} "
                                          f"({int(probe.attrs[name])}); got {asked}")
                 try:  # (a group that is a dataset, a link to nowhere: damage no repair mends)
                     mended = repair.needed(probe) or np.any(probe["events/status"][()] == STATUS_NOT_FLOWN)

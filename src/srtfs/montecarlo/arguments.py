@@ -1,0 +1,47 @@
+"""The Python API's arguments (``srtfs.run``, ``srtfs.simulate``), checked as the command line
+checks its options: InputError naming each."""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from srtfs.config import Config, load_config, with_values
+from srtfs.errors import InputError, RunError
+
+
+def check_arguments(cfg, flights, seed, workers, until, resume: bool = False):
+    """The API's arguments checked as the CLI checks its options (InputError naming each): a
+    config (or its path), whole numbers, ``until`` an ``Until``."""
+    from numbers import Integral
+
+    if not resume and isinstance(cfg, (str, Path)):
+        cfg = load_config(cfg)
+    if not resume and cfg is None:
+        raise RunError("run needs a config (or resume=True)")
+    if not resume and not isinstance(cfg, Config):
+        raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, "
+                         f"got {type(cfg).__name__}")
+    if not resume and cfg.assigned_since_checked():  # (validated as a file's values are)
+        cfg = with_values(cfg, {})
+    for name, value, low in (("flights", flights, 1), ("workers", workers, 1), ("seed", seed, None)):
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, Integral):
+            raise InputError(f"{name}: expected a whole number, got {value!r}")
+        if low is not None and value < low:
+            raise InputError(f"{name}: must be at least {low}, got {value}")
+    if until is not None and not hasattr(until, "specs"):  # (the runner sits below the analysis)
+        raise InputError(f"until: expected srtfs.analysis.convergence.Until([...criteria]), got {until!r}")
+    return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until
+
+
+def warn_other_config(given, stored: Config, out: Path) -> None:
+    """A resume flies the stored config: say so when the one given is another."""
+    if given is None:
+        return
+    if isinstance(given, (str, Path)):
+        given = load_config(given)
+    if isinstance(given, Config) and given.resolved_yaml() != stored.resolved_yaml():
+        warnings.warn(f"{out}: a resume flies the config stored in the store; the config given "
+                      "differs from it and is not used", stacklevel=3)
