@@ -7,6 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from srtfs.core import atmosphere
 from srtfs.core.atmosphere import (
     STANDARD_LAYERS,
     Layers,
@@ -224,3 +225,12 @@ def test_sutherland_viscosity_matches_us76():
         dynamic_viscosity_pa_s([288.15, 216.65]), [1.7894e-5, 1.4216e-5], rtol=1e-4
     )
     np.testing.assert_allclose(dynamic_viscosity_pa_s(273.15), 1.716e-5, rtol=1e-12)
+
+
+def test_saturated_air_boils_at_the_boiling_point_of_water():
+    # at 101.325 kPa water boils at 373.12 K (ITS-90; Buck's fit within 0.1 K): saturated air
+    # holds its water below it and none above (the mixing ratio would turn negative)
+    assert atmosphere.boiling(372.9, 101325.0, 1.0) == ""
+    assert "water boils there" in atmosphere.boiling(373.4, 101325.0, 1.0)
+    assert atmosphere.boiling(400.0, 86000.0, 0.3) == ""  # 73 kPa of vapour: humid, not boiling
+    assert atmosphere.mixing_ratio_from_rh(400.0, 86000.0, 0.3) > 0.0

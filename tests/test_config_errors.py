@@ -165,6 +165,17 @@ CASES = [
         "rocket.length: cannot vary per flight (it feeds tables every flight shares)",
     ),
     (
+        "air too hot to hold its humidity (water boils at the pad)",
+        lambda d: d["site"].update({"temperature": "400 K", "relative_humidity": 1.0}),
+        "site.relative_humidity: at 400 K and 86 kPa a relative humidity of 1 is a vapour pressure of 244.5 kPa",
+    ),
+    (
+        "a temperature dispersion that reaches boiling air",
+        lambda d: (d["site"].update({"relative_humidity": 0.9}), d["uncertainty"]["dispersions"].update(
+            {"site.temperature": {"distribution": "uniform", "low": "300 K", "high": "390 K"}})),
+        "uncertainty.dispersions.site.temperature: the hottest, most humid draw at the lowest pressure: at 390 K",
+    ),
+    (
         "a folder as the motor file",
         _set("motor", "thrust_curve", "aero"),
         "aero: is a folder, expected a motor file (named by motor.thrust_curve",

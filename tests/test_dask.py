@@ -67,7 +67,7 @@ def test_a_run_holds_one_connection(tmp_path, cluster, monkeypatch):
 @pytest.mark.parametrize("address", ["garbage", "tcp://127.0.0.1", 18786])
 def test_the_api_checks_the_scheduler_address_as_the_command(tmp_path, address):
     # (it tried to connect, and said that "what answers there is no Dask scheduler")
-    with pytest.raises(srtfs.errors.InputError, match=r"--scheduler: expected an address tcp://HOST:PORT"):
+    with pytest.raises(srtfs.errors.InputError, match=r"^scheduler: expected an address tcp://HOST:PORT"):
         srtfs.run(config(flights=4), tmp_path / "s.h5", scheduler=address)
     assert list(tmp_path.iterdir()) == []
 

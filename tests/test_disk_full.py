@@ -155,7 +155,7 @@ def test_a_disk_the_max_time_bound_overfills_is_sized_by_a_pilot(tmp_path, monke
                                                       r"simulation.chunk_size"):
         run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1)
     # ... and --force is refused there too, before anything is written (it left a 0-flight store)
-    with pytest.raises(srtfs.errors.InputError, match=r"simulation.chunk_size.*\(--force cannot help\)"):
+    with pytest.raises(srtfs.errors.InputError, match=r"simulation.chunk_size.*\(force=True cannot help\)"):
         run(cfg, tmp_path / "small.h5", flights=FLIGHTS, workers=1, force=True)
     assert not (tmp_path / "small.h5").exists()
     free["bytes"] = int(measured * 0.9)  # the whole store does not fit, one chunk does: --force flies

@@ -261,7 +261,7 @@ def test_errors(tmp_path):
     batch = Batch(1, 6, 2, 5)
     path = tmp_path / "out.h5"
     write_all(path, batch, batch.chunks(3), 3)
-    with pytest.raises(StoreError, match=r"out\.h5 exists; use --overwrite or --resume"):
+    with pytest.raises(StoreError, match=r"out\.h5 exists; use overwrite=True or resume=True"):
         create(path, batch, 3)
     with pytest.raises(StoreError, match=r"out\.h5: the run is already complete"):
         StoreWriter.resume(path)

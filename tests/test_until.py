@@ -83,7 +83,7 @@ def test_interrupted_until_run_resumes(tmp_path, converged):
         if progress.convergence is not None:
             raise KeyboardInterrupt
 
-    with pytest.raises(RunError, match="--resume"):
+    with pytest.raises(RunError, match=r"srtfs.run\(None, .*i.h5., resume=True\) flies the rest"):
         run(tiny(chunk_size=CHUNK), path, flights=4000, workers=1, until=Until(UNTIL), on_progress=stop)
     rc, _, err = cli("run", "-o", str(path), "--resume", "--workers", "1", "--quiet")
     assert rc == 0, err

@@ -204,6 +204,13 @@ def build_params(cfg: Config, n: int, values: dict[str, np.ndarray] | None = Non
         t_site, p_site, _, _ = atmosphere.layered_atmosphere(elev, layers)
         rh = v("site.relative_humidity", 0.0)
     mixing = atmosphere.mixing_ratio_from_rh(t_site, p_site, rh) if np.any(np.asarray(rh) > 0) else 0.0
+    boils = ~(np.asarray(mixing, float) >= 0.0) | ~np.isfinite(mixing)
+    if np.any(boils):  # (a draw, or a sounding's surface, beyond boiling: Site refuses the nominal)
+        t, p, h, boils = np.broadcast_arrays(t_site, p_site, rh, boils)
+        k = int(np.flatnonzero(boils)[0])
+        raise ConfigError(cfg.source_name, "site.relative_humidity",
+                          f"a flight's air at the pad: {atmosphere.boiling(t.flat[k], p.flat[k], h.flat[k])}; "
+                          "narrow the temperature or humidity dispersion")
 
     diameter = v("rocket.diameter")
     cd_scale = v("rocket.aerodynamics.cd_scale", 1.0)

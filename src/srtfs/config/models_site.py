@@ -47,6 +47,13 @@ class Site(StrictModel):
                 f"temperature: {self.temperature:g} K is implausible; a bare number is in kelvin "
                 f"(write '{self.temperature:g} degC' for Celsius)"
             )
+        if self.temperature is not None and self.relative_humidity > 0.0:
+            from srtfs.core.atmosphere import boiling, standard_atmosphere
+
+            p = self.pressure if self.pressure is not None else float(standard_atmosphere(self.elevation)[1])
+            why = boiling(self.temperature, p, self.relative_humidity)
+            if why:
+                raise ValueError(f"relative_humidity: {why}")
         return self
 
 

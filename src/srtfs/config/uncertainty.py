@@ -120,6 +120,29 @@ def _check_range(cfg, path: str, spec, nominal, key: str) -> None:
                      f"range of {path} ({valid.text(unit)}); {fix}")
 
 
+def _check_humid_air(cfg) -> None:
+    """The hottest, most humid draw at the lowest pressure must be air that holds its water
+    (``site.relative_humidity`` refuses the nominal; these are the draws around it)."""
+    from srtfs.config.paths import nominal as nominal_of
+    from srtfs.core.atmosphere import boiling, standard_atmosphere
+
+    site, drawn = cfg.site, {p: cfg.uncertainty.dispersions.get(p) for p in SITE_AIR}
+    if site.temperature is None or not any(drawn.values()):
+        return
+
+    def end(path, high: bool):
+        spec, nominal = drawn[path], nominal_of(cfg, path)
+        support = _support(spec, nominal) if spec is not None else None
+        return nominal if support is None else support[1 if high else 0]
+    pressure = end("site.pressure", False) if site.pressure is not None else \
+        float(standard_atmosphere(site.elevation)[1])
+    why = boiling(end("site.temperature", True), pressure, end("site.relative_humidity", True))
+    if why:
+        keys = " and ".join(f"uncertainty.dispersions.{p}" for p, spec in drawn.items() if spec is not None)
+        raise ValueError(f"{keys}: the hottest, most humid draw at the lowest pressure: {why}; narrow "
+                         "the dispersion")
+
+
 def _unknown_target(key: str, path: str, allowed, cfg=None) -> ValueError:
     from srtfs.config.paths import NOT_DISPERSIBLE, field_marker, schema_paths
 
@@ -200,6 +223,8 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         _check_dispersion(spec, nominal, key)
         if done:
             _check_range(cfg, path, spec, nominal, key)
+    if final:
+        _check_humid_air(cfg)
     for path, spec in cfg.uncertainty.noise.items():
         key = f"uncertainty.noise.{path}"
         if path not in NOISE_TARGETS:

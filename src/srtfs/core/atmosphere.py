@@ -289,6 +289,17 @@ def saturation_vapour_pressure_pa(temperature_k):
     return out if out.ndim else float(out)
 
 
+def boiling(temperature_k, pressure_pa, relative_humidity) -> str:
+    """Why no air holds this humidity (its vapour pressure RH e_s(T) at or above the air's
+    pressure: water boils there, and the mixing ratio turns negative), or "" when it can."""
+    e = float(relative_humidity) * float(saturation_vapour_pressure_pa(float(temperature_k)))
+    if e < float(pressure_pa):
+        return ""
+    return (f"at {float(temperature_k):.5g} K and {float(pressure_pa) / 1e3:.4g} kPa a relative humidity "
+            f"of {float(relative_humidity):g} is a vapour pressure of {e / 1e3:.4g} kPa, at or above the "
+            "air's pressure: water boils there, and no air holds that humidity")
+
+
 def mixing_ratio_from_rh(temperature_k, pressure_pa, relative_humidity):
     """Water-vapour mixing ratio w = 0.622 e / (p - e), e = RH e_s(T) (kg/kg)."""
     e = np.asarray(relative_humidity, dtype=float) * saturation_vapour_pressure_pa(temperature_k)
