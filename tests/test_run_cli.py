@@ -193,6 +193,47 @@ def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
     assert "opened while" not in capsys.readouterr().err
 
 
+def test_a_motor_still_burning_at_landing_is_warned_of(tmp_path, capsys):
+    # launched at 30 deg on a 20 s sustainer burn weaker than the rocket's weight, tiny.yaml lands
+    # long before burnout: no burnout is recorded, and its drogue (apogee + 1 s) opened under thrust
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    long = text.replace("elevation: 85 deg", "elevation: 30 deg").replace(
+        "[1.0, 150], [1.1, 0]", "[1.0, 150], [1.1, 15], [20, 15], [20.1, 0]")
+    assert long.count("20.1") == 1 and "30 deg" in long
+    (tmp_path / "long.yaml").write_text(long, encoding="utf-8")
+    out = tmp_path / "long.h5"
+    assert main(["run", str(tmp_path / "long.yaml"), "-o", str(out), "--flights", "3", "-q",
+                 "--workers", "1"]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert re.search(r"in 3 of 3 flights the drogue opened while its motor burned \(from \d+\.\d\d s; "
+                     r"still burning when it landed\)", err), err
+    assert re.search(r"in 3 of 3 flights the rocket reached the ground with its motor still burning", err), err
+    from srtfs.analysis.stats import landed_under_thrust, opened_under_thrust
+
+    res = srtfs.open_results(out)
+    landed = landed_under_thrust(res)["rocket"]
+    assert landed["flights"] == 3 and 1.1 < landed["latest_s"] < 20.0  # after the boost, before burnout
+    assert np.isnan(opened_under_thrust(res)["rocket"]["burnout_s"])
+
+
+def test_an_unstable_rocket_is_warned_of_before_it_flies(tmp_path, capsys):
+    # a CP at 0.5 m, ahead of tiny.yaml's CG (0.733 m at liftoff, 0.7 m at burnout; d = 0.08 m):
+    # every flight tumbles; `srtfs run` says so as `srtfs check` does, with --quiet too
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    (tmp_path / "u.yaml").write_text(text.replace("value: [0.95, 0.95]", "value: [0.5, 0.5]"), encoding="utf-8")
+    assert main(["run", str(tmp_path / "u.yaml"), "-o", str(tmp_path / "u.h5"), "--flights", "2", "-q",
+                 "--workers", "1"]) in (0, 1)
+    err = " ".join(capsys.readouterr().err.split())
+    liftoff, burnout = (0.5 - (2.0 * 0.7 + 0.25 * 1.0) / 2.25) / 0.08, (0.5 - 0.7) / 0.08
+    assert f"warning: static margin at liftoff is {liftoff:.2f} cal: unstable" in err, err
+    assert f"warning: static margin at burnout is {burnout:.2f} cal: unstable" in err, err
+    (tmp_path / "s.yaml").write_text(text, encoding="utf-8")
+    capsys.readouterr()
+    assert main(["run", str(tmp_path / "s.yaml"), "-o", str(tmp_path / "t.h5"), "--flights", "1", "-q",
+                 "--workers", "1"]) == 0
+    assert "static margin" not in capsys.readouterr().err
+
+
 def test_the_sobol_rounding_note_shows_with_quiet(tmp_path, capsys):
     # --quiet silences progress and the summary, not notes (docs/cli.md)
     text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")

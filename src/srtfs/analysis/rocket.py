@@ -94,22 +94,23 @@ def _motor_summary(cfg) -> dict:
     }
 
 
+def _margin_text(phase: str, margin: float) -> str:
+    side = (
+        "unstable (the centre of pressure is ahead of the CG: the rocket tumbles)"
+        if margin < 0.0
+        else "under-stable"
+        if margin < MARGIN_LOW_CAL
+        else "over-stable (weathercocks into the wind)"
+    )
+    return f"static margin at {phase} is {margin:.2f} cal: {side}; {MARGIN_LOW_CAL:g}-{MARGIN_HIGH_CAL:g} cal is usual"
+
+
 def _warnings(summary: dict) -> list[str]:
     out = []
     for phase in ("liftoff", "burnout"):
         margin = summary[f"static_margin_{phase}_cal"]
         if not MARGIN_LOW_CAL <= margin <= MARGIN_HIGH_CAL:
-            side = (
-                "unstable (the centre of pressure is ahead of the CG: the rocket tumbles)"
-                if margin < 0.0
-                else "under-stable"
-                if margin < MARGIN_LOW_CAL
-                else "over-stable (weathercocks into the wind)"
-            )
-            out.append(
-                f"static margin at {phase} is {margin:.2f} cal: {side}; "
-                f"{MARGIN_LOW_CAL:g}-{MARGIN_HIGH_CAL:g} cal is usual"
-            )
+            out.append(_margin_text(phase, margin))
     ttw = summary["thrust_to_weight_max"]
     if ttw < MIN_THRUST_TO_WEIGHT:
         out.append(
@@ -228,3 +229,36 @@ def _flow_warnings(motor) -> list[str]:
             out.append(f"motor.{part}.flow runs to {flowing[-1]:.4g} s, the thrust curve ends at "
                        f"{burn_s:.4g} s: mass drains after the thrust stops")
     return out
+
+
+def flight_warnings(cfg) -> list[str]:
+    """What `srtfs run` says before it flies: a static margin below zero at liftoff or burnout
+    (every flight tumbles). The rest of `srtfs check`'s warnings are advice it leaves to check."""
+    summary = rocket_summary(cfg)
+    return [f"{_margin_text(phase, summary[f'static_margin_{phase}_cal'])}; `srtfs check` shows the "
+            "rocket's CG and CP" for phase in ("liftoff", "burnout")
+            if summary[f"static_margin_{phase}_cal"] < 0.0]
+
+
+def mach_margin_warning(cfg, max_mach: float) -> str | None:
+    """The static margin over the Mach range flown (0 to ``max_mach``): a warning when the centre of
+    pressure moves ahead of the CG (the farther aft of liftoff and burnout) at a Mach the flights
+    reached, though it is behind it at Mach 0.3 (where `srtfs check` and the warning before the
+    run quote it); None otherwise, and for a multi-stage stack (`srtfs check` gives its stages)."""
+    if getattr(cfg, "stages", None) is not None or not max_mach > CHECK_MACH:
+        return None
+    summary = rocket_summary(cfg)
+    cg_m = max(summary["cg_liftoff_m"], summary["cg_burnout_m"])
+    if cfg.rocket.aerodynamics.tables.cp_m.size == 0 or (summary["cp_m"] - cg_m) < 0.0:
+        return None
+    tables = cfg.rocket.aerodynamics.tables
+    inside = np.asarray(tables.mach, float)
+    mach = np.unique(np.concatenate([inside[(inside > CHECK_MACH) & (inside < max_mach)], [max_mach]]))
+    margin = (np.array([cp_at(tables, m) for m in mach]) - cg_m) / cfg.rocket.diameter
+    if margin.min() >= 0.0:
+        return None
+    k = int(np.argmin(margin))
+    return (f"the static margin is below zero by Mach {mach[np.flatnonzero(margin < 0.0)[0]]:.2f} "
+            f"({margin[k]:.2f} cal at Mach {mach[k]:.2f}, against the CG at {cg_m:.3f} m; the flights "
+            f"reached Mach {max_mach:.2f}): the centre of pressure ({tables.source}) moves ahead of "
+            "the CG and the rocket may tumble there")

@@ -109,20 +109,31 @@ def history_envelope(results, var: str) -> dict:
     return out
 
 
+def _burning_at_landing(ev, flown) -> np.ndarray:
+    """The flown flights that landed with no burnout recorded: their motor still burned."""
+    burnout = np.asarray(ev["burnout_time_s"], dtype=float)
+    landed = np.isfinite(np.asarray(ev["landing_time_s"], dtype=float)) if "landing_time_s" in ev \
+        else np.zeros(burnout.shape, bool)
+    return flown & landed & np.isnan(burnout)
+
+
 def opened_under_thrust(results) -> dict[str, dict]:
     """Per body: the flights whose drogue or main opened before that body's motor burned out
-    (``drogue_time_s`` or ``main_time_s`` < ``burnout_time_s``), as {"flights", "of", "device",
-    "earliest_s", "burnout_s"} (the earliest such opening, the median burnout of those flights);
-    bodies without one are left out. Under a canopy the flight engine pushes a burning motor's
-    thrust along the flight path (docs/physics.md), a rough model of such a flight."""
+    (``drogue_time_s`` or ``main_time_s`` < ``burnout_time_s``, or a landing with no burnout: the
+    motor still burned), as {"flights", "of", "device", "earliest_s", "burnout_s",
+    "burning_at_landing"} (the earliest such opening, the median burnout of those flights that
+    saw one, NaN when none did, and how many landed burning); bodies without one are left out.
+    Under a canopy the flight engine pushes a burning motor's thrust along the flight path
+    (docs/physics.md), a rough model of such a flight."""
     found = {}
     for name in results.bodies:
         body = results.body(name)
         ev = body.events
         if "burnout_time_s" not in ev:
             continue
-        burnout = np.asarray(ev["burnout_time_s"], dtype=float)
         flown = np.asarray(body.status) != STATUS_NOT_FLOWN
+        burning = _burning_at_landing(ev, flown)
+        burnout = np.where(burning, np.inf, np.asarray(ev["burnout_time_s"], dtype=float))
         early = {}
         for device in ("drogue", "main"):
             key = f"{device}_time_s"
@@ -135,8 +146,31 @@ def opened_under_thrust(results) -> dict[str, dict]:
             continue
         times = [np.asarray(ev[f"{d}_time_s"], dtype=float)[m] for d, m in early.items() if m.any()]
         first = np.concatenate(times)
+        seen = burnout[hit & ~burning]
         found[name] = {
             "flights": int(hit.sum()), "of": int(flown.sum()),
             "device": " or ".join(d for d, m in early.items() if m.any()),
-            "earliest_s": float(first.min()), "burnout_s": float(np.median(burnout[hit]))}
+            "earliest_s": float(first.min()),
+            "burnout_s": float(np.median(seen)) if seen.size else float("nan"),
+            "burning_at_landing": int((hit & burning).sum())}
+    return found
+
+
+def landed_under_thrust(results) -> dict[str, dict]:
+    """Per body: the flights that reached the ground with their motor still burning (a landing
+    and no burnout: a rocket that flew into the ground under power, or a burn longer than the
+    flight), as {"flights", "of", "latest_s"} (the latest such landing); bodies without one are
+    left out. The flight ends at the ground whatever the motor does (docs/physics.md)."""
+    found = {}
+    for name in results.bodies:
+        body = results.body(name)
+        ev = body.events
+        if "burnout_time_s" not in ev:
+            continue
+        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
+        burning = _burning_at_landing(ev, flown)
+        if burning.any():
+            landing = np.asarray(ev["landing_time_s"], dtype=float)[burning]
+            found[name] = {"flights": int(burning.sum()), "of": int(flown.sum()),
+                           "latest_s": float(landing.max())}
     return found

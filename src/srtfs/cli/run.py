@@ -127,6 +127,7 @@ def run(
 
     Example: srtfs run configs/example.yaml --until apogee_agl_m.mean:0.5% --until cep90:5% --flights 50000
     """
+    from srtfs.analysis.rocket import flight_warnings
     from srtfs.config import load_config
     from srtfs.config.plausible import step_warnings
     from srtfs.errors import InputError
@@ -175,8 +176,8 @@ def run(
             total = _sobol_flights(cfg, total)
     if not quiet:
         _compile_notice()
-    for warning in step_warnings(cfg) if cfg is not None else ():  # (a resume: shown at its start)
-        err_console.print(f"warning: {warning}", markup=False)
+    for warning in [*step_warnings(cfg), *flight_warnings(cfg)] if cfg is not None else ():
+        err_console.print(f"warning: {warning}", markup=False)  # (a resume: shown at its start)
     from srtfs.montecarlo.stops import signals_deferred, stop_requested
     from srtfs.runner import interrupted_at_the_end
 
@@ -197,7 +198,7 @@ def run(
             try:
                 if as_json or not quiet:
                     _summary(path, time.perf_counter() - t0, start_done, as_json)
-                _opened_under_thrust(path)
+                _after_the_flights(path, cfg)
             except KeyboardInterrupt:  # (one raised all the same)
                 stop_requested.set()
         if stop_requested.is_set():
@@ -214,19 +215,41 @@ def _complete(out: Path) -> bool:
         return False
 
 
-def _opened_under_thrust(path: Path) -> None:
-    """Warn (with --quiet and --json too) of canopies that opened while their motor burned."""
-    from srtfs.analysis.stats import opened_under_thrust
+def _after_the_flights(path: Path, cfg) -> None:
+    """Warn (with --quiet and --json too) of canopies that opened while their motor burned, of
+    flights that reached the ground burning, and of a static margin lost at the Mach flown."""
+    import numpy as np
+
+    from srtfs.analysis.rocket import mach_margin_warning
+    from srtfs.analysis.stats import landed_under_thrust, opened_under_thrust
     from srtfs.store import open_results
 
     res = open_results(path)
+    cfg = cfg if cfg is not None else res.config  # (a resume: the stored config)
+    events = res.body(res.bodies[0]).events if res.bodies else {}
+    mach = np.asarray(events.get("max_mach", []), dtype=float)
+    mach = mach[np.isfinite(mach)]
+    warning = mach_margin_warning(cfg, float(mach.max())) if cfg is not None and mach.size else None
+    if warning:
+        err_console.print(f"warning: {warning}", markup=False)
+    whose = (lambda name: "the ") if len(res.bodies) == 1 else (lambda name: f"the {name}'s ")
     for name, hit in opened_under_thrust(res).items():
-        whose = "the " if len(res.bodies) == 1 else f"the {name}'s "
+        if hit["burning_at_landing"] == hit["flights"]:
+            until = "still burning when it landed"
+        else:
+            until = f"burnout at {hit['burnout_s']:.2f} s"
         err_console.print(
-            f"warning: in {hit['flights']} of {hit['of']} flights {whose}{hit['device']} opened while its "
-            f"motor burned (from {hit['earliest_s']:.2f} s; burnout at {hit['burnout_s']:.2f} s): the "
-            "thrust then pushes along the flight path, a rough model of such a flight; a later "
-            "deployment (recovery.*.deploy, delay) avoids it", markup=False)
+            f"warning: in {hit['flights']} of {hit['of']} flights {whose(name)}{hit['device']} opened while its "
+            f"motor burned (from {hit['earliest_s']:.2f} s; {until}): the thrust then pushes along the "
+            "flight path, a rough model of such a flight; a later deployment (recovery.*.deploy, "
+            "delay) avoids it", markup=False)
+    for name, hit in landed_under_thrust(res).items():
+        body = "the rocket" if len(res.bodies) == 1 else f"the {name}"
+        err_console.print(
+            f"warning: in {hit['flights']} of {hit['of']} flights {body} reached the ground with its motor "
+            f"still burning (landing by {hit['latest_s']:.2f} s): the flight ends at the ground, its motor's "
+            "burn longer than the flight; `srtfs check` shows the burn time and thrust-to-weight ratio",
+            markup=False)
 
 
 def _resume_safely(resume: bool, out: Path, fly):
@@ -261,8 +284,7 @@ def _all_failed(path: Path) -> None:
         counts = failure_breakdown(res)
         reasons = failure_text(counts)
         numerical = next(iter(counts), None) == STATUS_CODES[ST_NAN]  # the most frequent reason
-        hint = ("a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them; "
-                "`srtfs check` warns of steps too long") if numerical else \
+        hint = ("a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them") if numerical else \
             "see `srtfs check` for the rocket's margins and thrust-to-weight"
         raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
