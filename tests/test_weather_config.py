@@ -279,3 +279,29 @@ def test_the_site_s_air_under_a_forecast_is_noted_as_unused(tmp_path):
     assert any(n.startswith("uncertainty.dispersions.site.temperature changes no flight") for n in cfg.notes)
     res = srtfs.simulate(cfg, flights=4, seed=1)
     assert np.ptp(res.params["site.temperature"]) > 1.0 and np.ptp(res.events["apogee_agl_m"]) == 0.0
+
+
+@pytest.mark.parametrize(("wind", "unused"), [
+    ({"profile": "log_law", "exponent": 0.2}, "wind.exponent unused by profile log_law"),
+    ({"profile": "power_law", "roughness_length": "0.1 m"}, "wind.roughness_length unused by profile power_law"),
+    ({"profile": "constant", "reference_height": "20 m", "exponent": 0.2},
+     "wind.exponent, wind.reference_height unused by profile constant"),
+    ({"speed": "4 m/s", "levels": {"table": [["0 m", "6 m/s", "90 deg"], ["1000 m", "9 m/s", "90 deg"]]}},
+     "wind.direction, wind.speed unused by wind.levels"),
+])
+def test_wind_keys_the_profile_does_not_read_are_noted(tmp_path, wind, unused):
+    cfg = _load(tmp_path, _tiny(wind={"direction": "90 deg", **wind}))
+    assert f"wind: {unused}" in cfg.notes, cfg.notes
+    plain = _load(tmp_path, _tiny(wind={"profile": "log_law", "speed": "6 m/s", "roughness_length": "0.1 m"}))
+    assert not [n for n in plain.notes if "unused" in n], plain.notes
+
+
+def test_wind_levels_all_below_the_pad_are_noted(tmp_path):
+    # tiny.yaml's pad is at 1500 m MSL: levels at 100 and 1000 m MSL are both below it, so the
+    # wind is the upper level's, constant beyond the table's end, at every height of the flight
+    levels = {"reference": "msl", "table": [["100 m", "5 m/s", "90 deg"], ["1000 m", "8 m/s", "90 deg"]]}
+    cfg = _load(tmp_path, _tiny(wind={"levels": levels}))
+    assert any(n.startswith("wind.levels: every level lies below the pad (site.elevation 1500 m MSL): "
+                            "the highest, 8 m/s,") for n in cfg.notes), cfg.notes
+    above = {"reference": "msl", "table": [["100 m", "5 m/s", "90 deg"], ["2000 m", "8 m/s", "90 deg"]]}
+    assert not [n for n in _load(tmp_path, _tiny(wind={"levels": above})).notes if "below the pad" in n]

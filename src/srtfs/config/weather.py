@@ -56,6 +56,10 @@ def attach_levels(cfg, source: str | None) -> None:
         return
     data = _levels(cfg, source)
     wind._levels_data = data
+    if data.height_agl_m.size and float(data.height_agl_m.max()) < 0.0:
+        cfg._notes.append(f"wind.levels: every level lies below the pad (site.elevation "
+                          f"{cfg.site.elevation:g} m MSL): the highest, {float(data.speed_mps[-1]):g} m/s, "
+                          "blows at every height")
     wind._given = {"profile": wind.profile, "table": None,
                    "turbulence_intensity": wind.turbulence_intensity}
     wind.profile = "table"
@@ -104,10 +108,30 @@ def attach_forecast(cfg, source: str | None, previous=None) -> None:
                                      lambda: fc.profile(atm.time, member))
 
 
+# the wind keys each profile reads beyond turbulence_intensity (core.wind.mean_wind_enu)
+PROFILE_KEYS = {"constant": ("speed", "direction"),
+                "power_law": ("speed", "direction", "reference_height", "exponent"),
+                "log_law": ("speed", "direction", "reference_height", "roughness_length"),
+                "table": ()}
+
+
+def _profile_notes(cfg) -> None:
+    """Wind keys written in the config that its profile does not read (an exponent under the
+    log law, a roughness length under the power law, a speed beside a table or levels)."""
+    wind = cfg.wind
+    profile = wind.profile if wind.levels is None else "table"
+    written = set(wind.model_fields_set) - {"profile", "table", "levels", "turbulence_intensity"}
+    unused = sorted(k for k in written if k not in PROFILE_KEYS[profile])
+    if unused:
+        what = "wind.levels" if wind.levels is not None else f"profile {profile}"
+        cfg._notes.append(f"wind: {', '.join(f'wind.{k}' for k in unused)} unused by {what}")
+
+
 def weather_notes(cfg) -> None:
-    """Say once which wind and site keys a sounding or forecast leaves unused."""
+    """Say once which wind and site keys a sounding, a forecast or the wind profile leaves unused."""
     wind, atm = cfg.wind, cfg.atmosphere
     if atm.model not in ("sounding", "forecast"):
+        _profile_notes(cfg)
         return
     fields = type(wind).model_fields
     given = {k for k in ("speed", "direction", "profile", "reference_height", "exponent")
