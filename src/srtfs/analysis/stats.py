@@ -109,12 +109,19 @@ def history_envelope(results, var: str) -> dict:
     return out
 
 
-def _burning_at_landing(ev, flown) -> np.ndarray:
-    """The flown flights that landed with no burnout recorded: their motor still burned."""
-    burnout = np.asarray(ev["burnout_time_s"], dtype=float)
-    landed = np.isfinite(np.asarray(ev["landing_time_s"], dtype=float)) if "landing_time_s" in ev \
-        else np.zeros(burnout.shape, bool)
-    return flown & landed & np.isnan(burnout)
+def _powered_bodies(results):
+    """(name, events, flown, burning at landing) of each body with a motor: ``burning`` marks
+    the flown flights that landed with no burnout recorded, their motor still burning."""
+    for name in results.bodies:
+        body = results.body(name)
+        ev = body.events
+        if "burnout_time_s" not in ev:
+            continue
+        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
+        burnout = np.asarray(ev["burnout_time_s"], dtype=float)
+        landed = np.isfinite(np.asarray(ev["landing_time_s"], dtype=float)) if "landing_time_s" in ev \
+            else np.zeros(burnout.shape, bool)
+        yield name, ev, flown, flown & landed & np.isnan(burnout)
 
 
 def opened_under_thrust(results) -> dict[str, dict]:
@@ -126,13 +133,7 @@ def opened_under_thrust(results) -> dict[str, dict]:
     Under a canopy the flight engine pushes a burning motor's thrust along the flight path
     (docs/physics.md), a rough model of such a flight."""
     found = {}
-    for name in results.bodies:
-        body = results.body(name)
-        ev = body.events
-        if "burnout_time_s" not in ev:
-            continue
-        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
-        burning = _burning_at_landing(ev, flown)
+    for name, ev, flown, burning in _powered_bodies(results):
         burnout = np.where(burning, np.inf, np.asarray(ev["burnout_time_s"], dtype=float))
         early = {}
         for device in ("drogue", "main"):
@@ -162,13 +163,7 @@ def landed_under_thrust(results) -> dict[str, dict]:
     flight), as {"flights", "of", "latest_s"} (the latest such landing); bodies without one are
     left out. The flight ends at the ground whatever the motor does (docs/physics.md)."""
     found = {}
-    for name in results.bodies:
-        body = results.body(name)
-        ev = body.events
-        if "burnout_time_s" not in ev:
-            continue
-        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
-        burning = _burning_at_landing(ev, flown)
+    for name, ev, flown, burning in _powered_bodies(results):
         if burning.any():
             landing = np.asarray(ev["landing_time_s"], dtype=float)[burning]
             found[name] = {"flights": int(burning.sum()), "of": int(flown.sum()),
