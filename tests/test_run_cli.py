@@ -170,6 +170,28 @@ def test_a_run_whose_flights_all_blew_up_points_at_the_step(tmp_path):
         _all_failed(path)
 
 
+def test_a_run_whose_upper_stage_never_lights_names_its_inhibits(tmp_path):
+    # an ignition that waits for 30 km of altitude, far above where two_stage.yaml's stack
+    # coasts when the sustainer is due: no flight lights it, and the hint names the inhibits,
+    # not margins or thrust
+    import yaml
+
+    from srtfs.cli.run import _all_failed
+    from srtfs.errors import RunError
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][1]["ignition"]["min_altitude"] = "30000 m"
+    path.write_text(yaml.safe_dump(data))
+    out = tmp_path / "high.h5"
+    assert main(["run", str(path), "-o", str(out), "--flights", "2", "-q", "--workers", "1"]) == 1
+    with pytest.raises(RunError, match=r"every flight failed \(2 upper stage not ignited: altitude below "
+                                       r"ignition.min_altitude\); the upper stage's ignition inhibits "
+                                       r"\(stages.\*.ignition max_tilt, min_speed, min_altitude\) held it back"):
+        _all_failed(out)
+
+
 def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
     # tiny.yaml's motor burns 1.1 s; a drogue timed at 0.5 s opens while it burns: the flights are
     # "ok", but under the canopy the thrust is pushed along the path (docs/physics.md), so say so

@@ -267,6 +267,18 @@ def _resume_safely(resume: bool, out: Path, fly):
                          "fly it again with `srtfs run CONFIG -o OUT --overwrite`") from None
 
 
+# what to try when every flight failed, by the most frequent reason (core.records.STATUS_CODES)
+_INHIBITED = ("the upper stage's ignition inhibits (stages.*.ignition max_tilt, min_speed, min_altitude) "
+              "held it back; `srtfs check` shows the stack at its ignition")
+_FAILED_HINTS = {
+    **dict.fromkeys((5, 6, 7), _INHIBITED),
+    1: "a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them",
+    4: "a longer simulation.max_time lets them land (a descent under a large canopy is slow)",
+    8: "stages.*.ignition.failure_probability failed them all",
+    9: "the separation (stages.*.separation) comes after the stack lands",
+}
+
+
 def _all_failed(path: Path) -> None:
     """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
     from srtfs.store import any_succeeded, open_results
@@ -278,14 +290,12 @@ def _all_failed(path: Path) -> None:
 
     res = open_results(path)
     if not res.ok.any():
-        from srtfs.core.phases import ST_NAN
         from srtfs.core.records import STATUS_CODES
 
         counts = failure_breakdown(res)
         reasons = failure_text(counts)
-        numerical = next(iter(counts), None) == STATUS_CODES[ST_NAN]  # the most frequent reason
-        hint = ("a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them") if numerical else \
-            "see `srtfs check` for the rocket's margins and thrust-to-weight"
+        code = {text: c for c, text in STATUS_CODES.items()}.get(next(iter(counts), None))
+        hint = _FAILED_HINTS.get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
         raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
