@@ -126,7 +126,13 @@ CASES = [
         lambda d: (d["rocket"].pop("geometry"), d["rocket"].update(aerodynamics={"cd": 0.4})),
         "rocket.aerodynamics: needs cn_alpha and cp tables, a rasaero export, or barrowman: true",
     ),
-    ("bare temperature", _set("site", "temperature", 30), "site.temperature: 30 K is implausible"),
+    ("bare temperature", _set("site", "temperature", 30),
+     "site.temperature: 30 is 30 K: implausible; a bare number is in kelvin (write '30 degC' for Celsius)"),
+    # -300 degC = 273.15 - 300 = -26.85 K: below absolute zero, not a Celsius slip
+    ("below absolute zero", _set("site", "temperature", "-300 degC"),
+     "site.temperature: -300 degC is -26.85 K, at or below absolute zero"),
+    ("air colder than any pad's", _set("site", "temperature", "-200 degC"),
+     "site.temperature: -200 degC is 73.15 K: implausible (colder than"),
     (
         "unknown field of a dispersion",
         lambda d: d["uncertainty"]["dispersions"]["rocket.dry_mass"].update(sd=1),

@@ -260,5 +260,5 @@ def mach_margin_warning(cfg, max_mach: float) -> str | None:
     k = int(np.argmin(margin))
     return (f"the static margin is below zero by Mach {mach[np.flatnonzero(margin < 0.0)[0]]:.2f} "
             f"({margin[k]:.2f} cal at Mach {mach[k]:.2f}, against the CG at {cg_m:.3f} m; the flights "
-            f"reached Mach {max_mach:.2f}): the centre of pressure ({tables.source}) moves ahead of "
-            "the CG and the rocket may tumble there")
+            f"reached Mach {max_mach:.2f}): the centre of pressure moves ahead of the CG and the "
+            "rocket may tumble there")

@@ -26,6 +26,7 @@ MAX_POINTS = 10_000  # a grid larger than this is almost certainly a typo in a r
 GRID_RTOL = 1e-9  # "stop lands on the grid" up to float rounding of decimal steps
 SWEEP_LEVELS = (50, 90)
 _NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
+_LEADING_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)(?![\d.eE])\s*(.*?)\s*$")
 # Summary columns besides the swept keys: (dataset name, units, getter of a point dict).
 COLUMNS: tuple[tuple[str, str, Callable[[dict], float]], ...] = (
     ("apogee_agl_m_mean", "m", lambda p: p["apogee_agl_m"]["mean"]),
@@ -45,7 +46,10 @@ FIXED = {"simulation.flights": "--flights", "simulation.seed": "--seed"}  # one 
 
 
 def _split_unit(text: str) -> tuple[str, str]:
-    """``"2 m/s"`` → ("2", "m/s"); ``"0.4"`` → ("0.4", "")."""
+    """``"2 m/s"`` and ``"2m/s"`` → ("2", "m/s"); ``"0.4"`` → ("0.4", "")."""
+    found = _LEADING_NUMBER.match(text)
+    if found:
+        return found.group(1), found.group(2)
     parts = text.strip().split(None, 1)
     if not parts:
         return "", ""
@@ -71,7 +75,10 @@ def _to_si(item: str, unit: str, si_unit: str, key: str) -> float:
 def _range(key: str, items: list[str], unit: str, si_unit: str) -> list[float]:
     if len(items) != 3:
         raise InputError(f"--vary {key}: a range is start:stop:step, got {':'.join(items)!r}")
-    if all(_NUMBER.match(_split_unit(i)[0]) and not _split_unit(i)[1] for i in items[:2]):
+    for name, item in zip(("start", "stop", "step"), items, strict=True):
+        if not _NUMBER.match(_split_unit(item)[0]):
+            raise InputError(f"--vary {key}: {name} {item.strip()!r} is not a number (with optional units)")
+    if all(not _split_unit(i)[1] for i in items[:2]):
         # bare numbers: build the grid in the user's unit, then convert (offset units: degC)
         start, stop, step = (float(_split_unit(i)[0]) for i in items)
         def convert(v: float) -> float:

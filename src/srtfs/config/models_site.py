@@ -9,6 +9,7 @@ from pydantic import (
     Field,
     PrivateAttr,
     ValidationInfo,
+    field_validator,
     model_serializer,
     model_validator,
 )
@@ -40,13 +41,31 @@ class Site(StrictModel):
     pressure: Annotated[Pressure, Field(gt=0.0), Plausible(low=1e3, high=2e5, unit="Pa")] | None = None
     relative_humidity: Annotated[Dimensionless, Field(ge=0.0, le=1.0)] = 0.0
 
+    @field_validator("temperature", mode="before")
+    @classmethod
+    def _above_absolute_zero(cls, value: Any) -> Any:
+        """Below absolute zero, or colder than any air: the hint to write degC only for a bare
+        number (a slip for Celsius), the value as written otherwise."""
+        if value is None:
+            return value
+        kelvin = convert(value, Temperature.__metadata__[1])
+        bare = isinstance(value, (int, float)) and not isinstance(value, bool)
+        if isinstance(value, str):
+            try:
+                float(value)
+                bare = True
+            except ValueError:
+                pass
+        if kelvin <= 0.0:
+            raise ValueError(f"{value!s} is {kelvin:g} K, at or below absolute zero")
+        if kelvin < MIN_TEMPERATURE_K:
+            hint = f"; a bare number is in kelvin (write '{value!s} degC' for Celsius)" if bare else \
+                f" (colder than {MIN_TEMPERATURE_K:g} K: no air at a pad is)"
+            raise ValueError(f"{value!s} is {kelvin:g} K: implausible{hint}")
+        return kelvin
+
     @model_validator(mode="after")
     def _plausible(self) -> Site:
-        if self.temperature is not None and self.temperature < MIN_TEMPERATURE_K:
-            raise ValueError(
-                f"temperature: {self.temperature:g} K is implausible; a bare number is in kelvin "
-                f"(write '{self.temperature:g} degC' for Celsius)"
-            )
         if self.temperature is not None and self.relative_humidity > 0.0:
             from srtfs.core.atmosphere import boiling, standard_atmosphere
 
