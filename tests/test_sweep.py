@@ -49,6 +49,8 @@ def tiny(tmp_path):
      [10 + ZERO_CELSIUS_K, 15 + ZERO_CELSIUS_K, 20 + ZERO_CELSIUS_K]),
     ("launch.azimuth=0:1:0.1", "launch.azimuth", [i / 10 for i in range(11)]),
     ("wind.speed=3:0:-1.5", "wind.speed", [3, 1.5, 0]),
+    ("wind.speed=1kt,2kt", "wind.speed", [1852 / 3600, 2 * 1852 / 3600]),  # a knot: 1852 m per hour
+    ("wind.speed=0:10:5kt", "wind.speed", [0, 5 * 1852 / 3600, 10 * 1852 / 3600]),
 ])
 def test_parse_vary(text, key, expected):
     got_key, values = sweep.parse_vary(text)
@@ -63,6 +65,9 @@ def test_parse_vary(text, key, expected):
     ("wind.speed=1:2", "start:stop:step"),
     ("wind.speed=0:10:-1", "never reaches"),
     ("wind.speed=1 kg,2 kg", "speed"),
+    ("wind.speed=1kg,2", r"got '1 kg' \(a mass\)"),
+    ("wind.speed=0:10:abc", "step 'abc' is not a number"),
+    ("wind.speed=0:1e:1", "stop '1e' is not a number"),
     ("wind.speed=1,,2", "empty"),
     ("simulation.seed=1,2", "same flights and seed"),
     ("simulation.flights=10,20", "--flights"),
