@@ -182,3 +182,15 @@ def test_errors_from_python_name_its_arguments_not_the_command_line_s_options(tm
         srtfs.simulate(cfg, flights=10**10)
     from srtfs.cli import main
     assert main(["run", str(TINY), "-o", str(out), "--flights", "2", "-q"]) == 2  # the command's words
+
+
+def test_overwrite_and_resume_together_are_refused(tmp_path, capsys):
+    from srtfs.cli import main
+
+    out = tmp_path / "o.h5"
+    with pytest.raises(InputError, match=r"^overwrite=True and resume=True exclude each other"):
+        srtfs.run(TINY, out, flights=2, overwrite=True, resume=True)
+    assert not out.exists()
+    assert main(["run", str(TINY), "-o", str(out), "--overwrite", "--resume"]) == 2
+    assert "error: --overwrite and --resume exclude each other" in capsys.readouterr().err
+    assert not out.exists()

@@ -235,7 +235,11 @@ def test_an_interrupted_sweep_resumes_to_the_one_go_sweep(tiny, tmp_path, capsys
     assert "the same srtfs sweep with --resume keeps the points done and goes on" in err
     monkeypatch.setattr(srtfs.runner, "run", real_run)
     assert main([*args, "-o", str(out)]) == 2  # the points are there: not replaced silently
-    capsys.readouterr()
+    err = " ".join(capsys.readouterr().err.split())
+    assert "holds the point stores of an earlier sweep (an interrupted one, as s.h5 is missing): " \
+           "--resume goes on with them, --overwrite replaces them" in err, err
+    assert main([*args, "-o", str(out), "--resume", "--overwrite"]) == 2
+    assert "--overwrite and --resume exclude each other" in capsys.readouterr().err
     first = tmp_path / "s_points" / "p0000.h5"
     stamp = first.stat().st_mtime_ns
     assert main([*args, "-o", str(out), "--resume"]) == 0

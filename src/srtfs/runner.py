@@ -42,7 +42,11 @@ from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
 from srtfs.errors import InputError, RunError, said
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
-from srtfs.montecarlo.arguments import check_arguments, warn_other_config
+from srtfs.montecarlo.arguments import (
+    check_arguments,
+    refuse_overwrite_with_resume,
+    warn_other_config,
+)
 from srtfs.montecarlo.chunk import ChunkTask, pilot_samples
 from srtfs.montecarlo.dispersions import (
     FAILED_UNITS,
@@ -231,6 +235,7 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     if not isinstance(out, (str, os.PathLike)):
         raise InputError(f"out: expected the store's path (str or pathlib.Path), got {type(out).__name__}")
     out = Path(out)
+    refuse_overwrite_with_resume(overwrite, resume)
     cfg, flights, seed, until = check_arguments(cfg, flights, seed, workers, until, resume)
     workers = default_workers() if workers is None else max(1, int(workers))
     with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:

@@ -109,7 +109,9 @@ def sweep(
     """
     from srtfs.analysis.sweep import parse_vary, point_text, run_sweep
     from srtfs.config import load_config
+    from srtfs.montecarlo.arguments import refuse_overwrite_with_resume
 
+    refuse_overwrite_with_resume(overwrite, resume)
     texts = _vary_texts(list(vary), list(ctx.args))
     grid = dict(parse_vary(t) for t in texts)
     if len(grid) != len(texts):
@@ -165,9 +167,13 @@ def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
         if source is not None and pathlib.Path(source).parent.resolve() == folder.resolve() and \
                 re.fullmatch(r"p\d{4,}\.h5", pathlib.Path(source).name):
             raise InputError(f"{source}: is where the sweep writes a point store; choose another name")
-    if folder.is_dir():
-        for existing in sorted(folder.glob("p*.h5")):
-            output_file(existing, "-o", inputs=inputs, overwrite=overwrite)
+    existing = sorted(folder.glob("p*.h5")) if folder.is_dir() else []
+    if existing and not overwrite:
+        raise InputError(f"-o {out}: {folder} holds the point stores of an earlier sweep (an interrupted "
+                         f"one{'' if out.exists() else f', as {out.name} is missing'}): --resume goes on "
+                         "with them, --overwrite replaces them")
+    for store in existing:
+        output_file(store, "-o", inputs=inputs, overwrite=True)
 
 
 def _site(cfg) -> dict:

@@ -131,10 +131,12 @@ def run(
     from srtfs.config import load_config
     from srtfs.config.plausible import step_warnings
     from srtfs.errors import InputError
+    from srtfs.montecarlo.arguments import refuse_overwrite_with_resume
     from srtfs.montecarlo.executors import scheduler_address
     from srtfs.runner import run as run_batch
     from srtfs.store import StoreWriter
 
+    refuse_overwrite_with_resume(overwrite, resume)
     criteria = _until(until) if until else None
     scheduler_address(scheduler)
     if resume:

@@ -7,7 +7,14 @@ import warnings
 from pathlib import Path
 
 from srtfs.config import Config, load_config, with_values
-from srtfs.errors import InputError, RunError
+from srtfs.errors import InputError, RunError, said
+
+
+def refuse_overwrite_with_resume(overwrite: bool, resume: bool) -> None:
+    """A resume goes on with a store, an overwrite starts it again: not both."""
+    if overwrite and resume:
+        raise InputError(f"{said('--overwrite and --resume', 'overwrite=True and resume=True')} exclude "
+                         "each other: a resume goes on with the flights stored, an overwrite flies them anew")
 
 
 def check_arguments(cfg, flights, seed, workers, until, resume: bool = False):
