@@ -39,3 +39,18 @@ def test_readers_exit_with_their_own_code(tmp_path):
         assert proc.wait(timeout=300) == 0 and err == b"", (args, err)
     assert (tmp_path / "s.kml").is_file()
     assert _closed_reader("stats", tmp_path / "none.h5") == 2  # a bad input stays exit 2
+
+
+def test_a_terminal_that_is_not_utf8_gets_ascii_forms(tmp_path):
+    # PYTHONIOENCODING=ascii (an ASCII terminal): the ± of the summary had ended the command
+    # with an internal error after its first line
+    import os
+
+    store = srtfs.run(srtfs.load_config(SMALL), tmp_path / "s.h5", flights=4, workers=1)
+    env = {**os.environ, "PYTHONIOENCODING": "ascii"}
+    for args in (("stats", store), ("check", SMALL), ("--help",)):
+        proc = subprocess.run([str(SRTFS), *map(str, args)], capture_output=True, env=env, timeout=300)
+        assert proc.returncode == 0 and proc.stderr == b"", (args, proc.stderr)
+        proc.stdout.decode("ascii")  # nothing but ASCII
+    stats = subprocess.run([str(SRTFS), "stats", str(store)], capture_output=True, env=env, timeout=300)
+    assert b"+/-" in stats.stdout, stats.stdout

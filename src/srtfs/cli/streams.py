@@ -6,9 +6,40 @@ of printing "Exception ignored ... BrokenPipeError"."""
 
 from __future__ import annotations
 
+import codecs
 import io
 import os
 import sys
+
+# what a terminal that is not UTF-8 (PYTHONIOENCODING=ascii, a Latin-1 locale) shows for the
+# characters srtfs prints; anything else becomes "?"
+ASCII_FORMS = {"±": "+/-", "σ": "sigma", "µ": "u", "μ": "u", "°": " deg", "–": "-", "—": "-",
+               "−": "-", "×": "x", "²": "^2", "³": "^3", "≥": ">=", "≤": "<=", "≈": "~", "…": "...",
+               "→": "->", "·": ".", "√": "sqrt", "’": "'", "‘": "'", "“": '"', "”": '"', "Δ": "d",
+               "α": "alpha", "θ": "theta", "ρ": "rho", "ω": "omega"}
+ERRORS = "srtfs-ascii"
+
+
+def _ascii_forms(exc: UnicodeError):
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    text = exc.object[exc.start:exc.end]
+    return "".join(ASCII_FORMS.get(c, "?") for c in text), exc.end
+
+
+codecs.register_error(ERRORS, _ascii_forms)
+
+
+def encodable(stream) -> None:
+    """A stream whose encoding cannot write every character (not UTF-8) writes ASCII forms of
+    them instead of failing (a UnicodeEncodeError had ended the command after its first line)."""
+    encoding = (getattr(stream, "encoding", None) or "").lower().replace("_", "-")
+    if encoding.startswith("utf") or not hasattr(stream, "reconfigure"):
+        return
+    try:
+        stream.reconfigure(errors=ERRORS)
+    except (ValueError, OSError):  # (a stream that cannot change its errors mid-way)
+        pass
 
 
 class PipeSafe(io.TextIOBase):
@@ -67,4 +98,5 @@ def install() -> None:
     for name in ("stdout", "stderr"):
         stream = getattr(sys, name)
         if stream is not None and not isinstance(stream, PipeSafe):
+            encodable(stream)
             setattr(sys, name, PipeSafe(stream))
