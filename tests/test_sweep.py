@@ -372,3 +372,14 @@ def test_a_multi_stage_sweep_reports_every_body(tmp_path, capsys):
     assert main(["sweep", str(path), "--vary", "wind.speed=1,2", "-o", str(tmp_path / "c.h5"),
                  "--body", "payload"]) == 2
     assert "--body: the config has no body named 'payload'" in capsys.readouterr().err
+
+
+def test_a_reader_given_the_sweep_file_points_to_its_point_stores(tmp_path, capsys):
+    import h5py
+
+    path = tmp_path / "wind.h5"
+    with h5py.File(path, "w") as f:  # the sweep file's root attribute, as write_summary sets it
+        f.attrs["format"] = sweep.FORMAT
+    assert main(["stats", str(path)]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "wind.h5: a sweep's summary, not a results store: each point's store is in wind_points/" in err, err

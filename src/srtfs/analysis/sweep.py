@@ -19,8 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.errors import InputError, RunError
+from srtfs.store.layout import SWEEP_FORMAT
 
-FORMAT = "srtfs-sweep"
+FORMAT = SWEEP_FORMAT
 FORMAT_VERSION = 1
 MAX_POINTS = 10_000  # a grid larger than this is almost certainly a typo in a range
 GRID_RTOL = 1e-9  # "stop lands on the grid" up to float rounding of decimal steps

@@ -18,6 +18,7 @@ from srtfs.errors import StoreError
 from srtfs.store.memory import is_dataset
 
 FORMAT = "srtfs"
+SWEEP_FORMAT = "srtfs-sweep"  # the summary file of `srtfs sweep` (analysis.sweep writes it)
 FORMAT_VERSION = 2  # 2: every dataset chunked with Fletcher-32 checksums; 1 still read
 HISTORY_STATS = ("mean", "std", "min", "max", "count")
 COUNT_UNITS = "1"  # a number of flights
@@ -130,6 +131,9 @@ def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
     """StoreError unless ``f`` is an srtfs store this version reads (writes, if ``exact``) and its
     root attributes are of their kinds."""
     if f.attrs.get("format") != FORMAT:
+        if f.attrs.get("format") == SWEEP_FORMAT:
+            raise store_error(path, f"a sweep's summary, not a results store: each point's store is in "
+                              f"{pathlib.Path(path).stem}_points/ (srtfs stats {pathlib.Path(path).stem}_points/p0000.h5)")
         raise store_error(path, "not an srtfs results store (no format='srtfs' attribute)")
     _check_attrs(f, path)
     version = int(f.attrs.get("format_version", -1))
