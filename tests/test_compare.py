@@ -114,6 +114,11 @@ def test_a_decimal_comma_apogee_is_refused():
     for text in ("0,459 km", "459,0"):  # (0.0 m and 4590 m before)
         with pytest.raises(InputError, match="a decimal point, not a comma"):
             parse_length_m(text, "--apogee")
+    for text, words in (("-5", r"expected more than 0 m \(a height above the pad\), got '-5'"),
+                        ("0 ft", "expected more than 0 m"),
+                        ("2.7kg", r"got '2.7kg' \(a mass\)")):
+        with pytest.raises(InputError, match=words):
+            parse_length_m(text, "--apogee")
 
 
 def test_a_log_in_feet_under_a_bare_altitude_header_is_noted(tmp_path):

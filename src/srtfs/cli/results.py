@@ -123,9 +123,13 @@ def parse_length_m(text: str, option: str) -> float:
 
     try:
         value_m = parse_quantity(text.strip(), "m")
-    except InputError:
+    except InputError as exc:
+        if "(a " in str(exc):  # a unit of another kind: named ("got '5 kg' (a mass)")
+            fail(f"{option}: {exc}")
         fail(f"{option}: expected a length such as 2675 or '8777 ft' (a decimal point, not a comma), "
              f"got {text!r}")
+    if not value_m > 0.0:
+        fail(f"{option}: expected more than 0 m (a height above the pad), got {text!r}")
     return value_m
 
 
