@@ -157,3 +157,9 @@ def test_landing_placemarks_are_named_by_their_flight(tmp_path):
     path, _, _ = _zone_kml(tmp_path, SITE, n=flights.size, flights=flights)
     names = [p.find("k:name", NS).text for p in _folders(path)["Landing points"].findall("k:Placemark", NS)]
     assert names == [f"flight {k + 1}" for k in flights]
+
+
+def test_a_distance_that_rounds_to_zero_from_below_reads_0():
+    from srtfs.render import whole
+
+    assert (whole(-0.4), whole(0.4), whole(-0.6), whole(1234.5)) == ("0", "0", "-1", "1,234")

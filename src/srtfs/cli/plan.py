@@ -176,6 +176,10 @@ def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
         output_file(store, "-o", inputs=inputs, overwrite=True)
 
 
+def _batches(n: int) -> str:
+    return f"{n} batch" if n == 1 else f"{n} batches"
+
+
 def _site(cfg) -> dict:
     return {"latitude_deg": cfg.site.latitude, "longitude_deg": cfg.site.longitude,
             "elevation_m": cfg.site.elevation}
@@ -349,11 +353,11 @@ def optimize(
     out_console.print(optimize_table(result))
     best = result["best"]
     out_console.print(f"best: elevation {best['launch.elevation']:.2f}°, azimuth "
-                      f"{best['launch.azimuth']:.2f}° after {result['evaluated']} batches of "
+                      f"{best['launch.azimuth']:.2f}° after {_batches(result['evaluated'])} of "
                       f"{result['flights']} flights; {_verdict(result)}", markup=False)
     refine = result["refine"]
     if refine["limit"] and not refine["converged"]:
-        out_console.print(f"note: the refinement stopped at its limit of {refine['limit']} batches "
+        out_console.print(f"note: the refinement stopped at its limit of {_batches(refine['limit'])} "
                           f"before settling; --refine {2 * refine['limit']} searches further", markup=False)
     if kml is not None:
         out_console.print(f"wrote {kml}", markup=False)

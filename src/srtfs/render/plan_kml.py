@@ -9,6 +9,7 @@ import numpy as np
 import simplekml
 
 from srtfs import geo
+from srtfs.render import whole
 from srtfs.render.kml import RING_RGB, RING_SEGMENTS, _ccw, _polygon, _site_folder
 
 BASELINE_RGB = (160, 160, 160)
@@ -29,7 +30,7 @@ def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=Non
         return
     lat, lon = _latlon(site, east, north)
     pnt = folder.newpoint(name=f"{label} mean landing", coords=[(lon, lat)])
-    pnt.description = f"{east:.0f} m east, {north:.0f} m north of the pad"
+    pnt.description = f"{whole(east)} m east, {whole(north)} m north of the pad"
     rings = sorted(((k, r) for k, r in cep_m.items() if math.isfinite(r)), key=lambda kv: kv[1])
     for i, (level, radius_m) in enumerate(rings):
         lons, lats = geo.geodesic_ring(lat, lon, radius_m, segments=RING_SEGMENTS)

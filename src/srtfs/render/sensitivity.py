@@ -120,7 +120,7 @@ def cep_ci_table(zone: dict) -> Group:
     for key, r in zone["cep_m"].items():
         lo, hi = zone["cep_ci_m"].get(key, (None, None))
         bounds += [lo, hi]
-        table.add_row(f"CEP{key}", fmt(r), f"{fmt(lo)}–{fmt(hi)}")
+        table.add_row(f"CEP{key}", fmt(r), f"{fmt(lo)} – {fmt(hi)}")
     return Group(table, *_unbounded_note(bounds, UNBOUNDED_CEP))
 
 

@@ -10,6 +10,8 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
+from srtfs.render import whole
+
 M_PER_FT = 0.3048  # international foot, exact (1959 international yard and pound agreement)
 HISTORY_ROWS = 25  # rows of a subsampled history table
 
@@ -255,6 +257,7 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flo
     if zone is not None:
         c = zone["cep_m"]
         ml = zone["mean_landing"]
-        lines.append(f"landing: mean {ml['east_m']:,.0f} m east, {ml['north_m']:,.0f} m north; CEP50 {c['50']:,.0f} m, CEP90 {c['90']:,.0f} m")
+        lines.append(f"landing: mean {whole(ml['east_m'])} m east, {whole(ml['north_m'])} m north; "
+                     f"CEP50 {c['50']:,.0f} m, CEP90 {c['90']:,.0f} m")
     lines.append(f"failures: {stats['failed']} of {stats['flights']}")
     return "\n".join(lines)
