@@ -35,6 +35,7 @@ def test_help_has_an_example(name, capsys):
     assert main([name, "--help"]) == 0
     out = capsys.readouterr().out
     assert "Example" in out, f"`srtfs {name} --help` shows no example"
+    assert "<bool>" not in out, f"`srtfs {name} --help` shows a flag as taking a value"
 
 
 @pytest.mark.parametrize("name", sorted(set(_command_names()) | set(SPEC_COMMANDS)))

@@ -19,6 +19,24 @@ from typer._click import exceptions as click_exc
 
 from srtfs.errors import FlightsFailedWarning, SrtfsError, command_line
 
+
+def _flags_show_no_type() -> None:
+    """Typer 0.29 writes "<bool>" after every flag in --help (--resume <bool>), as if it took a
+    value that the parser then refuses; a flag shows its name and help only, as before 0.29."""
+    from typer.core import TyperOption
+
+    shown = getattr(TyperOption, "display_type_rich", None)
+    if shown is None or getattr(shown, "srtfs_flags", False):
+        return
+
+    def display_type_rich(self, ctx):
+        return None if getattr(self, "is_flag", False) else shown(self, ctx)
+
+    display_type_rich.srtfs_flags = True
+    TyperOption.display_type_rich = display_type_rich
+
+
+_flags_show_no_type()
 app = typer.Typer(
     name="srtfs",
     help="Monte Carlo flight simulator for high-power and sounding rockets.",
