@@ -323,6 +323,29 @@ def test_stats_tables_fit_80_columns(capsys, tmp_path, extra):
     assert sep["mean"] == sep["min"] == 10.350000000000001 and sep["std"] == 0.0
 
 
+@pytest.mark.parametrize("command", [["stats"], ["compare", "--apogee", "2675"], ["cep"]])
+def test_a_narrow_terminal_gets_every_number_whole(capsys, tmp_path, command):
+    # at 40 columns Rich had cut numbers to "176…" and dropped the event names; the table is
+    # printed at its narrowest whole width instead, the terminal wrapping its lines
+    from srtfs.cli.app import out_console
+
+    path = _wide_store(tmp_path / "wide.h5")
+    width = out_console._width
+    out_console._width = 40
+    try:
+        code, out, err = _run(capsys, command[0], path, *command[1:])
+    finally:
+        out_console._width = width
+    assert code == 0, err
+    assert "…" not in out, out
+    if command[0] == "stats":
+        data = json.loads(_run(capsys, "stats", path, "--json")[1])["events"]
+        assert f"{data['landing_latitude_deg']['mean']:.6f}" in out, out
+        assert f"{data['max_dynamic_pressure_pa']['max']:.0f}" in out and "apogee AGL" in out, out
+    if command[0] == "compare":
+        assert "in 2σ" in out and "pctl" in out, out
+
+
 def test_levels_may_be_a_range(store, capsys):
     code, out, err = _run(capsys, "cep", store, "--levels", "10:90:20", "--json")
     assert code == 0, err

@@ -47,6 +47,39 @@ app = typer.Typer(
 err_console = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)  # ":-1:" stays text
 out_console = Console(highlight=False, soft_wrap=True, emoji=False)
 
+
+
+def show_table(renderable) -> None:
+    """A table on stdout, never cut: a word longer than its column folds onto the next line, and
+    on a terminal narrower than the table's narrowest whole form (every number in one piece) it
+    is printed at that width, the terminal wrapping its lines, instead of shortening values to
+    "…" or dropping columns."""
+    from rich.console import Group
+    from rich.measure import Measurement
+    from rich.table import Table
+
+    wide = out_console.options.update_width(10_000)
+    parts = list(renderable.renderables) if isinstance(renderable, Group) else [renderable]
+    for table in (part for part in parts if isinstance(part, Table)):
+        for column in table.columns:  # (Rich measures a no_wrap cell by its longest word)
+            if column.overflow == "ellipsis":  # a word longer than its column folds, whole
+                column.overflow = "fold"
+            if column.no_wrap:
+                whole = max(Measurement.get(out_console, wide, cell).maximum
+                            for cell in (column.header, *column.cells))
+                column.min_width = max(column.min_width or 0, whole)
+    need = Measurement.get(out_console, wide, renderable).minimum
+    if need <= out_console.width:
+        out_console.print(renderable)
+        return
+    saved = out_console._width  # (None: the terminal's width, read at each print; print(width=) only narrows)
+    out_console.width = need
+    try:
+        out_console.print(renderable)
+    finally:
+        out_console._width = saved
+
+
 state = {"debug": False}
 PROG = "srtfs"
 INTERRUPTED = 130  # the exit code of a command stopped by Ctrl-C (128 + SIGINT)

@@ -8,7 +8,7 @@ from pathlib import Path
 import typer
 from rich.table import Table
 
-from srtfs.cli.app import app, err_console, out_console
+from srtfs.cli.app import app, err_console, show_table
 from srtfs.cli.outputs import print_json
 
 
@@ -144,7 +144,7 @@ def check(
         table.add_column("value")
         for label, value in _rows(summary):
             table.add_row(label, value)
-        out_console.print(table)
+        show_table(table)
     for warning in summary["warnings"]:
         err_console.print(f"warning: {warning}", style="yellow", markup=False)
     for note in cfg.notes:

@@ -9,7 +9,7 @@ import re
 import typer
 from rich.table import Table
 
-from srtfs.cli.app import app, err_console, out_console
+from srtfs.cli.app import app, err_console, out_console, show_table
 from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.config.paths import input_files
@@ -150,7 +150,7 @@ def sweep(
     if as_json:
         _print_json(result)
     else:
-        out_console.print(sweep_table(result, lower))
+        show_table(sweep_table(result, lower))
         out_console.print(f"wrote {out}" + (f" and {kml}" if kml else ""), markup=False)
     if not any(p["succeeded"] for p in result["points"]):  # (the files are written: for a look)
         raise RunError(f"{out}: every flight of every point failed; see `srtfs check {config}`")
@@ -350,7 +350,7 @@ def optimize(
     if as_json:
         _print_json(result)
         return
-    out_console.print(optimize_table(result))
+    show_table(optimize_table(result))
     best = result["best"]
     out_console.print(f"best: elevation {best['launch.elevation']:.2f}°, azimuth "
                       f"{best['launch.azimuth']:.2f}° after {_batches(result['evaluated'])} of "

@@ -8,7 +8,7 @@ import pathlib
 import numpy as np
 import typer
 
-from srtfs.cli.app import app, err_console, out_console
+from srtfs.cli.app import app, err_console, out_console, show_table
 from srtfs.cli.outputs import output_file, output_folder
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.errors import InputError, RunError, StoreError
@@ -248,13 +248,13 @@ def stats(
         return
     from srtfs.render.tables import history_table, stats_table
 
-    out_console.print(stats_table(out, failure_breakdown(res)))
+    show_table(stats_table(out, failure_breakdown(res)))
     if level is not None:
         from srtfs.render.sensitivity import stats_ci_table
 
-        out_console.print(stats_ci_table(out))
+        show_table(stats_ci_table(out))
     if envelope is not None:
-        out_console.print(history_table(envelope, history))
+        show_table(history_table(envelope, history))
     if plot is not None:
         out_console.print(f"wrote {plot}")
 
@@ -299,11 +299,11 @@ def cep(
         return
     from srtfs.render.tables import cep_table
 
-    out_console.print(cep_table(zone))
+    show_table(cep_table(zone))
     if level is not None:
         from srtfs.render.sensitivity import cep_ci_table
 
-        out_console.print(cep_ci_table(zone))
+        show_table(cep_ci_table(zone))
     if kml is not None:
         out_console.print(f"wrote {kml}")
 
@@ -439,6 +439,6 @@ def compare(
         return
     from srtfs.render.tables import compare_table
 
-    out_console.print(compare_table(out))
+    show_table(compare_table(out))
     if plot_path is not None:
         out_console.print(f"wrote {plot_path}")

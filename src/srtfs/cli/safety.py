@@ -6,7 +6,7 @@ import pathlib
 
 import typer
 
-from srtfs.cli.app import app, out_console
+from srtfs.cli.app import app, show_table
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.cli.results import RESULTS_ARG, _open, require_flown
 
@@ -38,4 +38,4 @@ def safety(
         return
     from srtfs.render.safety import safety_table
 
-    out_console.print(safety_table(report, results))
+    show_table(safety_table(report, results))

@@ -6,7 +6,7 @@ import pathlib
 
 import typer
 
-from srtfs.cli.app import app, out_console
+from srtfs.cli.app import app, out_console, show_table
 from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open_body, _require_success, body_option
@@ -51,6 +51,6 @@ def sensitivity(
 
     if body is not None:
         out_console.print(f"body: {body}", markup=False)
-    out_console.print(sensitivity_tables(out, ranked))
+    show_table(sensitivity_tables(out, ranked))
     if plot is not None:
         out_console.print(f"wrote {plot}")

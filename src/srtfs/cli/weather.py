@@ -6,7 +6,7 @@ import pathlib
 
 import typer
 
-from srtfs.cli.app import app, out_console
+from srtfs.cli.app import app, out_console, show_table
 from srtfs.cli.outputs import output_file, print_json
 from srtfs.errors import InputError
 
@@ -86,6 +86,6 @@ def weather(
         return
     from srtfs.render.weather import weather_table
 
-    out_console.print(weather_table(report))
+    show_table(weather_table(report))
     if out is not None:
         out_console.print(f"wrote {out}")
