@@ -227,6 +227,8 @@ def test_resuming_a_store_hdf5_cannot_open_says_it_is_damaged(setup, tmp_path, c
     assert main(["run", "-o", str(out), "--resume", "-q"]) == 2
     err = capsys.readouterr().err
     assert f"damaged store: {out}: cannot be opened" in err and "--overwrite" in err, err
+    size = pathlib.Path(ref).stat().st_size  # (HDF5 records the file's end in its superblock)
+    assert f"(truncated: 2,048 of its {size:,} bytes are there)" in " ".join(err.split()), err
     assert "is writing" not in err and not (tmp_path / ".trunc.h5.lock").exists()
 
 

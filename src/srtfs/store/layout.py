@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import re
 
 import h5py
 import numpy as np
@@ -87,6 +88,9 @@ def open_file(path, mode: str) -> h5py.File:
             raise StoreError(f"{path}: an srtfs run is writing this store now; read it once that run "
                              "has ended (nothing was changed)") from None
         reason = str(exc).split("(")[0].strip() or type(exc).__name__
+        cut = re.search(r"truncated file: eof = (\d+).*stored_eof = (\d+)", str(exc))
+        if cut:  # (a copy cut short, a disk that filled while the file was written)
+            reason = f"truncated: {int(cut[1]):,} of its {int(cut[2]):,} bytes are there"
         raise StoreError(f"damaged store: {path}: cannot be opened ({reason}); fly it again with "
                          "`srtfs run ... --overwrite`") from None
 
