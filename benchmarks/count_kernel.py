@@ -170,7 +170,12 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
         (HERE / "results" / "count_kernel_annotated.txt").write_text(_annotated(out, folder, int(got.group(1))))
     shutil.rmtree(folder, ignore_errors=True)
     if not (got and totals):
-        print(f"count_kernel: failed (exit {run.returncode}): {run.stderr.strip().splitlines()[-1:]}")
+        why = ""
+        if run.returncode == -4:  # SIGILL: an instruction valgrind does not emulate
+            why = (" - valgrind met an instruction it cannot run: the host's compile target "
+                   f"({_host_target()['NUMBA_CPU_NAME']}) has instructions beyond this valgrind "
+                   "(AVX-512: valgrind emulates none of it); no count on this machine")
+        print(f"count_kernel: failed (exit {run.returncode}): {run.stderr.strip().splitlines()[-1:]}{why}")
         return {}
     steps, instructions = int(got.group(1)), int(totals.group(1))
     compiled = re.search(r"^compiled (\d+)", run.stdout, re.M)
