@@ -67,6 +67,8 @@ def test_parse_vary(text, key, expected):
     ("wind.speed=1 kg,2 kg", "speed"),
     ("wind.speed=1kg,2", r"got '1 kg' \(a mass\)"),
     ("wind.speed=0:10:abc", "step 'abc' is not a number"),
+    ("nope=1,2", r"nope: unknown config key$"),  # (it had suggested name, a text key)
+    ("rocket.dry_mas=1,2", r"did you mean rocket.dry_mass"),
     ("wind.speed=0:1e:1", "stop '1e' is not a number"),
     ("wind.speed=1,,2", "empty"),
     ("simulation.seed=1,2", "same flights and seed"),

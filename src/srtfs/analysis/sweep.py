@@ -109,7 +109,7 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
     LIST is ``a,b,c`` or ``start:stop:step`` (stop included when it lands on the grid); a unit
     after the last value applies to the bare values; values may carry their own units.
     """
-    from srtfs.config import quantity_unit
+    from srtfs.config.paths import number_unit
 
     key, sep, rest = text.partition("=")
     key = key.strip()
@@ -117,7 +117,7 @@ def parse_vary(text: str) -> tuple[str, list[float]]:
         raise InputError(f"--vary: expected KEY=LIST such as wind.speed=0:10:2, got {text!r}")
     _refuse_fixed(key)
     try:
-        si_unit = quantity_unit(key)
+        si_unit = number_unit(key)
     except InputError as exc:
         raise InputError(f"--vary {exc}") from None
     is_range = ":" in rest

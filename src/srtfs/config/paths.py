@@ -146,6 +146,26 @@ def field_marker(dotted: str) -> Unit | None:
     return _marker_of(model.model_fields[name])
 
 
+def number_paths() -> list[str]:
+    """The schema's leaves that hold one number (a quantity, a count, a tolerance): what
+    ``--vary`` may sweep, and what its unknown-key hint suggests (not a name or a file)."""
+    def holds_number(path: str) -> bool:
+        if field_marker(path) is not None:
+            return True
+        model, name = _schema_walk(path)
+        kinds = typing.get_args(model.model_fields[name].annotation) or (model.model_fields[name].annotation,)
+        return any(k in (int, float) for k in kinds)
+
+    return [path for path in schema_paths() if holds_number(path)]
+
+
+def number_unit(dotted: str) -> str:
+    """``quantity_unit`` of a path that must hold a number: an unknown one suggests numbers only."""
+    if _schema_walk(dotted) is None:
+        raise _unknown(dotted, number_paths())
+    return quantity_unit(dotted)
+
+
 def quantity_unit(dotted: str) -> str:
     """The SI unit of a dotted path: "kg", "m", "deg", "m/s", "K", ... ("" for pure numbers)."""
     marker = field_marker(dotted)
