@@ -247,9 +247,9 @@ def _after_the_flights(path: Path, cfg) -> None:
             "flight path, a rough model of such a flight; a later deployment (recovery.*.deploy, "
             "delay) avoids it", markup=False)
     for name, hit in landed_under_thrust(res).items():
-        body = "the rocket" if len(res.bodies) == 1 else f"the {name}"
+        who = "the rocket" if len(res.bodies) == 1 else f"the {name}"
         err_console.print(
-            f"warning: in {hit['flights']} of {hit['of']} flights {body} reached the ground with its motor "
+            f"warning: in {hit['flights']} of {hit['of']} flights {who} reached the ground with its motor "
             f"still burning (landing by {hit['latest_s']:.2f} s): the flight ends at the ground, its motor's "
             "burn longer than the flight; `srtfs check` shows the burn time and thrust-to-weight ratio",
             markup=False)
@@ -270,16 +270,19 @@ def _resume_safely(resume: bool, out: Path, fly):
                          "fly it again with `srtfs run CONFIG -o OUT --overwrite`") from None
 
 
-# what to try when every flight failed, by the most frequent reason (core.records.STATUS_CODES)
-_INHIBITED = ("the upper stage's ignition inhibits (stages.*.ignition max_tilt, min_speed, min_altitude) "
-              "held it back; `srtfs check` shows the stack at its ignition")
-_FAILED_HINTS = {
-    **dict.fromkeys((5, 6, 7), _INHIBITED),
-    1: "a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them",
-    4: "a longer simulation.max_time lets them land (a descent under a large canopy is slow)",
-    8: "stages.*.ignition.failure_probability failed them all",
-    9: "the separation (stages.*.separation) comes after the stack lands",
-}
+def _failed_hints() -> dict[int, str]:
+    """What to try when every flight failed, by the most frequent reason (its status code)."""
+    from srtfs.core import phases as ph
+
+    inhibited = ("the upper stage's ignition inhibits (stages.*.ignition max_tilt, min_speed, "
+                 "min_altitude) held it back; `srtfs check` shows the stack at its ignition")
+    return {
+        ph.ST_NAN: "a smaller simulation.dt, or simulation.integrator: rkf45-adaptive, may fly them",
+        ph.ST_TIMEOUT: "a longer simulation.max_time lets them land (a descent under a large canopy is slow)",
+        **dict.fromkeys((ph.ST_INHIBIT_TILT, ph.ST_INHIBIT_SPEED, ph.ST_INHIBIT_ALTITUDE), inhibited),
+        ph.ST_IGNITION_FAILED: "stages.*.ignition.failure_probability failed them all",
+        ph.ST_NO_SEPARATION: "the separation (stages.*.separation) comes after the stack lands",
+    }
 
 
 def _all_failed(path: Path) -> None:
@@ -298,7 +301,7 @@ def _all_failed(path: Path) -> None:
         counts = failure_breakdown(res)
         reasons = failure_text(counts)
         code = {text: c for c, text in STATUS_CODES.items()}.get(next(iter(counts), None))
-        hint = _FAILED_HINTS.get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
+        hint = _failed_hints().get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
         raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
