@@ -192,6 +192,23 @@ def test_a_run_whose_upper_stage_never_lights_names_its_inhibits(tmp_path):
         _all_failed(out)
 
 
+def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
+    # a separation at 1 s, inside the booster's burn, and an ignition that always fails: the
+    # sustainer has no burnout (it never lit) and lands as a failure: no "still burning"
+    import yaml
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][0]["separation"] = {"trigger": "time", "time": "1 s"}
+    data["stages"][1]["ignition"]["failure_probability"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    capsys.readouterr()
+    assert main(["run", str(path), "-o", str(tmp_path / "f.h5"), "--flights", "2", "-q", "--workers", "1"]) == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert "ignition failed" in err and "burning" not in err and "motor burned" not in err, err
+
+
 def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
     # tiny.yaml's motor burns 1.1 s; a drogue timed at 0.5 s opens while it burns: the flights are
     # "ok", but under the canopy the thrust is pushed along the path (docs/physics.md), so say so

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from srtfs.core.records import STATUS_CODES, STATUS_NOT_FLOWN
+from srtfs.core.records import STATUS_CODES, STATUS_NOT_FLOWN, STATUS_OK
 from srtfs.errors import InputError
 
 # The events SPEC §4 lists first, in this order; any other finite event follows.
@@ -111,17 +111,19 @@ def history_envelope(results, var: str) -> dict:
 
 def _powered_bodies(results):
     """(name, events, flown, burning at landing) of each body with a motor: ``burning`` marks
-    the flown flights that landed with no burnout recorded, their motor still burning."""
+    the successful flights that landed with no burnout recorded, their motor still burning (an
+    upper stage that never lit has no burnout either, and its flight a failure status)."""
     for name in results.bodies:
         body = results.body(name)
         ev = body.events
         if "burnout_time_s" not in ev:
             continue
-        flown = np.asarray(body.status) != STATUS_NOT_FLOWN
+        status = np.asarray(body.status)
+        flown = status != STATUS_NOT_FLOWN
         burnout = np.asarray(ev["burnout_time_s"], dtype=float)
         landed = np.isfinite(np.asarray(ev["landing_time_s"], dtype=float)) if "landing_time_s" in ev \
             else np.zeros(burnout.shape, bool)
-        yield name, ev, flown, flown & landed & np.isnan(burnout)
+        yield name, ev, flown, (status == STATUS_OK) & landed & np.isnan(burnout)
 
 
 def opened_under_thrust(results) -> dict[str, dict]:
