@@ -163,3 +163,54 @@ def test_a_distance_that_rounds_to_zero_from_below_reads_0():
     from srtfs.render import whole
 
     assert (whole(-0.4), whole(0.4), whole(-0.6), whole(1234.5)) == ("0", "0", "-1", "1,234")
+
+
+KML_NS = "{http://www.opengis.net/kml/2.2}"
+
+
+def _folder_names(path) -> list[str]:
+    root = ET.parse(path).getroot()
+    return [f.find(f"{KML_NS}name").text for f in root.iter(f"{KML_NS}Folder")]
+
+
+def test_a_stack_whose_top_stage_always_failed_still_draws_the_booster(tmp_path):
+    # every sustainer ignition fails: the booster lands (status ok), the sustainer never does;
+    # the KML had been refused for the whole store, even with --body booster
+    import yaml
+
+    from srtfs.cli import main
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][1]["ignition"]["failure_probability"] = 1.0
+    path.write_text(yaml.safe_dump(data))
+    store = tmp_path / "f.h5"
+    assert main(["run", str(path), "-o", str(store), "--flights", "3", "-q", "--workers", "1"]) == 1
+    assert main(["kml", str(store), "-o", str(tmp_path / "all.kml")]) == 0
+    folders = _folder_names(tmp_path / "all.kml")
+    top = folders.index("sustainer")
+    assert folders[top + 1] == "Failure landings" and "booster" in folders, folders
+    assert "CEP rings" in folders[folders.index("booster"):], folders
+    assert main(["kml", str(store), "-o", str(tmp_path / "b.kml"), "--body", "booster"]) == 0
+    root = ET.parse(tmp_path / "b.kml").getroot()
+    assert root.find(f"{KML_NS}Document/{KML_NS}name").text == "f: booster"  # the body named
+    assert main(["kml", str(store), "-o", str(tmp_path / "s.kml"), "--body", "sustainer"]) == 1
+
+
+def test_a_site_longitude_written_0_to_360_is_drawn_at_minus_180_to_180(tmp_path):
+    import pathlib
+
+    import srtfs
+
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    (tmp_path / "east.yaml").write_text(text.replace("longitude: -105.0 deg", "longitude: 255.0 deg"),
+                                        encoding="utf-8")
+    store = srtfs.run(srtfs.load_config(tmp_path / "east.yaml"), tmp_path / "e.h5", flights=2, workers=1)
+    from srtfs.cli import main
+
+    assert main(["kml", str(store), "-o", str(tmp_path / "e.kml")]) == 0
+    root = ET.parse(tmp_path / "e.kml").getroot()
+    site = next(p for p in root.iter(f"{KML_NS}Placemark") if p.find(f"{KML_NS}name").text == "Launch site")
+    lon, lat = (float(v) for v in site.find(f".//{KML_NS}coordinates").text.split(",")[:2])
+    np.testing.assert_allclose([lon, lat], [-105.0, 40.0], atol=1e-9)  # 255 deg east = 105 deg west

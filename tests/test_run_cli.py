@@ -196,6 +196,7 @@ def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
     # a separation at 1 s, inside the booster's burn, and an ignition that always fails: the
     # sustainer has no burnout (it never lit) and lands as a failure: no "still burning"
     import yaml
+
     from stagekit import certain_two_stage
 
     path = certain_two_stage(tmp_path)

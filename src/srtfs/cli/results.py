@@ -175,6 +175,9 @@ def _kml_body(res, name: str | None, levels) -> dict:
     from srtfs.analysis.safety import failure_landings
 
     view = res.body(name)
+    if not np.any(np.asarray(view.status) == 0):  # (a body that never came down well: its failures)
+        return {"name": name or res.bodies[0], "zone": None, "landings": None, "trajectory": None,
+                "failures": failure_landings(res, name)}
     zone = landing_zone(view, levels)
     east, north, index = successful_landings(view)
     lat, lon = landing_geodetic(view, index)
@@ -190,7 +193,8 @@ def _write_kml(res, out: pathlib.Path, name: str, levels, body: str | None = Non
     top = getattr(res, "_results", res)  # a body view's store
     if body is not None or len(top.bodies) == 1:
         b = _kml_body(top, body, levels)
-        return landing_kml(out, b["zone"], top.site, b["landings"], b["trajectory"], name,
+        named = f"{name}: {body}" if body is not None and len(top.bodies) > 1 else name
+        return landing_kml(out, b["zone"], top.site, b["landings"], b["trajectory"], named,
                            failures=b["failures"])
     return bodies_kml(out, top.site, [_kml_body(top, n, levels) for n in top.bodies], name)
 
@@ -330,8 +334,9 @@ def kml_command(
     output_file(output, "-o", inputs=[results], overwrite=overwrite)
     res = _open(results)
     if body is not None:
-        _open_body(results, body)  # exit 2 on an unknown body
-    _require_success(res, results)
+        _require_success(_open_body(results, body), results)  # (exit 2 on an unknown body)
+    elif not any(np.any(np.asarray(res.body(name).status) == 0) for name in res.bodies):
+        _require_success(res, results)  # no body came down well: nothing to draw
     path = _write_kml(res, output, results.stem, chosen, body)
     out_console.print(f"wrote {path}")
 

@@ -66,8 +66,9 @@ def _polygon(folder, name: str, ring, rgb, description: str = ""):
 
 def _site_folder(kml, site: dict) -> None:
     folder = kml.newfolder(name="Launch site")
-    pnt = folder.newpoint(name="Launch site", coords=[(site["longitude_deg"], site["latitude_deg"])])
-    pnt.description = (f"{site['latitude_deg']:.6f}, {site['longitude_deg']:.6f}, "
+    lon = (float(site["longitude_deg"]) + 180.0) % 360.0 - 180.0  # (a config may write 0..360 deg)
+    pnt = folder.newpoint(name="Launch site", coords=[(lon, site["latitude_deg"])])
+    pnt.description = (f"{site['latitude_deg']:.6f}, {lon:.6f}, "
                        f"elevation {site.get('elevation_m', 0.0):.0f} m")
     pnt.style.iconstyle.icon.href = "http://maps.google.com/mapfiles/kml/shapes/target.png"
 
@@ -160,7 +161,14 @@ def _trajectory_folder(kml, trajectory, rgb=TRAJECTORY_RGB) -> None:
     line.style.linestyle.width = 3
 
 
-def _zone_folders(parent, zone: dict, landings, trajectory, failures, body_index: int, site: dict) -> None:
+def _zone_folders(parent, zone: dict | None, landings, trajectory, failures, body_index: int,
+                  site: dict) -> None:
+    """A body's folders; ``zone`` None for a body with no successful landing (its failure
+    landings only: an upper stage that never lit, above a booster that landed)."""
+    if zone is None:
+        if failures is not None and len(failures[2]):
+            _failure_folder(parent, failures)
+        return
     levels = [k for k, _ in sorted(zone["cep_m"].items(), key=lambda kv: kv[1])]
     _landing_folder(parent, landings, levels, body_index)
     if failures is not None and len(failures[2]):
@@ -170,6 +178,10 @@ def _zone_folders(parent, zone: dict, landings, trajectory, failures, body_index
     if trajectory is not None:
         rgb = BODY_TRAJECTORY_RGB[body_index % len(BODY_TRAJECTORY_RGB)]
         _trajectory_folder(parent, trajectory, rgb)
+
+
+def _flights(zone: dict | None) -> int:
+    return 0 if zone is None else zone["flights"]
 
 
 def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: str = "srtfs",
@@ -182,7 +194,7 @@ def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: s
     labels) of the failure landings, or None.
     """
     kml = simplekml.Kml(name=name)
-    kml.document.description = f"{zone['flights']} successful landings"
+    kml.document.description = f"{_flights(zone)} successful landings"
     _site_folder(kml, site)
     _zone_folders(kml, zone, landings, trajectory, failures, 0, site)
     path = pathlib.Path(path)
@@ -196,11 +208,11 @@ def bodies_kml(path, site: dict, bodies: list[dict], name: str = "srtfs"):
     ``bodies``: dicts with ``name``, ``zone``, ``landings``, ``trajectory``, ``failures``."""
     kml = simplekml.Kml(name=name)
     kml.document.description = ", ".join(
-        f"{b['name']}: {b['zone']['flights']} landings" for b in bodies)
+        f"{b['name']}: {_flights(b['zone'])} landings" for b in bodies)
     _site_folder(kml, site)
     for i, body in enumerate(bodies):
         folder = kml.newfolder(name=body["name"])
-        folder.description = f"{body['zone']['flights']} successful landings of {body['name']}"
+        folder.description = f"{_flights(body['zone'])} successful landings of {body['name']}"
         _zone_folders(folder, body["zone"], body["landings"], body.get("trajectory"),
                       body.get("failures"), i, site)
     path = pathlib.Path(path)
