@@ -183,6 +183,9 @@ def test_a_run_whose_upper_stage_never_lights_names_its_inhibits(tmp_path):
     path = certain_two_stage(tmp_path)
     data = yaml.safe_load(path.read_text())
     data["stages"][1]["ignition"]["min_altitude"] = "30000 m"
+    # ... and an igniter that always fails: never fired, it cannot fail (docs/stages.md: the
+    # failure is drawn "although the inhibits allow it"), so the inhibit is the reason
+    data["stages"][1]["ignition"]["failure_probability"] = 1.0
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "high.h5"
     assert main(["run", str(path), "-o", str(out), "--flights", "2", "-q", "--workers", "1"]) == 1

@@ -311,13 +311,16 @@ def test_outcomes_count_what_went_wrong_first():
     # flight's outcome even when a device's failure was drawn too
     from srtfs.analysis.safety import outcomes
 
-    status = np.array([8, 8, 6, 0, 3, 9])
-    flags = {"drogue_failed": np.array([True, False, True, True, True, False]),
-             "ignition_failed": np.array([True, True, False, False, False, False])}
+    status = np.array([8, 8, 6, 0, 3, 9, 7, 8])
+    flags = {"drogue_failed": np.array([True, False, True, True, True, False, False, False]),
+             "ignition_failed": np.array([True, True, False, False, False, True, True, False])}
     got = outcomes(status, flags)
-    assert got["ignition_failed"] == 2 and got["drogue_failed"] == 2  # flights 3 and 4
-    assert got["upper_stage_not_ignited_speed_below_ignition_min_speed"] == 1
-    assert got["stages_never_separated"] == 1
+    # flight 8: a failure of the stage below (status 8, no draw of its own): the same outcome
+    assert got["ignition_failed"] == 3 and got["drogue_failed"] == 2  # drogue: flights 3 and 4
+    assert got["ignition_inhibited_speed"] == 1
+    # a drawn failure whose ignition never came (flight 5: the stages never separated; flight
+    # 6: its altitude inhibit refused it first) counts by what the flight's status says
+    assert got["stages_never_separated"] == 1 and got["ignition_inhibited_altitude"] == 1
     assert got["nominal"] == 0 and sum(got.values()) == status.size
 
 

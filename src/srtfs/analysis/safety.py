@@ -22,6 +22,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from srtfs.core.phases import (
+    ST_IGNITION_FAILED,
+    ST_INHIBIT_ALTITUDE,
+    ST_INHIBIT_SPEED,
+    ST_INHIBIT_TILT,
+    ST_NO_SEPARATION,
+)
 from srtfs.core.records import STATUS_CODES
 from srtfs.errors import InputError
 
@@ -84,7 +91,11 @@ def _status_label(code: int) -> str:
     return re.sub(r"[^a-z0-9]+", "_", text.lower()).strip("_")
 
 
-STAGING = (5, 6, 7, 8, 9)  # status codes of the staging (an upper stage unlit, no separation)
+# the outcome keys of the staging's status codes (an upper stage unlit, no separation): short
+# and the same in every body's column (the drawn failure and status 8 are one outcome)
+STAGING = {ST_INHIBIT_TILT: "ignition_inhibited_tilt", ST_INHIBIT_SPEED: "ignition_inhibited_speed",
+           ST_INHIBIT_ALTITUDE: "ignition_inhibited_altitude", ST_IGNITION_FAILED: "ignition_failed",
+           ST_NO_SEPARATION: "stages_never_separated"}
 
 
 def outcomes(status: np.ndarray, flags: dict[str, np.ndarray]) -> dict[str, int]:
@@ -94,10 +105,10 @@ def outcomes(status: np.ndarray, flags: dict[str, np.ndarray]) -> dict[str, int]
     status = np.asarray(status)
     flown = status >= 0
     label = np.full(status.size, "", dtype=object)
+    for code, key in STAGING.items():  # what stopped the staging, as the flight's status says
+        label[status == code] = key
     if "ignition_failed" in flags:  # the ignition comes before any recovery device
-        label[flags["ignition_failed"] & flown] = "ignition_failed"
-    for code in STAGING:
-        label[(label == "") & (status == code)] = _status_label(code)
+        label[(label == "") & flags["ignition_failed"] & flown] = "ignition_failed"
     for name, flag in flags.items():
         label[(label == "") & flag & flown] = name
     for code in np.unique(status[status > 0]):
@@ -107,9 +118,10 @@ def outcomes(status: np.ndarray, flags: dict[str, np.ndarray]) -> dict[str, int]
     for name in flags:  # every failure draw the body has, even when none failed
         counts[name] = int(np.count_nonzero(label == name))
     for code in np.unique(status[status > 0]):  # flight failures that remain after the draws
-        count = int(np.count_nonzero(label == _status_label(code)))
-        if count:
-            counts[_status_label(code)] = count
+        key = STAGING.get(int(code), _status_label(code))
+        count = int(np.count_nonzero(label == key))
+        if count and key not in counts:
+            counts[key] = count
     return counts
 
 

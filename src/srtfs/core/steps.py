@@ -308,13 +308,14 @@ def _ignite(p, y, vehicle, tb, burnout_done, code):
 @jit(inline="always")
 def _inhibited(p, y):
     """The status code of an ignition its inhibits forbid (tilt from vertical, speed, altitude)
-    or that fails, else 0."""
-    if p.ignition_failed != 0.0:
-        return ST_IGNITION_FAILED
+    or that fails although they allow it (the drawn failure: an igniter never fired cannot
+    fail), else 0."""
     if math.acos(min(max(y[BZ], -1.0), 1.0)) > p.ignition_max_tilt_rad:
         return ST_INHIBIT_TILT
     if math.sqrt(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2) < p.ignition_min_speed_mps:
         return ST_INHIBIT_SPEED
     if y[U] < p.ignition_min_altitude_m:
         return ST_INHIBIT_ALTITUDE
+    if p.ignition_failed != 0.0:
+        return ST_IGNITION_FAILED
     return 0
