@@ -237,11 +237,13 @@ def test_dispersions_of_stage_keys():
                               "stages.booster.rocket.dry_mass": "2.5 kg"})
     assert again.recovery_device("booster_chute").cd_area == pytest.approx(0.7)
     assert again.stages[0].rocket.dry_mass == pytest.approx(2.5)
-    for bad in ("stages.booster.separation.delay", "stages.nope.rocket.dry_mass"):
+    for bad, why in (("stages.booster.separation.delay", "cannot be dispersed: a stage's separation"),
+                     ("stages.nope.rocket.dry_mass", "")):
         data = stacked()
         data["uncertainty"]["dispersions"][bad] = {"distribution": "normal", "sigma": 0.1}
-        with pytest.raises(ConfigError, match=re.escape(f"uncertainty.dispersions.{bad}")):
+        with pytest.raises(ConfigError, match=re.escape(f"uncertainty.dispersions.{bad}")) as info:
             load(data)
+        assert why in str(info.value) and "is not set in this config" not in str(info.value), info.value
 
 
 def test_a_top_level_stage_key_points_at_the_stages():

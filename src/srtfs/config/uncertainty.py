@@ -150,6 +150,14 @@ def _unknown_target(key: str, path: str, allowed, cfg=None) -> ValueError:
         if path.startswith(NOT_DISPERSIBLE):  # a key of the whole batch, not of a flight
             return ValueError(f"{key}: {path!r} is shared by every flight and cannot be dispersed "
                               "(sweep it with srtfs sweep --vary)")
+        from srtfs.config.paths import NOT_DISPERSIBLE_IN_STAGE
+
+        parts = path.split(".", 2)
+        if parts[0] == "stages" and len(parts) == 3 and parts[2].startswith(NOT_DISPERSIBLE_IN_STAGE):
+            return ValueError(f"{key}: {path!r} cannot be dispersed: a stage's separation, ignition, "
+                              "tumble area and geometry are the same for every flight (sweep them "
+                              "with srtfs sweep --vary; an ignition's failure is "
+                              "ignition.failure_probability)")
         from srtfs.config.paths import per_stage_hint
 
         hint = per_stage_hint(cfg, path) if cfg is not None else None
