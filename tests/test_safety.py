@@ -160,6 +160,9 @@ def test_safety_table_and_bad_zone(stack, capsys):
     assert "quarter-altitude radius" in text and "booster" in text and "101.25(g)" in text
     assert main(["safety", str(path), "--keep-in", "not a zone"]) == 2
     assert "--keep-in" in capsys.readouterr().err
+    assert main(["safety", str(path), "--keep-in", "32.99,-106.97,3 kg"]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "--keep-in: the circle's radius: expected a length" in err and "(a mass)" in err, err
 
 
 def test_safety_is_fast_on_10000_flights(tmp_path, capsys):

@@ -196,6 +196,8 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
             radius_m = parse_quantity(parts[2], "m")
         except (ValueError, TypeError):
             raise InputError(usage) from None
+        except InputError as exc:  # a radius of another kind ("3 kg"): named
+            raise InputError(f"--keep-in: the circle's radius: {exc}") from None
         check_lat_lon(lat, lon, hint=LAT_FIRST)
         if not radius_m > 0:
             raise InputError("--keep-in: the circle's radius must be greater than 0")
