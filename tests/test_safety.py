@@ -306,7 +306,8 @@ def test_every_flight_failed_keeps_the_ellipse_keys(tmp_path, capsys):
             assert key in ellipse and ellipse[key] is None, key
     capsys.readouterr()
     assert main(["safety", str(path)]) == 0  # the table too
-    assert "Traceback" not in capsys.readouterr().err
+    err = " ".join(capsys.readouterr().err.split())
+    assert "Traceback" not in err and "landed in none of its" in err, err
 
 
 def test_outcomes_count_what_went_wrong_first():

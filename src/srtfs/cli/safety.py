@@ -6,7 +6,7 @@ import pathlib
 
 import typer
 
-from srtfs.cli.app import app, show_table
+from srtfs.cli.app import app, err_console, show_table
 from srtfs.cli.outputs import print_json as _print_json
 from srtfs.cli.results import RESULTS_ARG, _open, require_flown
 
@@ -33,6 +33,12 @@ def safety(
     require_flown(res, results)
     zone = keep_in_zone(keep_in, res.site) if keep_in is not None else None
     report = safety_report(res, zone)
+    for name, body in report["bodies"].items():  # (stderr: --json stays one object)
+        if body["landings"] == 0:
+            err_console.print(f"warning: the {name} landed in none of its {body['flights']} flights "
+                              f"({', '.join(f'{n} {k}' for k, n in body['outcomes'].items() if n)}): its "
+                              "ellipse and farthest landing are empty, the quarter-altitude radius "
+                              "stands alone", markup=False)
     if as_json:
         _print_json(report)
         return
