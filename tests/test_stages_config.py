@@ -300,3 +300,27 @@ def test_a_misspelt_stage_in_a_key_gets_a_suggestion():
     cfg = srtfs.load_config(pathlib.Path(__file__).parents[1] / "configs" / "two_stage.yaml")
     with pytest.raises(ConfigError, match="no stage named 'boostr'; did you mean 'booster'"):
         with_values(cfg, {"stages.boostr.rocket.dry_mass": 5})
+
+
+def test_a_timed_separation_on_the_rail_or_in_the_burn_is_warned_of(tmp_path):
+    # two_stage.yaml's booster motor (Cesaroni M1670) burns 3.9 s; the stack leaves its 5.2 m
+    # rail in well under a second: a separation at 0.1 s is on the rail, one at 1 s in the burn
+    import yaml
+
+    from srtfs.analysis.rocket import flight_warnings, rocket_summary
+    from srtfs.config import load_config
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    found = {}
+    for when in ("0.1 s", "1 s", "6 s"):
+        data["stages"][0]["separation"] = {"trigger": "time", "time": when}
+        path.write_text(yaml.safe_dump(data))
+        cfg = load_config(path)
+        found[when] = [w for w in rocket_summary(cfg)["warnings"] if "separation at" in w]
+        assert [w for w in flight_warnings(cfg) if "separation at" in w] == found[when]  # run says it too
+    assert len(found["0.1 s"]) == 1 and "before the stack leaves the rail" in found["0.1 s"][0]
+    assert found["1 s"] == ["stages.booster.separation at 1 s, during its motor's burn (to 3.9 s): "
+                            "the booster tumbles on under thrust as a point mass"]
+    assert found["6 s"] == []

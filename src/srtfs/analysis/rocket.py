@@ -233,11 +233,17 @@ def _flow_warnings(motor) -> list[str]:
 
 def flight_warnings(cfg) -> list[str]:
     """What `srtfs run` says before it flies: a static margin below zero at liftoff or burnout
-    (every flight tumbles). The rest of `srtfs check`'s warnings are advice it leaves to check."""
+    (every flight tumbles), and a stack's timed separation on the rail or inside the bottom
+    motor's burn. The rest of `srtfs check`'s warnings are advice it leaves to check."""
     summary = rocket_summary(cfg)
-    return [f"{_margin_text(phase, summary[f'static_margin_{phase}_cal'])}; `srtfs check` shows the "
-            "rocket's CG and CP" for phase in ("liftoff", "burnout")
-            if summary[f"static_margin_{phase}_cal"] < 0.0]
+    out = [f"{_margin_text(phase, summary[f'static_margin_{phase}_cal'])}; `srtfs check` shows the "
+           "rocket's CG and CP" for phase in ("liftoff", "burnout")
+           if summary[f"static_margin_{phase}_cal"] < 0.0]
+    if getattr(cfg, "stages", None) is not None:
+        from srtfs.analysis.stack import early_separation
+
+        out += early_separation(cfg.stage_list()[0], summary["stages"][0])
+    return out
 
 
 def mach_margin_warning(cfg, max_mach: float) -> str | None:

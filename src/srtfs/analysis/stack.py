@@ -124,6 +124,7 @@ def stack_summary(cfg) -> dict:
     if summary["recovery"] and not entries[-1]["recovery"]:
         summary["warnings"].append(f"the top stage {entries[-1]['name']!r} has no recovery device: "
                                    "it comes down ballistic")
+    summary["warnings"] += early_separation(stages[0], bottom)
     for entry in entries[1:]:
         margin = entry["static_margin_ignition_cal"]
         if margin < 1.0:
@@ -131,3 +132,21 @@ def stack_summary(cfg) -> dict:
                 f"stages.{entry['name']}: static margin at its ignition is {margin:.2f} cal "
                 "(under-stable; 1-4 cal is usual)")
     return summary
+
+
+def early_separation(stage, entry: dict) -> list[str]:
+    """A timed separation of the bottom stage before the stack leaves the rail, or during the
+    bottom motor's burn (the booster then tumbles on under thrust, a point mass)."""
+    sep = stage.separation
+    when = sep.nominal_time_s(None) if sep is not None else None
+    if when is None:
+        return []
+    burn_s, exit_s = entry["motor"]["burn_time_s"], entry["rail_exit_time_s"]
+    where = f"stages.{stage.name}.separation at {when:g} s"
+    if math.isfinite(exit_s) and when < exit_s:
+        return [f"{where}, before the stack leaves the rail (at {exit_s:.3g} s): the stage above "
+                "separates on the rail"]
+    if when < burn_s:
+        return [f"{where}, during its motor's burn (to {burn_s:g} s): the {stage.name} tumbles on "
+                "under thrust as a point mass"]
+    return []
