@@ -227,6 +227,32 @@ def test_era5_netcdf_errors_and_members(tmp_path):
     np.testing.assert_allclose(ens.wind_east_mps[0, :, 0], [6.0, 6.5, 7.0])
 
 
+@pytest.mark.parametrize(("variable", "units", "scale", "offset"), [
+    ("u", "knots", 3600.0 / 1852.0, 0.0),  # a knot is 1852 m an hour
+    ("u", "km h**-1", 3.6, 0.0),
+    ("t", "degC", 1.0, -273.15),
+    ("r", "1", 0.01, 0.0),  # a fraction, not %
+    ("z", "m", 1.0 / 9.80665, 0.0),  # a geopotential height stored under z
+])
+def test_netcdf_units_attributes_are_read(tmp_path, variable, units, scale, offset):
+    # the file's own units: the same weather as ERA5's SI file (knots had been read as m/s)
+    xr = pytest.importorskip("xarray")
+    times = np.array(wk.hours(), dtype="datetime64[m]")
+    reference = read_forecast(wk.write_era5(tmp_path / "era5.nc", times), 40.0, -105.0)
+    with xr.open_dataset(tmp_path / "era5.nc", engine="h5netcdf") as ds:
+        other = ds.load()
+    other[variable] = other[variable] * scale + offset
+    other[variable].attrs["units"] = units
+    other.to_netcdf(tmp_path / "other.nc", engine="h5netcdf")
+    fc = read_forecast(tmp_path / "other.nc", 40.0, -105.0)
+    for field in ("wind_east_mps", "temperature_k", "relative_humidity", "height_m"):
+        np.testing.assert_allclose(getattr(fc, field), getattr(reference, field), rtol=1e-9, atol=1e-9)
+    other[variable].attrs["units"] = "furlongs"
+    other.to_netcdf(tmp_path / "odd.nc", engine="h5netcdf")
+    with pytest.raises(FormatError, match=f"variable {variable}: units 'furlongs' not understood"):
+        read_forecast(tmp_path / "odd.nc", 40.0, -105.0)
+
+
 def test_wind_levels_csv_units(tmp_path):
     path = tmp_path / "winds.csv"
     path.write_text("altitude_ft, speed_kt, direction_deg, turbulence_intensity\n"

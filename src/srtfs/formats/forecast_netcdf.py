@@ -1,7 +1,8 @@
 """ERA5 / GFS pressure-level netCDF → :class:`Forecast` at a site (needs ``srtfs[weather]``).
 
 Variables by ERA5 short name (``u``, ``v``, ``t``, ``z`` geopotential in m²/s² or ``gh``
-geopotential height in gpm, ``r`` relative humidity in %), or GFS/NCSS long names; dimensions
+geopotential height in gpm, ``r`` relative humidity in %), or GFS/NCSS long names, in the units
+their ``units`` attributes declare (``_UNITS``: m/s, knots, km/h; K, degC; m²/s², gpm; %, 1); dimensions
 ``time``/``valid_time``, ``pressure_level``/``level``/``isobaric*``, ``latitude``/``lat``,
 ``longitude``/``lon`` and an optional ensemble ``number``. The grid is interpolated bilinearly
 to the site (the nearest point where the grid has a single row or column); a site outside the
@@ -28,6 +29,42 @@ _VARS = {
     "gh": ("gh", "Geopotential_height_isobaric", "hgt", "HGT", "geopotential_height"),
     "r": ("r", "Relative_humidity_isobaric", "rh", "RH", "relative_humidity"),
 }
+# the units each variable may declare (its ``units`` attribute, compared without case or spaces)
+# and the factor and offset to SI: m/s, K, geopotential height (gpm), a fraction. No attribute:
+# the first (ERA5's) unit. Any other unit is refused, named: knots read as m/s had flown twice
+# the wind, silently.
+_SPEED = ((("ms**-1", "m/s", "ms-1", "m.s-1", "meters/second", "metre/second", "meterspersecond"), 1.0, 0.0),
+          (("knots", "knot", "kt", "kts"), 1852.0 / 3600.0, 0.0),
+          (("kmh**-1", "km/h", "kmh-1", "kph", "km.h-1"), 1.0 / 3.6, 0.0))
+_UNITS = {
+    "u": _SPEED, "v": _SPEED,
+    "t": ((("k", "kelvin", "degk", "degreesk"), 1.0, 0.0),
+          (("degc", "°c", "c", "celsius", "degree_celsius", "degreesc"), 1.0, 273.15)),
+    "z": ((("m**2s**-2", "m2s-2", "m^2/s^2", "m2/s2", "m^2s^-2"), 1.0 / G0_MPS2, 0.0),  # geopotential
+          (("gpm", "m"), 1.0, 0.0)),  # (a geopotential height stored under z)
+    "gh": ((("gpm", "m", "geopotentialmeters"), 1.0, 0.0),
+           (("m**2s**-2", "m2s-2", "m^2/s^2", "m2/s2"), 1.0 / G0_MPS2, 0.0)),
+    "r": ((("%", "percent", "pct"), 0.01, 0.0),
+          (("1", "fraction", "0-1", "(0-1)", "dimensionless"), 1.0, 0.0)),
+}
+
+
+def _to_si(path: Path, ds, key: str, name: str, values: np.ndarray) -> np.ndarray:
+    """``values`` of variable ``name`` (ERA5 short name ``key``) in SI, by its units attribute."""
+    raw = str(ds[name].attrs.get("units", "")).strip()
+    given = raw.lower().replace(" ", "")
+    choices = _UNITS[key]
+    if not given:
+        _, factor, offset = choices[0]
+        return values * factor + offset
+    for spellings, factor, offset in choices:
+        if given in spellings:
+            return values * factor + offset
+    accepted = ", ".join(repr(spellings[0]) for spellings, _, _ in choices)
+    raise FormatError(str(path), None, f"variable {name}: units {raw!r} not understood (expected "
+                      f"{accepted})")
+
+
 _TIME = ("valid_time", "time", "time1", "time2")
 _LEVEL = ("pressure_level", "level", "isobaric", "isobaric1", "isobaric2", "plev", "lev")
 _LAT = ("latitude", "lat")
@@ -129,12 +166,12 @@ def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
             block = block[:, None]
         return np.einsum("tmlab,a,b->tml", block, np.array(lw), np.array(ow))
 
-    u, v, t = field("u"), field("v"), field("t")
-    if var["z"] is not None:
-        h_geo = field("z") / G0_MPS2  # geopotential (m^2/s^2) → geopotential height
-    else:
-        h_geo = field("gh")
-    rh = field("r") * 0.01 if var["r"] is not None else np.full(t.shape, np.nan)
+    def si(key: str) -> np.ndarray:
+        return _to_si(path, ds, key, var[key], field(key))
+
+    u, v, t = si("u"), si("v"), si("t")
+    h_geo = si("z") if var["z"] is not None else si("gh")  # geopotential height (gpm)
+    rh = si("r") if var["r"] is not None else np.full(t.shape, np.nan)
     levels = np.asarray(ds[ldim].values, float)
     units = str(ds[ldim].attrs.get("units", "")).strip()
     level_pa = levels if units == "Pa" or (not units and levels.max() > 2000.0) else levels * 100.0
