@@ -194,6 +194,27 @@ def test_absurd_weather_values_are_refused_naming_them(tmp_path):
     assert read_forecast(wk.write_json(tmp_path / "ok.json", wk.open_meteo(wk.hours(), speed_mps=90.0)))
 
 
+def test_pressure_that_does_not_fall_with_height_is_refused(tmp_path):
+    # a geopotential height in feet (500 hPa at 1700 "m", under the 600 hPa level), a surface
+    # pressure of 500 hPa under a 700 hPa level, a sounding whose pressure rises: unit slips
+    # that had flown (one put the pad at 14.7 kPa)
+    from srtfs.formats import read_sounding
+
+    data = wk.open_meteo(wk.hours())
+    data["hourly"]["geopotential_height_500hPa"] = [1700.0] * 6
+    with pytest.raises(FormatError, match=r"member 0: the 500 hPa level lies at 1700 m, not above the 600 hPa"):
+        read_forecast(wk.write_json(tmp_path / "feet.json", data))
+    data = wk.open_meteo(wk.hours(), surface_elevation=1500.0)
+    data["hourly"]["surface_pressure"] = [500.0] * 6
+    with pytest.raises(FormatError, match=r"the surface pressure 500 hPa at 1500 m is not above the 700 hPa level"):
+        read_forecast(wk.write_json(tmp_path / "surface.json", data))
+    sounding = tmp_path / "s.csv"
+    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+                        "1000,91000,10,3,270\n1500,91500,8,8,270\n", encoding="utf-8")
+    with pytest.raises(FormatError, match=r"s.csv:3: pressure 91500 Pa at 1500 m is not below the 91000 Pa"):
+        read_sounding(sounding)
+
+
 def test_era5_netcdf_bilinear(tmp_path):
     pytest.importorskip("xarray")
     times = np.array(wk.hours(), dtype="datetime64[m]")

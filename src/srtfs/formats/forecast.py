@@ -37,6 +37,9 @@ from srtfs.formats.sounding import Sounding, check_plausible
 # the standard profile are a few kelvin and shrink with height).
 BLEND_DEPTH_M = 5000.0
 BLEND_STEP_M = 1000.0
+# A pressure level above the ground may not hold more than the surface pressure, give or take
+# this factor (1 %, ≈ 80 m of height: the model's ground and the file's elevation may differ).
+SURFACE_SLACK = 1.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -79,6 +82,35 @@ class Forecast:
         for name, values in (("pressure", self.pressure_pa), ("temperature", self.temperature_k),
                              ("wind speed", np.hypot(self.wind_east_mps, self.wind_north_mps))):
             check_plausible(self.source, name, values, where=self._level)
+        self._check_pressure_falls()
+
+    def _check_pressure_falls(self) -> None:
+        """Pressure falls with height at every time and member: a level above another at a higher
+        pressure, or a surface pressure below a level above the ground, is a unit slip (a height
+        in feet, a pressure in hPa) that would fly nonsense air."""
+        order = np.argsort(-self.pressure_pa, axis=-1, kind="stable")
+        height = np.take_along_axis(self.height_m, order, axis=-1)
+        pressure = np.take_along_axis(self.pressure_pa, order, axis=-1)
+        for t, m in np.ndindex(height.shape[:2]):
+            ok = np.isfinite(height[t, m]) & np.isfinite(pressure[t, m])
+            h, p = height[t, m][ok], pressure[t, m][ok]
+            bad = np.flatnonzero(np.diff(h) <= 0.0)
+            if bad.size:
+                k = int(bad[0])
+                raise FormatError(self.source, None, f"{format_time(self.times[t])}, member "
+                                  f"{int(self.members[m])}: the {p[k + 1] / 100.0:g} hPa level lies at "
+                                  f"{h[k + 1]:.0f} m, not above the {p[k] / 100.0:g} hPa level at {h[k]:.0f} m: "
+                                  "pressure must fall with height (a height or pressure in the wrong unit?)")
+            if self.surface is None:
+                continue
+            ps = float(self.surface.pressure_pa[t, m])
+            above = (h > self.surface.elevation_m) & (p >= ps * SURFACE_SLACK)
+            if np.isfinite(ps) and above.any():
+                k = int(np.flatnonzero(above)[0])
+                raise FormatError(self.source, None, f"{format_time(self.times[t])}, member "
+                                  f"{int(self.members[m])}: the surface pressure {ps / 100.0:g} hPa at "
+                                  f"{self.surface.elevation_m:.0f} m is not above the {p[k] / 100.0:g} hPa "
+                                  f"level at {h[k]:.0f} m: pressure must fall with height")
 
     def _level(self, flat: int) -> str:
         """'2026-06-20T13:00Z, member 0, 700 hPa: ' of a (time, member, level) value's flat index."""

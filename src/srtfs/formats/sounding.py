@@ -198,6 +198,12 @@ def _finish(path, numbers, height, pressure, temperature, dewpoint, speed, direc
     for name, values in (("pressure", pressure), ("temperature", temperature), ("temperature", dewpoint),
                          ("wind speed", speed)):
         check_plausible(str(path), name, values, lambda i: numbers[i])
+    rises = np.flatnonzero(np.diff(np.asarray(pressure, float)) >= 0.0)
+    if rises.size:  # (levels come sorted by height)
+        i = int(rises[0]) + 1
+        raise FormatError(str(path), numbers[i], f"pressure {pressure[i]:g} Pa at {height[i]:g} m is not below "
+                          f"the {pressure[i - 1]:g} Pa at {height[i - 1]:g} m beneath it: pressure must fall "
+                          "with height")
     low = np.flatnonzero((np.asarray(height) < LOW_HEIGHT_M) & (np.asarray(pressure) < LOW_PRESSURE_PA))
     if low.size:  # (US 1976: 26.4 kPa at 10 km; a hPa column read as Pa gives about 1 kPa there)
         i = int(low[0])
