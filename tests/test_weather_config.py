@@ -305,3 +305,14 @@ def test_wind_levels_all_below_the_pad_are_noted(tmp_path):
                             "the highest, 8 m/s,") for n in cfg.notes), cfg.notes
     above = {"reference": "msl", "table": [["100 m", "5 m/s", "90 deg"], ["2000 m", "8 m/s", "90 deg"]]}
     assert not [n for n in _load(tmp_path, _tiny(wind={"levels": above})).notes if "below the pad" in n]
+
+
+def test_weather_that_starts_well_above_the_pad_is_noted(tmp_path):
+    # tiny.yaml's pad is at 1500 m MSL; a forecast whose ground is at 2500 m (its levels below
+    # it dropped) leaves the first kilometre of air to extrapolation: said once; one whose
+    # ground is the pad's says nothing
+    high = _forecast_cfg(tmp_path, surface_elevation=2500.0)
+    assert any(n.startswith("atmosphere: the lowest level of") and "lies 1000 m above the pad" in n
+               for n in high.notes), high.notes
+    level = _forecast_cfg(tmp_path, name="level.json", surface_elevation=1500.0)
+    assert not [n for n in level.notes if "above the pad" in n], level.notes

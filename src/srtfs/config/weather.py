@@ -10,6 +10,7 @@ whole :class:`srtfs.formats.Forecast`; for one launch time and one member its pr
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -160,3 +161,28 @@ def attach_weather(cfg, source: str | None, previous=None) -> None:
     weather_notes(cfg)
     attach_levels(cfg, source)
     attach_forecast(cfg, source, previous)
+    _high_weather_note(cfg)
+
+
+HIGH_WEATHER_M = 100.0  # a weather file's lowest level this far above the pad is noted
+
+
+def _high_weather_note(cfg) -> None:
+    """A sounding or forecast whose lowest level lies well above the pad: the air and wind
+    below it, the flight's first metres, are extrapolated from that level."""
+    atm = cfg.atmosphere
+    fc, snd = atm.forecast_data, atm.sounding_data
+    if fc is not None:
+        heights = np.asarray(fc.height_m, float)
+        lowest = float(np.nanmin(heights)) if np.isfinite(heights).any() else math.nan
+        if fc.surface is not None and np.isfinite(np.asarray(fc.surface.pressure_pa, float)).any():
+            lowest = float(fc.surface.elevation_m)  # (the levels below its ground are dropped)
+    elif snd is not None:
+        lowest = float(np.asarray(snd.height_m, float)[0])
+    else:
+        return
+    gap = lowest - cfg.site.elevation
+    if gap > HIGH_WEATHER_M:
+        cfg._notes.append(f"atmosphere: the lowest level of {atm.sounding or atm.file} lies {gap:.0f} m above "
+                          f"the pad (at {lowest:.0f} m, the pad at {cfg.site.elevation:g} m): the air and wind "
+                          "below it are extrapolated from it")
