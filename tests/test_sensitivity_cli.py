@@ -342,3 +342,16 @@ def test_an_input_whose_changes_all_failed_has_no_sobol_index(tmp_path):
     assert entry["unmoved"] == [flag] and entry["inputs"][flag]["sobol_total"] is None
     assert entry["inputs"]["wind.direction"]["sobol_total"] is not None
     assert any(n.startswith(f"{flag}: every base sample in which the design changed it") for n in out["notes"])
+
+
+def test_a_sobol_store_of_too_few_base_samples_says_so(tmp_path):
+    # 4 inputs (+2) x 2 base samples = 12 flights: too few for the estimators (4 at least), so
+    # the shares are SRC² and a note says why; 5 base samples give rough indices, noted too
+    few = srtfs.open_results(run(tiny("sobol"), tmp_path / "few.h5", flights=12, workers=1))
+    out = sensitivity(few, ["apogee_agl_m"])
+    entry = out["targets"]["apogee_agl_m"]
+    assert entry["base_samples_used"] == 2 and entry["inputs"]["rocket.dry_mass"]["sobol_first"] is None
+    assert any("2 usable base sample(s), too few for Sobol indices" in n for n in out["notes"]), out["notes"]
+    some = srtfs.open_results(run(tiny("sobol"), tmp_path / "some.h5", flights=30, workers=1))
+    notes = sensitivity(some, ["apogee_agl_m"])["notes"]
+    assert any("Sobol indices from 5 base samples are rough" in n for n in notes), notes

@@ -95,6 +95,10 @@ def _random_sources(results) -> list[str]:
     return [NOISE_PREFIX + path for path in sorted(unc.get("noise") or {})] + ([GUSTS] if gusty else [])
 
 
+MIN_BASE_SAMPLES = 4  # fewer usable base samples give no Sobol indices (SALib's estimators need them)
+ROUGH_BASE_SAMPLES = 64  # below this the indices are noted as rough (their intervals are wide)
+
+
 def _entry(src_i=None, share=None, first=None, total=None) -> dict:
     out = {"src": src_i, "share": share, "sobol_first": None, "sobol_total": None}
     if first is not None:
@@ -112,7 +116,7 @@ def _sobol_target(results, names, y, ok, level, resamples, seed):
     d = len(names)
     rows = y.reshape(d + 2, base).T  # (N, D+2): A, AB_1..AB_D, B of each base sample
     good = np.all(ok.reshape(d + 2, base).T & np.isfinite(rows), axis=1)
-    if good.sum() < 4 or no_spread(rows[good]):
+    if good.sum() < MIN_BASE_SAMPLES or no_spread(rows[good]):
         return None, int(good.sum()), []
     indices = sobol_indices(names, rows[good].reshape(-1), level, resamples, seed)
     unmoved = []
@@ -147,6 +151,7 @@ def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> d
     names = json.loads(results.attrs["design_inputs"]) if sobol else None
     sources = [n for n in names if is_source(n) or n == NOISE_INPUT] if sobol else \
         _random_sources(results)
+    rough = []
     out = {"flights": int(np.sum(results.flown)), "design": results.design, "level": level,  # flown ones
            "base_samples": int(results.attrs["design_base_samples"]) if sobol else None,
            "targets": {}, "notes": []}
@@ -174,7 +179,13 @@ def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> d
             s = indices.get(name) if indices else None
             entry["inputs"][name] = _entry(None, s[0], s[:2], s[2:]) if s else _entry()
         out["targets"][target] = entry
-    out["notes"] = _notes(out, bool(sources), sobol, NOISE_INPUT in sources)
+        if sobol and indices is None and used < MIN_BASE_SAMPLES:
+            rough.append(f"{target}: {used} usable base sample(s), too few for Sobol indices (at least "
+                         f"{MIN_BASE_SAMPLES}); its shares are SRC² of the regression instead")
+        elif sobol and used < ROUGH_BASE_SAMPLES:
+            rough.append(f"{target}: Sobol indices from {used} base samples are rough (their "
+                         f"intervals say how rough; {ROUGH_BASE_SAMPLES} or more settle them)")
+    out["notes"] = _notes(out, bool(sources), sobol, NOISE_INPUT in sources) + rough
     return out
 
 
