@@ -192,6 +192,10 @@ def test_absurd_weather_values_are_refused_naming_them(tmp_path):
     with pytest.raises(FormatError, match=r"levels.csv:3: speed 463 m/s is implausible"):
         read_wind_levels(levels)
     assert read_forecast(wk.write_json(tmp_path / "ok.json", wk.open_meteo(wk.hours(), speed_mps=90.0)))
+    for rh, words in ((1.5, "got 150.0 %"), (-0.1, "got -10.0 %")):  # a fraction's slip, a sign's
+        with pytest.raises(FormatError, match=f"relative_humidity_1000hPa: a relative humidity lies within "
+                                              f"0-105 %, {words}"):
+            read_forecast(wk.write_json(tmp_path / "rh.json", wk.open_meteo(wk.hours(), rh=rh)))
 
 
 def test_pressure_that_does_not_fall_with_height_is_refused(tmp_path):

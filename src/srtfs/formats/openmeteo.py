@@ -104,6 +104,11 @@ def _times(path: Path, data: dict) -> np.ndarray:
     return times
 
 
+# Above this a humidity is a slip (a fraction read as %, a misplaced column); up to it, the few
+# per cent a model reports over saturation are clipped to saturation as before.
+MAX_RELATIVE_HUMIDITY = 1.05
+
+
 def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
     raw = data["hourly"][name]
     if not isinstance(raw, list) or len(raw) != n:
@@ -121,6 +126,11 @@ def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
     if kind == "wind_speed" and np.any(values < 0.0):  # (a negative speed would turn the wind about)
         raise FormatError(str(path), None, f"hourly.{name}: a wind speed must not be negative, got "
                           f"{raw[int(np.flatnonzero(values < 0.0)[0])]} {unit}")
+    if kind == "relative_humidity":  # (clipped to saturation, or a dew point of -115 °C, silently)
+        outside = np.flatnonzero((values < 0.0) | (values > MAX_RELATIVE_HUMIDITY))
+        if outside.size:
+            raise FormatError(str(path), None, f"hourly.{name}: a relative humidity lies within "
+                              f"0-{100 * MAX_RELATIVE_HUMIDITY:g} %, got {raw[int(outside[0])]} {unit}")
     return values
 
 
