@@ -221,6 +221,10 @@ def test_weather_command(tmp_path, capsys):
                         "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")
     assert main(["weather", str(sounding)]) == 0
     assert "sounding" in capsys.readouterr().out
+    for option in (["--member", "2"], ["--time", "2026-06-20T12:00Z"], ["--at", "40,-105"]):
+        assert main(["weather", str(sounding), *option]) == 2  # (ignored, silently, before)
+        err = capsys.readouterr().err
+        assert f"{option[0]}: " in err and "is a sounding, one profile" in err, err
 
 
 def test_model_inferred_from_the_file(tmp_path):

@@ -65,6 +65,14 @@ def weather(
         file, config_time, config_member, lat0, lon0 = _from_config(file)
         lat, lon = (lat0, lon0) if lat is None else (lat, lon)
     output_file(out, "-o", inputs=[given, file], overwrite=overwrite)  # before the report: nothing is lost
+    from srtfs.formats.forecast import is_forecast_file
+
+    if file.is_file() and not is_forecast_file(file):  # a sounding: one profile, at no time, of no member
+        extra = [opt for opt, value in (("--time", time), ("--member", member), ("--at", at))
+                 if value is not None]
+        if extra:
+            raise InputError(f"{' and '.join(extra)}: {file} is a sounding, one profile; those options "
+                             "choose within a forecast")
     if time is not None:
         from srtfs.formats.forecast import utc_time
 
