@@ -114,6 +114,22 @@ def test_ensemble_members(tmp_path):
         fc.profile("2026-06-20T01:00Z", 7)
 
 
+def test_a_calm_ensemble_has_no_direction(tmp_path):
+    # three members, all calm: a direction of zero wind is undefined (it had read "from 0" with
+    # a spread of 220 deg, beyond the documented +-180)
+    from srtfs.analysis.weather import weather_report
+
+    wk.write_json(tmp_path / "calm.json", wk.open_meteo(wk.hours(), members=range(3), speed_mps=0.0))
+    report = weather_report(tmp_path / "calm.json", "2026-06-20T01:00Z", 0, None, None)
+    spread = report["spread"]
+    assert all(np.isnan(v) for v in spread["direction_std_deg"]), spread["direction_std_deg"]
+    assert all(np.isnan(v) for v in spread["direction_of_mean_deg"])
+    assert all(level["direction_deg"] is None for level in report["levels"])
+    windy = weather_report(_om(tmp_path, "w.json", members=range(3), member_speed=lambda m: 2.0 + m,
+                               speed_unit="m/s").source, "2026-06-20T01:00Z", 0, None, None)
+    np.testing.assert_allclose(windy["spread"]["direction_std_deg"], 0.0, atol=1e-9)  # all from 90 deg
+
+
 def test_bad_open_meteo_files(tmp_path):
     data = wk.open_meteo(wk.hours(), members=range(3), drop=("temperature_500hPa_member02",))
     with pytest.raises(FormatError, match="lacks the variable temperature_500hPa_member02"):

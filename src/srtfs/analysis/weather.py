@@ -26,10 +26,13 @@ def _num(x) -> float | None:
     return x if math.isfinite(x) else None
 
 
+CALM_MPS = 1e-6  # a wind this slow has no direction
+
+
 def _levels(s: Sounding) -> list[dict]:
     return [
         {"height_msl_m": _num(h), "pressure_pa": _num(p), "temperature_k": _num(t),
-         "dewpoint_k": _num(d), "speed_mps": _num(u), "direction_deg": _num(a)}
+         "dewpoint_k": _num(d), "speed_mps": _num(u), "direction_deg": _num(a) if u > CALM_MPS else None}
         for h, p, t, d, u, a in zip(s.height_m, s.pressure_pa, s.temperature_k, s.dewpoint_k,
                                     s.wind_speed_mps, s.wind_direction_deg, strict=True)
     ]
@@ -46,10 +49,15 @@ def _spread(profiles: list[Sounding], heights: np.ndarray) -> dict:
     east, north = np.array(east), np.array(north)
     speed = np.hypot(east, north)
     me, mn = east.mean(axis=0), north.mean(axis=0)
-    mean_dir = np.degrees(np.arctan2(-me, -mn)) % 360.0
-    dirs = np.degrees(np.arctan2(-east, -north)) % 360.0
+    # a calm wind has no direction: null, and out of the spread (it had read as "from 0")
+    mean_dir = np.where(np.hypot(me, mn) > CALM_MPS, np.degrees(np.arctan2(-me, -mn)) % 360.0, np.nan)
+    dirs = np.where(speed > CALM_MPS, np.degrees(np.arctan2(-east, -north)) % 360.0, np.nan)
     dev = (dirs - mean_dir + 180.0) % 360.0 - 180.0
     ddof = 1 if len(profiles) > 1 else 0
+    counted = np.isfinite(dev).sum(axis=0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dir_std = np.where(counted > ddof, np.sqrt(np.nansum(dev**2, axis=0) / np.maximum(1, counted - ddof)),
+                           np.nan)
     return {
         "height_msl_m": heights.tolist(),
         "speed_mean_mps": speed.mean(axis=0).tolist(),
@@ -57,7 +65,7 @@ def _spread(profiles: list[Sounding], heights: np.ndarray) -> dict:
         "speed_min_mps": speed.min(axis=0).tolist(),
         "speed_max_mps": speed.max(axis=0).tolist(),
         "direction_of_mean_deg": mean_dir.tolist(),
-        "direction_std_deg": np.sqrt((dev**2).sum(axis=0) / max(1, len(profiles) - ddof)).tolist(),
+        "direction_std_deg": dir_std.tolist(),
         "members": {
             "speed_mps": speed.tolist(),
             "direction_deg": dirs.tolist(),

@@ -15,7 +15,7 @@ MEMBER_LINES_MAX = 60  # ensemble members drawn as thin lines (the band uses all
 
 
 def _f(value, fmt: str) -> str:
-    return "—" if value is None else format(value, fmt)
+    return "—" if value is None or value != value else format(value, fmt)  # (None, NaN: no value)
 
 
 def weather_table(report: dict) -> Table:
@@ -41,7 +41,7 @@ def weather_table(report: dict) -> Table:
                _f(lev["speed_mps"], ".1f"), _f(lev["direction_deg"], ".0f")]
         if spread:
             row += [f"{spread['speed_min_mps'][i]:.1f}–{spread['speed_max_mps'][i]:.1f}",
-                    f"{spread['direction_std_deg'][i]:.0f}"]
+                    _f(spread["direction_std_deg"][i], ".0f")]
         table.add_row(*row)
     return table
 
@@ -79,7 +79,7 @@ def weather_figure(report: dict, path) -> pathlib.Path:
         ax_t.plot(dew - CELSIUS_K, h, color="#2171b5", label="dew point")
     ax_t.set(xlabel="[°C]", title="temperature")
     ax_t.legend(loc="best", fontsize=8)
-    rad = np.radians(direction)
+    rad = np.radians(np.nan_to_num(direction))  # (a calm level has no direction, and no components)
     east, north = -speed * np.sin(rad), -speed * np.cos(rad)
     points = ax_h.scatter(east, north, c=h, cmap="viridis", s=14, zorder=3)
     ax_h.plot(east, north, color="#08306b", lw=1)
