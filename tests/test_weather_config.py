@@ -215,7 +215,7 @@ def test_weather_command(tmp_path, capsys):
     broken["latitude"] = "forty"
     wk.write_json(tmp_path / "broken.json", broken)  # the file's fault, not --time's
     assert main(["weather", str(tmp_path / "broken.json"), "--time", "2026-06-20T01:30Z"]) == 2
-    assert "broken.json: cannot be read as an Open-Meteo response" in capsys.readouterr().err
+    assert "broken.json: latitude: expected a number of degrees, got 'forty'" in capsys.readouterr().err
     sounding = tmp_path / "s.csv"
     sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
                         "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")

@@ -181,10 +181,17 @@ def read_open_meteo(path: str | Path) -> Forecast:
         times=times, members=np.array(members, dtype=int), height_m=height, pressure_pa=pressure,
         temperature_k=arrays["temperature"], relative_humidity=arrays["relative_humidity"],
         wind_east_mps=east, wind_north_mps=north, source=str(path),
-        latitude_deg=float(data.get("latitude", math.nan)),
-        longitude_deg=float(data.get("longitude", math.nan)),
+        latitude_deg=_degrees(path, data, "latitude"), longitude_deg=_degrees(path, data, "longitude"),
         surface=_surface(path, data, surface, members, n),
     )
+
+
+def _degrees(path, data: dict, key: str) -> float:
+    """The response's ``latitude`` or ``longitude`` (NaN when absent), a number or refused."""
+    value = data.get(key, math.nan)
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise FormatError(str(path), None, f"{key}: expected a number of degrees, got {value!r}")
+    return float(value)
 
 
 def _surface(path, data, names, members, n) -> Surface | None:
