@@ -153,7 +153,7 @@ def test_bad_open_meteo_files(tmp_path):
             ("one_time.json", lambda d: d["hourly"].update(time="2026-06-20T00:00"), "expected a list of times"),
             ("list_unit.json", lambda d: d["hourly_units"].update(wind_speed_850hPa=["km/h"]),
              "cannot be read as an Open-Meteo response"),
-            ("text_latitude.json", lambda d: d.update(latitude="forty"), "cannot be read as an Open-Meteo")):
+            ("text_latitude.json", lambda d: d.update(latitude="forty"), "latitude: expected a number of degrees, got .forty.")):
         data = wk.open_meteo(wk.hours())
         data.setdefault("hourly_units", {})
         change(data)
