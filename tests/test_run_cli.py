@@ -210,7 +210,8 @@ def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
     capsys.readouterr()
     assert main(["run", str(path), "-o", str(tmp_path / "f.h5"), "--flights", "2", "-q", "--workers", "1"]) == 1
     err = " ".join(capsys.readouterr().err.split())
-    assert "ignition failed" in err and "burning" not in err and "motor burned" not in err, err
+    assert "every flight failed (2 upper stage not ignited" in err, err  # (its altitude inhibit, at 1 s)
+    assert "still burning" not in err and "motor burned" not in err, err
 
 
 def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
