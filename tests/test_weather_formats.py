@@ -177,10 +177,20 @@ def test_bad_open_meteo_files(tmp_path):
         np.testing.assert_array_equal(times, reference, err_msg=mark)
 
 
+def _refused_sounding(tmp_path, rows: str, words: str) -> None:
+    """A CSV sounding of ``rows`` under the standard header is refused with ``words``."""
+    from srtfs.formats import read_sounding
+
+    sounding = tmp_path / "s.csv"
+    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n" + rows,
+                        encoding="utf-8")
+    with pytest.raises(FormatError, match=words):
+        read_sounding(sounding)
+
+
 def test_absurd_weather_values_are_refused_naming_them(tmp_path):
     # a typing or unit slip (1e9 °C, a negative speed, 900 m/s) is refused, naming the level;
     # the bounds (100–400 K, ≤ 120 kPa, ≤ 200 m/s) are far outside the Earth's atmosphere
-    from srtfs.formats import read_sounding
 
     data = wk.open_meteo(wk.hours())
     data["hourly"]["temperature_700hPa"] = [1e9] * 6
@@ -193,15 +203,10 @@ def test_absurd_weather_values_are_refused_naming_them(tmp_path):
     data = wk.open_meteo(wk.hours(), speed_mps=900.0)
     with pytest.raises(FormatError, match="wind speed 900 m/s lies outside"):
         read_forecast(wk.write_json(tmp_path / "fast.json", data))
-    sounding = tmp_path / "s.csv"
-    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
-                        "400,96000,10,3,270\n1000,89900,1e9,8,360\n", encoding="utf-8")
-    with pytest.raises(FormatError, match=r"s.csv:3: temperature 1e\+09 K lies outside"):
-        read_sounding(sounding)
-    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
-                        "1619,838,10,3,270\n3000,700,1,8,360\n", encoding="utf-8")  # hPa in the Pa column
-    with pytest.raises(FormatError, match=r"s.csv:2: pressure 838 Pa at 1619 m is implausible below 10 km"):
-        read_sounding(sounding)
+    _refused_sounding(tmp_path, "400,96000,10,3,270\n1000,89900,1e9,8,360\n",
+                      r"s.csv:3: temperature 1e\+09 K lies outside")
+    _refused_sounding(tmp_path, "1619,838,10,3,270\n3000,700,1,8,360\n",  # hPa in the Pa column
+                      r"s.csv:2: pressure 838 Pa at 1619 m is implausible below 10 km")
     levels = tmp_path / "levels.csv"
     levels.write_text("altitude_m,speed_kt,direction_deg,turbulence_intensity\n0,10,270,0.1\n3000,900,270,0.1\n",
                       encoding="utf-8")
@@ -218,7 +223,6 @@ def test_pressure_that_does_not_fall_with_height_is_refused(tmp_path):
     # a geopotential height in feet (500 hPa at 1700 "m", under the 600 hPa level), a surface
     # pressure of 500 hPa under a 700 hPa level, a sounding whose pressure rises: unit slips
     # that had flown (one put the pad at 14.7 kPa)
-    from srtfs.formats import read_sounding
 
     data = wk.open_meteo(wk.hours())
     data["hourly"]["geopotential_height_500hPa"] = [1700.0] * 6
@@ -228,11 +232,8 @@ def test_pressure_that_does_not_fall_with_height_is_refused(tmp_path):
     data["hourly"]["surface_pressure"] = [500.0] * 6
     with pytest.raises(FormatError, match=r"the surface pressure 500 hPa at 1500 m is not above the 700 hPa level"):
         read_forecast(wk.write_json(tmp_path / "surface.json", data))
-    sounding = tmp_path / "s.csv"
-    sounding.write_text("height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
-                        "1000,91000,10,3,270\n1500,91500,8,8,270\n", encoding="utf-8")
-    with pytest.raises(FormatError, match=r"s.csv:3: pressure 91500 Pa at 1500 m is not below the 91000 Pa"):
-        read_sounding(sounding)
+    _refused_sounding(tmp_path, "1000,91000,10,3,270\n1500,91500,8,8,270\n",
+                      r"s.csv:3: pressure 91500 Pa at 1500 m is not below the 91000 Pa")
 
 
 def test_era5_netcdf_bilinear(tmp_path):
