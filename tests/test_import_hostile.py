@@ -53,6 +53,8 @@ def _import(path, out, capsys, *extra) -> tuple[int, str]:
     ("<deploydelay>0.5</deploydelay>", "<deploydelay>half</deploydelay>", "<deploydelay> 'half' is not a number"),
     ("<delay>4.0</delay>", "<delay>P</delay>", "motor <delay> 'P': seconds, or 'none' for a plugged motor"),
     ("<delay>4.0</delay>", "<delay>NaN</delay>", "<motor delay> 'NaN' is not a finite number"),
+    ("<length>0.2</length>", "<length>0</length>",  # (an internal error of the drag build-up)
+     "nosecone 'Nose': <length> 0 m: a nose cone needs a length above 0"),
     ("<ignitionevent>automatic</ignitionevent>", "<ignitionevent>whenever</ignitionevent>",
      "<ignitionevent> 'whenever' is none of OpenRocket's (automatic, launch, ejectioncharge, burnout, never)"),
 ])

@@ -176,7 +176,9 @@ def _validate(staged: Path, design_path: Path) -> None:
     try:
         load_config(staged)
     except SrtfsError as exc:
+        # the staging folder is gone once refused: its files by their place in the import
         text = str(exc).replace(f"{staged}: ", "").replace(str(staged), staged.name)
+        text = text.replace(f"{staged.parent}{os.sep}", "")
         raise DesignError(f"{design_path}: its values make no valid config: {text}") from None
 
 

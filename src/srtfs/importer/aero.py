@@ -84,6 +84,8 @@ def _nose(node: Placed, notes: list[str]) -> dict:
     shape = shape_of(part)
     param = part.number("shapeparameter")
     out = {"length": part.number("length")}
+    if not out["length"] > 0.0:  # (the drag build-up and Barrowman need a nose to measure)
+        raise part.refuse(f"<length> {out['length']:g} m: a nose cone needs a length above 0")
     if shape == "haack":
         out["shape"] = "von_karman" if param < 1e-6 else "haack"
         if param >= 1e-6:
