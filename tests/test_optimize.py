@@ -387,3 +387,13 @@ def test_newton_steps_into_pointings_that_lose_flights_stop_and_the_refinement_g
     # 300 m is the nearest a pointing that loses nothing lands; the grid's best was 500 m off
     assert 300.0 - 1e-6 <= result["target_distance_m"] < 450.0
     assert result["refine"]["evaluations"] > 2
+
+
+def test_a_best_pointing_farther_than_the_config_s_says_farther():
+    # the config's own pointing outside the range searched can land nearer: "-1,362 m closer" before
+    from srtfs.cli.plan import _verdict
+
+    result = {"objective": "target", "target_distance_m": 1907.0, "baseline": {"target_distance_m": 545.0}}
+    assert _verdict(result) == "lands 1,907 m from the target, 1,362 m farther than the config's pointing (545 m)"
+    result["target_distance_m"] = 100.0
+    assert _verdict(result) == "lands 100 m from the target, 445 m closer than the config's pointing (545 m)"

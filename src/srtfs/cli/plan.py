@@ -255,8 +255,9 @@ def _verdict(result: dict) -> str:
             return (f"{whose} clears the hazards by {best:,.0f} m{_worst(result, kind)} (config's pointing: "
                     f"{base:,.0f} m{_worst(result['baseline'], kind)}; negative means overlap)")
     if kind == "target":
-        return (f"lands {best:,.0f} m from the target, {base - best:,.0f} m closer than the "
-                f"config's pointing ({base:,.0f} m)")
+        nearer = f"{base - best:,.0f} m closer than" if best <= base else \
+            f"{best - base:,.0f} m farther than"  # (the config's pointing outside the range searched)
+        return f"lands {best:,.0f} m from the target, {nearer} the config's pointing ({base:,.0f} m)"
     if kind == "keep_in":
         where = "inside the zone" if best == 0 else f"{best:,.0f} m outside the zone"
         return (f"CEP99 ring {where} (config's pointing: {base:,.0f} m outside); "
