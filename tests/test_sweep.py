@@ -385,3 +385,14 @@ def test_a_reader_given_the_sweep_file_points_to_its_point_stores(tmp_path, caps
     assert main(["stats", str(path)]) == 2
     err = " ".join(capsys.readouterr().err.split())
     assert "wind.h5: a sweep's summary, not a results store: each point's store is in wind_points/" in err, err
+
+
+def test_a_key_that_moves_no_point_is_found():
+    # points differing in fins.thickness alone summarise alike: it moved nothing; wind.speed did
+    base = {"flights": 4, "succeeded": 4}
+    points = [{"vary": {"t": t, "w": w}, **base, "apogee": 100.0 + w} for t in (1.0, 2.0) for w in (2.0, 4.0)]
+    assert sweep.unmoved_keys({"points": points}) == ["t"]
+    points[0]["apogee"] += 1e-9  # any change at all: moved
+    assert sweep.unmoved_keys({"points": points}) == []
+    single = [{"vary": {"t": 1.0}, **base, "apogee": 1.0}]  # one value: nothing to say
+    assert sweep.unmoved_keys({"points": single}) == []

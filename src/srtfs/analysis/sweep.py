@@ -202,6 +202,28 @@ def point_summary(results, vary_point: dict[str, float]) -> dict:
     return out
 
 
+def unmoved_keys(result: dict) -> list[str]:
+    """The --vary keys whose values changed no point's results: every two points that differ
+    in that key alone summarise alike, to the bit (each point flies the same seeds), such as
+    a fin thickness where a CD table gives the drag. A key given a single value is left out."""
+    points = result["points"]
+    keys = list(points[0]["vary"]) if points else []
+
+    def summary(p: dict) -> str:
+        return json.dumps({k: v for k, v in p.items() if k != "vary"}, sort_keys=True, default=str)
+
+    out = []
+    for key in keys:
+        groups: dict[str, set] = {}
+        for p in points:
+            rest = json.dumps({k: v for k, v in p["vary"].items() if k != key}, sort_keys=True)
+            groups.setdefault(rest, set()).add((p["vary"][key], summary(p)))
+        moved = [len({v for v, _ in g}) > 1 for g in groups.values()]
+        if any(moved) and all(len({s for _, s in g}) == 1 for g in groups.values()):
+            out.append(key)
+    return out
+
+
 def points_dir(out: Path) -> Path:
     """The folder of the per-point stores: ``SWEEP_points`` beside ``SWEEP.h5``."""
     return out.with_name(f"{out.stem}_points")

@@ -143,6 +143,12 @@ def sweep(
         result = run_sweep(cfg, grid, flights=flights, seed=seed, out=out, workers=workers,
                            on_point=progress, resume=resume, overwrite=True,  # (checked above)
                            on_note=note)
+    from srtfs.analysis.sweep import unmoved_keys
+
+    for key in unmoved_keys(result):
+        err_console.print(f"note: --vary {key}: every value gave the same results, to the bit: the key "
+                          "changes no flight of this config (a fin thickness where a CD table gives the "
+                          "drag, say)", markup=False)
     if kml is not None:
         from srtfs.render.plan_kml import sweep_kml
 
