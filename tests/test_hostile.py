@@ -40,6 +40,8 @@ USAGE = [
     (["run", TINY, "--bogus"], "srtfs run: unknown option '--bogus'"),
     (["run", TINY, "--flight", "3"], "did you mean --flights"),
     (["run", TINY, "--flights", "0"], "srtfs run: --flights: expected a number >= 1, got '0'"),
+    (["run", TINY, "--flights", "5", "--flights", "0"],  # the last one counts, and is quoted
+     "srtfs run: --flights: expected a number >= 1, got '0'"),
     (["run", TINY, "--workers", "-1"], "--workers: expected a number >= 1, got '-1'"),
     (["run", TINY, "--seed", "abc"], "--seed: expected a whole number, got 'abc'"),
     (["run", TINY, "--seed", str(2**70)], "--seed: expected a number <= 9223372036854775807"),

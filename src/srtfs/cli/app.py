@@ -146,15 +146,22 @@ def _command(exc, argv: list[str]) -> str:
     return f"{PROG} {first}" if first in names else PROG
 
 
-def _given(argv: list[str], opts: list[str]) -> str | None:
-    """The value the user gave an option (``--seed abc`` → 'abc'), when it can be found."""
+def _given(argv: list[str], opts: list[str], last: bool = False) -> str | None:
+    """The value the user gave an option (``--seed abc`` → 'abc'), when it can be found: the
+    last one given with ``last`` (an option given twice takes its last value)."""
+    found = None
     for i, arg in enumerate(argv):
         for opt in opts:
+            value = None
             if arg == opt and i + 1 < len(argv):
-                return argv[i + 1]
-            if opt.startswith("--") and arg.startswith(opt + "="):
-                return arg[len(opt) + 1:]
-    return None
+                value = argv[i + 1]
+            elif opt.startswith("--") and arg.startswith(opt + "="):
+                value = arg[len(opt) + 1:]
+            if value is not None:
+                if not last:
+                    return value
+                found = value
+    return found
 
 
 def _hint(exc) -> str:
@@ -185,7 +192,7 @@ def usage_message(exc: click_exc.UsageError, argv: list[str]) -> str:
     if isinstance(exc, click_exc.BadParameter):
         param = exc.param
         opts = list(getattr(param, "opts", []) or [])
-        given = _given(argv, opts) if opts else None
+        given = _given(argv, opts, last=not getattr(param, "multiple", False)) if opts else None
         got = f", got {given!r}" if given is not None else ""
         return f"{where}: {_hint(exc)}: {_plain(exc.message)}{got}"
     if isinstance(exc, click_exc.BadOptionUsage):
