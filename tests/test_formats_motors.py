@@ -150,6 +150,8 @@ HEADER = "X100 29 100 0 0.05 0.1 Test\n"
     [
         (HEADER + "0.1 10\n0.2 abc\n", 3, "expected two numbers 'time thrust', got '0.2 abc'"),
         (HEADER + "0.1 10\nabc\n", 3, "expected two numbers 'time thrust', got 'abc'"),
+        (HEADER + "0.1 10\n<kml " + "x" * 4000 + "\n", 3,  # (a KML written over it: 80 characters shown)
+         "got '<kml " + "x" * 75 + "...'"),
         (HEADER + "0.1 10 5\n", 2, "expected two numbers"),
         (HEADER + "0.1 10\n0.3 20\n0.2 5\n", 4, "time must increase: 0.2 after 0.3"),
         (HEADER + "0.1 10\n0.1 20\n", 3, "time must increase"),

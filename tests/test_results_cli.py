@@ -364,3 +364,27 @@ def test_an_interval_side_too_few_flights_bound_has_a_legend(tmp_path, capsys):
     big = _store(tmp_path / "many.h5", chunks=2, size=150, failed=(0, 0))
     code, out, _ = _run(capsys, "stats", big, "--ci", "95")  # 300 flights bound every side
     assert code == 0 and "too few flights to bound" not in out
+
+
+def test_a_report_never_writes_over_the_files_its_store_was_flown_from(tmp_path, capsys):
+    # kml -o CONFIG --overwrite had replaced the config with KML, and --kml MOTOR the motor file
+    import pathlib
+    import shutil
+
+    configs = pathlib.Path(__file__).resolve().parents[1] / "configs"
+    for name in ("motors", "aero"):
+        shutil.copytree(configs / name, tmp_path / name)
+    config = tmp_path / "example.yaml"
+    shutil.copy(configs / "example.yaml", config)
+    store = tmp_path / "e.h5"
+    assert main(["run", str(config), "-o", str(store), "--flights", "3", "-q", "--workers", "1"]) == 0
+    motor = tmp_path / "motors" / "N2500_example.eng"
+    before = {p: p.read_bytes() for p in (config, motor)}
+    for args in (["kml", str(store), "-o", str(config), "--overwrite"],
+                 ["cep", str(store), "--kml", str(motor), "--overwrite"],
+                 ["stats", str(store), "--history", "altitude_agl_m", "--plot", str(config), "--overwrite"]):
+        capsys.readouterr()
+        assert main(args) == 2, args
+        assert "is an input of this command" in capsys.readouterr().err
+    assert {p: p.read_bytes() for p in (config, motor)} == before
+    assert open_results(store).attrs["config_file"] == str(config.resolve())

@@ -189,6 +189,8 @@ def _open_new(cfg: Config | None, out: Path, flights, seed, overwrite: bool, unt
         resizable=until is not None,
         attrs={"engine": engine_label(), "model": cfg.simulation.model,
                "input_digests": json.dumps(input_digests(cfg)),  # (a resume checks them)
+               # the config flown, that no report of this store may write over
+               "config_file": str(cfg.source_path.resolve()) if cfg.source_path is not None else "",
                **({} if memory else {"store_folder": str(out.parent.resolve())})},  # (moved: found again)
         bodies=[stage.name for stage in reversed(cfg.stage_list())],  # top stage first
     )

@@ -57,6 +57,23 @@ def body_option(help_text: str = BODY_HELP):
     return typer.Option(None, "--body", metavar="NAME", help=help_text)
 
 
+def store_inputs(path: pathlib.Path) -> list[pathlib.Path]:
+    """The store and the files its run read (its config, motor, tables, weather: the
+    ``config_file`` and ``input_digests`` attributes), which no output of a report replaces;
+    a store that cannot be read gives itself alone (its open then names what is wrong)."""
+    import json
+
+    from srtfs.errors import SrtfsError
+    from srtfs.store import open_results
+
+    try:
+        attrs = open_results(path).attrs
+        named = [attrs.get("config_file") or "", *json.loads(attrs.get("input_digests") or "{}")]
+    except (SrtfsError, ValueError, TypeError):
+        return [path]
+    return [path, *(pathlib.Path(str(name)) for name in named if name)]
+
+
 def _open_body(path: pathlib.Path, body: str | None):
     """The store's top stage, or the body ``--body NAME`` names (exit 2 listing the bodies)."""
     res = _open(path)
@@ -227,7 +244,7 @@ def stats(
 
     if plot is not None and history is None:
         fail("--plot needs --history VAR (the variable to plot)")
-    output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
+    output_file(plot, "--plot", inputs=store_inputs(results), overwrite=overwrite)
     level = _ci_level(ci)
     res = _open_body(results, body)
     _require_success(res, results)
@@ -283,7 +300,7 @@ def cep(
     from srtfs.analysis.cep import landing_zone
 
     chosen = parse_levels(levels)
-    output_file(kml, "--kml", inputs=[results], overwrite=overwrite)
+    output_file(kml, "--kml", inputs=store_inputs(results), overwrite=overwrite)
     level = _ci_level(ci)
     res = _open_body(results, body)
     _require_success(res, results)
@@ -331,7 +348,7 @@ def kml_command(
     Example: srtfs kml example.h5 -o example.kml
     """
     chosen = parse_levels(levels)
-    output_file(output, "-o", inputs=[results], overwrite=overwrite)
+    output_file(output, "-o", inputs=store_inputs(results), overwrite=overwrite)
     res = _open(results)
     if body is not None:
         _require_success(_open_body(results, body), results)  # (exit 2 on an unknown body)
@@ -362,7 +379,7 @@ def plot(
     from srtfs.render import plots
 
     names = (*PLOT_FILES, "sensitivity.png") if with_sensitivity else PLOT_FILES
-    output_folder(output, "-o", names, inputs=[results], overwrite=overwrite)
+    output_folder(output, "-o", names, inputs=store_inputs(results), overwrite=overwrite)
     res = _open_body(results, body)
     _require_success(res, results)
     zone = landing_zone(res)
@@ -414,7 +431,7 @@ def compare(
         fail("compare: give exactly one of --apogee VALUE or --flight-log CSV")
     if (extra and apogee is None) or len(extra) > 1:
         fail(f"compare: unexpected extra argument {' '.join(extra)!r}")
-    output_file(plot_path, "--plot", inputs=[results, flight_log], overwrite=overwrite)
+    output_file(plot_path, "--plot", inputs=[*store_inputs(results), flight_log], overwrite=overwrite)
     res = _open_body(results, body)
     _require_success(res, results)
     if apogee is not None:

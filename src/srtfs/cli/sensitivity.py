@@ -9,7 +9,14 @@ import typer
 from srtfs.cli.app import app, out_console, show_table
 from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
-from srtfs.cli.results import OVERWRITE, RESULTS_ARG, _open_body, _require_success, body_option
+from srtfs.cli.results import (
+    OVERWRITE,
+    RESULTS_ARG,
+    _open_body,
+    _require_success,
+    body_option,
+    store_inputs,
+)
 
 
 @app.command()
@@ -34,7 +41,7 @@ def sensitivity(
     from srtfs.analysis.sensitivity import sensitivity as analyse
 
     chosen = check_targets(target)
-    output_file(plot, "--plot", inputs=[results], overwrite=overwrite)
+    output_file(plot, "--plot", inputs=store_inputs(results), overwrite=overwrite)
     res = _open_body(results, body)
     _require_success(res, results)
     out = analyse(res, chosen)

@@ -165,17 +165,25 @@ def _select(path: str | Path, designations: list[str], name: str | None) -> int:
 
 # --- RASP .eng ---------------------------------------------------------------------------------------
 
+SHOWN_CHARS = 80  # of a bad line quoted in a message (a file of another kind has lines of kilobytes)
+
+
+def _shown(line: str) -> str:
+    line = line.strip()
+    return line if len(line) <= SHOWN_CHARS else f"{line[:SHOWN_CHARS]}..."
+
+
 
 def _eng_header(path: str | Path, number: int, tokens: list[str], line: str) -> dict:
     if len(tokens) < 7:
-        raise FormatError(str(path), number, f"expected a header '{_ENG_HEADER}', got '{line}'")
+        raise FormatError(str(path), number, f"expected a header '{_ENG_HEADER}', got '{_shown(line)}'")
     values = [to_float(tokens[i]) for i in (1, 2, 4, 5)]
     if None in values or not all(math.isfinite(v) and v >= 0 for v in values):
         raise FormatError(
             str(path),
             number,
             f"expected non-negative numbers for diameter_mm length_mm propellant_kg total_kg "
-            f"in the header '{_ENG_HEADER}', got '{line}'",
+            f"in the header '{_ENG_HEADER}', got '{_shown(line)}'",
         )
     dia_mm, len_mm, prop_kg, total_kg = values
     return _check_header({
@@ -202,7 +210,7 @@ def _eng_motors(path: str | Path, lines: list[str]) -> list[tuple[int, dict, lis
             motors.append((number, _eng_header(path, number, tokens, line), []))
         elif len(tokens) != 2 or None in numeric:
             raise FormatError(
-                str(path), number, f"expected two numbers 'time thrust', got '{line}'"
+                str(path), number, f"expected two numbers 'time thrust', got '{_shown(line)}'"
             )
         else:
             motors[-1][2].append((number, numeric[0], numeric[1]))
