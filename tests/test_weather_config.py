@@ -287,6 +287,7 @@ def test_the_site_s_air_under_a_forecast_is_noted_as_unused(tmp_path):
 
 @pytest.mark.parametrize(("wind", "unused"), [
     ({"profile": "log_law", "exponent": 0.2}, "wind.exponent unused by profile log_law"),
+    ({"profile": "log_law", "exponent": 0.143}, "wind.exponent unused by profile log_law"),  # its default, written
     ({"profile": "power_law", "roughness_length": "0.1 m"}, "wind.roughness_length unused by profile power_law"),
     ({"profile": "constant", "reference_height": "20 m", "exponent": 0.2},
      "wind.exponent, wind.reference_height unused by profile constant"),

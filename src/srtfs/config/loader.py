@@ -120,6 +120,7 @@ def revalidate(cfg: Config, data: dict) -> Config:
     source = cfg.source_name
     new = _validate(data, cfg.base_dir, source)
     new._source_path, new._base_dir, new._source_name = cfg.source_path, cfg.base_dir, cfg._source_name
+    new.wind._written = cfg.wind.written
     return attach_files(new, source, previous=cfg).checked()
 
 

@@ -147,6 +147,14 @@ class Wind(StrictModel):
     # set by the loader from `levels`: the resolved levels and the user's own profile keys
     _levels_data: object = PrivateAttr(default=None)
     _given: dict | None = PrivateAttr(default=None)
+    # the keys the user wrote (a config derived by with_values keeps its source's: its own
+    # model_fields_set holds every field)
+    _written: frozenset | None = PrivateAttr(default=None)
+
+    @property
+    def written(self) -> frozenset:
+        """The wind keys the user wrote in the config (``config.weather``'s unused-key note)."""
+        return self._written if self._written is not None else frozenset(self.model_fields_set)
 
     @model_serializer(mode="wrap")
     def _as_written(self, handler):

@@ -121,9 +121,7 @@ def _profile_notes(cfg) -> None:
     log law, a roughness length under the power law, a speed beside a table or levels)."""
     wind = cfg.wind
     profile = wind.profile if wind.levels is None else "table"
-    fields = type(wind).model_fields  # (values off their default: a derived config has every field set)
-    written = {k for k in ("speed", "direction", "reference_height", "exponent", "roughness_length")
-               if getattr(wind, k) != fields[k].default}
+    written = {"speed", "direction", "reference_height", "exponent", "roughness_length"} & wind.written
     unused = sorted(k for k in written if k not in PROFILE_KEYS[profile])
     if unused:
         what = "wind.levels" if wind.levels is not None else f"profile {profile}"
