@@ -109,8 +109,9 @@ def check_motor_in_body(motor: Motor, length_m: float) -> None:
     """The motor's nozzle exit and propellant lie within the body (ValueError naming the key)."""
     if not 0.0 <= motor.position <= length_m * (1.0 + MOTOR_OVERHANG):
         raise ValueError(
-            f"motor.position: the nozzle exit is at {motor.position:g} m, outside the body "
-            f"[0, {length_m:g} m] (positions are measured from the nose tip)"
+            f"motor.position: the nozzle exit is at {motor.position:g} m, outside [0, "
+            f"{length_m * (1.0 + MOTOR_OVERHANG):g} m]: the body's {length_m:g} m and a nozzle at most "
+            f"{100 * MOTOR_OVERHANG:g} % of it beyond (positions are measured from the nose tip)"
         )
     if motor.propellant_cg is not None:
         within_body("motor.propellant_cg", motor.propellant_cg, length_m)
