@@ -126,8 +126,8 @@ CASES = [
         lambda d: (d["rocket"].pop("geometry"), d["rocket"].update(aerodynamics={"cd": 0.4})),
         "rocket.aerodynamics: needs cn_alpha and cp tables, a rasaero export, or barrowman: true",
     ),
-    ("a nozzle beyond the body's 10 %", _set("motor", "position", "2.5 m"),
-     "motor.position: the nozzle exit is at 2.5 m, outside [0,"),
+    ("a nozzle beyond the body's 10 %", _set("motor", "position", "10 m"),
+     "motor.position: the nozzle exit is at 10 m, outside [0,"),
     ("bare temperature", _set("site", "temperature", 30),
      "site.temperature: 30 is 30 K: implausible; a bare number is in kelvin (write '30 degC' for Celsius)"),
     # -300 degC = 273.15 - 300 = -26.85 K: below absolute zero, not a Celsius slip
