@@ -128,6 +128,9 @@ CASES = [
     ),
     ("a nozzle beyond the body's 10 %", _set("motor", "position", "10 m"),
      "motor.position: the nozzle exit is at 10 m, outside [0,"),
+    ("an inline curve without its propellant mass", lambda d: d["motor"].update(
+        thrust_curve=[[0, 0], [0.1, 100], [1.0, 0]]) or d["motor"].pop("propellant_mass", None),
+     "motor.propellant_mass: an inline thrust curve gives no propellant mass; set motor.propellant_mass"),
     ("bare temperature", _set("site", "temperature", 30),
      "site.temperature: 30 is 30 K: implausible; a bare number is in kelvin (write '30 degC' for Celsius)"),
     # -300 degC = 273.15 - 300 = -26.85 K: below absolute zero, not a Celsius slip

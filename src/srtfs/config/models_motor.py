@@ -101,7 +101,9 @@ class Motor(StrictModel):
 def _from_data(data, attribute: str, what: str, key: str) -> float:
     value = getattr(data, attribute, None) if data is not None else None
     if value is None or not value > 0:
-        raise ValueError(f"the motor file gives no {what}; set motor.{key}")
+        source = "an inline thrust curve gives" if str(getattr(data, "source", "")).endswith("thrust_curve") else \
+            "the motor file gives"
+        raise ValueError(f"{source} no {what}; set motor.{key}")
     return float(value)
 
 
