@@ -105,15 +105,25 @@ def test_real_motor_total_impulse(shared_data):
 
 
 def test_burned_fraction_values_and_monotone():
-    cum = propulsion.cumulative_impulse(TIME_S, THRUST_N)
-    f = propulsion.burned_fraction(np.array([-1.0, 0.0, 1.0, 3.0, 10.0]), TIME_S, cum)
+    f = propulsion.burned_fraction(np.array([-1.0, 0.0, 1.0, 3.0, 10.0]), TIME_S, THRUST_N)
     np.testing.assert_allclose(f, [0.0, 0.0, 1.0 / 3.0, 1.0, 1.0], atol=1e-12)
     # stretched burn: at t = 2 s with s_b = 2 the unscaled curve is at 1 s
-    f2 = propulsion.burned_fraction(np.array([2.0]), TIME_S, cum, 2.0)
+    f2 = propulsion.burned_fraction(np.array([2.0]), TIME_S, THRUST_N, 2.0)
     np.testing.assert_allclose(f2, [1.0 / 3.0], rtol=1e-12)
     t = np.linspace(-1.0, 5.0, 601)
-    f = propulsion.burned_fraction(t, TIME_S, cum)
+    f = propulsion.burned_fraction(t, TIME_S, THRUST_N)
     assert np.all(np.diff(f) >= 0.0) and f[0] == 0.0 and f[-1] == 1.0
+
+
+def test_burned_fraction_is_the_delivered_impulse_within_a_segment():
+    # F rises 0 -> 100 N over 1 s, then falls to 0 at 3 s (150 N s in all): by 0.5 s the
+    # motor has delivered 100 * 0.5^2 / 2 = 12.5 N s (a twelfth, not the sixth a linear blend
+    # of the knots' impulses gives); by 2 s, 50 + 100 - 50 / 2 = 125 N s
+    f = propulsion.burned_fraction(np.array([0.5, 2.0]), TIME_S, THRUST_N)
+    np.testing.assert_allclose(f, [12.5 / 150.0, 125.0 / 150.0], rtol=1e-12)
+    # the hybrid's flow table alike: 0 -> 4 kg/s over 4 s has consumed 4 * 2^2 / (2 * 4) = 2 kg at 2 s
+    np.testing.assert_allclose(propulsion.consumed_mass_kg(np.array([2.0]), np.array([0.0, 4.0]),
+                                                           np.array([0.0, 4.0])), [2.0], rtol=1e-12)
 
 
 def test_solid_mass_flow_integrates_to_the_propellant():

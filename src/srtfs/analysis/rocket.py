@@ -51,14 +51,13 @@ def rail_exit(
     along the rail, no drag, the mass falling with the delivered impulse; the rocket does not
     slide back. NaN, NaN when it never leaves the rail during the burn."""
     data = motor.data
-    cum = cumulative_impulse(data.time_s, data.thrust_n)
     burn_end_s = float(data.time_s[-1]) * motor.burn_time_scale
     along_g = g_mps2 * math.sin(math.radians(elevation_deg))
     steps = int(math.ceil(burn_end_s / RAIL_DT_S)) + 1
     t = np.arange(steps + 1) * RAIL_DT_S
     force = thrust_n(t, data.time_s, data.thrust_n, motor.thrust_scale, motor.burn_time_scale)
     mass = liftoff_mass_kg - motor.propellant_mass_kg * burned_fraction(
-        t, data.time_s, cum, motor.burn_time_scale
+        t, data.time_s, data.thrust_n, motor.burn_time_scale
     )
     accel = force / mass - along_g
     s = v = 0.0

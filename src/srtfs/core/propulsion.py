@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from srtfs.core._jit import jit
-from srtfs.core.tables import interp_array, interp_outside
+from srtfs.core.tables import interp_array, interp_outside, linear_and_integral
 
 # NAR/Tripoli impulse classes: "A" spans (1.25, 2.5] N s, each next letter doubles.
 _CLASS_A_UPPER_NS = 2.5
@@ -85,16 +85,18 @@ def thrust_n(
 def burned_fraction(
     t_s: np.ndarray,
     time_s: np.ndarray,
-    cum_impulse: np.ndarray,
-    burn_time_scale: float | np.ndarray = 1.0,
+    thrust_n: np.ndarray,
+    burn_time_scale: float = 1.0,
 ) -> np.ndarray:
-    """Delivered impulse fraction f in [0, 1] at t (0 before ignition, 1 after burnout).
-
-    Linear between the samples of ``cum_impulse`` (from ``cumulative_impulse``).
-    """
-    tau = np.asarray(t_s, dtype=float) / burn_time_scale
-    fraction = np.asarray(cum_impulse, dtype=float) / cum_impulse[-1]
-    return interp_array(tau, time_s, fraction, left=0.0, right=1.0)
+    """Delivered impulse fraction f in [0, 1] at t (0 before ignition, 1 after burnout): the
+    kernel's ``solid_motor`` at each t (exact on the linear curve: quadratic within a segment)."""
+    time_s, thrust_n = np.asarray(time_s, dtype=float), np.asarray(thrust_n, dtype=float)
+    cum = cumulative_impulse(time_s, thrust_n)
+    fraction = cum / cum[-1]
+    t = np.asarray(t_s, dtype=float)
+    left = [solid_motor(tau, burn_time_scale, time_s, thrust_n, fraction, 1.0, cum[-1])[1]
+            for tau in (t / burn_time_scale).ravel()]
+    return 1.0 - np.asarray(left, dtype=float).reshape(t.shape)
 
 
 def mass_flow_kgps(
@@ -122,10 +124,14 @@ def flow_at(t_s: np.ndarray, flow_time_s: np.ndarray, flow_kgps: np.ndarray) -> 
 
 
 def consumed_mass_kg(t_s: np.ndarray, flow_time_s: np.ndarray, flow_kgps: np.ndarray) -> np.ndarray:
-    """Mass consumed by t [kg]: trapezoid integral of the flow table, linear between samples,
-    0 before the table and constant after its end."""
-    cumulative = cumulative_impulse(flow_time_s, flow_kgps)  # same trapezoid integral
-    return interp_array(t_s, flow_time_s, cumulative, left=0.0, right=cumulative[-1])
+    """Mass consumed by t [kg]: the integral of the flow table (linear between its samples, so
+    quadratic within a segment: the kernel's ``flow_table``), 0 before the table and constant
+    after its end."""
+    time_s, flow = np.asarray(flow_time_s, dtype=float), np.asarray(flow_kgps, dtype=float)
+    cumulative = cumulative_impulse(time_s, flow)  # same trapezoid integral
+    t = np.asarray(t_s, dtype=float)
+    used = [cumulative[-1] - flow_table(x, 1.0, time_s, flow, cumulative, cumulative[-1])[0] for x in t.ravel()]
+    return np.asarray(used, dtype=float).reshape(t.shape)
 
 
 # -- the scalar model the kernel evaluates ---------------------------------------------------------
@@ -137,10 +143,12 @@ def solid_motor(tau_s, burn_time_scale, time_s, thrust_n, impulse_fraction, prop
         return 0.0, 0.0, 0.0
     if tau_s < time_s[0]:  # not lit yet: the full grain
         return 0.0, propellant_kg, 0.0
-    f0 = interp_outside(tau_s, time_s, thrust_n, 0.0, 0.0)
-    burned = interp_outside(tau_s, time_s, impulse_fraction, 0.0, 1.0)
+    if total_impulse_ns > 0.0:  # the impulse delivered by tau, exact on the linear curve
+        f0, burned = linear_and_integral(tau_s, time_s, thrust_n, impulse_fraction, 1.0 / total_impulse_ns)
+    else:
+        f0, burned = interp_outside(tau_s, time_s, thrust_n, 0.0, 0.0), 1.0
     flow = propellant_kg * f0 / (burn_time_scale * total_impulse_ns) if total_impulse_ns > 0.0 else 0.0
-    return f0 / burn_time_scale, propellant_kg * (1.0 - burned), flow
+    return f0 / burn_time_scale, propellant_kg * (1.0 - min(burned, 1.0)), flow
 
 
 @jit(step=True)
@@ -151,6 +159,5 @@ def flow_table(tau_s, burn_time_scale, time_s, flow_kgps, cumulative_kg, mass_kg
         return 0.0, 0.0
     total = cumulative_kg[cumulative_kg.shape[0] - 1]
     per = mass_kg / total if total > 0.0 else 0.0
-    used = interp_outside(tau_s, time_s, cumulative_kg, 0.0, total) * per
-    flow = interp_outside(tau_s, time_s, flow_kgps, 0.0, 0.0) * per / burn_time_scale
-    return max(mass_kg - used, 0.0), flow
+    rate, used = linear_and_integral(tau_s, time_s, flow_kgps, cumulative_kg, 1.0)  # (exact on the table)
+    return max(mass_kg - used * per, 0.0), rate * per / burn_time_scale

@@ -33,6 +33,27 @@ def bracket(x, xs):
     return lo
 
 
+@jit(step=True)
+def linear_and_integral(x, xs, ys, cumulative, scale):
+    """(ys at x, its integral from xs[0] to x) of a piecewise-linear ys(xs) whose integral at
+    the knots is ``cumulative`` / ``scale`` (the trapezoid sums): within a segment the
+    integral is quadratic, cumulative[j] + scale (ys[j] u + slope u^2 / 2), u = x - xs[j],
+    exact where a linear blend of the knots' integrals is not. Before the first knot (0,
+    cumulative[0]), after the last (0, cumulative[-1])."""
+    n = xs.shape[0]
+    if x < xs[0]:
+        return 0.0, cumulative[0]
+    if x > xs[n - 1]:
+        return 0.0, cumulative[n - 1]
+    j = bracket(x, xs)
+    if j >= n - 1:
+        return ys[n - 1], cumulative[n - 1]
+    width = xs[j + 1] - xs[j]
+    slope = (ys[j + 1] - ys[j]) / width if width > 0.0 else 0.0
+    u = x - xs[j]
+    return ys[j] + slope * u, cumulative[j] + scale * (ys[j] * u + 0.5 * slope * u * u)
+
+
 @jit(inline="always")
 def bracket_near(x, xs, j):
     """``bracket`` started from a previous answer j: a few steps when x moves slowly (Mach along
