@@ -129,3 +129,16 @@ def test_check_runs_on_an_imported_example(examples, tmp_path, capsys):
     assert '"liftoff_mass_kg"' in out
     notes = result.notes_path.read_text()
     assert "override honoured: Sustainer: mass overridden to 1.36078 kg" in notes
+
+
+def test_a_motor_file_several_stages_share_is_written_once(examples, tmp_path):
+    # every stage of the three-stage example flies Estes motors; given a folder holding its C6,
+    # the file is copied once and listed once (it was listed for each stage)
+    motors = tmp_path / "motors_in"
+    motors.mkdir()
+    curve = "\n".join(f"{t:.2f} {f:.1f}" for t, f in ((0.0, 0.0), (0.2, 14.0), (0.5, 6.0), (1.8, 4.0), (1.86, 0.0)))
+    (motors / "Estes_C6.eng").write_text(f"C6 18.0 70.0 5 0.0108 0.0242 Estes\n{curve}\n", encoding="utf-8")
+    result = srtfs.import_ork(examples / f"{THREE_STAGE}.ork", tmp_path / "out", motors_dir=motors,
+                              simulation="Simulation 3")
+    written = [str(p) for p in result.files]
+    assert len(written) == len(set(written)), written

@@ -161,7 +161,8 @@ def import_ork(
         if created and not any(out.iterdir()):
             out.rmdir()  # a folder the failed import made: gone again
     config_path, notes_path = moved[config_path], moved[notes_path]
-    return ImportResult(config_path, notes_path, [config_path, *(moved[f] for f in files), notes_path],
+    written = list(dict.fromkeys([config_path, *(moved[f] for f in files), notes_path]))  # (a shared motor once)
+    return ImportResult(config_path, notes_path, written,
                         load_config(config_path), notes, stage_props, liftoff.mass_kg,
                         liftoff.cg_m, dict(sim.summary) if sim is not None else {}, unchanged)
 
