@@ -396,3 +396,12 @@ def test_a_key_that_moves_no_point_is_found():
     assert sweep.unmoved_keys({"points": points}) == []
     single = [{"vary": {"t": 1.0}, **base, "apogee": 1.0}]  # one value: nothing to say
     assert sweep.unmoved_keys({"points": single}) == []
+
+
+def test_a_value_given_twice_is_flown_once(tiny, tmp_path, capsys):
+    out = tmp_path / "twice.h5"
+    assert main(["sweep", str(tiny), "--vary", "wind.speed=1,1,2", "--flights", "2", "--workers", "1",
+                 "-o", str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert [p["vary"]["wind.speed"] for p in json.loads(captured.out)["points"]] == [1.0, 2.0]
+    assert "note: --vary wind.speed: a value given more than once is flown once" in captured.err

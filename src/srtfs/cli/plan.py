@@ -113,9 +113,14 @@ def sweep(
 
     refuse_overwrite_with_resume(overwrite, resume)
     texts = _vary_texts(list(vary), list(ctx.args))
-    grid = dict(parse_vary(t) for t in texts)
-    if len(grid) != len(texts):
-        raise InputError("--vary: each key may be given once")
+    grid = {}
+    for text in texts:
+        key, values = parse_vary(text)
+        if key in grid:
+            raise InputError("--vary: each key may be given once")
+        grid[key] = list(dict.fromkeys(values))  # (a value given twice would fly its point twice)
+        if len(grid[key]) < len(values):
+            err_console.print(f"note: --vary {key}: a value given more than once is flown once", markup=False)
     cfg = load_config(config)
     from srtfs.analysis.optimize import check_body
 
