@@ -113,3 +113,21 @@ def test_a_cluster_whose_workers_are_all_gone_stops_the_run(monkeypatch):
     assert since == 100.0
     with pytest.raises(executors.WorkerLost, match=r"every worker of the cluster is gone \(none for 60 s\)"):
         executors._still_served(Empty(), since)
+
+
+def test_a_scheduler_lost_while_its_workers_are_asked_is_one_line():
+    # (its CommClosedError had been an internal error, exit 1 with a Python class name)
+    from distributed.comm.core import CommClosedError
+
+    from srtfs.montecarlo import executors
+
+    class Closing:
+        def wait_for_workers(self, n, timeout):
+            return None
+
+        def run(self, function, on_error):
+            raise CommClosedError("in <TCP (closed) ConnectionPool.broadcast>: Stream is closed")
+
+    with pytest.raises(srtfs.errors.RunError, match=r"tcp://127.0.0.1:8786: lost the Dask scheduler while asking "
+                                                    r"its workers .*Stream is closed\); nothing was written"):
+        executors.check_cluster(Closing(), "tcp://127.0.0.1:8786")

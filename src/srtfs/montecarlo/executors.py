@@ -190,7 +190,12 @@ def check_cluster(client, address: str) -> None:
         raise RunError(f"{said('--scheduler', 'scheduler')} {address}: the cluster has no workers ({why}); start some with "
                        f"`dask worker {address}`") from None
     here = _with_version(engine_label())  # (what ``_worker_kernel`` gives on a worker)
-    found = client.run(_worker_kernel, on_error="return")
+    try:
+        found = client.run(_worker_kernel, on_error="return")
+    except (OSError, TimeoutError) as exc:  # (distributed's CommClosedError is an OSError)
+        why = str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__
+        raise RunError(f"{said('--scheduler', 'scheduler')} {address}: lost the Dask scheduler while "
+                       f"asking its workers which flight engine they load ({why}); nothing was written") from None
     broken = {w: k for w, k in found.items() if isinstance(k, BaseException)}
     if broken:
         worker, exc = sorted(broken.items(), key=lambda kv: kv[0])[0]
