@@ -194,3 +194,35 @@ def test_overwrite_and_resume_together_are_refused(tmp_path, capsys):
     assert main(["run", str(TINY), "-o", str(out), "--overwrite", "--resume"]) == 2
     assert "error: --overwrite and --resume exclude each other" in capsys.readouterr().err
     assert not out.exists()
+
+
+def test_python_gets_the_step_warnings_the_command_prints(tmp_path):
+    # dt 1e-5 s: `srtfs run` warns on stderr; simulate had said nothing
+    import warnings
+
+    from srtfs.errors import FlightWarning
+
+    text = TINY.read_text(encoding="utf-8").replace("dt: 0.05 s, descent_dt: 0.1 s", "dt: 0.00005 s, descent_dt: 0.1 s")
+    assert "0.00005" in text
+    (tmp_path / "fine.yaml").write_text(text, encoding="utf-8")
+    cfg = with_values(srtfs.load_config(tmp_path / "fine.yaml"), {"simulation.max_time": 1.0})
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        srtfs.simulate(cfg, flights=1)
+    said = [str(w.message) for w in caught if issubclass(w.category, FlightWarning)]
+    assert any("simulation.dt 5e-05 s is far below" in w for w in said), said
+
+
+def test_an_empty_scheduler_address_is_refused_as_on_the_command_line(tmp_path):
+    with pytest.raises(InputError, match=r"^scheduler: expected an address tcp://HOST:PORT"):
+        srtfs.run(TINY, tmp_path / "s.h5", flights=2, scheduler="")
+
+
+def test_python_words_and_single_levels_in_the_analysis():
+    from srtfs.analysis.intervals import cep_intervals
+    from srtfs.analysis.sensitivity import check_targets
+
+    east, north = np.random.default_rng(3).normal(size=(2, 400))
+    assert list(cep_intervals(east, north, 50)) == ["50"]  # one level alone, as srtfs.cep takes it
+    with pytest.raises(InputError, match=r"^targets: nope: not an event"):
+        check_targets("nope")

@@ -19,6 +19,11 @@ def command_line():
         _command_line[0] = before
 
 
+def in_command() -> bool:
+    """Whether a command of the ``srtfs`` app is running (it prints its own warnings)."""
+    return _command_line[0]
+
+
 def said(option: str, argument: str) -> str:
     """``option`` in a command, ``argument`` from Python: ``said("--force", "force=True")``."""
     return option if _command_line[0] else argument
@@ -60,6 +65,12 @@ class StoreError(InputError):
 
 class RunError(SrtfsError):
     """A run that failed: exit code 1."""
+
+
+class FlightWarning(UserWarning):
+    """What flies but is rarely meant, said before a batch from Python as ``srtfs run`` says it
+    on stderr: integration steps far too short or long (``srtfs.analysis.rocket.flight_warnings``
+    gives the rocket's own: a static margin below zero, a stack separating on the rail)."""
 
 
 class FlightsFailedWarning(UserWarning):

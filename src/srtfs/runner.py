@@ -39,12 +39,13 @@ from srtfs.config.paths import (
 )
 from srtfs.core._jit import engine_label
 from srtfs.core.records import TRAJECTORY_VARS, ChunkResult
-from srtfs.errors import InputError, RunError, said
+from srtfs.errors import InputError, RunError, in_command, said
 from srtfs.flight import check_dispersible
 from srtfs.montecarlo import design, noise
 from srtfs.montecarlo.arguments import (
     check_arguments,
     refuse_overwrite_with_resume,
+    warn_before_flying,
     warn_other_config,
 )
 from srtfs.montecarlo.chunk import ChunkTask, pilot_samples
@@ -239,8 +240,10 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     out = Path(out)
     refuse_overwrite_with_resume(overwrite, resume)
     cfg, flights, seed, until = check_arguments(cfg, flights, seed, workers, until, resume)
+    if cfg is not None and not in_command():  # (the command prints them itself, before its notice)
+        warn_before_flying(cfg)
     workers = default_workers() if workers is None else max(1, int(workers))
-    with cluster(scheduler) if scheduler else contextlib.nullcontext() as client:
+    with cluster(scheduler) if scheduler is not None else contextlib.nullcontext() as client:
         if client is not None:  # before any store is opened: a refused cluster changes no file
             check_cluster(client, scheduler)
             workers = max(1, sum(client.nthreads().values()))  # (--until's rounds: a chunk per worker thread)
@@ -449,6 +452,8 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
     """
     cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None)
     if _fits_in_memory(cfg, flights):
+        if not in_command():
+            warn_before_flying(cfg)  # (a larger batch's ``run`` warns of them)
         label = Path("<memory>") / f"{cfg.name or 'srtfs'}.h5"
         threads = default_workers() if workers is None else max(1, int(workers))
         writer = _open_new(cfg, label, flights, seed, False, workers=threads, memory=True)

@@ -41,7 +41,7 @@ def _successful(results, name: str) -> np.ndarray:
     ok = np.asarray(results.status) == 0
     if not np.isfinite(values[ok]).any():
         where = getattr(results, "path", None) or "the results"
-        raise RunError(f"{where}: no successful flight with a {name} to compare with")
+        raise RunError(f"{where}: no successful flight with {name} to compare with")
     return values[ok]
 
 

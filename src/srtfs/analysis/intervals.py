@@ -107,8 +107,9 @@ def event_intervals(values, level: float = 0.95) -> dict:
 
 def cep_intervals(east_m, north_m, levels: Sequence[float], level: float = 0.95) -> dict:
     """``"cep_ci_m"`` of ``srtfs cep --json --ci``: {level key: [lo, hi]} of each CEP radius."""
-    from srtfs.analysis.cep import level_key
+    from srtfs.analysis.cep import check_levels, level_key
 
+    levels = check_levels(levels)  # (one level alone too, or "50,90")
     level = check_level(level, "level")
     east, north = np.asarray(east_m, float), np.asarray(north_m, float)
     keep = np.isfinite(east) & np.isfinite(north)

@@ -26,7 +26,7 @@ import yaml
 
 from srtfs.analysis.stats import event_values, no_spread
 from srtfs.core.records import EVENT_UNITS
-from srtfs.errors import InputError
+from srtfs.errors import InputError, said
 from srtfs.montecarlo.sources import GUSTS, NOISE_INPUT, NOISE_PREFIX, is_source
 
 DEFAULT_TARGETS: tuple[str, ...] = ("apogee_agl_m", "landing_distance_m", "landing_east_m",
@@ -41,7 +41,8 @@ def check_targets(targets) -> tuple[str, ...]:
     chosen = tuple(targets) if targets else DEFAULT_TARGETS
     for name in chosen:
         if name not in TARGETS:
-            raise InputError(f"--target {name}: not an event; expected one of {', '.join(TARGETS)}")
+            raise InputError(f"{said('--target', 'targets:')} {name}: not an event; expected one of "
+                             f"{', '.join(TARGETS)}")
     return tuple(dict.fromkeys(chosen))
 
 

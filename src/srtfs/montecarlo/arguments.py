@@ -43,6 +43,17 @@ def check_arguments(cfg, flights, seed, workers, until, resume: bool = False):
     return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until
 
 
+def warn_before_flying(cfg: Config) -> None:
+    """From Python, the step warnings ``srtfs run`` gives before it flies
+    (``srtfs.errors.FlightWarning``); the rocket's own (a margin below zero, a stack separating
+    on the rail) are ``srtfs.analysis.rocket.flight_warnings(cfg)``, above this layer."""
+    from srtfs.config.plausible import step_warnings
+    from srtfs.errors import FlightWarning
+
+    for text in step_warnings(cfg):
+        warnings.warn(text, FlightWarning, stacklevel=4)
+
+
 def warn_other_config(given, stored: Config, out: Path) -> None:
     """A resume flies the stored config: say so when the one given is another."""
     if given is None:
