@@ -131,3 +131,24 @@ def test_a_scheduler_lost_while_its_workers_are_asked_is_one_line():
     with pytest.raises(srtfs.errors.RunError, match=r"tcp://127.0.0.1:8786: lost the Dask scheduler while asking "
                                                     r"its workers .*Stream is closed\); nothing was written"):
         executors.check_cluster(Closing(), "tcp://127.0.0.1:8786")
+
+
+def test_dask_s_own_loggers_are_quiet_while_a_run_holds_the_cluster(monkeypatch):
+    # distributed.client has a level of its own (Dask's config): silencing "distributed" alone
+    # left its "ERROR" line and tracebacks of a lost scheduler on stderr
+    import logging
+
+    from srtfs.montecarlo import executors
+
+    class Client:
+        def __init__(self, *args, **kwargs):
+            self.levels = {n: logging.getLogger(n).getEffectiveLevel() for n in ("distributed.client", "asyncio")}
+
+        def close(self):
+            pass
+
+    monkeypatch.setattr(distributed, "Client", Client)
+    before = logging.getLogger("distributed.client").level
+    with executors.cluster("tcp://127.0.0.1:8786") as client:
+        assert all(level > logging.CRITICAL for level in client.levels.values()), client.levels
+    assert logging.getLogger("distributed.client").level == before

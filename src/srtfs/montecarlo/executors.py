@@ -108,6 +108,15 @@ _ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss)://)?(\[[0-9a-fA-F:]+\]|[A-Za-z0
 QUIET_LOGGERS = ("distributed", "asyncio", "tornado")  # their tracebacks of a lost scheduler or worker
 
 
+def _quiet_loggers() -> list[str]:
+    """``QUIET_LOGGERS`` and every logger below them that sets its own level (Dask's config
+    gives ``distributed.client`` one: the parent's level alone left its lines and tracebacks)."""
+    known = [name for name, logger in logging.root.manager.loggerDict.items()
+             if isinstance(logger, logging.Logger) and name.startswith(tuple(f"{q}." for q in QUIET_LOGGERS))
+             and logger.level != logging.NOTSET]
+    return [*QUIET_LOGGERS, *sorted(known)]
+
+
 def scheduler_address(address: str | None) -> None:
     """A Dask scheduler address: [tcp://]HOST:PORT (InputError otherwise)."""
     if address is None:
@@ -129,8 +138,8 @@ def cluster(address: str):
         from distributed import Client
     except ImportError:  # pragma: no cover - the dask extra is not installed
         raise InputError(f"{said('--scheduler', 'scheduler')} needs Dask: pip install 'srtfs[dask]'") from None
-    levels = {name: logging.getLogger(name).level for name in QUIET_LOGGERS}
-    for name in QUIET_LOGGERS:
+    levels = {name: logging.getLogger(name).level for name in _quiet_loggers()}
+    for name in levels:
         logging.getLogger(name).setLevel(logging.CRITICAL + 1)
     try:
         client = _connect(Client, address)
