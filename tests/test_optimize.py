@@ -397,3 +397,19 @@ def test_a_best_pointing_farther_than_the_config_s_says_farther():
     assert _verdict(result) == "lands 1,907 m from the target, 1,362 m farther than the config's pointing (545 m)"
     result["target_distance_m"] = 100.0
     assert _verdict(result) == "lands 100 m from the target, 445 m closer than the config's pointing (545 m)"
+
+
+def test_a_target_out_of_reach_is_said_so():
+    # a target 996 km away, the best pointing 996 km from it: no longer search can help (the
+    # note had offered --refine 32); a target 1 km away missed by 20 m is no such case
+    from srtfs.analysis.optimize import Objective
+    from srtfs.cli.plan import _beyond_reach
+
+    far = Objective("target", target_east_m=0.0, target_north_m=996_000.0)
+    said = _beyond_reach({"objective": "target", "target_distance_m": 995_900.0}, far)
+    assert said is not None and "beyond reach" in said and "996,000 m from the pad" in said
+    near = Objective("target", target_east_m=600.0, target_north_m=800.0)
+    assert _beyond_reach({"objective": "target", "target_distance_m": 20.0}, near) is None
+    zone = Objective("keep_in", target_east_m=3000.0, target_north_m=4000.0)
+    assert "keep-in zone" in _beyond_reach({"objective": "keep_in", "excursion_m": 4899.0}, zone)
+    assert _beyond_reach({"objective": "avoid", "clearance_m": -5.0}, zone) is None

@@ -187,6 +187,29 @@ def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
         output_file(store, "-o", inputs=inputs, overwrite=True)
 
 
+def _beyond_reach(result: dict, objective) -> str | None:
+    """A target (or a keep-in zone) no pointing in the range comes near: the best still misses
+    it by more than half its distance from the pad (the landings move little with the rail,
+    so a longer search cannot help); None otherwise."""
+    import math
+
+    kind = result["objective"]
+    if kind not in ("target", "keep_in"):
+        return None
+    miss = result.get("target_distance_m") if kind == "target" else result.get("excursion_m")
+    away = math.hypot(objective.target_east_m, objective.target_north_m)
+    if miss is None or not (miss > 0.5 * away and miss > REACH_SLACK_M):
+        return None
+    what = "the target" if kind == "target" else "the keep-in zone"
+    how = "lands" if kind == "target" else "rings its CEP99"
+    return (f"{what} lies beyond reach of the pointings searched: {away:,.0f} m from the pad, and the "
+            f"best pointing {how} {miss:,.0f} m {'from it' if kind == 'target' else 'outside it'}; a "
+            "longer search cannot help (the landings move little with the rail's pointing)")
+
+
+REACH_SLACK_M = 100.0  # a miss below this is never "beyond reach"
+
+
 def _batches(n: int) -> str:
     return f"{n} batch" if n == 1 else f"{n} batches"
 
@@ -359,6 +382,9 @@ def optimize(
 
         optimize_kml(kml, result, _site(cfg), objective, name=f"{cfg.name} optimize")
     _warn_lost(result)
+    beyond = _beyond_reach(result, objective)
+    if beyond:
+        err_console.print(f"warning: {beyond}", markup=False)
     if as_json:
         _print_json(result)
         return
@@ -368,7 +394,7 @@ def optimize(
                       f"{best['launch.azimuth']:.2f}° after {_batches(result['evaluated'])} of "
                       f"{result['flights']} flights; {_verdict(result)}", markup=False)
     refine = result["refine"]
-    if refine["limit"] and not refine["converged"]:
+    if refine["limit"] and not refine["converged"] and not beyond:
         out_console.print(f"note: the refinement stopped at its limit of {_batches(refine['limit'])} "
                           f"before settling; --refine {2 * refine['limit']} searches further", markup=False)
     if kml is not None:
