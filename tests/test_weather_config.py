@@ -221,6 +221,8 @@ def test_weather_command(tmp_path, capsys):
                         "400,96000,10,3,270\n1000,89900,6,8,360\n", encoding="utf-8")
     assert main(["weather", str(sounding)]) == 0
     assert "sounding" in capsys.readouterr().out
+    assert main(["weather", str(sounding), "--at", "95,0"]) == 2  # (read "outside the grid" of a netCDF)
+    assert "--at: a latitude lies within -90..90 deg" in capsys.readouterr().err
     for option in (["--member", "2"], ["--time", "2026-06-20T12:00Z"], ["--at", "40,-105"]):
         assert main(["weather", str(sounding), *option]) == 2  # (ignored, silently, before)
         err = capsys.readouterr().err

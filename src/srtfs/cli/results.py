@@ -393,7 +393,7 @@ def plot(
         written.append(plots.envelope_figure(env["time_s"], env, var, TRAJECTORY_UNITS[var],
                                              output / f"{var}.png"))
     east, north, _ = successful_landings(res)
-    written.append(plots.landing_scatter(east, north, zone, output / "landing_scatter.png"))
+    written.append(plots.landing_scatter(east, north, zone, output / "landing_scatter.png", body))
     ok = np.asarray(res.status) == 0
     apogee_m = np.asarray(res.events["apogee_agl_m"], float)[ok]
     written.append(plots.apogee_histogram(apogee_m, output / "apogee_histogram.png"))

@@ -18,6 +18,9 @@ def _site(text: str | None) -> tuple[float | None, float | None]:
         lat, lon = (float(x) for x in text.split(","))
     except ValueError:
         raise InputError(f"--at: expected LAT,LON in degrees (e.g. 32.99,-106.97), got {text!r}") from None
+    if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):  # (it had read "outside the grid")
+        raise InputError(f"--at: a latitude lies within -90..90 deg and a longitude within -180..360 deg, "
+                         f"got {text!r}")
     return lat, lon
 
 

@@ -59,8 +59,9 @@ def envelope_figure(time_s, stats: dict, var: str, unit: str, path) -> pathlib.P
     return _save(fig, path)
 
 
-def landing_scatter(east_m, north_m, zone: dict, path) -> pathlib.Path:
-    """Landing points, CEP rings and dispersion ellipses about the mean, the pad, equal axes."""
+def landing_scatter(east_m, north_m, zone: dict, path, body: str | None = None) -> pathlib.Path:
+    """Landing points, CEP rings and dispersion ellipses about the mean, the pad, equal axes;
+    ``body`` names the body of a multi-stage store in the title."""
     east, north = np.asarray(east_m, float), np.asarray(north_m, float)
     if east.size > SCATTER_POINTS_MAX:
         pick = np.linspace(0, east.size - 1, SCATTER_POINTS_MAX).round().astype(int)
@@ -87,7 +88,8 @@ def landing_scatter(east_m, north_m, zone: dict, path) -> pathlib.Path:
     ax.autoscale_view()
     ax.set_xlabel("east of the pad [m]")
     ax.set_ylabel("north of the pad [m]")
-    ax.set_title(f"Landing zone ({zone['flights']} landings)")
+    whose = f" of the {body}" if body else ""
+    ax.set_title(f"Landing zone{whose} ({zone['flights']} landings)")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
     return _save(fig, path)
