@@ -138,6 +138,10 @@ def test_bad_open_meteo_files(tmp_path):
     data["hourly"]["wind_speed_850hPa_member01"] = [1.0] * 4
     with pytest.raises(FormatError, match="wind_speed_850hPa_member01 has 4 values"):
         read_forecast(wk.write_json(tmp_path / "short.json", data))
+    data = wk.open_meteo(wk.hours(), surface_elevation=1500.0)
+    del data["hourly"]["surface_pressure"]  # (the whole ground had been dropped, silently)
+    with pytest.raises(FormatError, match="has surface values but not surface_pressure"):
+        read_forecast(wk.write_json(tmp_path / "nosp.json", data))
     fc = _om(tmp_path)
     with pytest.raises(FormatError) as err:
         fc.profile("2026-06-21T00:00Z")

@@ -198,6 +198,13 @@ def _surface(path, data, names, members, n) -> Surface | None:
     elevation = data.get("elevation")
     if not names or not isinstance(elevation, (int, float)) or not math.isfinite(elevation):
         return None
+    needed = {kind: name for name, kind in _SURFACE_KIND.items() if kind != "relative_humidity"}
+    for member in sorted({m for _, m in names}):  # (a part of the ground's values had dropped it all, silently)
+        missing = [needed[kind] for kind in needed if (kind, member) not in names]
+        if missing:
+            suffix = f"_member{member:02d}" if member else ""
+            raise FormatError(str(path), None, f"has surface values but not {', '.join(m + suffix for m in missing)}: "
+                              "give the surface's pressure, 2 m temperature and 10 m wind together, or none")
     out = {}
     for key in _SURFACE_KIND.values():
         out[key] = np.full((n, len(members)), np.nan)
