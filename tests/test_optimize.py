@@ -405,11 +405,18 @@ def test_a_target_out_of_reach_is_said_so():
     from srtfs.analysis.optimize import Objective
     from srtfs.cli.plan import _beyond_reach
 
+    def result(kind, key, best, config):
+        return {"objective": kind, key: best, "baseline": {key: config}}
+
     far = Objective("target", target_east_m=0.0, target_north_m=996_000.0)
-    said = _beyond_reach({"objective": "target", "target_distance_m": 995_900.0}, far)
+    said = _beyond_reach(result("target", "target_distance_m", 995_900.0, 996_045.0), far)
     assert said is not None and "beyond reach" in said and "996,000 m from the pad" in said
     near = Objective("target", target_east_m=600.0, target_north_m=800.0)
-    assert _beyond_reach({"objective": "target", "target_distance_m": 20.0}, near) is None
+    assert _beyond_reach(result("target", "target_distance_m", 20.0, 900.0), near) is None
+    # a target at the pad, the best 116 m from it against the config's 953 m: reached as near
+    # as the wind allows, not beyond reach (a false alarm before)
+    pad = Objective("target", target_east_m=0.0, target_north_m=0.0)
+    assert _beyond_reach(result("target", "target_distance_m", 116.0, 953.0), pad) is None
     zone = Objective("keep_in", target_east_m=3000.0, target_north_m=4000.0)
-    assert "keep-in zone" in _beyond_reach({"objective": "keep_in", "excursion_m": 4899.0}, zone)
+    assert "keep-in zone" in _beyond_reach(result("keep_in", "excursion_m", 4899.0, 4950.0), zone)
     assert _beyond_reach({"objective": "avoid", "clearance_m": -5.0}, zone) is None

@@ -189,16 +189,20 @@ def _points_free(out: pathlib.Path, inputs, overwrite: bool) -> None:
 
 def _beyond_reach(result: dict, objective) -> str | None:
     """A target (or a keep-in zone) no pointing in the range comes near: the best still misses
-    it by more than half its distance from the pad (the landings move little with the rail,
-    so a longer search cannot help); None otherwise."""
+    it by more than half its distance from the pad, and by more than twice what the search
+    gained on the config's own pointing (the landings move little with the rail, so a longer
+    search cannot help); None otherwise."""
     import math
 
     kind = result["objective"]
     if kind not in ("target", "keep_in"):
         return None
-    miss = result.get("target_distance_m") if kind == "target" else result.get("excursion_m")
+    key = "target_distance_m" if kind == "target" else "excursion_m"
+    miss, before = result.get(key), result.get("baseline", {}).get(key)
     away = math.hypot(objective.target_east_m, objective.target_north_m)
-    if miss is None or not (miss > 0.5 * away and miss > REACH_SLACK_M):
+    if miss is None or before is None or not (miss > 0.5 * away and miss > REACH_SLACK_M):
+        return None
+    if before - miss > 0.5 * miss:  # (the search moved the landing well toward it: within reach)
         return None
     what = "the target" if kind == "target" else "the keep-in zone"
     how = "lands" if kind == "target" else "rings its CEP99"
