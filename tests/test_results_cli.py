@@ -388,3 +388,37 @@ def test_a_report_never_writes_over_the_files_its_store_was_flown_from(tmp_path,
         assert "is an input of this command" in capsys.readouterr().err
     assert {p: p.read_bytes() for p in (config, motor)} == before
     assert open_results(store).attrs["config_file"] == str(config.resolve())
+
+
+def test_tables_in_ascii_line_up_and_words_stay_whole(tmp_path, monkeypatch):
+    # ASCII forms ("sigma" for σ) were put in after Rich laid the columns out: rows and rules no
+    # longer lined up; at 30 columns a label broke mid-word ("quarter-al / titude")
+    import importlib
+    import io
+
+    from rich.console import Console
+    from rich.table import Table
+
+    from srtfs.analysis.cep import landing_zone
+    from srtfs.render.tables import cep_table
+
+    app = importlib.import_module("srtfs.cli.app")  # (the module: srtfs.cli.app the name is its Typer app)
+
+    class AsciiConsole(Console):
+        encoding = property(lambda self: "ascii")
+
+    ascii_console = AsciiConsole(file=io.StringIO(), width=120, highlight=False, soft_wrap=True, emoji=False)
+    monkeypatch.setattr(app, "out_console", ascii_console)
+    app.show_table(cep_table(landing_zone(open_results(_wide_store(tmp_path / "wide.h5")))))
+    text = ascii_console.file.getvalue()
+    text.encode("ascii")
+    ellipses = [line for line in text.splitlines() if line.startswith("|")][-5:]  # its header, rule, rows
+    assert "sigma" in text and len({len(line) for line in ellipses}) == 1, ellipses
+    narrow = Console(file=io.StringIO(), width=30, highlight=False, soft_wrap=True, emoji=False)
+    monkeypatch.setattr(app, "out_console", narrow)
+    table = Table()
+    table.add_column("label")
+    table.add_column("value", justify="right")
+    table.add_row("quarter-altitude radius", "2506 m (8222 ft)")
+    app.show_table(table)
+    assert "quarter-altitude" in narrow.file.getvalue(), narrow.file.getvalue()

@@ -49,15 +49,51 @@ out_console = Console(highlight=False, soft_wrap=True, emoji=False)
 
 
 
+def _cell_text(cell) -> str:
+    """The text of a table cell (a str, a rich Text, or another renderable: none)."""
+    from rich.text import Text
+
+    return cell if isinstance(cell, str) else cell.plain if isinstance(cell, Text) else ""
+
+
+def _in_encoding(obj, encoding: str):
+    """A table, text or group whose strings ``encoding`` can write (``streams.ascii_text``); a
+    Text keeps its style, not its inner spans."""
+    from rich.console import Group
+    from rich.table import Table
+    from rich.text import Text
+
+    from srtfs.cli.streams import ascii_text
+
+    if isinstance(obj, str):
+        return ascii_text(obj, encoding)
+    if isinstance(obj, Text):
+        plain = ascii_text(obj.plain, encoding)
+        return obj if plain == obj.plain else Text(plain, style=obj.style, justify=obj.justify,
+                                                   overflow=obj.overflow, no_wrap=obj.no_wrap)
+    if isinstance(obj, Group):
+        return Group(*(_in_encoding(part, encoding) for part in obj.renderables))
+    if isinstance(obj, Table):
+        obj.title = _in_encoding(obj.title, encoding) if obj.title is not None else None
+        for column in obj.columns:
+            column.header = _in_encoding(column.header, encoding)
+            column._cells = [_in_encoding(cell, encoding) for cell in column._cells]
+    return obj
+
+
 def show_table(renderable) -> None:
     """A table on stdout, never cut: a word longer than its column folds onto the next line, and
     on a terminal narrower than the table's narrowest whole form (every number in one piece) it
     is printed at that width, the terminal wrapping its lines, instead of shortening values to
     "…" or dropping columns."""
+    from rich.cells import cell_len
     from rich.console import Group
     from rich.measure import Measurement
     from rich.table import Table
 
+    encoding = (out_console.encoding or "utf-8").lower()
+    if not encoding.startswith("utf"):  # (written in ASCII forms before the layout: columns line up)
+        renderable = _in_encoding(renderable, encoding)
     wide = out_console.options.update_width(10_000)
     parts = list(renderable.renderables) if isinstance(renderable, Group) else [renderable]
     for table in (part for part in parts if isinstance(part, Table)):
@@ -67,7 +103,10 @@ def show_table(renderable) -> None:
             if column.no_wrap:
                 whole = max(Measurement.get(out_console, wide, cell).maximum
                             for cell in (column.header, *column.cells))
-                column.min_width = max(column.min_width or 0, whole)
+            else:  # (wrapped at its spaces, never inside a word: "quarter-al / titude" before)
+                whole = max((cell_len(word) for cell in (column.header, *column.cells)
+                             for word in _cell_text(cell).split()), default=0)
+            column.min_width = max(column.min_width or 0, whole)
     need = Measurement.get(out_console, wide, renderable).minimum
     if need <= out_console.width:
         out_console.print(renderable)

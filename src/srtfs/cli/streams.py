@@ -16,7 +16,27 @@ import sys
 ASCII_FORMS = {"±": "+/-", "σ": "sigma", "µ": "u", "μ": "u", "°": " deg", "–": "-", "—": "-",
                "−": "-", "×": "x", "²": "^2", "³": "^3", "≥": ">=", "≤": "<=", "≈": "~", "…": "...",
                "→": "->", "·": ".", "√": "sqrt", "’": "'", "‘": "'", "“": '"', "”": '"', "Δ": "d",
-               "α": "alpha", "θ": "theta", "ρ": "rho", "ω": "omega"}
+               "α": "alpha", "θ": "theta", "ρ": "rho", "ω": "omega", "█": "#", "¼": "1/4", "½": "1/2"}
+
+
+def ascii_text(text: str, encoding: str) -> str:
+    """``text`` with the characters ``encoding`` cannot write in their ASCII forms (a table's
+    cells are rewritten so before Rich lays them out: its columns then line up)."""
+    try:
+        text.encode(encoding)
+        return text
+    except (UnicodeEncodeError, LookupError):
+        if not _encodes("°", encoding):  # (a unit's degree sign joins its letter: "degC", not " degC")
+            text = text.replace("°C", "degC").replace("°F", "degF")
+        return "".join(c if _encodes(c, encoding) else ASCII_FORMS.get(c, "?") for c in text)
+
+
+def _encodes(c: str, encoding: str) -> bool:
+    try:
+        c.encode(encoding)
+        return True
+    except (UnicodeEncodeError, LookupError):
+        return False
 ERRORS = "srtfs-ascii"
 
 

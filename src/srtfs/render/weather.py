@@ -28,11 +28,11 @@ def weather_table(report: dict) -> Table:
         title += f" (member {report['member']} of {report['members']}; spread over all)"
     table = Table(title=title, box=box.SIMPLE_HEAD)
     for name in ("z MSL [m]", "p [hPa]", "T [°C]", "Td [°C]", "speed [m/s]", "from [°]"):
-        table.add_column(name, justify="right")
+        table.add_column(name, justify="right", no_wrap=True)
     spread = report.get("spread")
     if spread:
         for name in ("members [m/s]", "dir σ [°]"):
-            table.add_column(name, justify="right")
+            table.add_column(name, justify="right", no_wrap=True)
     for i, lev in enumerate(report["levels"]):
         t = None if lev["temperature_k"] is None else lev["temperature_k"] - CELSIUS_K
         d = None if lev["dewpoint_k"] is None else lev["dewpoint_k"] - CELSIUS_K
