@@ -237,6 +237,7 @@ def _after_the_flights(path: Path, cfg) -> None:
         err_console.print(f"warning: {warning}", markup=False)
     whose = (lambda name: "the ") if len(res.bodies) == 1 else (lambda name: f"the {name}'s ")
     for name, hit in opened_under_thrust(res).items():
+        hit["device"] = _named_devices(cfg, name, hit["device"])
         if hit["burning_at_landing"] == hit["flights"]:
             until = "still burning when it landed"
         else:
@@ -244,8 +245,8 @@ def _after_the_flights(path: Path, cfg) -> None:
         err_console.print(
             f"warning: in {hit['flights']} of {hit['of']} flights {whose(name)}{hit['device']} opened while its "
             f"motor burned (from {hit['earliest_s']:.2f} s; {until}): the thrust then pushes along the "
-            "flight path, a rough model of such a flight; a later deployment (recovery.*.deploy, "
-            "delay) avoids it", markup=False)
+            "flight path, a rough model of such a flight; a later deployment (its deploy or delay) "
+            "avoids it", markup=False)
     for name, hit in landed_under_thrust(res).items():
         who = "the rocket" if len(res.bodies) == 1 else f"the {name}"
         err_console.print(
@@ -253,6 +254,22 @@ def _after_the_flights(path: Path, cfg) -> None:
             f"still burning (landing by {hit['latest_s']:.2f} s): the flight ends at the ground, its motor's "
             "burn longer than the flight; `srtfs check` shows the burn time and thrust-to-weight ratio",
             markup=False)
+
+
+def _named_devices(cfg, body: str, slots: str) -> str:
+    """'drogue or main' (the store's event slots) as the config names those devices of
+    ``body`` (``core.engine.drogue_and_main``: 'booster_chute'), the slots where it cannot."""
+    from srtfs.core.engine import drogue_and_main
+
+    if cfg is None:
+        return slots
+    stage = next((st for st in cfg.stage_list() if st.name == body), None)
+    devices = list(stage.recovery if stage is not None and cfg.stages is not None else cfg.recovery)
+    if not devices:
+        return slots
+    index = dict(zip(("drogue", "main"), drogue_and_main(tuple(d.name for d in devices),
+                                                          tuple(d.cd_area for d in devices)), strict=True))
+    return " or ".join(devices[index[s]].name if index.get(s, -1) >= 0 else s for s in slots.split(" or "))
 
 
 def _resume_safely(resume: bool, out: Path, fly):
