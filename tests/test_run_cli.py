@@ -214,6 +214,17 @@ def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
     assert "still burning" not in err and "motor burned" not in err, err
 
 
+def test_flights_max_time_ended_before_apogee_get_the_max_time_hint(tmp_path, capsys):
+    # tiny.yaml reaches apogee after ~6.8 s (its stats); a max_time of 3 s ends every flight
+    # climbing: status 3, "never reached apogee", and the hint had sent to `srtfs check`
+    text = (pathlib.Path(__file__).parent / "data" / "tiny.yaml").read_text(encoding="utf-8")
+    (tmp_path / "short.yaml").write_text(text.replace("max_time: 200 s", "max_time: 3 s"), encoding="utf-8")
+    assert main(["run", str(tmp_path / "short.yaml"), "-o", str(tmp_path / "s.h5"), "--flights", "2", "-q",
+                 "--workers", "1"]) == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert "never reached apogee); they were still climbing when simulation.max_time ended them" in err, err
+
+
 def test_a_canopy_opened_under_thrust_is_warned_of(tmp_path, capsys):
     # tiny.yaml's motor burns 1.1 s; a drogue timed at 0.5 s opens while it burns: the flights are
     # "ok", but under the canopy the thrust is pushed along the path (docs/physics.md), so say so

@@ -313,12 +313,18 @@ def _all_failed(path: Path) -> None:
 
     res = open_results(path)
     if not res.ok.any():
+        import numpy as np
+
+        from srtfs.core.phases import ST_NO_APOGEE
         from srtfs.core.records import STATUS_CODES
 
         counts = failure_breakdown(res)
         reasons = failure_text(counts)
         code = {text: c for c, text in STATUS_CODES.items()}.get(next(iter(counts), None))
         hint = _failed_hints().get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
+        if code == ST_NO_APOGEE and not np.isfinite(np.asarray(res.events["landing_time_s"], float)).any():
+            hint = ("they were still climbing when simulation.max_time ended them: a longer max_time lets "
+                    "them reach apogee and land")
         raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
