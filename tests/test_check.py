@@ -167,8 +167,8 @@ def test_check_lists_the_uncertainties_as_resolved(capsys):
 
 
 def test_a_margin_lost_at_the_mach_flown_is_warned_of():
-    # tiny.yaml: CG at liftoff (2.0 kg at 0.7 m + 0.25 kg at 1.0 m) = 0.7333 m, d = 0.08 m; a CP
-    # table 0.95 m to Mach 0.8, then falling linearly to 0.5 m at Mach 2 (a supersonic shift forward)
+    # tiny.yaml: CG at burnout (when the Mach peaks) the dry CG, 0.7 m, d = 0.08 m; a CP table
+    # 0.95 m to Mach 0.8, then falling linearly to 0.5 m at Mach 2 (a supersonic shift forward)
     import pathlib
 
     from srtfs.analysis.rocket import mach_margin_warning
@@ -178,12 +178,15 @@ def test_a_margin_lost_at_the_mach_flown_is_warned_of():
                            "cp: {mach: [0.0, 0.8, 2.0], value: [0.95, 0.95, 0.5]}")
     assert shifted != text
     cfg = load_config_text(shifted)
-    cg = (2.0 * 0.7 + 0.25 * 1.0) / 2.25
+    cg = 0.7
     # at Mach 1.2 the CP is 0.95 - 0.45 * 0.4 / 1.2 = 0.80 m, behind the CG: nothing to say
     assert mach_margin_warning(cfg, 1.2) is None
     # at Mach 1.5 it is 0.95 - 0.45 * 0.7 / 1.2 = 0.6875 m, ahead of it
     warning = mach_margin_warning(cfg, 1.5)
     margin = (0.95 - 0.45 * 0.7 / 1.2 - cg) / 0.08
     assert warning is not None and f"{margin:.2f} cal at Mach 1.50" in warning, warning
-    assert "the flights reached Mach 1.50" in warning and f"CG at {cg:.3f} m" in warning
+    assert "the flights reached Mach 1.50" in warning and f"burnout CG at {cg:.3f} m" in warning
+    # at Mach 1.45 the CP is 0.95 - 0.45 * 0.65 / 1.2 = 0.706 m: ahead of the liftoff CG
+    # (0.733 m), behind the burnout one: no alarm (the liftoff CG had raised one)
+    assert mach_margin_warning(cfg, 1.45) is None
     assert mach_margin_warning(load_config_text(text), 1.5) is None  # CP fixed at 0.95 m

@@ -247,13 +247,14 @@ def flight_warnings(cfg) -> list[str]:
 
 def mach_margin_warning(cfg, max_mach: float) -> str | None:
     """The static margin over the Mach range flown (0 to ``max_mach``): a warning when the centre of
-    pressure moves ahead of the CG (the farther aft of liftoff and burnout) at a Mach the flights
-    reached, though it is behind it at Mach 0.3 (where `srtfs check` and the warning before the
-    run quote it); None otherwise, and for a multi-stage stack (`srtfs check` gives its stages)."""
+    pressure moves ahead of the burnout CG (a flight's Mach peaks at its burnout: the liftoff CG,
+    farther aft with the grain, had raised false alarms) at a Mach the flights reached, though it
+    is behind it at Mach 0.3 (where `srtfs check` and the warning before the run quote it); None
+    otherwise, and for a multi-stage stack (`srtfs check` gives its stages)."""
     if getattr(cfg, "stages", None) is not None or not max_mach > CHECK_MACH:
         return None
     summary = rocket_summary(cfg)
-    cg_m = max(summary["cg_liftoff_m"], summary["cg_burnout_m"])
+    cg_m = summary["cg_burnout_m"]
     if cfg.rocket.aerodynamics.tables.cp_m.size == 0 or (summary["cp_m"] - cg_m) < 0.0:
         return None
     tables = cfg.rocket.aerodynamics.tables
@@ -264,6 +265,6 @@ def mach_margin_warning(cfg, max_mach: float) -> str | None:
         return None
     k = int(np.argmin(margin))
     return (f"the static margin is below zero by Mach {mach[np.flatnonzero(margin < 0.0)[0]]:.2f} "
-            f"({margin[k]:.2f} cal at Mach {mach[k]:.2f}, against the CG at {cg_m:.3f} m; the flights "
+            f"({margin[k]:.2f} cal at Mach {mach[k]:.2f}, against the burnout CG at {cg_m:.3f} m; the flights "
             f"reached Mach {max_mach:.2f}): the centre of pressure moves ahead of the CG and the "
             "rocket may tumble there")
