@@ -134,12 +134,9 @@ def weather_notes(cfg) -> None:
     if atm.model not in ("sounding", "forecast"):
         _profile_notes(cfg)
         return
-    fields = type(wind).model_fields
-    given = {k for k in ("speed", "direction", "profile", "reference_height", "exponent")
-             if getattr(wind, k) != fields[k].default}
+    given = {"speed", "direction", "profile", "reference_height", "exponent", "roughness_length",
+             "table", "levels"} & wind.written  # (as written, defaults too)
     file = atm.sounding or atm.file
-    if wind.levels is not None:
-        given.add("levels")
     if given:
         cfg._notes.append(
             f"wind: {', '.join(f'wind.{k}' for k in sorted(given))} unused: the winds come from "
