@@ -405,3 +405,9 @@ def test_a_value_given_twice_is_flown_once(tiny, tmp_path, capsys):
     captured = capsys.readouterr()
     assert [p["vary"]["wind.speed"] for p in json.loads(captured.out)["points"]] == [1.0, 2.0]
     assert "note: --vary wind.speed: a value given more than once is flown once" in captured.err
+
+
+def test_a_number_that_rounds_to_zero_from_below_reads_0_in_the_tables():
+    from srtfs.cli.plan import _fmt
+
+    assert (_fmt(-0.3), _fmt(-0.6), _fmt(-1234.4), _fmt(-0.04, 1), _fmt(None)) == ("0", "-1", "-1,234", "0.0", "—")
