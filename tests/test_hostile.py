@@ -508,3 +508,18 @@ def test_hand_damaged_stores_are_named_not_internal_errors(reference, tmp_path, 
     rc, _, err = cli(*args)
     assert_contract(rc, err)
     assert rc == 2 and f"damaged store: {out}: {words}" in err and "--overwrite" in err, err
+
+
+def test_a_whole_number_too_large_for_a_float_is_named(tmp_path):
+    # 1 and 309 zeros, unquoted: float() overflows (an internal error before); the same as a
+    # flight count is beyond the trillion flights a config may ask
+    big = "1" + "0" * 309
+    text = pathlib.Path(TINY).read_text(encoding="utf-8")
+    (tmp_path / "mass.yaml").write_text(text.replace("dry_mass: 2.0 kg", f"dry_mass: {big}"), encoding="utf-8")
+    rc, _, err = cli("check", tmp_path / "mass.yaml")
+    assert rc == 2 and "rocket.dry_mass: expected a mass" in err, err
+    (tmp_path / "many.yaml").write_text(text.replace("flights: 10,", f"flights: {big},"), encoding="utf-8")
+    rc, _, err = cli("run", tmp_path / "many.yaml", "-o", tmp_path / "m.h5")
+    assert rc == 2 and "simulation.flights: must be less than or equal to 1000000000000" in err, err
+    rc, _, err = cli("run", TINY, "-o", tmp_path / "m.h5", "--flights", "1" + "0" * 40)
+    assert rc == 2 and "--flights: expected a number <= 1000000000000" in err, err

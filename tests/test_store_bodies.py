@@ -112,3 +112,15 @@ def test_truncate_shortens_bodies(tmp_path):
     res = open_results(path)
     assert res.body("booster").status.shape == (6,)
     assert res.body("booster").trajectories["mach"].shape[0] == 6
+
+
+def test_a_body_missing_an_event_dataset_is_a_damaged_store(tmp_path):
+    # `srtfs safety` had died on a KeyError where the top stage's missing event was named
+    from srtfs.errors import StoreError
+
+    path = tmp_path / "stack.h5"
+    write_store(path, StackBatch(seed=5, flights=12, keep=4))
+    with h5py.File(path, "r+") as f:
+        del f["events/booster/landing_east_m"]
+    with pytest.raises(StoreError, match=r"damaged store: .*stack.h5: events/booster/landing_east_m is missing"):
+        open_results(path).body("booster")

@@ -74,7 +74,7 @@ MEMORY_STORE_MAX_BYTES = 512 * 2**20
 
 def auto_chunk_size(flights: int) -> int:
     """Flights per chunk when the config does not say: independent of the worker count."""
-    return int(min(MAX_CHUNK, max(MIN_CHUNK, math.ceil(flights / 4))))
+    return int(min(MAX_CHUNK, max(MIN_CHUNK, -(-int(flights) // 4))))  # (whole numbers: any count)
 
 
 @dataclass

@@ -90,7 +90,7 @@ def sweep(
                                         "with optional units; repeatable (product grid)."),
     output: pathlib.Path | None = typer.Option(None, "-o", "--output", metavar="SWEEP.h5",
                                                help="The sweep file (default <name>_sweep.h5)."),
-    flights: int | None = typer.Option(None, "--flights", min=1,
+    flights: int | None = typer.Option(None, "--flights", min=1, max=10**12,
                                        help="Flights per point (default: simulation.flights)."),
     seed: int | None = typer.Option(None, "--seed", min=0,
                                     help="Seed shared by every point (default: simulation.seed)."),
@@ -340,7 +340,7 @@ def optimize(
                                        help="Coarse-grid azimuth spacing, degrees."),
     refine: int = typer.Option(16, "--refine", min=0,
                                help="Batches for the Nelder–Mead refinement (0: grid only)."),
-    flights: int | None = typer.Option(None, "--flights", min=2,
+    flights: int | None = typer.Option(None, "--flights", min=2, max=10**12,
                                        help="Flights per candidate (default: simulation.flights, "
                                             "at most 100)."),
     seed: int | None = typer.Option(None, "--seed", min=0,

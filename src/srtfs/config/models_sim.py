@@ -29,8 +29,11 @@ def _keep(value: Any) -> int | str:
     return value
 
 
+MAX_FLIGHTS = 10**12  # a trillion flights: beyond any disk and any run's time (a typo above it)
+
+
 class Simulation(StrictModel):
-    flights: Annotated[int, Field(ge=1)] = 500
+    flights: Annotated[int, Field(ge=1, le=MAX_FLIGHTS)] = 500
     seed: Annotated[int, Field(ge=0, le=2**63 - 1)] = 2017
     dt: Annotated[Time, Positive, Plausible(low=1e-7, high=10.0, unit="s")] = 0.01
     descent_dt: Annotated[Time, Positive, Plausible(low=1e-7, high=100.0, unit="s")] = 0.05

@@ -105,7 +105,10 @@ def convert(value: Any, marker: Unit) -> float:
             if math.isfinite(result):
                 remember(key, result)
     else:
-        result = float(value)
+        try:
+            result = float(value)
+        except OverflowError:  # (a whole number of 309 digits or more)
+            result = math.inf
     if not math.isfinite(result):
         raise UnitMismatch(f"{expected}, got {value!r} (not a finite number)")
     return result

@@ -121,7 +121,7 @@ def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
     scale, offset = _UNITS[kind][unit]
     try:
         values = np.array(raw, dtype=float) * scale + offset
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise FormatError(str(path), None, f"hourly.{name}: expected numbers") from None
     if kind == "wind_speed" and np.any(values < 0.0):  # (a negative speed would turn the wind about)
         raise FormatError(str(path), None, f"hourly.{name}: a wind speed must not be negative, got "

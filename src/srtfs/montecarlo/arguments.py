@@ -7,6 +7,7 @@ import warnings
 from pathlib import Path
 
 from srtfs.config import Config, load_config, with_values
+from srtfs.config.models_sim import MAX_FLIGHTS
 from srtfs.errors import InputError, RunError, said
 
 
@@ -38,6 +39,8 @@ def check_arguments(cfg, flights, seed, workers, until, resume: bool = False):
             raise InputError(f"{name}: expected a whole number, got {value!r}")
         if low is not None and value < low:
             raise InputError(f"{name}: must be at least {low}, got {value}")
+        if name == "flights" and value > MAX_FLIGHTS:
+            raise InputError(f"flights: at most {MAX_FLIGHTS:.0e} (a typo?), got {value}")
     if until is not None and not hasattr(until, "specs"):  # (the runner sits below the analysis)
         raise InputError(f"until: expected srtfs.analysis.convergence.Until([...criteria]), got {until!r}")
     return cfg, None if flights is None else int(flights), None if seed is None else int(seed), until

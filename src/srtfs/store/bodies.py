@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from srtfs.core.records import STATUS_NOT_FLOWN, STATUS_OK, TRAJECTORY_VARS
+from srtfs.store.memory import is_dataset
 
 
 @dataclass
@@ -36,6 +37,12 @@ def read_bodies(f, path, names: list[str]) -> dict[str, BodyData | None]:
             out[name] = None
             continue
         events = f["events"][name]
+        top = [n for n, d in f["events"].items() if is_dataset(d)]
+        lost = [n for n in top if n not in events]  # (a body's events are the top stage's)
+        if lost:
+            from srtfs.store.layout import damaged
+
+            raise damaged(path, f"events/{name}/{lost[0]} is missing", repairable=False)
         group = f["trajectories"][name]
         out[name] = BodyData(
             status=events["status"][()].astype(np.int8),
