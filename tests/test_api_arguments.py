@@ -226,3 +226,9 @@ def test_python_words_and_single_levels_in_the_analysis():
     assert list(cep_intervals(east, north, 50)) == ["50"]  # one level alone, as srtfs.cep takes it
     with pytest.raises(InputError, match=r"^targets: nope: not an event"):
         check_targets("nope")
+
+
+def test_no_config_is_a_bad_argument():
+    # (a RunError that offered simulate a resume it does not have)
+    with pytest.raises(InputError, match=r"^config: expected a Config .*got None$"):
+        srtfs.simulate(None)

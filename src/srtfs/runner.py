@@ -450,7 +450,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
     is removed when the results are closed or collected (or when the run fails). Either way
     nothing is left behind, and the results are the same.
     """
-    cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None)
+    cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None, resumable=False)
     if _fits_in_memory(cfg, flights):
         if not in_command():
             warn_before_flying(cfg)  # (a larger batch's ``run`` warns of them)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from srtfs.config import Config, load_config, with_values
 from srtfs.config.models_sim import MAX_FLIGHTS
-from srtfs.errors import InputError, RunError, said
+from srtfs.errors import InputError, said
 
 
 def refuse_overwrite_with_resume(overwrite: bool, resume: bool) -> None:
@@ -18,15 +18,17 @@ def refuse_overwrite_with_resume(overwrite: bool, resume: bool) -> None:
                          "each other: a resume goes on with the flights stored, an overwrite flies them anew")
 
 
-def check_arguments(cfg, flights, seed, workers, until, resume: bool = False):
+def check_arguments(cfg, flights, seed, workers, until, resume: bool = False, resumable: bool = True):
     """The API's arguments checked as the CLI checks its options (InputError naming each): a
-    config (or its path), whole numbers, ``until`` an ``Until``."""
+    config (or its path), whole numbers, ``until`` an ``Until``; ``resumable`` False for
+    ``simulate``, which has no resume to offer."""
     from numbers import Integral
 
     if not resume and isinstance(cfg, (str, Path)):
         cfg = load_config(cfg)
     if not resume and cfg is None:
-        raise RunError("run needs a config (or resume=True)")
+        raise InputError("config: expected a Config (srtfs.load_config(PATH)) or its path, got None"
+                         + ("; resume=True flies the rest of a stored run" if resumable else ""))
     if not resume and not isinstance(cfg, Config):
         raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, "
                          f"got {type(cfg).__name__}")
