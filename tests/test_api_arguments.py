@@ -232,3 +232,13 @@ def test_no_config_is_a_bad_argument():
     # (a RunError that offered simulate a resume it does not have)
     with pytest.raises(InputError, match=r"^config: expected a Config .*got None$"):
         srtfs.simulate(None)
+
+
+@pytest.mark.parametrize(("east", "north", "words"), [
+    (None, None, r"^east_m: expected an array of landing positions in metres, got NoneType"),
+    (["a"], ["b"], r"^east_m: expected an array"),
+    ([1.0, 2.0], [1.0], r"^east_m \(2 values\) and north_m \(1\) differ in length"),
+])
+def test_cep_names_a_bad_argument(east, north, words):
+    with pytest.raises(InputError, match=words):
+        srtfs.cep(east, north)

@@ -43,10 +43,20 @@ def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
 
 
 def _finite_pairs(east_m, north_m) -> tuple[np.ndarray, np.ndarray]:
-    east = np.asarray(east_m, dtype=float).ravel()
-    north = np.asarray(north_m, dtype=float).ravel()
+    """The landings with both coordinates finite; InputError naming an argument that is no
+    array of numbers (None, text, a results object) or lengths that differ."""
+    arrays = []
+    for name, values in (("east_m", east_m), ("north_m", north_m)):
+        try:
+            if values is None:
+                raise TypeError
+            arrays.append(np.asarray(values, dtype=float).ravel())
+        except (TypeError, ValueError):
+            raise InputError(f"{name}: expected an array of landing positions in metres, got "
+                             f"{type(values).__name__}") from None
+    east, north = arrays
     if east.shape != north.shape:
-        raise ValueError(f"east_m {east.shape} and north_m {north.shape} differ in shape")
+        raise InputError(f"east_m ({east.size} values) and north_m ({north.size}) differ in length")
     keep = np.isfinite(east) & np.isfinite(north)
     return east[keep], north[keep]
 
