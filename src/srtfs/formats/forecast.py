@@ -87,30 +87,45 @@ class Forecast:
     def _check_pressure_falls(self) -> None:
         """Pressure falls with height at every time and member: a level above another at a higher
         pressure, or a surface pressure below a level above the ground, is a unit slip (a height
-        in feet, a pressure in hPa) that would fly nonsense air."""
+        in feet, a pressure in hPa) that would fly nonsense air. The profiles are tested at once;
+        only those that may fail (or miss a value) are looked at one by one, for the message."""
         order = np.argsort(-self.pressure_pa, axis=-1, kind="stable")
         height = np.take_along_axis(self.height_m, order, axis=-1)
         pressure = np.take_along_axis(self.pressure_pa, order, axis=-1)
-        for t, m in np.ndindex(height.shape[:2]):
-            ok = np.isfinite(height[t, m]) & np.isfinite(pressure[t, m])
-            h, p = height[t, m][ok], pressure[t, m][ok]
-            bad = np.flatnonzero(np.diff(h) <= 0.0)
-            if bad.size:
-                k = int(bad[0])
-                raise FormatError(self.source, None, f"{format_time(self.times[t])}, member "
-                                  f"{int(self.members[m])}: the {p[k + 1] / 100.0:g} hPa level lies at "
-                                  f"{h[k + 1]:.0f} m, not above the {p[k] / 100.0:g} hPa level at {h[k]:.0f} m: "
-                                  "pressure must fall with height (a height or pressure in the wrong unit?)")
-            if self.surface is None:
-                continue
-            ps = float(self.surface.pressure_pa[t, m])
-            above = (h > self.surface.elevation_m) & (p >= ps * SURFACE_SLACK)
-            if np.isfinite(ps) and above.any():
-                k = int(np.flatnonzero(above)[0])
-                raise FormatError(self.source, None, f"{format_time(self.times[t])}, member "
-                                  f"{int(self.members[m])}: the surface pressure {ps / 100.0:g} hPa at "
-                                  f"{self.surface.elevation_m:.0f} m is not above the {p[k] / 100.0:g} hPa "
-                                  f"level at {h[k]:.0f} m: pressure must fall with height")
+        valid = np.isfinite(height) & np.isfinite(pressure)
+        full = valid.all(axis=-1)
+        suspect = ~full | (np.diff(height, axis=-1) <= 0.0).any(axis=-1)
+        if self.surface is not None:
+            ps = np.asarray(self.surface.pressure_pa, float)
+            with np.errstate(invalid="ignore"):
+                above = valid & (height > self.surface.elevation_m) & (pressure >= ps[..., None] * SURFACE_SLACK)
+            suspect |= np.isfinite(ps) & above.any(axis=-1)
+        for t, m in np.argwhere(suspect):  # (time-major, as the file's profiles are)
+            ok = valid[t, m]
+            why = self._rising(int(t), int(m), height[t, m][ok], pressure[t, m][ok])
+            if why:
+                raise FormatError(self.source, None, why)
+
+    def _rising(self, t: int, m: int, h: np.ndarray, p: np.ndarray) -> str:
+        """Why the profile (time t, member m; its finite levels by falling pressure) does not fall
+        with height, or ""."""
+        where = f"{format_time(self.times[t])}, member {int(self.members[m])}"
+        bad = np.flatnonzero(np.diff(h) <= 0.0)
+        if bad.size:
+            k = int(bad[0])
+            return (f"{where}: the {p[k + 1] / 100.0:g} hPa level lies at {h[k + 1]:.0f} m, not above the "
+                    f"{p[k] / 100.0:g} hPa level at {h[k]:.0f} m: pressure must fall with height (a height "
+                    "or pressure in the wrong unit?)")
+        if self.surface is None:
+            return ""
+        ps = float(self.surface.pressure_pa[t, m])
+        above = (h > self.surface.elevation_m) & (p >= ps * SURFACE_SLACK)
+        if np.isfinite(ps) and above.any():
+            k = int(np.flatnonzero(above)[0])
+            return (f"{where}: the surface pressure {ps / 100.0:g} hPa at {self.surface.elevation_m:.0f} m "
+                    f"is not above the {p[k] / 100.0:g} hPa level at {h[k]:.0f} m: pressure must fall with "
+                    "height")
+        return ""
 
     def _level(self, flat: int) -> str:
         """'2026-06-20T13:00Z, member 0, 700 hPa: ' of a (time, member, level) value's flat index."""
