@@ -19,27 +19,6 @@ ASCII_FORMS = {"±": "+/-", "σ": "sigma", "µ": "u", "μ": "u", "°": " deg", "
                "α": "alpha", "θ": "theta", "ρ": "rho", "ω": "omega", "█": "#", "¼": "1/4", "½": "1/2"}
 
 
-def ascii_text(text: str, encoding: str) -> str:
-    """``text`` with the characters ``encoding`` cannot write in their ASCII forms (a table's
-    cells are rewritten so before Rich lays them out: its columns then line up)."""
-    try:
-        text.encode(encoding)
-        return text
-    except (UnicodeEncodeError, LookupError):
-        if not _encodes("°", encoding):  # (a unit's degree sign joins its letter: "degC", not " degC")
-            text = text.replace("°C", "degC").replace("°F", "degF")
-        return "".join(c if _encodes(c, encoding) else ASCII_FORMS.get(c, "?") for c in text)
-
-
-def _encodes(c: str, encoding: str) -> bool:
-    try:
-        c.encode(encoding)
-        return True
-    except (UnicodeEncodeError, LookupError):
-        return False
-ERRORS = "srtfs-ascii"
-
-
 def _ascii_forms(exc: UnicodeError):
     if not isinstance(exc, UnicodeEncodeError):
         raise exc
@@ -47,7 +26,28 @@ def _ascii_forms(exc: UnicodeError):
     return "".join(ASCII_FORMS.get(c, "?") for c in text), exc.end
 
 
+ERRORS = "srtfs-ascii"
 codecs.register_error(ERRORS, _ascii_forms)
+
+
+def ascii_text(text: str, encoding: str) -> str:
+    """``text`` with the characters ``encoding`` cannot write in their ASCII forms, as the
+    ``ERRORS`` handler writes them (a table's cells are rewritten so before Rich lays them out:
+    its columns then line up); an encoding Python does not know is taken as ASCII."""
+    try:
+        codecs.lookup(encoding)
+    except LookupError:
+        encoding = "ascii"
+    try:
+        text.encode(encoding)
+        return text
+    except UnicodeEncodeError:
+        pass
+    try:
+        "°".encode(encoding)
+    except UnicodeEncodeError:  # (a unit's degree sign joins its letter: "degC", not " degC")
+        text = text.replace("°C", "degC").replace("°F", "degF")
+    return text.encode(encoding, errors=ERRORS).decode(encoding)
 
 
 def encodable(stream) -> None:
