@@ -19,10 +19,9 @@ CONFIG_ARG = typer.Argument(..., metavar="CONFIG", help="The YAML config.", show
 
 
 def _fmt(value, digits: int = 0) -> str:
-    if value is None or not math.isfinite(value):
-        return "—"
-    text = f"{value:,.{digits}f}"
-    return text[1:] if text.startswith("-") and float(text.replace(",", "")) == 0 else text  # (no "-0")
+    from srtfs.render import whole
+
+    return "—" if value is None or not math.isfinite(value) else whole(value, digits)  # (no "-0")
 
 
 def _vary_texts(vary: list[str], extra: list[str]) -> list[str]:

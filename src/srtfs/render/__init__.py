@@ -3,8 +3,13 @@ tables (``srtfs.render.tables``). Nothing here computes beyond layout; import a 
 need it (this package imports nothing heavy)."""
 
 
-def whole(value: float) -> str:
-    """A distance in whole units for a sentence: '1,234', '0' for what rounds to zero from below
-    (not '-0')."""
-    text = f"{value:,.0f}"
-    return "0" if text == "-0" else text
+def unsigned_zero(text: str) -> str:
+    """A formatted number that rounds to zero from below without its sign: '-0' → '0',
+    '-0.0' → '0.0' (thousands separators allowed)."""
+    return text[1:] if text.startswith("-") and float(text.replace(",", "")) == 0 else text
+
+
+def whole(value: float, digits: int = 0) -> str:
+    """A distance for a sentence or a table: '1,234' (``digits`` decimals), '0' for what rounds
+    to zero from below (not '-0')."""
+    return unsigned_zero(f"{value:,.{digits}f}")

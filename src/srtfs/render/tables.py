@@ -10,7 +10,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from srtfs.render import whole
+from srtfs.render import unsigned_zero, whole
 
 M_PER_FT = 0.3048  # international foot, exact (1959 international yard and pound agreement)
 HISTORY_ROWS = 25  # rows of a subsampled history table
@@ -69,8 +69,7 @@ def fmt(value, digits: int = 1) -> str:
         return "—"
     if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
         return f"{value:d}"
-    text = f"{float(value):.{digits}f}"
-    return text[1:] if text.startswith("-") and float(text) == 0 else text  # no "-0.0"
+    return unsigned_zero(f"{float(value):.{digits}f}")  # no "-0.0"
 
 
 def _table(title: str) -> Table:
