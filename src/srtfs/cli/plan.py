@@ -12,6 +12,7 @@ from rich.table import Table
 from srtfs.cli.app import app, err_console, out_console, show_table
 from srtfs.cli.outputs import output_file
 from srtfs.cli.outputs import print_json as _print_json
+from srtfs.config.models_sim import MAX_FLIGHTS
 from srtfs.config.paths import input_files
 from srtfs.errors import InputError, RunError
 
@@ -89,7 +90,7 @@ def sweep(
                                         "with optional units; repeatable (product grid)."),
     output: pathlib.Path | None = typer.Option(None, "-o", "--output", metavar="SWEEP.h5",
                                                help="The sweep file (default <name>_sweep.h5)."),
-    flights: int | None = typer.Option(None, "--flights", min=1, max=10**12,
+    flights: int | None = typer.Option(None, "--flights", min=1, max=MAX_FLIGHTS,
                                        help="Flights per point (default: simulation.flights)."),
     seed: int | None = typer.Option(None, "--seed", min=0,
                                     help="Seed shared by every point (default: simulation.seed)."),
@@ -339,7 +340,7 @@ def optimize(
                                        help="Coarse-grid azimuth spacing, degrees."),
     refine: int = typer.Option(16, "--refine", min=0,
                                help="Batches for the Nelder–Mead refinement (0: grid only)."),
-    flights: int | None = typer.Option(None, "--flights", min=2, max=10**12,
+    flights: int | None = typer.Option(None, "--flights", min=2, max=MAX_FLIGHTS,
                                        help="Flights per candidate (default: simulation.flights, "
                                             "at most 100)."),
     seed: int | None = typer.Option(None, "--seed", min=0,

@@ -12,6 +12,7 @@ import typer
 
 from srtfs.cli.app import app, err_console, out_console
 from srtfs.cli.outputs import output_file
+from srtfs.config.models_sim import MAX_FLIGHTS
 from srtfs.config.paths import input_files
 
 LINE_EVERY_S = 5.0  # plain progress lines (not a terminal): at most this often ...
@@ -104,7 +105,7 @@ def _sigterm_as_interrupt():
 def run(
     config: Path = typer.Argument(None, help="The YAML config (not needed with --resume)."),
     out: Path = typer.Option(None, "-o", "--output", "--out", help="The HDF5 store to write (default <name>.h5)."),
-    flights: int = typer.Option(None, "--flights", min=1, max=10**12, help="Number of flights (default: simulation.flights)."),
+    flights: int = typer.Option(None, "--flights", min=1, max=MAX_FLIGHTS, help="Number of flights (default: simulation.flights)."),
     seed: int = typer.Option(None, "--seed", min=0, max=2**63 - 1,
                              help="Random seed, 0 to 2**63-1 (default: simulation.seed)."),
     workers: int = typer.Option(None, "--workers", min=1, help="Threads of the flight kernel (default: the cores)."),
