@@ -64,12 +64,18 @@ class Site(StrictModel):
             raise ValueError(f"{value!s} is {kelvin:g} K: implausible{hint}")
         return kelvin
 
+    def standard_pressure(self) -> float:
+        """US 1976's pressure at the pad's elevation (Pa): the pad's pressure when none is given."""
+        from srtfs.core.atmosphere import standard_atmosphere
+
+        return float(standard_atmosphere(self.elevation)[1])
+
     @model_validator(mode="after")
     def _plausible(self) -> Site:
         if self.temperature is not None and self.relative_humidity > 0.0:
-            from srtfs.core.atmosphere import boiling, standard_atmosphere
+            from srtfs.core.atmosphere import boiling
 
-            p = self.pressure if self.pressure is not None else float(standard_atmosphere(self.elevation)[1])
+            p = self.pressure if self.pressure is not None else self.standard_pressure()
             why = boiling(self.temperature, p, self.relative_humidity)
             if why:
                 raise ValueError(f"relative_humidity: {why}")

@@ -124,7 +124,7 @@ def _check_humid_air(cfg) -> None:
     """The hottest, most humid draw at the lowest pressure must be air that holds its water
     (``site.relative_humidity`` refuses the nominal; these are the draws around it)."""
     from srtfs.config.paths import nominal as nominal_of
-    from srtfs.core.atmosphere import boiling, standard_atmosphere
+    from srtfs.core.atmosphere import boiling
 
     site, drawn = cfg.site, {p: cfg.uncertainty.dispersions.get(p) for p in SITE_AIR}
     if site.temperature is None or not any(drawn.values()):
@@ -134,8 +134,7 @@ def _check_humid_air(cfg) -> None:
         spec, nominal = drawn[path], nominal_of(cfg, path)
         support = _support(spec, nominal) if spec is not None else None
         return nominal if support is None else support[1 if high else 0]
-    pressure = end("site.pressure", False) if site.pressure is not None else \
-        float(standard_atmosphere(site.elevation)[1])
+    pressure = end("site.pressure", False) if site.pressure is not None else site.standard_pressure()
     why = boiling(end("site.temperature", True), pressure, end("site.relative_humidity", True))
     if why:
         keys = " and ".join(f"uncertainty.dispersions.{p}" for p, spec in drawn.items() if spec is not None)
