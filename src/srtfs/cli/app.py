@@ -48,7 +48,6 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True, emoji=False)
 out_console = Console(highlight=False, soft_wrap=True, emoji=False)
 
 
-
 def _cell_text(cell) -> str:
     """The text of a table cell (a str, a rich Text, or another renderable: none)."""
     from rich.text import Text

@@ -192,7 +192,7 @@ def _kml_body(res, name: str | None, levels) -> dict:
     from srtfs.analysis.safety import failure_landings
 
     view = res.body(name)
-    if not np.any(np.asarray(view.status) == 0):  # (a body that never came down well: its failures)
+    if not view.ok.any():  # (a body that never came down well: its failures)
         return {"name": name or res.bodies[0], "zone": None, "landings": None, "trajectory": None,
                 "failures": failure_landings(res, name)}
     zone = landing_zone(view, levels)
@@ -352,7 +352,7 @@ def kml_command(
     res = _open(results)
     if body is not None:
         _require_success(_open_body(results, body), results)  # (exit 2 on an unknown body)
-    elif not any(np.any(np.asarray(res.body(name).status) == 0) for name in res.bodies):
+    elif not any(res.body(name).ok.any() for name in res.bodies):
         _require_success(res, results)  # no body came down well: nothing to draw
     path = _write_kml(res, output, results.stem, chosen, body)
     out_console.print(f"wrote {path}")

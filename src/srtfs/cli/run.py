@@ -225,14 +225,12 @@ def _after_the_flights(path: Path, cfg) -> None:
 
     from srtfs.analysis.rocket import mach_margin_warning
     from srtfs.analysis.stats import landed_under_thrust, opened_under_thrust
-    from srtfs.core.records import STATUS_OK
     from srtfs.store import open_results
 
     res = open_results(path)
     cfg = cfg if cfg is not None else res.config  # (a resume: the stored config)
-    body = res.body(res.bodies[0]) if res.bodies else None
-    mach = np.asarray(body.events.get("max_mach", []), dtype=float) if body is not None else np.zeros(0)
-    mach = mach[np.isfinite(mach) & (np.asarray(body.status) == STATUS_OK)] if mach.size else mach
+    mach = np.asarray(res.events["max_mach"], dtype=float)[res.ok]  # (the top stage's flights that flew)
+    mach = mach[np.isfinite(mach)]
     warning = mach_margin_warning(cfg, float(mach.max())) if cfg is not None and mach.size else None
     if warning:
         err_console.print(f"warning: {warning}", markup=False)
