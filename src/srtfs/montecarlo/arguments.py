@@ -26,12 +26,10 @@ def check_arguments(cfg, flights, seed, workers, until, resume: bool = False, re
 
     if not resume and isinstance(cfg, (str, Path)):
         cfg = load_config(cfg)
-    if not resume and cfg is None:
-        raise InputError("config: expected a Config (srtfs.load_config(PATH)) or its path, got None"
-                         + ("; resume=True flies the rest of a stored run" if resumable else ""))
     if not resume and not isinstance(cfg, Config):
-        raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, "
-                         f"got {type(cfg).__name__}")
+        got = "None" + ("; resume=True flies the rest of a stored run" if resumable else "") if cfg is None \
+            else type(cfg).__name__
+        raise InputError(f"config: expected a Config (srtfs.load_config(PATH)) or its path, got {got}")
     if not resume and cfg.assigned_since_checked():  # (validated as a file's values are)
         cfg = with_values(cfg, {})
     for name, value, low in (("flights", flights, 1), ("workers", workers, 1), ("seed", seed, None)):

@@ -32,13 +32,13 @@ def read_bodies(f, path, names: list[str]) -> dict[str, BodyData | None]:
     from srtfs.store.reader import TrajectoryArray, in_memory, store_identity
 
     out: dict[str, BodyData | None] = {}
+    top = [n for n, d in f["events"].items() if is_dataset(d)]  # (a body's events are the top stage's)
     for i, name in enumerate(names):
         if i == 0 or name not in f["events"]:
             out[name] = None
             continue
         events = f["events"][name]
-        top = [n for n, d in f["events"].items() if is_dataset(d)]
-        lost = [n for n in top if n not in events]  # (a body's events are the top stage's)
+        lost = [n for n in top if n not in events]
         if lost:
             from srtfs.store.layout import damaged
 

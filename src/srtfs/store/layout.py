@@ -136,8 +136,9 @@ def check_format(f: h5py.File, path, *, exact: bool = False) -> None:
     root attributes are of their kinds."""
     if f.attrs.get("format") != FORMAT:
         if f.attrs.get("format") == SWEEP_FORMAT:
+            points = f"{pathlib.Path(path).stem}_points"  # (analysis.sweep.points_dir)
             raise store_error(path, f"a sweep's summary, not a results store: each point's store is in "
-                              f"{pathlib.Path(path).stem}_points/ (srtfs stats {pathlib.Path(path).stem}_points/p0000.h5)")
+                              f"{points}/ (srtfs stats {points}/p0000.h5)")
         raise store_error(path, "not an srtfs results store (no format='srtfs' attribute)")
     _check_attrs(f, path)
     version = int(f.attrs.get("format_version", -1))
