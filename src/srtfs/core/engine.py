@@ -279,7 +279,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     kept_row = np.full(n, -1, np.int64)
     kept_row[kept] = np.arange(kept.size)
     variables = len(TRAJECTORY_VARS)
-    traj = np.full((kept.size, variables, FIRST_CAP), np.nan, np.float32)
+    traj = np.full((kept.size, variables, 0), np.nan, np.float32)  # (allocated once the first flight is seen)
     hist = HistoryAccumulator.empty(FIRST_CAP)
     block_fn = kernel.fly_block if parallel_here() else kernel.fly_block_serial
     most = max(1, math.ceil(settings.max_time_s / settings.output_dt_s) + 2)
@@ -287,8 +287,9 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     args = (fp, devices, triggers, layers, wind_tables, wind_index, motor, ox, fu, aero, config_f, sf, si,
             *noise_arrays, noise_keys, events, status, steps)
 
-    def run(start, stop, size):
-        samples = np.empty((stop - start, variables, size))
+    def run(start, stop, size, scratch=True):
+        shape = (stop - start, variables, size)
+        samples = _scratch(math.prod(shape))[:math.prod(shape)].reshape(shape) if scratch else np.empty(shape)
         counts = np.empty(stop - start, np.int64)
         with np.errstate(over="ignore"):  # (plain Python, NUMBA_DISABLE_JIT: the streams' uint64 words wrap)
             block_fn(start, stop, *args, samples, counts)
@@ -316,7 +317,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
             if b > lo:  # the rows that fitted, then one that did not, flown again with room
                 _merge(samples[lo:b], counts[lo:b], kept_row[start + lo:start + b], traj, hist)
             if b < stop - start:
-                again, again_counts = run(start + b, start + b + 1, int(counts[b]))
+                again, again_counts = run(start + b, start + b + 1, int(counts[b]), scratch=False)
                 _merge(again, again_counts, kept_row[start + b:start + b + 1], traj, hist)
             lo = b + 1
         start = stop
@@ -326,6 +327,18 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     trajectories = {v: np.ascontiguousarray(traj[:, k, :used]) for k, v in enumerate(TRAJECTORY_VARS)}
     return FlownBatch(status, {name: events[:, k].copy() for k, name in enumerate(EVENT_NAMES)}, kept,
                       trajectories, history, steps.astype(np.int64))
+
+
+def _scratch(size: int) -> np.ndarray:
+    """This thread's output-grid buffer of at least ``size`` floats, reused by every block it
+    flies: fresh memory is paid for in page faults (the kernel zeroes each new page), ≈ 90 MB a
+    block of 256 Calisto flights, once per block when each had its own. Grown by a quarter
+    more than asked: the next blocks' longer flights fit."""
+    buf = getattr(_LOCAL, "samples", None)
+    if buf is None or buf.size < size:
+        buf = _LOCAL.samples = None  # (the old one released before the larger is allocated)
+        buf = _LOCAL.samples = np.empty(int(1.25 * size))
+    return buf
 
 
 def _merge(samples, counts, kept_row, traj, hist: HistoryAccumulator) -> None:

@@ -37,6 +37,15 @@ def write_rows(ds, index: np.ndarray, values: np.ndarray) -> None:
         ds[index, :width] = values
 
 
+def in_order(values, order: np.ndarray, dtype) -> np.ndarray:
+    """values (as ``dtype``) taken in ``order`` along axis 0; no copy when they are in it already
+    (a chunk's flights and kept rows are): a chunk's kept trajectories are tens of MB."""
+    values = np.asarray(values, dtype)
+    if np.array_equal(order, np.arange(order.size)):
+        return values
+    return values[order]
+
+
 def sort_rows(index) -> tuple[np.ndarray, np.ndarray]:
     """(sorted index, the order that sorts it): h5py writes need increasing indices."""
     index = np.asarray(index, np.int64)

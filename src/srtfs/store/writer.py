@@ -41,7 +41,7 @@ from srtfs.store.layout import (
 )
 from srtfs.store.lock import OutputLock
 from srtfs.store.memory import is_dataset, is_group
-from srtfs.store.rows import sort_rows, write_rows
+from srtfs.store.rows import in_order, sort_rows, write_rows
 
 MAX_SEED = 2**63 - 1  # stored as a signed 64-bit HDF5 attribute
 
@@ -294,11 +294,11 @@ class StoreWriter:
         self._grow_body(body.name, samples)
         group = f["trajectories"][body.name]
         for var, values in body.trajectories.items():
-            write_rows(group[var], rows, np.asarray(values, np.float32)[row_order])
+            write_rows(group[var], rows, in_order(values, row_order, np.float32))
         events = f["events"][body.name]
         for name, values in body.events.items():
-            write_rows(events[name], index, np.asarray(values, np.float64)[order])
-        write_rows(events["status"], index, np.asarray(body.status, np.int8)[order])
+            write_rows(events[name], index, in_order(values, order, np.float64))
+        write_rows(events["status"], index, in_order(body.status, order, np.int8))
 
     def _check(self, chunk: ChunkResult) -> None:
         if not np.isclose(chunk.output_dt_s, self.output_dt_s, rtol=1e-12, atol=0.0):
@@ -347,17 +347,17 @@ class StoreWriter:
         rows, order = sort_rows(chunk.kept_rows)
         group = f["trajectories"]  # each group opened once: h5py's lookups cost ~0.1 ms
         for var, values in chunk.trajectories.items():
-            write_rows(group[var], rows, np.asarray(values, np.float32)[order])
+            write_rows(group[var], rows, in_order(values, order, np.float32))
         index, order = sort_rows(chunk.flights)
         group = f["params"]
         for name, values in chunk.params.items():
             if name not in group:
                 create_param(group, name, self.flights, rows=flight_rows(self.chunk_size, self.flights))
             ds = group[name]
-            write_rows(ds, index, np.asarray(values, np.float64)[order].astype(ds.dtype))
+            write_rows(ds, index, in_order(values, order, np.float64).astype(ds.dtype))
         group = f["events"]
         for name, values in chunk.events.items():
-            write_rows(group[name], index, np.asarray(values, np.float64)[order])
+            write_rows(group[name], index, in_order(values, order, np.float64))
         for body in chunk.bodies.values():
             self._write_body(body, rows, np.argsort(np.asarray(chunk.kept_rows), kind="stable"),
                              index, order)
@@ -367,7 +367,7 @@ class StoreWriter:
         # disk: flushed first); only then are its history sums folded (a resume can discard an
         # unfolded chunk).
         f.flush()
-        write_rows(f["events/status"], index, np.asarray(chunk.status, np.int8)[order])
+        write_rows(f["events/status"], index, in_order(chunk.status, order, np.int8))
         f.flush()
         accumulators.fold(f)
         f.flush()
