@@ -14,6 +14,8 @@
   and the 5 m/s wind, the default store (1,000 kept trajectories), as a whole ``srtfs run
   --workers 1`` process (median of ``--batch-repeats``) and as ``srtfs.run`` in this process.
   Target: srtfs's per-flight time ≥ 200x RocketPy's ``Flight`` (the windy one, same wind).
+  Also in pairs: before each batch process RocketPy's ``Flight`` again (median of 3), each
+  pair's ratio and their median (this machine's speed drifts within minutes).
 
 Writes ``benchmarks/results/rocketpy_speed.json`` (every run, the medians, the ratios, the
 targets met or missed, the load average).
@@ -110,6 +112,20 @@ def time_rocketpy_flights(repeats: int, wind: float | None) -> dict:
     median = statistics.median(times)
     return {"runs": repeats, "wind_east_mps": wind or 0.0, "wall_s": times, "median_s": median,
             "flights_per_s": 1.0 / median}
+
+
+def paired_ratios(batch_cmd: list[str], flights: int, pairs: int) -> dict:
+    """The ratio measured in pairs a few seconds apart: RocketPy's ``Flight`` (median of 3 in
+    this process), then the srtfs batch as a whole process; the median of the pairs' ratios.
+    This machine's speed drifts by tens of percent within minutes, and each side of a ratio
+    taken minutes apart may see another machine."""
+    ratios, rows = [], []
+    for _ in range(pairs):
+        rp = time_rocketpy_flights(3, wind=WIND_SPEED_MPS)["median_s"]
+        run = timed_process(batch_cmd)
+        ratios.append(rp / (run["wall_s"] / flights))
+        rows.append({"rocketpy_flight_s": rp, "srtfs_batch_s": run["wall_s"], "ratio": ratios[-1]})
+    return {"pairs": rows, "median_ratio": statistics.median(ratios)}
 
 
 def time_rocketpy_montecarlo(flights: int) -> dict:
@@ -211,6 +227,10 @@ def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 10, batch_repe
         batch.update(flights=flights, flights_per_s=flights / batch["median_s"],
                      ms_per_flight=1000.0 * batch["median_s"] / flights)
         result["srtfs_process_batch"] = batch
+        print(f"bench_rocketpy: the ratio in pairs (a RocketPy Flight, then the srtfs batch) "
+              f"x{batch_repeats} ...", flush=True)
+        result["paired"] = paired_ratios(_srtfs_cmd(batch_cfg, flights, tmp / "batch.h5"), flights,
+                                         batch_repeats)
         print(f"bench_rocketpy: srtfs {flights} flights on one worker, srtfs.run in process ...",
               flush=True)
         result["srtfs_in_process_batch"] = time_srtfs_in_process(batch_cfg, flights)
@@ -233,6 +253,9 @@ def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 10, batch_repe
         f"{flights}_flights_200x_rocketpy_flight": at_least(
             f"{flights} flights on one worker (whole process) >= 200x RocketPy's per-flight time",
             ratio_process, TARGET_RATIO),
+        f"{flights}_flights_200x_rocketpy_flight_paired": at_least(
+            f"{flights} flights on one worker (whole process, each beside a RocketPy Flight) >= 200x",
+            result["paired"]["median_ratio"], TARGET_RATIO),
         f"{flights}_flights_200x_rocketpy_flight_in_process": at_least(
             f"{flights} flights on one worker (srtfs.run in process) >= 200x RocketPy's Flight",
             ratio_in, TARGET_RATIO),
@@ -249,7 +272,8 @@ def main(flights: int = 2000, repeats: int = 5, mc_flights: int = 10, batch_repe
     print(f"srtfs 1 flight {one['median_s']:.2f} s vs RocketPy process {rp_one['median_s']:.2f} s | "
           f"RocketPy Flight {rp_flight:.3f} s | srtfs {flights} flights {batch['median_s']:.2f} s "
           f"= {batch['ms_per_flight']:.2f} ms/flight | ratio {ratio_process:.0f}x "
-          f"(in process {ratio_in:.0f}x; target {TARGET_RATIO:g}x)")
+          f"(in pairs {result['paired']['median_ratio']:.0f}x, in process {ratio_in:.0f}x; "
+          f"target {TARGET_RATIO:g}x)")
     return write_result("rocketpy_speed", result)
 
 
