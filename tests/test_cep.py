@@ -112,6 +112,15 @@ def test_level_keys_and_checks():
         cep([np.nan], [np.nan])
 
 
+@pytest.mark.parametrize(("levels", "meant"), [(0.5, "50"), ((0.5, 0.9), "50"), ("0.95", "95"),
+                                               ([50, 0.999], "99.9")])
+def test_a_fraction_is_refused_as_a_level(levels, meant):
+    # 0.5 would be the CEP0.5 ring, a few centimetres: surely 50 % was meant
+    with pytest.raises(InputError, match=rf"CEP levels: 0\.\d+ reads as 0\.\d+ % .*did you mean {meant}\?"):
+        cep([0.0, 1.0, 2.0], [0.0, 1.0, 3.0], levels=levels)
+    assert check_levels([1, 50]) == (1.0, 50.0)  # 1 % is a percentage still
+
+
 def test_ring_index():
     zone = {"mean_landing": {"east_m": 10.0, "north_m": 0.0}, "cep_m": {"50": 5.0, "90": 20.0}}
     idx = ring_index(np.array([10.0, 14.0, 10.0, 40.0]), np.array([0.0, 3.0, 15.0, 0.0]), zone)

@@ -155,6 +155,15 @@ def test_cep_bad_levels_exit_2(store, capsys, levels):
     assert code == 2 and "--levels" in err and out == ""
 
 
+def test_cep_a_fraction_for_a_level_exits_2(store, capsys, tmp_path):
+    for command in (("cep", store), ("kml", store, "-o", tmp_path / "zone.kml")):
+        code, out, err = _run(capsys, *command, "--levels", "0.5,0.9")
+        assert code == 2 and out == "" and len(err.strip().splitlines()) == 1, err
+        assert "--levels: 0.5 reads as 0.5 %" in err and "did you mean 50?" in err, err
+    code, out, err = _run(capsys, "cep", store, "--levels", "1,50", "--json")
+    assert code == 0 and list(json.loads(out)["cep_m"]) == ["1", "50"], err
+
+
 def test_kml_and_plot(store, capsys, tmp_path):
     code, out, _ = _run(capsys, "kml", store, "-o", tmp_path / "out.kml")
     assert code == 0 and "out.kml" in out

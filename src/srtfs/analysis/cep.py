@@ -16,6 +16,7 @@ from srtfs.errors import InputError, RunError
 
 DEFAULT_LEVELS: tuple[float, ...] = (25, 50, 75, 90, 95, 99)
 DEFAULT_SIGMAS: tuple[float, ...] = (1, 2, 3)
+MIN_LEVEL = 1.0  # a level below 1 % is surely a fraction written for a percentage (0.5 for 50)
 
 
 def level_key(level: float) -> str:
@@ -24,8 +25,9 @@ def level_key(level: float) -> str:
 
 
 def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
-    """Sorted, de-duplicated levels, each a percentage strictly between 0 and 100; one level
-    may be given alone (``50``), and a text as the command line takes it (``"50,90"``)."""
+    """Sorted, de-duplicated levels, each a percentage from 1 to below 100; one level may be
+    given alone (``50``), and a text as the command line takes it (``"50,90"``). A level
+    between 0 and 1 is refused as a fraction written for a percentage (0.5 for 50)."""
     if isinstance(levels, str):
         levels = [v for v in levels.split(",") if v.strip()]
     elif np.ndim(levels) == 0:
@@ -39,6 +41,11 @@ def check_levels(levels: Sequence[float]) -> tuple[float, ...]:
     bad = [v for v in out if not (0.0 < v < 100.0) or not np.isfinite(v)]
     if bad:
         raise InputError(f"CEP levels: {bad[0]:g} is not a percentage between 0 and 100")
+    fractions = [v for v in out if v < MIN_LEVEL]
+    if fractions:
+        v = fractions[0]
+        raise InputError(f"CEP levels: {v:g} reads as {v:g} % (levels are percentages, at least "
+                         f"{MIN_LEVEL:g}); did you mean {100.0 * v:g}?")
     return tuple(out)
 
 
