@@ -112,6 +112,21 @@ def test_memory_results_equal_when_every_flight_fails(tmp_path):
         mem, disk = _both(cfg, 2, tmp_path)
     assert len(said) == 2 and not disk.ok.any()
     _compare(mem, disk)
+    memory, stored = (str(w.message) for w in said)
+    assert memory.startswith(f"srtfs.simulate (config {cfg.name}): every flight failed"), memory
+    assert "<memory>" not in memory and stored.startswith(f"{tmp_path / 'disk.h5'}: "), stored
+
+
+def test_a_large_batch_that_fails_names_the_call_not_its_temporary_store(tmp_path, monkeypatch):
+    data = yaml.safe_load(TINY.read_text(encoding="utf-8"))
+    data.pop("uncertainty")
+    data["rocket"]["dry_mass"] = "500 kg"  # far too heavy to leave the rail
+    cfg = _config(data, tmp_path, TINY.parent)
+    monkeypatch.setattr(runner, "MEMORY_STORE_MAX_BYTES", 0)
+    with pytest.warns(srtfs.errors.FlightsFailedWarning) as said:
+        res = srtfs.simulate(cfg, flights=2, seed=1)
+    res.close()
+    assert [str(w.message).split(":")[0] for w in said] == [f"srtfs.simulate (config {cfg.name})"]
 
 
 def test_memory_results_equal_with_per_flight_weather(tmp_path):

@@ -15,6 +15,7 @@ Saltelli design (``montecarlo/design.py``) instead of independent random draws.
 from __future__ import annotations
 
 import contextlib
+import contextvars
 import json
 import math
 import os
@@ -258,9 +259,13 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
         _fly_into(writer, cfg, only, workers, client, on_progress, until)
     from srtfs.store import any_succeeded
 
-    if not any_succeeded(out):
+    if not any_succeeded(out) and not _SIMULATING.get():  # (simulate names its batch itself)
         _warn_all_failed(out)
     return out
+
+
+# set while ``simulate`` flies a large batch into a temporary store (it names the batch itself)
+_SIMULATING: contextvars.ContextVar[bool] = contextvars.ContextVar("srtfs_simulating", default=False)
 
 
 def _warn_all_failed(where) -> None:
@@ -451,6 +456,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
     nothing is left behind, and the results are the same.
     """
     cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None, resumable=False)
+    said = f"srtfs.simulate (config {cfg.name})"  # (what a warning names: no file the caller sees)
     if _fits_in_memory(cfg, flights):
         if not in_command():
             warn_before_flying(cfg)  # (a larger batch's ``run`` warns of them)
@@ -460,13 +466,20 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
         _fly_into(writer, cfg, None, threads, None, None, None, memory=True)
         results = writer.results()
         if not results.ok.any():
-            _warn_all_failed(label)
+            _warn_all_failed(said)
         return results
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
     try:
-        path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,
-                   workers=workers)
-        return open_results(path).owning(folder)
+        token = _SIMULATING.set(True)
+        try:
+            path = run(cfg, folder / f"{cfg.name or 'srtfs'}.h5", flights=flights, seed=seed,
+                       workers=workers)
+        finally:
+            _SIMULATING.reset(token)
+        results = open_results(path).owning(folder)
+        if not results.ok.any():
+            _warn_all_failed(said)
+        return results
     except RunError as exc:  # (its temporary store goes: no "--resume" to point at)
         shutil.rmtree(folder, ignore_errors=True)
         text = str(exc)
