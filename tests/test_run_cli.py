@@ -195,6 +195,25 @@ def test_a_run_whose_upper_stage_never_lights_names_its_inhibits(tmp_path):
         _all_failed(out)
 
 
+def test_a_run_that_separates_on_the_rail_names_the_separation_time(tmp_path, capsys):
+    # two_stage.yaml with its booster dropped at 0.05 s, long before the stack leaves the rail
+    # (~0.4 s): no flight leaves it, and the hint names the separation, not `srtfs check`
+    import yaml
+
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][0]["separation"] = {"trigger": "time", "time": "0.05 s"}
+    path.write_text(yaml.safe_dump(data))
+    capsys.readouterr()
+    assert main(["run", str(path), "-o", str(tmp_path / "r.h5"), "--flights", "2", "-q", "--workers", "1"]) == 1
+    err = " ".join(capsys.readouterr().err.split())
+    assert "every flight failed (2 never left the rail); stages.booster.separation at 0.05 s comes before " \
+           "the stack leaves the rail (at 0.395 s): the sustainer separates on the rail" in err, err
+    assert "srtfs check" not in err.split("every flight failed")[1], err
+
+
 def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
     # a separation at 1 s, inside the booster's burn, and an ignition that always fails: the
     # sustainer has no burnout (it never lit) and lands as a failure: no "still burning"

@@ -134,6 +134,17 @@ def stack_summary(cfg) -> dict:
     return summary
 
 
+def rail_separation(stage, entry: dict) -> tuple[float, float] | None:
+    """(separation, rail exit) times in s when the bottom stage's timed separation comes
+    before the stack leaves the rail (nominal values), else None."""
+    sep = stage.separation
+    when = sep.nominal_time_s(None) if sep is not None else None
+    exit_s = entry["rail_exit_time_s"]
+    if when is None or not math.isfinite(exit_s) or when >= exit_s:
+        return None
+    return when, exit_s
+
+
 def early_separation(stage, entry: dict) -> list[str]:
     """A timed separation of the bottom stage before the stack leaves the rail, or during the
     bottom motor's burn (the booster then tumbles on under thrust, a point mass)."""
@@ -141,10 +152,11 @@ def early_separation(stage, entry: dict) -> list[str]:
     when = sep.nominal_time_s(None) if sep is not None else None
     if when is None:
         return []
-    burn_s, exit_s = entry["motor"]["burn_time_s"], entry["rail_exit_time_s"]
+    burn_s = entry["motor"]["burn_time_s"]
     where = f"stages.{stage.name}.separation at {when:g} s"
-    if math.isfinite(exit_s) and when < exit_s:
-        return [f"{where}, before the stack leaves the rail (at {exit_s:.3g} s): the stage above "
+    on_rail = rail_separation(stage, entry)
+    if on_rail is not None:
+        return [f"{where}, before the stack leaves the rail (at {on_rail[1]:.3g} s): the stage above "
                 "separates on the rail"]
     if when < burn_s:
         return [f"{where}, during its motor's burn (to {burn_s:g} s): the {stage.name} tumbles on "

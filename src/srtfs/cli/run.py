@@ -301,6 +301,29 @@ def _failed_hints() -> dict[int, str]:
     }
 
 
+def _rail_separation_hint(res, code: int | None) -> str | None:
+    """The hint when a stack that never left the rail (or whose upper stage never lit) has its
+    bottom stage separate on the rail: the separation's time, not margins or inhibits."""
+    from srtfs.core import phases as ph
+
+    if code not in (ph.ST_RAIL, ph.ST_INHIBIT_TILT, ph.ST_INHIBIT_SPEED, ph.ST_INHIBIT_ALTITUDE):
+        return None
+    cfg = res.config
+    if cfg is None or getattr(cfg, "stages", None) is None:
+        return None
+    from srtfs.analysis.rocket import rocket_summary
+    from srtfs.analysis.stack import rail_separation
+
+    stages = cfg.stage_list()
+    on_rail = rail_separation(stages[0], rocket_summary(cfg)["stages"][0])
+    if on_rail is None:
+        return None
+    when, exit_s = on_rail
+    return (f"stages.{stages[0].name}.separation at {when:g} s comes before the stack leaves the rail "
+            f"(at {exit_s:.3g} s): the {stages[1].name} separates on the rail; separate it after the "
+            "rail exit (a later separation.time, or trigger: burnout)")
+
+
 def _all_failed(path: Path) -> None:
     """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
     from srtfs.store import any_succeeded, open_results
@@ -324,6 +347,7 @@ def _all_failed(path: Path) -> None:
         if code == ST_NO_APOGEE and not np.isfinite(np.asarray(res.events["landing_time_s"], float)).any():
             hint = ("they were still climbing when simulation.max_time ended them: a longer max_time lets "
                     "them reach apogee and land")
+        hint = _rail_separation_hint(res, code) or hint
         raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
