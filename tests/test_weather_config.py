@@ -242,6 +242,37 @@ def test_model_inferred_from_the_file(tmp_path):
         _load(tmp_path, _tiny(atmosphere={"member": "all"}))
 
 
+def test_a_weather_file_given_as_the_other_model_names_the_model_that_reads_it(tmp_path):
+    (tmp_path / "s.csv").write_text(
+        "height_m,pressure_pa,temperature_c,wind_speed_mps,wind_direction_deg\n"
+        "1400,86000,20,3,270\n3000,70000,10,8,280\n", encoding="utf-8")
+    wk.write_json(tmp_path / "om.json", wk.open_meteo(wk.hours()))
+    (tmp_path / "om.txt").write_text((tmp_path / "om.json").read_text(), encoding="utf-8")
+    cases = [({"model": "forecast", "file": "s.csv", "time": "2026-06-20T01:00Z"},
+              r"s.csv:1: not valid JSON .*; it reads as a sounding: set atmosphere.model: sounding "
+              r"\(named by atmosphere.file in "),
+             ({"model": "sounding", "sounding": "om.json"},
+              r"om.json:1: not a UWyo .*; it looks like a forecast \(Open-Meteo JSON or netCDF\): give it "
+              r"as atmosphere.file with atmosphere.model: forecast \(named by atmosphere.sounding in "),
+             ({"file": "om.txt"}, r"om.txt:1: .*; it looks like a forecast")]  # (a sounding by its name)
+    for atm, words in cases:
+        with pytest.raises(srtfs.errors.FormatError, match=words):
+            _load(tmp_path, _tiny(atmosphere=atm))
+    (tmp_path / "bad.csv").write_text("height_m,speed\n1,2\n", encoding="utf-8")  # neither kind
+    with pytest.raises(srtfs.errors.FormatError) as said:
+        _load(tmp_path, _tiny(atmosphere={"model": "forecast", "file": "bad.csv",
+                                          "time": "2026-06-20T01:00Z"}))
+    assert "atmosphere.model" not in str(said.value)
+
+
+def test_a_netcdf_forecast_given_as_a_sounding_names_the_forecast_model(tmp_path):
+    pytest.importorskip("xarray")
+    wk.write_era5(tmp_path / "era5.nc", np.array(wk.hours(), dtype="datetime64[m]"))
+    with pytest.raises(srtfs.errors.FormatError, match=r"era5.nc: not a text file .*; it looks like a "
+                                                       r"forecast .*atmosphere.model: forecast"):
+        _load(tmp_path, _tiny(atmosphere={"model": "sounding", "sounding": "era5.nc"}))
+
+
 def test_weather_command_netcdf_site(tmp_path, capsys):
     pytest.importorskip("xarray")
     path = wk.write_era5(tmp_path / "era5.nc", np.array(wk.hours(), dtype="datetime64[m]"))

@@ -244,10 +244,12 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
         if same:
             atm._sounding_data = previous.atmosphere.sounding_data
         else:
+            from srtfs.config.weather import other_model
             from srtfs.formats import read_sounding
 
             def read() -> None:
-                atm._sounding_data = read_sounding(atm.sounding)
+                atm._sounding_data = other_model(lambda: read_sounding(atm.sounding), atm.sounding,
+                                                 "sounding")
                 top_m = float(atm._sounding_data.height_m[-1])
                 if top_m <= cfg.site.elevation:
                     raise FormatError(atm.sounding, None, f"the sounding ends at {top_m:g} m above "

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from srtfs.config.messages import naming as _naming
-from srtfs.errors import ConfigError
+from srtfs.errors import ConfigError, FormatError
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,6 +75,24 @@ def _check_time(fc, text: str, file: str, source: str | None) -> None:
                           f"from {fc.time_range_text()}")
 
 
+def other_model(read, path: str, model: str):
+    """``read()``; a FormatError of a file that is the other kind of weather file (a sounding
+    given as a forecast, a forecast as a sounding) says which ``atmosphere.model`` reads it."""
+    from srtfs.formats.forecast import looks_like_forecast, looks_like_sounding
+
+    try:
+        return read()
+    except FormatError as exc:
+        if model == "forecast" and looks_like_sounding(path):
+            hint = "it reads as a sounding: set atmosphere.model: sounding"
+        elif model == "sounding" and looks_like_forecast(path):
+            hint = ("it looks like a forecast (Open-Meteo JSON or netCDF): give it as atmosphere.file "
+                    "with atmosphere.model: forecast")
+        else:
+            raise
+        raise FormatError(exc.path, exc.line, f"{exc.message}; {hint}") from None
+
+
 def attach_forecast(cfg, source: str | None, previous=None) -> None:
     """Read ``atmosphere.file``; check times and member; the single-profile sounding."""
     atm = cfg.atmosphere
@@ -88,8 +106,8 @@ def attach_forecast(cfg, source: str | None, previous=None) -> None:
     else:
         from srtfs.formats.forecast import read_forecast
 
-        fc = _naming("atmosphere.file", source, lambda: read_forecast(
-            atm.file, cfg.site.latitude, cfg.site.longitude))
+        fc = _naming("atmosphere.file", source, lambda: other_model(lambda: read_forecast(
+            atm.file, cfg.site.latitude, cfg.site.longitude), atm.file, "forecast"))
     atm._forecast_data = fc
     if atm.time is None:
         if fc.times.size != 1:

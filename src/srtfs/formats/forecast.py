@@ -323,6 +323,30 @@ def is_forecast_file(path: str | Path) -> bool:
     return head.startswith((b"CDF", b"\x89HDF")) or head.lstrip()[:1] in (b"{", b"[")
 
 
+def looks_like_forecast(path: str | Path) -> bool:
+    """Whether a file's first bytes are a forecast's (JSON, or netCDF/HDF5), whatever its name."""
+    try:
+        head = _head(Path(path))
+    except FormatError:
+        return False
+    if head.startswith(b"\x89HDF"):
+        return not _is_results_store(Path(path))
+    return head.startswith(b"CDF") or head.lstrip()[:1] in (b"{", b"[")
+
+
+def looks_like_sounding(path: str | Path) -> bool:
+    """Whether a file reads as a sounding (UWyo TEXT:LIST or the CSV with named columns)."""
+    from srtfs.formats.sounding import read_sounding
+
+    if looks_like_forecast(path):
+        return False
+    try:
+        read_sounding(path)
+    except FormatError:
+        return False
+    return True
+
+
 def _is_results_store(p: Path) -> bool:
     """Whether an HDF5 file is an srtfs results store (its ``format`` attribute)."""
     import h5py
