@@ -156,7 +156,7 @@ def test_bad_open_meteo_files(tmp_path):
             ("null_units.json", lambda d: d.update(hourly_units=None), None),
             ("one_time.json", lambda d: d["hourly"].update(time="2026-06-20T00:00"), "expected a list of times"),
             ("list_unit.json", lambda d: d["hourly_units"].update(wind_speed_850hPa=["km/h"]),
-             "cannot be read as an Open-Meteo response"),
+             r"hourly_units.wind_speed_850hPa: expected a unit as text \(e.g. 'km/h'\), got a list"),
             ("text_latitude.json", lambda d: d.update(latitude="forty"), "latitude: expected a number of degrees, got .forty.")):
         data = wk.open_meteo(wk.hours())
         data.setdefault("hourly_units", {})
@@ -179,6 +179,63 @@ def test_bad_open_meteo_files(tmp_path):
             warnings.simplefilter("error")
             times = read_forecast(wk.write_json(tmp_path / "zoned.json", data)).times
         np.testing.assert_array_equal(times, reference, err_msg=mark)
+
+
+def _set(*keys, value):
+    def change(data):
+        for key in keys[:-1]:
+            data = data[key]
+        data[keys[-1]] = value
+    return change
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (_set("hourly", value=[1, 2]), "hourly: expected an object of variables .*, got a list"),
+    (_set("hourly", "temperature_850hPa", value=[[1.0, 2.0]] * 6),
+     r"hourly.temperature_850hPa: expected one number per time, got a list at entry 0"),
+    (_set("hourly", "time", value=[[t] for t in wk.hours()]),
+     r"hourly.time: expected one time per entry \(ISO 8601 text or unix seconds\), got a list at entry 0"),
+    (_set("hourly_units", value=["km/h"]), r"hourly_units: expected an object of units \(name: unit\), got a list"),
+    (_set("hourly_units", "wind_speed_850hPa", value={"unit": "km/h"}),
+     r"hourly_units.wind_speed_850hPa: expected a unit as text \(e.g. 'km/h'\), got an object"),
+    (_set("utc_offset_seconds", value="zero"), "utc_offset_seconds: expected a whole number of seconds, got 'zero'"),
+    (_set("hourly", "surface_pressure", value=[[850.0]] * 6),
+     r"hourly.surface_pressure: expected one number per time, got a list at entry 0"),
+    (_set("elevation", value=[1500]), r"elevation: expected a number of metres .*, got \[1500\]"),
+])
+def test_open_meteo_layouts_are_refused_by_key(tmp_path, change, words):
+    # a JSON whose layout is wrong (lists where numbers or objects are due) is refused in one
+    # line naming the file and the key, never with Python's own words ("unhashable type: 'list'")
+    data = wk.open_meteo(wk.hours(), surface_elevation=1500.0)
+    change(data)
+    path = wk.write_json(tmp_path / "om.json", data)
+    with pytest.raises(FormatError, match=words) as said:
+        read_forecast(path, 40.0, -105.0)
+    text = str(said.value)
+    assert text.startswith(f"{path}: ") and "\n" not in text, text
+    assert "Error" not in text and "unhashable" not in text and "cannot be read as" not in text, text
+
+
+@pytest.mark.parametrize(("change", "words"), [
+    (lambda ds: ds.assign(u=ds["u"].isel(pressure_level=0, drop=True)),
+     "variable u lacks the dimension.s. pressure_level that t has .dimensions: valid_time, latitude, longitude."),
+    (lambda ds: ds.assign(v=ds["v"].rename(latitude="y")), "variable v lacks the dimension.s. latitude that t has"),
+    (lambda ds: ds.assign(t=ds["t"].expand_dims(number=2)), "variable u lacks the dimension.s. number that t has"),
+    (lambda ds: ds.assign_coords(latitude=(("latitude", "longitude"), np.zeros((4, 4)))),
+     "coordinate latitude: expected one value per latitude .1-D., got dimensions latitude, longitude"),
+    (lambda ds: ds.assign_coords(valid_time=np.arange(ds.sizes["valid_time"], dtype=float)),
+     "coordinate valid_time: expected times .*got float64 values"),
+])
+def test_netcdf_layouts_are_refused_by_variable(tmp_path, change, words):
+    xr = pytest.importorskip("xarray")
+    wk.write_era5(tmp_path / "era5.nc", np.array(wk.hours(), dtype="datetime64[m]"))
+    with xr.open_dataset(tmp_path / "era5.nc", engine="h5netcdf") as ds:
+        odd = change(ds.load())
+    odd.to_netcdf(tmp_path / "odd.nc", engine="h5netcdf")
+    with pytest.raises(FormatError, match=words) as said:
+        read_forecast(tmp_path / "odd.nc", 40.0, -105.0)
+    text = str(said.value)
+    assert text.startswith(f"{tmp_path / 'odd.nc'}: ") and "cannot be read as" not in text, text
 
 
 def _refused_sounding(tmp_path, rows: str, words: str) -> None:

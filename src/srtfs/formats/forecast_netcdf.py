@@ -119,6 +119,20 @@ def read_netcdf_forecast(path: str | Path, latitude_deg: float, longitude_deg: f
         ds.close()
 
 
+def _times(path: Path, name: str, values: np.ndarray) -> np.ndarray:
+    """The time coordinate as datetime64[s]: decoded times (CF units such as "hours since ...")
+    or ISO 8601 text; plain numbers without units are refused, not read as seconds of 1970."""
+    if values.dtype.kind in "USO":
+        try:
+            return values.astype("datetime64[s]")
+        except (TypeError, ValueError):
+            pass
+    elif values.dtype.kind == "M":
+        return values.astype("datetime64[s]")
+    raise FormatError(str(path), None, f"coordinate {name}: expected times (CF units such as "
+                      f"'hours since 1900-01-01', or ISO 8601 text), got {values.dtype} values")
+
+
 def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
     for name in (*_TIME, *_LEVEL, *_LAT, *_LON):  # a single time, level or point saved as a scalar coordinate
         if name in ds.coords and ds[name].ndim == 0:
@@ -140,6 +154,10 @@ def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
         if dim is None:
             raise FormatError(str(path), None, f"variable {var['t']} has no {what} dimension "
                               f"(dimensions: {', '.join(ref.dims)})")
+    for dim in (tdim, ldim, latdim, londim):  # (a 2-D latitude: a curvilinear grid, not read)
+        if dim in ds.variables and ds[dim].ndim != 1:
+            raise FormatError(str(path), None, f"coordinate {dim}: expected one value per {dim} (1-D), "
+                              f"got dimensions {', '.join(ds[dim].dims)}")
     lats = np.asarray(ds[latdim].values, float)
     lons = np.asarray(ds[londim].values, float)
     li, lw = _axis_weights(path, lats, lat, "latitude")
@@ -159,6 +177,11 @@ def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
 
     def field(key: str) -> np.ndarray:
         da = ds[var[key]]
+        lacking = [d for d in order if d not in da.dims]
+        if lacking:
+            raise FormatError(str(path), None, f"variable {var[key]} lacks the dimension(s) "
+                              f"{', '.join(lacking)} that {var['t']} has (dimensions: "
+                              f"{', '.join(da.dims) or 'none'})")
         extra = [d for d in da.dims if d not in order]
         da = da.isel({d: 0 for d in extra}).transpose(*order)
         block = np.asarray(da.isel({latdim: li, londim: oi}).values, float)
@@ -175,7 +198,7 @@ def _read(path: Path, ds, lat: float, lon: float) -> Forecast:
     levels = np.asarray(ds[ldim].values, float)
     units = str(ds[ldim].attrs.get("units", "")).strip()
     level_pa = levels if units == "Pa" or (not units and levels.max() > 2000.0) else levels * 100.0
-    times = np.asarray(ds[tdim].values).astype("datetime64[s]")
+    times = _times(path, tdim, np.asarray(ds[tdim].values))
     sort_t = np.argsort(times)
     sort_l = np.argsort(-level_pa)  # bottom (highest pressure) first
     members = np.arange(ds.sizes[member_dim] if member_dim else 1)  # file order, 0 = control

@@ -54,6 +54,14 @@ def _kind(name: str) -> str:
     return name.replace("windspeed", "wind_speed").replace("winddirection", "wind_direction")
 
 
+def _json_type(value) -> str:
+    """How a JSON value reads in a message: a list, an object, text, a number, true, null."""
+    if isinstance(value, bool):
+        return "true/false"
+    return {list: "a list", dict: "an object", str: "text", int: "a number", float: "a number",
+            type(None): "null"}.get(type(value), type(value).__name__)
+
+
 def _response(path: Path) -> dict:
     try:
         data = json.loads(read_text(path))
@@ -68,16 +76,49 @@ def _response(path: Path) -> dict:
         raise FormatError(str(path), None, "not an Open-Meteo response (expected a JSON object)")
     if data.get("error"):
         raise FormatError(str(path), None, f"is an Open-Meteo error: {data.get('reason', '?')}")
+    if "hourly" in data and not isinstance(data["hourly"], dict):
+        raise FormatError(str(path), None, "hourly: expected an object of variables (name: list of "
+                          f"values, one per time), got {_json_type(data['hourly'])}")
     if not isinstance(data.get("hourly"), dict) or "time" not in data["hourly"]:
         raise FormatError(str(path), None, "not an Open-Meteo response: no 'hourly' with 'time'")
+    if data.get("hourly_units") is not None and not isinstance(data["hourly_units"], dict):
+        raise FormatError(str(path), None, "hourly_units: expected an object of units (name: unit), "
+                          f"got {_json_type(data['hourly_units'])}")
     return data
+
+
+def _unit(path: Path, data: dict, name: str, default: str) -> str:
+    """``hourly_units[name]`` (``default`` when absent), refused unless it is text."""
+    unit = (data.get("hourly_units") or {}).get(name, default)
+    if not isinstance(unit, str):
+        raise FormatError(str(path), None, f"hourly_units.{name}: expected a unit as text (e.g. "
+                          f"'{default}'), got {_json_type(unit)}")
+    return unit
+
+
+def _scalars(path: Path, name: str, raw: list, what: str) -> None:
+    """Refuse a list, object or true/false where each entry of ``hourly.<name>`` is one value."""
+    for i, value in enumerate(raw):
+        if isinstance(value, (list, dict, bool)):
+            raise FormatError(str(path), None, f"hourly.{name}: expected {what}, got "
+                              f"{_json_type(value)} at entry {i}")
+
+
+def _offset_s(path: Path, data: dict) -> int:
+    """``utc_offset_seconds`` (0 when absent), a whole number of seconds or refused."""
+    value = data.get("utc_offset_seconds", 0) or 0
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != int(value):
+        raise FormatError(str(path), None, "utc_offset_seconds: expected a whole number of seconds, "
+                          f"got {value!r}")
+    return int(value)
 
 
 def _times(path: Path, data: dict) -> np.ndarray:
     raw = data["hourly"]["time"]
     if not isinstance(raw, list):
         raise FormatError(str(path), None, f"hourly.time: expected a list of times, got {type(raw).__name__}")
-    units = (data.get("hourly_units") or {}).get("time", "iso8601")
+    _scalars(path, "time", raw, "one time per entry (ISO 8601 text or unix seconds)")
+    units = _unit(path, data, "time", "iso8601")
     zoned = any(isinstance(r, str) and re.search(r"(Z|z|[+-]\d\d:?\d\d)$", r.strip()) for r in raw)
     if zoned:  # times that carry their zone (Z, +02:00) are UTC once converted: no offset to apply
         from srtfs.formats.forecast import utc_time
@@ -96,7 +137,7 @@ def _times(path: Path, data: dict) -> np.ndarray:
         raise FormatError(str(path), None, "hourly.time: expected ISO 8601 times") from None
     # iso8601 times are local to the requested timezone; utc_offset_seconds brings them to UTC
     if units != "unixtime":
-        times = times - np.timedelta64(int(data.get("utc_offset_seconds", 0) or 0), "s")
+        times = times - np.timedelta64(_offset_s(path, data), "s")
     if times.size == 0:
         raise FormatError(str(path), None, "hourly.time is empty")
     if np.any(np.diff(times.astype("int64")) <= 0):
@@ -114,7 +155,8 @@ def _values(path: Path, data: dict, name: str, kind: str, n: int) -> np.ndarray:
     if not isinstance(raw, list) or len(raw) != n:
         got = len(raw) if isinstance(raw, list) else type(raw).__name__
         raise FormatError(str(path), None, f"hourly.{name} has {got} values, hourly.time has {n}")
-    unit = (data.get("hourly_units") or {}).get(name, _DEFAULT_UNIT[kind])
+    _scalars(path, name, raw, "one number per time")
+    unit = _unit(path, data, name, _DEFAULT_UNIT[kind])
     if unit not in _UNITS[kind]:
         raise FormatError(str(path), None, f"hourly_units.{name}: unknown unit '{unit}' "
                           f"(expected one of {', '.join(_UNITS[kind])})")
@@ -196,6 +238,10 @@ def _degrees(path, data: dict, key: str) -> float:
 
 def _surface(path, data, names, members, n) -> Surface | None:
     elevation = data.get("elevation")
+    if names and elevation is not None and (isinstance(elevation, bool)
+                                            or not isinstance(elevation, (int, float))):
+        raise FormatError(str(path), None, f"elevation: expected a number of metres (the surface "
+                          f"values' ground), got {elevation!r}")
     if not names or not isinstance(elevation, (int, float)) or not math.isfinite(elevation):
         return None
     needed = {kind: name for name, kind in _SURFACE_KIND.items() if kind != "relative_humidity"}
