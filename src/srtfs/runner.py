@@ -456,7 +456,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
     nothing is left behind, and the results are the same.
     """
     cfg, flights, seed, _ = check_arguments(cfg, flights, seed, workers, None, resumable=False)
-    said = f"srtfs.simulate (config {cfg.name})"  # (what a warning names: no file the caller sees)
+    batch = f"srtfs.simulate (config {cfg.name})"  # (what a warning names: no file the caller sees)
     if _fits_in_memory(cfg, flights):
         if not in_command():
             warn_before_flying(cfg)  # (a larger batch's ``run`` warns of them)
@@ -466,7 +466,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
         _fly_into(writer, cfg, None, threads, None, None, None, memory=True)
         results = writer.results()
         if not results.ok.any():
-            _warn_all_failed(said)
+            _warn_all_failed(batch)
         return results
     folder = Path(tempfile.mkdtemp(prefix="srtfs-"))
     try:
@@ -478,7 +478,7 @@ def simulate(cfg: Config | str | Path, flights: int | None = None, seed: int | N
             _SIMULATING.reset(token)
         results = open_results(path).owning(folder)
         if not results.ok.any():
-            _warn_all_failed(said)
+            _warn_all_failed(batch)
         return results
     except RunError as exc:  # (its temporary store goes: no "--resume" to point at)
         shutil.rmtree(folder, ignore_errors=True)
