@@ -11,7 +11,7 @@ instructions per cycle, i.e. whether a step waits on latency or is bound by the 
 instructions.
 
     .venv/bin/python benchmarks/count_kernel.py [--config benchmarks/configs/calisto.yaml] [--flights 2]
-                                                [--annotate]
+                                                [--annotate] [--without-avx512]
 
 ``--annotate`` also counts each instruction (``--dump-instr=yes``), reads the hottest
 function's machine code from the process (the kernel's ``fly_one``: JIT code has no symbols)
@@ -73,6 +73,21 @@ def _inner(config: str, flights: int, dump: str | None) -> None:
                 lo, hi = (int(v, 16) for v in fields[0].split("-"))
                 if hi - lo < 64 << 20:
                     (Path(dump) / f"{lo:x}.bin").write_bytes(ctypes.string_at(lo, hi - lo))
+
+
+NOT_IN_VALGRIND = ("avx512", "avxvnni", "avx10", "amx", "vaes", "vpclmulqdq", "gfni")  # feature names' starts
+
+
+def _target(without_avx512: bool) -> dict[str, str]:
+    """The compile target counted: the host's, or (``--without-avx512``) the host's CPU with
+    the extensions valgrind does not run switched off: on an AVX-512 host the count is then of
+    code no user there runs, but two versions of the kernel count alike (a change's count)."""
+    target = _host_target()
+    if without_avx512:
+        target["NUMBA_CPU_FEATURES"] = ",".join(
+            "-" + f[1:] if f[1:].startswith(NOT_IN_VALGRIND) else f
+            for f in target["NUMBA_CPU_FEATURES"].split(","))
+    return target
 
 
 def _host_target() -> dict[str, str]:
@@ -145,14 +160,20 @@ def _annotated(out: Path, dump: Path, steps: int) -> str:
     return "\n".join(lines)
 
 
-def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -> dict:
+def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False,
+         without_avx512: bool = False) -> dict:
     if shutil.which("valgrind") is None or shutil.which("callgrind_control") is None:
         print("count_kernel: skipped: valgrind is not installed")
         return {}
     sys.path.insert(0, str(HERE))
     import kernelrun
 
-    kernelrun.fly_paths(config, 1, 1)  # a warm cache (compiles here when it is cold)
+    target = _target(without_avx512)
+    if without_avx512:  # a warm cache for that target (compiled in a plain process when cold)
+        subprocess.run([sys.executable, "-c", f"import sys; sys.path.insert(0, {str(HERE)!r}); import kernelrun; "
+                        f"kernelrun.fly_paths({config!r}, 1, 1)"], check=True, env=dict(os.environ, **target))
+    else:
+        kernelrun.fly_paths(config, 1, 1)  # a warm cache (compiles here when it is cold)
     folder = Path(tempfile.mkdtemp(prefix="srtfs-count-"))
     out = folder / "callgrind.out"
     extra = ["--dump-instr=yes"] if annotate else []
@@ -161,7 +182,7 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
     run = subprocess.run(["valgrind", "--tool=callgrind", "--instr-atstart=no", "--smc-check=all-non-file", *extra,
                           f"--callgrind-out-file={out}", sys.executable, __file__, "--inner", "--config", config,
                           "--flights", str(flights), *inner], capture_output=True, text=True, check=False,
-                         env=dict(os.environ, PYTHONHASHSEED="0", **_host_target()))
+                         env=dict(os.environ, PYTHONHASHSEED="0", **target))
     wall = time.perf_counter() - t0
     got = re.search(r"^steps (\d+)", run.stdout, re.M)
     totals = re.search(r"^totals: (\d+)", out.read_text(), re.M) if out.exists() else None
@@ -174,7 +195,8 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
         if run.returncode == -4:  # SIGILL: an instruction valgrind does not emulate
             why = (" - valgrind met an instruction it cannot run: the host's compile target "
                    f"({_host_target()['NUMBA_CPU_NAME']}) has instructions beyond this valgrind "
-                   "(AVX-512: valgrind emulates none of it); no count on this machine")
+                   "(AVX-512: valgrind emulates none of it); --without-avx512 counts the same kernel "
+                   "compiled without it")
         print(f"count_kernel: failed (exit {run.returncode}): {run.stderr.strip().splitlines()[-1:]}{why}")
         return {}
     steps, instructions = int(got.group(1)), int(totals.group(1))
@@ -184,8 +206,9 @@ def main(config: str = str(CALISTO), flights: int = 2, annotate: bool = False) -
               "the count is of that code")
     result = {"config": config, "flights": flights, "steps": steps, "instructions": instructions,
               "instructions_per_step": instructions / steps, "valgrind_wall_s": wall, "machine": machine(),
+              "target": {"cpu": target["NUMBA_CPU_NAME"], "without_avx512": without_avx512},
               "command": f".venv/bin/python benchmarks/count_kernel.py --config {config} --flights {flights}"
-                         + (" --annotate" if annotate else "")}
+                         + (" --annotate" if annotate else "") + (" --without-avx512" if without_avx512 else "")}
     print(f"count_kernel: {Path(config).name}: {instructions / steps:.0f} instructions a step "
           f"({instructions:,} for {steps:,} steps of {flights} flights; {wall:.0f} s under valgrind)")
     write_result("count_kernel", result)
@@ -197,10 +220,12 @@ if __name__ == "__main__":
     parser.add_argument("--config", default=str(CALISTO))
     parser.add_argument("--flights", type=int, default=2)
     parser.add_argument("--annotate", action="store_true", help="count each instruction of the kernel too")
+    parser.add_argument("--without-avx512", action="store_true",
+                        help="count the kernel compiled without AVX-512 (valgrind runs none of it)")
     parser.add_argument("--inner", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--dump", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.inner:
         _inner(args.config, args.flights, args.dump)
     else:
-        main(args.config, args.flights, args.annotate)
+        main(args.config, args.flights, args.annotate, args.without_avx512)
