@@ -144,6 +144,18 @@ def test_a_middle_stage_that_never_lights_never_burns_out_and_is_the_flight_s_st
     np.testing.assert_allclose(res.events["separation_time_s"][0], one_separation)
 
 
+def test_each_body_s_separation_is_the_one_it_began_to_fly_alone_at(tmp_path):
+    # three stages: the booster leaves at its burnout + 1 s, the top (and the middle body) at the
+    # middle's burnout + 1 s, the stack's second separation
+    res = srtfs.open_results(run(three(lambda middle: None), tmp_path / "t.h5", flights=1, workers=1))
+    booster, middle = res.body("booster").events, res.body("middle").events
+    assert int(res.status[0]) == 0 and int(res.body("middle").status[0]) == 0
+    np.testing.assert_allclose(booster["separation_time_s"][0], booster["burnout_time_s"][0] + 1.0, atol=1e-9)
+    np.testing.assert_allclose(middle["separation_time_s"][0], middle["burnout_time_s"][0] + 1.0, atol=1e-9)
+    np.testing.assert_allclose(res.events["separation_time_s"][0], middle["separation_time_s"][0], rtol=0, atol=0)
+    assert middle["burnout_time_s"][0] > booster["separation_time_s"][0] + 1.0  # lit 1 s after the first
+
+
 @pytest.mark.filterwarnings("ignore::srtfs.errors.FlightsFailedWarning")
 def test_a_middle_stage_s_inhibit_stays_the_status_when_the_top_lights(tmp_path):
     # a time separation: the top separates and lights, but its flight lacked the middle's burn

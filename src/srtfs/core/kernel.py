@@ -400,8 +400,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             if lit:
                 ev[I_IGNITION] = t_ign
         if s_sep < math.inf and s_sep <= s_sw + 1e-12:  # into the next segment's body
-            if math.isnan(ev[I_SEPARATION]):
-                ev[I_SEPARATION] = t_new
+            ev[I_SEPARATION] = t_new  # (the last on the path: when this body began to fly alone)
             seg, te, sep_at = seg + 1, -math.inf, math.nan
             p = fp[i, seg]
             n_dev = dev.shape[0] if seg == n_seg - 1 else 0
