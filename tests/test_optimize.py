@@ -113,6 +113,19 @@ def test_parse_range():
         opt.parse_range("north", "--azimuth", -360, 720)
 
 
+
+def test_parse_range_takes_units_as_a_list_does():
+    """A unit after the last value applies to the bare ones; each value may carry its own."""
+    assert opt.parse_range("80:90 deg", "--elevation", 0, 90) == (80.0, 90.0)
+    lo, hi = opt.parse_range("1.4:1.5 rad", "--elevation", 0, 90)
+    assert lo == pytest.approx(math.degrees(1.4)) and hi == pytest.approx(math.degrees(1.5))
+    assert opt.parse_range("85 degree", "--elevation", 0, 90) == (85.0, 85.0)
+    assert opt.parse_range("1.5 rad:90", "--elevation", 0, 90)[0] == pytest.approx(math.degrees(1.5))
+    with pytest.raises(InputError, match="--elevation: expected an angle"):
+        opt.parse_range("80:90 m", "--elevation", 0, 90)
+    with pytest.raises(InputError, match="--azimuth"):
+        opt.parse_range("nan", "--azimuth", -360, 720)
+
 def test_coarse_grid():
     grid = opt.coarse_grid((80, 90), (0, 360), 30)
     assert len(grid) == 3 * 12 and (85.0, 330.0) in grid and (80.0, 360.0) not in grid
