@@ -131,7 +131,6 @@ def _warnings(summary: dict) -> list[str]:
 def rocket_summary(cfg) -> dict:
     """The numbers `srtfs check` prints, as plain data (SI units, names carry them)."""
     from srtfs.core.atmosphere import standard_atmosphere
-    from srtfs.core.mass import mass_properties
 
     if getattr(cfg, "stages", None) is not None:
         from srtfs.analysis.stack import stack_summary
@@ -139,15 +138,8 @@ def rocket_summary(cfg) -> dict:
         return stack_summary(cfg)
     rocket, motor = cfg.rocket, cfg.motor
     prop_kg = motor.propellant_mass_kg
-    liftoff_kg, cg_liftoff_m, _ = mass_properties(
-        rocket.dry_mass,
-        rocket.dry_cg,
-        rocket.dry_pitch_inertia,
-        [(prop_kg, motor.propellant_cg_m, 0.0)],
-    )
-    liftoff_kg, cg_liftoff_m = float(liftoff_kg), float(cg_liftoff_m)
-    burnout_kg, cg_burnout_m = rocket.dry_mass, rocket.dry_cg
-    cp_m = cp_at(rocket.aerodynamics.tables, CHECK_MACH)
+    liftoff_kg, cg_liftoff_m, cg_burnout_m, cp_m = _balance(cfg)
+    burnout_kg = rocket.dry_mass
     motor_info = _motor_summary(cfg)
     weight_n = liftoff_kg * G0_MPS2
     exit_s, exit_mps = rail_exit(motor, liftoff_kg, cfg.launch.rail_length, cfg.launch.elevation)
@@ -163,8 +155,8 @@ def rocket_summary(cfg) -> dict:
         "cg_burnout_m": cg_burnout_m,
         "check_mach": CHECK_MACH,
         "cp_m": cp_m,
-        "static_margin_liftoff_cal": (cp_m - cg_liftoff_m) / rocket.diameter,
-        "static_margin_burnout_cal": (cp_m - cg_burnout_m) / rocket.diameter,
+        "static_margin_liftoff_cal": _margin_cal(cfg, cp_m, cg_liftoff_m),
+        "static_margin_burnout_cal": _margin_cal(cfg, cp_m, cg_burnout_m),
         "aerodynamics_source": rocket.aerodynamics.tables.source,
         "motor": motor_info,
         "thrust_to_weight_max": motor_info["max_thrust_n"] / weight_n,
@@ -187,6 +179,26 @@ def rocket_summary(cfg) -> dict:
     summary["warnings"] = (_warnings(summary) + _aero_warnings(rocket, cp_m) + _flow_warnings(motor)
                            + _early_deployments(cfg.recovery, motor_info["burn_time_s"]))
     return summary
+
+
+def _balance(cfg) -> tuple[float, float, float, float]:
+    """(liftoff mass kg, liftoff CG m, burnout CG m, CP m at ``CHECK_MACH``) of a one-stage
+    rocket: the static margins' inputs, without the motor's or the rail's numbers (``srtfs
+    run``'s warnings need no more)."""
+    from srtfs.core.mass import mass_properties
+
+    rocket, motor = cfg.rocket, cfg.motor
+    liftoff_kg, cg_liftoff_m, _ = mass_properties(
+        rocket.dry_mass,
+        rocket.dry_cg,
+        rocket.dry_pitch_inertia,
+        [(motor.propellant_mass_kg, motor.propellant_cg_m, 0.0)],
+    )
+    return float(liftoff_kg), float(cg_liftoff_m), rocket.dry_cg, cp_at(rocket.aerodynamics.tables, CHECK_MACH)
+
+
+def _margin_cal(cfg, cp_m: float, cg_m: float) -> float:
+    return (cp_m - cg_m) / cfg.rocket.diameter
 
 
 def _early_deployments(devices, burn_s: float) -> list[str]:
@@ -234,11 +246,16 @@ def flight_warnings(cfg) -> list[str]:
     """What `srtfs run` says before it flies: a static margin below zero at liftoff or burnout
     (every flight tumbles), and a stack's timed separation on the rail or inside the bottom
     motor's burn. The rest of `srtfs check`'s warnings are advice it leaves to check."""
-    summary = rocket_summary(cfg)
-    out = [f"{_margin_text(phase, summary[f'static_margin_{phase}_cal'])}; `srtfs check` shows the "
-           "rocket's CG and CP" for phase in ("liftoff", "burnout")
-           if summary[f"static_margin_{phase}_cal"] < 0.0]
-    if getattr(cfg, "stages", None) is not None:
+    stack = getattr(cfg, "stages", None) is not None
+    if stack:
+        summary = rocket_summary(cfg)
+        margins = {phase: summary[f"static_margin_{phase}_cal"] for phase in ("liftoff", "burnout")}
+    else:  # (only the margins: no motor curve, rail exit or atmosphere to compute or load)
+        _, cg_liftoff_m, cg_burnout_m, cp_m = _balance(cfg)
+        margins = {"liftoff": _margin_cal(cfg, cp_m, cg_liftoff_m), "burnout": _margin_cal(cfg, cp_m, cg_burnout_m)}
+    out = [f"{_margin_text(phase, margin)}; `srtfs check` shows the rocket's CG and CP"
+           for phase, margin in margins.items() if margin < 0.0]
+    if stack:
         from srtfs.analysis.stack import early_separation
 
         out += early_separation(cfg.stage_list()[0], summary["stages"][0])
@@ -253,9 +270,8 @@ def mach_margin_warning(cfg, max_mach: float) -> str | None:
     otherwise, and for a multi-stage stack (`srtfs check` gives its stages)."""
     if getattr(cfg, "stages", None) is not None or not max_mach > CHECK_MACH:
         return None
-    summary = rocket_summary(cfg)
-    cg_m = summary["cg_burnout_m"]
-    if cfg.rocket.aerodynamics.tables.cp_m.size == 0 or (summary["cp_m"] - cg_m) < 0.0:
+    _, _, cg_m, cp_m = _balance(cfg)
+    if cfg.rocket.aerodynamics.tables.cp_m.size == 0 or (cp_m - cg_m) < 0.0:
         return None
     tables = cfg.rocket.aerodynamics.tables
     inside = np.asarray(tables.mach, float)
