@@ -177,7 +177,7 @@ def test_ctrl_c_after_the_summary_says_the_store_is_complete(tmp_path, monkeypat
     # a stop as the last warnings printed was "error: interrupted", exit 130, for a complete store
     import srtfs.cli.run as run_cli
 
-    def interrupted(path, cfg):
+    def interrupted(path, cfg, res=None):
         os.kill(os.getpid(), signal.SIGINT)  # held until the summary's end, then said
 
     monkeypatch.setattr(run_cli, "_after_the_flights", interrupted)

@@ -199,9 +199,12 @@ def run(
             display.close()
         with signals_deferred(deliver=False):  # a stop while the summary prints: said after it
             try:
+                from srtfs.store import open_results
+
+                res = open_results(path)  # (read once: the summary's and the warnings' numbers)
                 if as_json or not quiet:
-                    _summary(path, time.perf_counter() - t0, start_done, as_json)
-                _after_the_flights(path, cfg)
+                    _summary(path, time.perf_counter() - t0, start_done, as_json, res)
+                _after_the_flights(path, cfg, res)
             except KeyboardInterrupt:  # (one raised all the same)
                 stop_requested.set()
         if stop_requested.is_set():
@@ -218,16 +221,17 @@ def _complete(out: Path) -> bool:
         return False
 
 
-def _after_the_flights(path: Path, cfg) -> None:
+def _after_the_flights(path: Path, cfg, res=None) -> None:
     """Warn (with --quiet and --json too) of canopies that opened while their motor burned, of
-    flights that reached the ground burning, and of a static margin lost at the Mach flown."""
+    flights that reached the ground burning, and of a static margin lost at the Mach flown
+    (``res``: the store's ``Results`` when already read)."""
     import numpy as np
 
     from srtfs.analysis.rocket import mach_margin_warning
     from srtfs.analysis.stats import landed_under_thrust, opened_under_thrust
     from srtfs.store import open_results
 
-    res = open_results(path)
+    res = res if res is not None else open_results(path)
     cfg = cfg if cfg is not None else res.config  # (a resume: the stored config)
     mach = np.asarray(res.events["max_mach"], dtype=float)[res.ok]  # (the top stage's flights that flew)
     mach = mach[np.isfinite(mach)]
@@ -380,16 +384,17 @@ def _until(specs):
     return Until(list(specs))
 
 
-def run_report(path: Path, elapsed_s: float, start_done: int = 0) -> tuple[dict, dict, dict | None]:
+def run_report(path: Path, elapsed_s: float, start_done: int = 0, res=None) -> tuple[dict, dict, dict | None]:
     """What a run ends with (``--json``; the summary lines print the same numbers): the store,
     the flights (those this process flew: a resume's), failures by reason, the apogee's
     statistics, the mean landing point and CEP50/90 of the top stage, the --until criteria;
-    with the event statistics and the landing zone they came from."""
+    with the event statistics and the landing zone they came from (``res``: the store's
+    ``Results`` when already read)."""
     from srtfs.analysis.cep import landing_zone
     from srtfs.analysis.stats import event_statistics, failure_breakdown
     from srtfs.store import open_results
 
-    res = open_results(path)
+    res = res if res is not None else open_results(path)
     stats = event_statistics(res)
     zone = landing_zone(res, (50, 90)) if res.ok.any() else None
     flown = stats["flights"] - start_done
@@ -408,10 +413,10 @@ def run_report(path: Path, elapsed_s: float, start_done: int = 0) -> tuple[dict,
     return report, stats, zone
 
 
-def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = False) -> None:
+def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = False, res=None) -> None:
     from srtfs.render.tables import run_summary_line
 
-    report, stats, zone = run_report(path, elapsed_s, start_done)
+    report, stats, zone = run_report(path, elapsed_s, start_done, res)
     if as_json:
         from srtfs.cli.outputs import print_json
 
