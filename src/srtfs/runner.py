@@ -30,7 +30,6 @@ from pathlib import Path
 
 import numpy as np
 
-from srtfs import geo
 from srtfs.config import Config, load_config_text, quantity_unit
 from srtfs.config.paths import (
     changed_inputs,
@@ -95,7 +94,10 @@ def _site(cfg: Config) -> dict:
 
 
 def _with_geodetic(chunk: ChunkResult, site: dict) -> ChunkResult:
-    """Landing latitude and longitude of every body from its east/north offsets (pyproj)."""
+    """Landing latitude and longitude of every body from its east/north offsets (pyproj:
+    imported here, so a batch of several chunks imports it while its second chunk flies)."""
+    from srtfs import geo
+
     for ev in [chunk.events] + [body.events for body in chunk.bodies.values()]:
         ok = np.isfinite(ev["landing_east_m"])
         if ok.any():
