@@ -324,7 +324,8 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
     used = int(hist.count.nonzero()[0].max()) + 1 if hist.count.any() else 0
     history = HistoryAccumulator(hist.count[:used], hist.total[:, :used], hist.total_sq[:, :used],
                                  hist.minimum[:, :used], hist.maximum[:, :used])
-    trajectories = {v: np.ascontiguousarray(traj[:, k, :used]) for k, v in enumerate(TRAJECTORY_VARS)}
+    # views into the one (K, 12, T) array, not copies: fresh memory is page faults (tens of MB)
+    trajectories = {v: traj[:, k, :used] for k, v in enumerate(TRAJECTORY_VARS)}
     return FlownBatch(status, {name: events[:, k].copy() for k, name in enumerate(EVENT_NAMES)}, kept,
                       trajectories, history, steps.astype(np.int64))
 
