@@ -94,10 +94,9 @@ def _site(cfg: Config) -> dict:
 
 
 def _with_geodetic(chunk: ChunkResult, site: dict) -> ChunkResult:
-    """Landing latitude and longitude of every body from its east/north offsets (pyproj:
-    imported here, so a batch of several chunks imports it while its second chunk flies)."""
+    """Landing latitude and longitude of every body from its east/north offsets (pyproj, imported
+    here: a batch of several chunks imports it while its second chunk flies)."""
     from srtfs import geo
-
     for ev in [chunk.events] + [body.events for body in chunk.bodies.values()]:
         ok = np.isfinite(ev["landing_east_m"])
         if ok.any():
@@ -266,8 +265,7 @@ def run(cfg: Config | str | Path | None, out: str | Path, *, flights: int | None
     return out
 
 
-# set while ``simulate`` flies a large batch into a temporary store (it names the batch itself)
-_SIMULATING: contextvars.ContextVar[bool] = contextvars.ContextVar("srtfs_simulating", default=False)
+_SIMULATING = contextvars.ContextVar("srtfs_simulating", default=False)  # simulate's large batch (named by it)
 
 
 def _warn_all_failed(where) -> None:
