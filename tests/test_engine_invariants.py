@@ -139,3 +139,20 @@ def test_drag_lowers_and_thrust_raises_apogee(low, step):
     assert np.all(np.isfinite(apogee))
     assert apogee[1] < apogee[0]  # more drag, lower
     assert apogee[3] > apogee[2]  # more thrust, higher
+
+
+def test_kept_trajectories_lent_from_the_pool_are_never_written_over_and_come_back_the_same():
+    # each thread pools the arrays its batches' kept trajectories are lent in: a batch still held
+    # keeps its own, a pooled array comes back NaN-filled (the samples after landing stay NaN)
+    first = flightkit.run(n=3, seed=1)
+    kept_first = {v: a.copy() for v, a in first.trajectories.items()}
+    second = flightkit.run(n=2, seed=2)
+    kept_second = {v: a.copy() for v, a in second.trajectories.items()}
+    third = flightkit.run(n=4, seed=3)  # (the pool is full: an array of its own)
+    for v, a in kept_first.items():
+        np.testing.assert_array_equal(first.trajectories[v], a)
+        np.testing.assert_array_equal(second.trajectories[v], kept_second[v])
+    del first, second, third
+    again = flightkit.run(n=2, seed=2)  # into a pooled array the first batch held
+    for v, a in kept_second.items():
+        np.testing.assert_array_equal(again.trajectories[v], a)

@@ -10,6 +10,7 @@ whatever the thread count. See docs/architecture.md.
 from __future__ import annotations
 
 import math
+import sys
 import threading
 from dataclasses import dataclass
 from pathlib import Path
@@ -308,7 +309,7 @@ def fly(veh: Vehicle | list[Vehicle], params: FlightParams | list[FlightParams],
         if longest > hist.samples:  # grown to the blocks' buffer width (the longest flight's + 25 %)
             hist = hist.grown(max(longest, cap))
         if longest > traj.shape[2]:
-            grown = np.full(traj.shape[:2] + (max(longest, cap),), np.nan, np.float32)
+            grown = _kept_rows(traj.shape[:2] + (max(longest, cap),))
             grown[:, :, :traj.shape[2]] = traj
             traj = grown
         width = samples.shape[2]
@@ -340,6 +341,34 @@ def _scratch(size: int) -> np.ndarray:
         buf = _LOCAL.samples = None  # (the old one released before the larger is allocated)
         buf = _LOCAL.samples = np.empty(int(1.25 * size))
     return buf
+
+
+POOLED = 2  # kept-trajectory arrays a thread keeps for its next batches
+
+
+def _kept_rows(shape: tuple[int, ...]) -> np.ndarray:
+    """A NaN-filled float32 array for a batch's kept trajectories: one of this thread's pooled
+    arrays when one is free (only the pool refers to it: the batch it was lent to and every view
+    of it are gone, e.g. once the store wrote them), else a new one, pooled while the pool has
+    room. Fresh memory is paid for in page faults: ≈ 90 MB, 0.3 s on the benchmark machine, for
+    a chunk of 500 kept Calisto flights, once per chunk when each had its own."""
+    size = math.prod(shape)
+    if not size:
+        return np.full(shape, np.nan, np.float32)
+    pool = _LOCAL.__dict__.setdefault("kept", [])
+    for slot in range(len(pool)):
+        if sys.getrefcount(pool[slot]) == 2:  # (the pool's reference and this call's argument)
+            if pool[slot].size < size:  # a free one too small: a larger one in its place
+                pool[slot] = np.empty(int(1.25 * size), np.float32)
+            rows = pool[slot][:size].reshape(shape)
+            rows.fill(np.nan)
+            return rows
+    if len(pool) < POOLED:
+        pool.append(np.empty(int(1.25 * size), np.float32))
+        rows = pool[-1][:size].reshape(shape)
+        rows.fill(np.nan)
+        return rows
+    return np.full(shape, np.nan, np.float32)
 
 
 def _merge(samples, counts, kept_row, traj, hist: HistoryAccumulator) -> None:
