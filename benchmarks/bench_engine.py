@@ -225,12 +225,15 @@ def main(quick: bool = False) -> dict:
 
         for name, cfg in (("calisto", CALISTO), ("example", EXAMPLE)):
             got = count_kernel.main(str(cfg))
+            if not got and count_kernel.has_avx512():  # (valgrind cannot run it: the kernel without it)
+                got = count_kernel.main(str(cfg), without_avx512=True)
             if got:
                 rows = [r for r in out["cases"][name]["rows"] if r["threads"] == 1]
                 ns = rows[-1]["cpu_ns_per_step"]  # the largest N
                 out.setdefault("instructions", {})[name] = {
                     "instructions_per_step": got["instructions_per_step"], "cpu_ns_per_step": ns,
-                    "instructions_per_ns": got["instructions_per_step"] / ns}
+                    "instructions_per_ns": got["instructions_per_step"] / ns,
+                    "counted_without_avx512": got["target"]["without_avx512"]}
                 print(f"  {name:<10} {got['instructions_per_step']:.0f} instructions a step: "
                       f"{got['instructions_per_step'] / ns:.1f} per ns of CPU", flush=True)
         out["phase_split"] = _phase_split(out["cases"]["calisto"]["rows"])

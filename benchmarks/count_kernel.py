@@ -90,6 +90,11 @@ def _target(without_avx512: bool) -> dict[str, str]:
     return target
 
 
+def has_avx512() -> bool:
+    """Whether this machine's compile target has AVX-512 (which valgrind does not run)."""
+    return "+avx512f" in _host_target()["NUMBA_CPU_FEATURES"].split(",")
+
+
 def _host_target() -> dict[str, str]:
     """numba's compile target of this machine, for the process under valgrind: valgrind shows
     programs a CPU of its own ("haswell" with fewer features here), so numba there would miss
