@@ -246,6 +246,30 @@ def test_optimize_target_out_of_range_names_the_bound(tiny_cfg, capsys, target, 
     assert words in capsys.readouterr().err
 
 
+def test_optimize_target_and_azimuth_step_take_angles_with_units(tiny_cfg, capsys, monkeypatch):
+    seen = {}
+
+    def search(cfg, objective, elevation_deg, azimuth_deg, **kw):
+        seen.update(target=objective.target_deg, step=kw["azimuth_step_deg"])
+        raise RunError("stop here")
+
+    monkeypatch.setattr(opt, "optimize", search)
+    assert main(["optimize", str(tiny_cfg.source_path), "--target", "40 deg,-105 deg",
+                 "--azimuth-step", "0.25 rad"]) == 1
+    assert seen["target"] == pytest.approx((40.0, -105.0))
+    assert seen["step"] == pytest.approx(math.degrees(0.25))
+    assert main(["optimize", str(tiny_cfg.source_path), "--target", "40,-105", "--azimuth-step", "45"]) == 1
+    assert seen["step"] == 45.0  # bare: degrees, as before
+    capsys.readouterr()
+    for option, value, words in [("--target", "40 m,-105", "(a length)"),
+                                 ("--azimuth-step", "45 m", "(a length)"),
+                                 ("--azimuth-step", "0.5 deg", "at least 1 deg")]:
+        extra = [] if option == "--target" else ["--target", "40,-105"]
+        assert main(["optimize", str(tiny_cfg.source_path), option, value, *extra]) == 2
+        err = " ".join(capsys.readouterr().err.split())
+        assert f"{option}: " in err and words in err and "Traceback" not in err, err
+
+
 EXAMPLE = pathlib.Path(__file__).parents[1] / "configs" / "example.yaml"
 
 

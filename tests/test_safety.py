@@ -165,6 +165,16 @@ def test_safety_table_and_bad_zone(stack, capsys):
     assert "--keep-in: the circle's radius: expected a length" in err and "(a mass)" in err, err
 
 
+def test_keep_in_circle_takes_angles_with_units(stack, capsys):
+    path, _ = stack
+    bare = run_json(capsys, "safety", str(path), "--json", "--keep-in", "32.99,-106.97,500 m")
+    for text in ("32.99 deg,-106.97 deg,500 m", "32.99 degree, -106.97, 0.5 km"):
+        assert run_json(capsys, "safety", str(path), "--json", "--keep-in", text)["bodies"] == bare["bodies"]
+    assert main(["safety", str(path), "--keep-in", "32.99 m,-106.97,500 m"]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "--keep-in: expected an angle" in err and "(a length)" in err, err
+
+
 def test_safety_is_fast_on_10000_flights(tmp_path, capsys):
     batch = StackBatch(seed=13, flights=10_000, keep=10, samples=(5, 5))
     path = tmp_path / "big.h5"

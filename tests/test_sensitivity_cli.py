@@ -129,6 +129,19 @@ def test_stats_and_cep_ci_json(stores):
     assert rc == 0 and "confidence intervals" in out
 
 
+def test_ci_takes_a_percent(stores):
+    _, res = stores
+    for command in ("stats", "cep"):
+        rc, bare, err = cli(command, res.path, "--json", "--ci", "95")
+        assert rc == 0, err
+        for level in ("95 %", "95%", "0.95"):
+            rc, out, err = cli(command, res.path, "--json", "--ci", level)
+            assert rc == 0 and json.loads(out) == json.loads(bare), (level, err)
+        rc, _, err = cli(command, res.path, "--ci", "95 deg")
+        err = " ".join(err.split())
+        assert rc == 2 and "--ci: expected a confidence level" in err and "(an angle)" in err, err
+
+
 @pytest.mark.parametrize("args, word", [
     (["sensitivity", "{r}", "--target", "apogee"], "--target apogee: not an event"),
     (["stats", "{r}", "--ci", "120"], "--ci"),

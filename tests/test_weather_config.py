@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import pathlib
 
 import numpy as np
@@ -282,6 +283,19 @@ def test_weather_command_netcdf_site(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "era5.nc" in err and "outside the grid" in err
     assert main(["weather", str(tmp_path)]) == 2  # a folder, not a file
+
+
+def test_weather_at_takes_angles_with_units(tmp_path, capsys):
+    pytest.importorskip("xarray")
+    path = wk.write_era5(tmp_path / "era5.nc", np.array(wk.hours(), dtype="datetime64[m]"))
+    assert main(["weather", str(path), "--at", "40.0,-105.0", "--json"]) == 0
+    bare = json.loads(capsys.readouterr().out)
+    for at in ("40 deg,-105 deg", f"{math.radians(40.0)!r} rad,-105 degree"):
+        assert main(["weather", str(path), "--at", at, "--json"]) == 0
+        assert json.loads(capsys.readouterr().out) == bare
+    assert main(["weather", str(path), "--at", "40 m,-105"]) == 2
+    err = " ".join(capsys.readouterr().err.split())
+    assert "--at: expected an angle" in err and "(a length)" in err and "Traceback" not in err, err
 
 
 def test_the_pad_gets_the_wind_between_the_levels_around_it():

@@ -31,17 +31,26 @@ def _finite(values) -> np.ndarray:
 
 
 def check_level(level: float, name: str = "--ci") -> float:
-    """A confidence level as a fraction: 95 → 0.95 (percent when above 1); ``name`` is the
-    option or argument an error names."""
+    """A confidence level as a fraction: 95 → 0.95 (percent when above 1); a text may carry a
+    percent sign (``"95 %"``); ``name`` is the option or argument an error names."""
     from srtfs.errors import InputError
 
+    expected = f"{name}: expected a confidence level between 50 and 100 %"
     try:
-        value = float(level)
+        if isinstance(level, str):
+            from srtfs.config.units import parse_option
+
+            value = parse_option(level, "", name)
+        else:
+            value = float(level)
+    except InputError as exc:  # a unit of another kind ("95 deg"): named
+        kind = str(exc).rpartition("(")[2].rstrip(")")
+        raise InputError(f"{expected}, got {level!r} ({kind})") from None
     except (TypeError, ValueError):
-        raise InputError(f"{name}: expected a confidence level between 50 and 100 %, got {level!r}") from None
-    value = value / 100.0 if value > 1.0 else value
+        raise InputError(f"{expected}, got {level!r}") from None
+    value = round(value / 100.0 if value > 1.0 else value, 12)  # ("95 %": 0.95, not 0.9500000000000001)
     if not 0.5 <= value < 1.0:  # (NaN fails it too)
-        raise InputError(f"{name}: expected a confidence level between 50 and 100 %, got {level!r}")
+        raise InputError(f"{expected}, got {level!r}")
     return value
 
 

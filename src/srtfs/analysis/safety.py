@@ -33,6 +33,7 @@ from srtfs.core.records import STATUS_CODES
 from srtfs.errors import InputError
 
 LAT_FIRST = " (LAT,LON: the latitude first)"
+_LEADING_NUMBER = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)")  # a value starts with its number
 QUARTER_ALTITUDE_MIN_M = 457.2  # 1,500 ft, 14 CFR 101.25(g)
 APOGEE_PERCENTILE = 99.0
 SIGMA = 3.0  # 14 CFR 101.29(b)(7)
@@ -154,8 +155,23 @@ def _pairs(text: str) -> list[tuple[float, float]]:
         parts = [p.strip() for p in item.split(",")]
         if len(parts) != 2:
             raise ValueError(item)
-        out.append((float(parts[0]), float(parts[1])))
+        out.append(lat_lon_deg(parts, "--keep-in"))
     return out
+
+
+def lat_lon_deg(parts, option: str) -> tuple[float, float]:
+    """(latitude, longitude) in degrees of two texts, each a number of degrees or an angle with
+    units (``"40 deg"``, ``"0.7 rad"``); ValueError for a text that is no number, InputError
+    naming ``option`` for a unit of another kind (``"40 m"``)."""
+    from srtfs.config.units import parse_option
+
+    values = []
+    for part in parts:
+        if not _LEADING_NUMBER.match(part):  # ("nan" is a float, refused by check_lat_lon)
+            values.append(float(part))
+        else:
+            values.append(parse_option(part, "deg", option))
+    return values[0], values[1]
 
 
 def check_lat_lon(lat: float, lon: float, option: str = "--keep-in", hint: str = "") -> None:
@@ -192,10 +208,11 @@ def keep_in_zone(text: str, site: dict) -> KeepIn:
         from srtfs.config.units import parse_quantity
 
         try:
-            lat, lon = float(parts[0]), float(parts[1])
-            radius_m = parse_quantity(parts[2], "m")
-        except (ValueError, TypeError):
+            lat, lon = lat_lon_deg(parts[:2], "--keep-in")
+        except ValueError:
             raise InputError(usage) from None
+        try:
+            radius_m = parse_quantity(parts[2], "m")
         except InputError as exc:  # a radius of another kind ("3 kg"): named
             raise InputError(f"--keep-in: the circle's radius: {exc}") from None
         check_lat_lon(lat, lon, hint=LAT_FIRST)

@@ -227,13 +227,17 @@ def _site(cfg) -> dict:
 
 
 def parse_target(text: str) -> tuple[float, float]:
-    """``"32.995,-106.960"`` → (32.995, -106.96), degrees."""
-    parts = text.replace(" ", "").split(",")
+    """``"32.995,-106.960"`` → (32.995, -106.96), degrees; each may carry an angle's units
+    (``"40 deg,-105 deg"``)."""
+    from srtfs.analysis.safety import check_lat_lon, lat_lon_deg
+
+    parts = [p.strip() for p in text.split(",")]
     try:
-        lat, lon = (float(p) for p in parts)
+        if len(parts) != 2:
+            raise ValueError(text)
+        lat, lon = lat_lon_deg(parts, "--target")
     except ValueError:
         raise InputError(f"--target: expected LAT,LON in degrees, got {text!r}") from None
-    from srtfs.analysis.safety import check_lat_lon
 
     check_lat_lon(lat, lon, "--target")
     return lat, lon
@@ -336,8 +340,8 @@ def optimize(
                                   help="Rail elevations to search, degrees (LOW:HIGH; units allowed: 1.4:1.5 rad)."),
     azimuth: str = typer.Option("0:360", "--azimuth", metavar="RANGE",
                                 help="Rail azimuths to search, degrees (LOW:HIGH; units allowed)."),
-    azimuth_step: float = typer.Option(30.0, "--azimuth-step", min=1.0,
-                                       help="Coarse-grid azimuth spacing, degrees."),
+    azimuth_step: str = typer.Option("30", "--azimuth-step", metavar="DEG",
+                                     help="Coarse-grid azimuth spacing, degrees (at least 1; units allowed: 0.5 rad)."),
     refine: int = typer.Option(16, "--refine", min=0,
                                help="Batches for the Nelder–Mead refinement (0: grid only)."),
     flights: int | None = typer.Option(None, "--flights", min=2, max=MAX_FLIGHTS,
@@ -360,7 +364,7 @@ def optimize(
     Example: srtfs optimize configs/example.yaml --target 32.995,-106.960 --elevation 80:90
     """
     from srtfs.analysis import optimize as opt
-    from srtfs.config import load_config
+    from srtfs.config import load_config, parse_option
 
     given = [v is not None for v in (target, keep_in, avoid)]
     if sum(given) != 1:
@@ -372,6 +376,9 @@ def optimize(
         raise InputError("--elevation: the rail must point above the horizon (LOW > 0)")
     if azimuth_deg[1] - azimuth_deg[0] > 360.0:
         raise InputError("--azimuth: a range spans at most 360°")
+    step_deg = parse_option(azimuth_step, "deg", "--azimuth-step")
+    if not step_deg >= 1.0:
+        raise InputError(f"--azimuth-step: expected at least 1 deg, got {azimuth_step!r}")
     lat_lon = parse_target(target) if target is not None else None
     cfg = load_config(config)
     _sobol_note(cfg, flights)
@@ -382,7 +389,7 @@ def optimize(
     else:
         objective = opt.zone_objective(cfg, "keep_in" if keep_in else "avoid", keep_in or avoid, body=body)
     result = opt.optimize(cfg, objective, elevation_deg, azimuth_deg, flights=flights, seed=seed,
-                          workers=workers, azimuth_step_deg=azimuth_step,
+                          workers=workers, azimuth_step_deg=step_deg,
                           refine_evaluations=refine)
     if kml is not None:
         from srtfs.render.plan_kml import optimize_kml

@@ -150,8 +150,8 @@ def parse_length_m(text: str, option: str) -> float:
     return value_m
 
 
-def _ci_level(ci: float | None) -> float | None:
-    """``--ci 95`` → 0.95 (None without --ci); InputError outside 50..100 %."""
+def _ci_level(ci: str | None) -> float | None:
+    """``--ci 95`` (or ``"95 %"``) → 0.95 (None without --ci); InputError outside 50..100 %."""
     if ci is None:
         return None
     from srtfs.analysis.intervals import check_level
@@ -226,8 +226,8 @@ def stats(
                                        help="Also the envelope over time of VAR, e.g. altitude_agl_m."),
     plot: pathlib.Path | None = typer.Option(None, "--plot", metavar="OUT.png",
                                              help="With --history: write the envelope figure."),
-    ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
-                                    help="Also confidence intervals at LEVEL % (e.g. 95) on the mean, σ and percentiles."),
+    ci: str | None = typer.Option(None, "--ci", metavar="LEVEL",
+                                    help="Also confidence intervals at LEVEL % (95 or '95 %') on the mean, σ and percentiles."),
     body: str | None = body_option(),
     overwrite: bool = OVERWRITE,
 ) -> None:
@@ -288,8 +288,8 @@ def cep(
     kml: pathlib.Path | None = typer.Option(None, "--kml", metavar="OUT.kml",
                                             help="Also write the landing zone as KML."),
     as_json: bool = typer.Option(False, "--json", help="Print only one JSON object (keys in docs/results.md)."),
-    ci: float | None = typer.Option(None, "--ci", metavar="LEVEL",
-                                    help="Also confidence intervals at LEVEL % (e.g. 95) on each CEP radius."),
+    ci: str | None = typer.Option(None, "--ci", metavar="LEVEL",
+                                    help="Also confidence intervals at LEVEL % (95 or '95 %') on each CEP radius."),
     body: str | None = body_option(),
     overwrite: bool = OVERWRITE,
 ) -> None:

@@ -26,7 +26,7 @@ from srtfs.config.models import (
 )
 from srtfs.config.models_sim import NOISE_TARGETS
 from srtfs.config.paths import get_path, numeric_paths, quantity_unit, set_path, with_values
-from srtfs.config.units import parse_quantity
+from srtfs.config.units import parse_option, parse_quantity
 
 __all__ = [
     "NOISE_TARGETS",
@@ -52,6 +52,7 @@ __all__ = [
     "load_config",
     "load_config_text",
     "numeric_paths",
+    "parse_option",
     "parse_quantity",
     "quantity_unit",
     "set_path",

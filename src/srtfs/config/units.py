@@ -163,3 +163,12 @@ Pressure = _quantity_type("Pa")
 Force = _quantity_type("N")
 MassFlow = _quantity_type("kg/s")
 Dimensionless = _quantity_type("")
+
+
+def parse_option(text: str, unit: str, option: str) -> float:
+    """A command-line value with optional units in the SI ``unit`` (``"45 deg"``, ``"0.8 rad"``,
+    ``"95 %"``): a bare number is already in ``unit`` (and needs no pint); a unit of another kind,
+    or no number, raises ConfigError naming ``option``."""
+    found = _NUMBER.match(str(text))
+    value = float(found.group(1)) if found and not found.group(2) else str(text).strip()
+    return parse_quantity(value, unit, option)
