@@ -333,6 +333,46 @@ def test_a_dispersion_clipped_at_a_point_is_a_note(tiny, tmp_path, capsys):
     assert any("were clipped to the valid (0, 1.5] (m^2)" in n for n in moved.notes), moved.notes
 
 
+def test_a_swept_constant_cd_flies_instead_of_the_cd_tables(tiny, tmp_path, capsys):
+    # SPEC's `--vary rocket.aerodynamics.cd=...` on a config whose drag is a cd_power_off table:
+    # each point flies its constant, as a config giving only that cd does; the note comes once
+    import yaml
+
+    from srtfs.config import with_values
+
+    data = yaml.safe_load(tiny.read_text())
+    aero = data["rocket"]["aerodynamics"]
+    del aero["cd"]
+    aero["cd_power_off"] = {"mach": [0.0, 2.0], "value": [0.9, 0.9]}
+    tables = tmp_path / "tables.yaml"
+    tables.write_text(yaml.safe_dump(data))
+    args = ["--flights", "4", "--workers", "1", "--json"]
+    assert main(["sweep", str(tables), "--vary", "rocket.aerodynamics.cd=0.35,0.5", *args,
+                 "-o", str(tmp_path / "t.h5")]) == 0
+    out, err = capsys.readouterr()
+    swept = [p["apogee_agl_m"]["mean"] for p in json.loads(out)["points"]]
+    note = "rocket.aerodynamics.cd: the constant cd flies instead of the cd_power_off table"
+    assert err.count(note) == 1 and "note: point" not in err, err
+    for cd, apogee in zip((0.35, 0.5), swept, strict=True):
+        aero.pop("cd_power_off", None)
+        aero["cd"] = cd
+        constant = tmp_path / f"cd{cd}.yaml"
+        constant.write_text(yaml.safe_dump(data))
+        assert main(["sweep", str(constant), "--vary", f"rocket.aerodynamics.cd={cd}", *args,
+                     "-o", str(tmp_path / f"c{cd}.h5")]) == 0
+        alone = json.loads(capsys.readouterr().out)["points"][0]["apogee_agl_m"]["mean"]
+        assert apogee == alone  # to the bit: the same flights
+    assert swept[0] > swept[1]
+    moved = with_values(srtfs.load_config(tables), {"rocket.aerodynamics.cd": 0.35})
+    assert moved.rocket.aerodynamics.cd_power_off is None and moved.rocket.aerodynamics.cd == 0.35
+    assert any(note in n for n in moved.notes), moved.notes
+    aero["cd_power_off"] = {"mach": [0.0, 2.0], "value": [0.9, 0.9]}
+    both = tmp_path / "both.yaml"
+    both.write_text(yaml.safe_dump(data))  # a file giving both stays an error
+    assert main(["check", str(both)]) == 2
+    assert "not both" in capsys.readouterr().err
+
+
 def test_a_sobol_sweep_says_how_many_flights_a_point_flies(tiny, tmp_path, capsys):
     import yaml
 

@@ -232,8 +232,11 @@ def points_dir(out: Path) -> Path:
 def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
               seed: int | None = None, out: str | Path = "sweep.h5", workers: int | None = None,
               *, overwrite: bool = False, on_point: Callable[[int, int, dict], None] | None = None,
-              resume: bool = False, on_note: Callable[[int, dict, str], None] | None = None) -> dict:
+              resume: bool = False, on_note: Callable[[int | None, dict | None, str], None] | None = None) -> dict:
     """Fly a batch per grid point, write ``out`` and the point stores; the ``--json`` object.
+
+    ``on_note(i, point, text)`` hears each note of a point's config that the config has not; a
+    note every point has comes once, with ``i`` and ``point`` None.
 
     ``resume`` (an interrupted sweep) keeps each point store that is complete with this
     point's config, flights and seed, completes one that is not, and flies the others anew."""
@@ -246,9 +249,12 @@ def run_sweep(cfg, vary: dict[str, list[float]], flights: int | None = None,
     grid = grid_points(vary)
     configs = [_point_config(cfg, point) for point in grid]  # validate every point before flying
     grid = [{key: float(get_path(c, key)) for key in point} for point, c in zip(grid, configs, strict=True)]
+    every = set.intersection(*(set(c.notes) for c in configs)) - set(cfg.notes)
+    for note in sorted(every) if on_note else ():  # every point's (a constant cd for CD tables): once
+        on_note(None, None, note)
     for i, point_cfg in enumerate(configs):  # a dispersion clipped into its range at this point, ...
         for note in point_cfg.notes if on_note else ():
-            if note not in cfg.notes:
+            if note not in cfg.notes and note not in every:
                 on_note(i, grid[i], note)
     seed = int(cfg.simulation.seed if seed is None else seed)
     flights = int(flights or cfg.simulation.flights)

@@ -142,8 +142,9 @@ def sweep(
         if not as_json:
             err_console.print(f"point {i + 1}/{n} done", markup=False)
 
-    def note(i: int, point: dict, text: str) -> None:
-        err_console.print(f"note: point {i + 1} ({point_text(point)}): {text}", markup=False)
+    def note(i: int | None, point: dict | None, text: str) -> None:
+        where = "" if i is None else f"point {i + 1} ({point_text(point)}): "  # (None: every point's)
+        err_console.print(f"note: {where}{text}", markup=False)
 
     from srtfs.cli.run import _sigterm_as_interrupt
 

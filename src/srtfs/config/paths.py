@@ -213,8 +213,9 @@ def get_path(cfg, dotted: str) -> float:
     return float(value)
 
 
-def set_path(data: dict, dotted: str, value: Any) -> None:
-    """Set ``value`` at a dotted path of the plain config dict (creating missing sections)."""
+def set_path(data: dict, dotted: str, value: Any) -> dict:
+    """Set ``value`` at a dotted path of the plain config dict (creating missing sections);
+    returns the section that holds it."""
     parts, node = dotted.split("."), data
     if parts[0] == "recovery" and isinstance(data.get("stages"), list) and len(parts) == 3:
         for stage in data["stages"]:  # a stage's device: in that stage's recovery list
@@ -237,6 +238,24 @@ def set_path(data: dict, dotted: str, value: Any) -> None:
         default: Any = [] if (i == 0 and name == "recovery") else {}
         node = node.setdefault(name, default)
     node[parts[-1]] = value
+    return node
+
+
+def constant_cd_note(section: dict, dotted: str) -> str | None:
+    """A constant ``cd`` set into an aerodynamics ``section`` (a sweep's, ``with_values``'):
+    it flies instead of the section's CD tables, which are dropped (a config file may not
+    give both), and instead of a RASAero export's CD or the drag build-up. The note saying
+    so, or None when the section's drag was a constant already."""
+    if not dotted.endswith("aerodynamics.cd") or section.get("cd") is None:
+        return None
+    tables = [name for name in ("cd_power_off", "cd_power_on") if section.pop(name, None) is not None]
+    replaced = ([f"the {' and '.join(tables)} table{'s' * (len(tables) > 1)}"] if tables else []) + (
+        ["the rasaero export's CD"] if section.get("rasaero") is not None else [])
+    if not replaced and section.get("barrowman"):
+        replaced = ["the drag build-up of rocket.geometry"]
+    if not replaced:
+        return None
+    return f"{dotted}: the constant cd flies instead of {' and '.join(replaced)} of the config"
 
 
 def numeric_paths(cfg) -> list[str]:
@@ -292,6 +311,7 @@ def with_values(cfg, values: dict[str, Any]):
         raise InputError(f"with_values: expected a mapping of dotted keys to values, got {values!r}")
     data = cfg.user_dict()
     candidates = schema_paths(cfg)
+    notes: list[str] = []  # (a constant cd in place of CD tables)
     values = {k: (v.item() if hasattr(v, "item") and not isinstance(v, (str, list)) else v)
               for k, v in values.items()}  # numpy numbers (np.arange's) as Python's
     for dotted, value in values.items():
@@ -302,8 +322,11 @@ def with_values(cfg, values: dict[str, Any]):
             dotted.startswith("recovery.") and dotted not in candidates
         ):
             raise _unknown(dotted, candidates)
-        set_path(data, dotted, value)
+        replaced = constant_cd_note(set_path(data, dotted, value), dotted)
+        if replaced and replaced not in notes:
+            notes.append(replaced)
     new = revalidate(cfg, data)
+    new._notes.extend(notes)
     moved, clips = [], []
     for dotted in values:
         spec = cfg.uncertainty.dispersions.get(dotted)
@@ -328,7 +351,7 @@ def with_values(cfg, values: dict[str, Any]):
         return new
     try:
         moved_cfg = revalidate(cfg, data)
-        moved_cfg._notes.extend(clips)  # (srtfs sweep prints them for the point)
+        moved_cfg._notes.extend(notes + clips)  # (srtfs sweep prints them for the point)
         return moved_cfg
     except ConfigError as exc:
         raise ConfigError(exc.file, exc.key, f"{exc.message} (its levels moved with {moved[0]}; "
