@@ -92,6 +92,13 @@ CASES = [
         "uncertainty.noise.rocket.dry_mass: per-step noise applies only to",
     ),
     (
+        "per-step noise on the burn time, which only a dispersion varies",
+        _set("uncertainty.noise", "motor.burn_time_scale", {"process": "gaussian", "sigma": 0.01}),
+        "uncertainty.noise.motor.burn_time_scale: a burn's time axis takes no per-step noise (each flight "
+        "reads its thrust curve at one time scale); disperse it instead: "
+        "uncertainty.dispersions.motor.burn_time_scale, drawn once per flight",
+    ),
+    (
         "output_dt not a multiple of dt",
         _set("simulation", "output_dt", 0.125),
         "simulation.output_dt: must be an integer multiple of dt (0.01 s), got 0.125 s",

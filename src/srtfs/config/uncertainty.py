@@ -234,6 +234,10 @@ def resolve_uncertainty(cfg, final: bool) -> None:
         _check_humid_air(cfg)
     for path, spec in cfg.uncertainty.noise.items():
         key = f"uncertainty.noise.{path}"
+        if path.split(".")[-2:] == ["motor", "burn_time_scale"]:
+            raise ValueError(f"{key}: a burn's time axis takes no per-step noise (each flight reads its "
+                             f"thrust curve at one time scale); disperse it instead: uncertainty.dispersions."
+                             f"{path}, drawn once per flight")
         if path not in NOISE_TARGETS:
             raise ValueError(f"{key}: per-step noise applies only to {', '.join(NOISE_TARGETS)}")
         _changes_no_flight(cfg, path, key, final)
