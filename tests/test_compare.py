@@ -136,3 +136,26 @@ def test_a_log_in_feet_under_a_bare_altitude_header_is_noted(tmp_path):
         path.write_text(header + "\n" + "".join(f"{a:g},{b:.2f}\n" for a, b in zip(t, feet, strict=True)))
         notes = compare_log(res, read_flight_log(path))["notes"]
         assert any("names no unit and was read as metres" in n and "3.28 times" in n for n in notes) == noted, notes
+
+
+def test_a_log_in_milliseconds_under_a_bare_time_header_is_noted(tmp_path):
+    # an altimeter that logs milliseconds under a bare "Time" header is read as seconds: its
+    # apogee comes 1000 times later than predicted, and its first 50 ms look like 50 s on the pad
+    from srtfs.formats import read_flight_log
+
+    grid = np.arange(0.0, 30.0, 0.5)
+    res = _results(np.full(50, 100.0) + np.linspace(-5, 5, 50), apogee_time_s=np.full(50, 10.0), time_s=grid,
+                   mean_altitude_m=np.interp(grid, [0, 10, 30], [0, 100, 0]))
+    t = np.arange(0.0, 20.0, 0.05)
+    z = np.interp(t, [0, 10, 20], [0, 100, 10])
+    for header, factor, noted in (("Time,Altitude", 1000.0, True), ("Time (ms),Altitude", 1000.0, False),
+                                  ("time_ms,alt_m", 1000.0, False), ("Time,Altitude", 1.0, False)):
+        path = tmp_path / "log.csv"
+        path.write_text(header + "\n" + "".join(f"{a * factor:.0f},{b:.2f}\n" if factor > 1 else f"{a:g},{b:.2f}\n"
+                                                for a, b in zip(t, z, strict=True)))
+        out = compare_log(res, read_flight_log(path))
+        notes = out["notes"]
+        assert any("names no unit and was read as seconds" in n and "1,000 times" in n for n in notes) == noted, notes
+        assert not any("on the pad" in n for n in notes), notes
+        if not noted:
+            np.testing.assert_allclose(out["apogee_time_s"]["measured"], 10.0, atol=0.05)

@@ -88,6 +88,7 @@ def altitude_rms_m(results, time_s, altitude_m) -> tuple[float, int]:
 
 PAD_BAND_M, PAD_WAIT_S = 2.0, 1.0  # a log that stays this near its start this long began on the pad
 FEET_RATIO_BAND = (2.8, 3.8)  # a log apogee this many times the predicted mean: feet read as metres? (1 m = 3.28 ft)
+MS_RATIO_BAND = (300.0, 3000.0)  # a log apogee time this many times the predicted mean: milliseconds read as seconds?
 
 
 def compare_log(results, log) -> dict:
@@ -111,7 +112,17 @@ def compare_log(results, log) -> dict:
     out["rms_samples"] = samples
     still = np.flatnonzero(np.abs(z[good] - z[rows[0]]) > PAD_BAND_M)
     waited = float(t[rows[still[0]]] - t[rows[0]]) if still.size else 0.0
-    out["notes"] = [] if waited <= PAD_WAIT_S else [
+    mean_time = out["apogee_time_s"]["predicted"]["mean"]
+    slow = float(t[i]) / mean_time if mean_time > 0.0 else math.nan
+    if getattr(log, "time_unit", "") is None and MS_RATIO_BAND[0] <= slow <= MS_RATIO_BAND[1]:
+        out["notes"] = [
+            f"the log's apogee comes at t = {t[i]:,.0f} s, {slow:,.0f} times the predicted mean: its time "
+            "header names no unit and was read as seconds; if the altimeter logs milliseconds, say so in "
+            "the header (e.g. 'Time (ms)' or 'time_ms')"]
+        waited = 0.0  # (its pad time is in the same wrong unit)
+    else:
+        out["notes"] = []
+    out["notes"] += [] if waited <= PAD_WAIT_S else [
         f"the log stays within {PAD_BAND_M:g} m of its start for {waited:.1f} s: time on the pad before "
         "lift-off; its times are taken from the log's zero, so the apogee time and the RMS compare a "
         "shifted flight (trim the log to start at lift-off)"]

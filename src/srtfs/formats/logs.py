@@ -32,6 +32,7 @@ class FlightLog:
     source: str
     columns: dict[str, np.ndarray] = field(default_factory=dict)
     altitude_unit: str | None = None  # the altitude header's unit as written (None: it gives none, metres assumed)
+    time_unit: str | None = None  # the time header as written when it gives a unit (None: seconds assumed)
 
 
 def _bare(header: str) -> str:
@@ -214,9 +215,9 @@ def read_flight_log(
         raise FormatError(str(path), None, f"'{header[it]}' does not advance over the log's {len(kept)} rows "
                           f"(from {time[0]:g} to {time[-1]:g} s): not a flight's times")
     altitude = np.array([v[ia] for _, v in kept]) * _scale(path, line, header[ia], LENGTHS, "length")
-    unit = _unit(header[ia], LENGTHS)[0]
+    unit, time_unit = _unit(header[ia], LENGTHS)[0], _unit(header[it], TIMES)[0]
     return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}),
-                     None if unit is None else header[ia])
+                     None if unit is None else header[ia], None if time_unit is None else header[it])
 
 
 def _finite(value: float | None) -> bool:
