@@ -282,3 +282,18 @@ def test_comments_and_a_title_above_the_header(tmp_path):
     body = "time (s),altitude (m)\n0,0\n1,70\n2,60\n"
     for text in ("# StratoLogger export\n# apogee 230 ft\n" + body, "Flight 3 data\n\n" + body):
         np.testing.assert_allclose(read_flight_log(_log(tmp_path, text)).altitude_m, [0, 70, 60])
+
+
+def test_log_errors_say_what_was_expected(tmp_path):
+    # a column named as the altitude but holding words is named, not said missing
+    with pytest.raises(FormatError, match=r"no altitude column with numbers: 'Altitude \(m\)' holds none in its 2 rows"):
+        read_flight_log(_log(tmp_path, "Time (s),Altitude (m)\n0,high\n1,low\n"))
+    with pytest.raises(FormatError, match=r"no time column with numbers: 'Time \(s\)' holds none"):
+        read_flight_log(_log(tmp_path, "Time (s),Altitude (m)\nnoon,0\nlater,1\n"))
+    # a file that is no CSV says what a log is
+    for text in ('{"time": [0, 1, 2], "altitude": [0, 10, 5]}\n',
+                 "This is a flight report.\nWe flew to 1500 ft on Saturday.\n"):
+        with pytest.raises(FormatError) as err:
+            read_flight_log(_log(tmp_path, text))
+        message = str(err.value)
+        assert "log.csv" in message and "expected a CSV" in message and "\n" not in message, message

@@ -118,7 +118,8 @@ def _table(path: str | Path, lines: list[str]) -> tuple[int, list[str], list[tup
             values = [to_float(cells[j]) if j < len(cells) else None for j in range(len(header))]
             rows.append((number, values))
     if not rows:
-        raise FormatError(str(path), None, "no data rows after the header")
+        raise FormatError(str(path), None, f"no data rows after the header line {start + 1}; expected a CSV: a "
+                          "header naming the columns, then a row of numbers per sample")
     return start + 1, header, rows
 
 
@@ -193,9 +194,9 @@ def read_flight_log(
         else _pick(header, rows, _altitude_score)
     )
     if ia is None:
-        raise FormatError(str(path), line, f"no altitude column found in the header {header}")
+        _missing(path, line, header, rows, "altitude", _altitude_score)
     if it is None:
-        raise FormatError(str(path), line, f"no time column found in the header {header}")
+        _missing(path, line, header, rows, "time", _time_score)
     if it == ia:
         raise FormatError(str(path), line, f"time and altitude are the same column '{header[it]}'")
     kept = [(n, v) for n, v in rows if _finite(v[it]) and _finite(v[ia])]
@@ -218,6 +219,18 @@ def read_flight_log(
     unit, time_unit = _unit(header[ia], LENGTHS)[0], _unit(header[it], TIMES)[0]
     return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}),
                      None if unit is None else header[ia], None if time_unit is None else header[it])
+
+
+EXPECTED = "expected a CSV whose header names a time column ('Time (s)') and an altitude AGL column ('Altitude (ft)')"
+
+
+def _missing(path, line: int, header: list[str], rows, what: str, accept) -> None:
+    """Raise: no ``what`` column; naming the one that has the name but no number in any row."""
+    named = [h for h in header if accept(h) is not None]
+    if named:
+        raise FormatError(str(path), line, f"no {what} column with numbers: '{named[0]}' holds none in "
+                          f"its {len(rows)} rows")
+    raise FormatError(str(path), line, f"no {what} column found in the header {header}; {EXPECTED}")
 
 
 def _finite(value: float | None) -> bool:
