@@ -297,3 +297,11 @@ def test_log_errors_say_what_was_expected(tmp_path):
             read_flight_log(_log(tmp_path, text))
         message = str(err.value)
         assert "log.csv" in message and "expected a CSV" in message and "\n" not in message, message
+
+
+def test_a_bare_t_with_a_unit_suffix_is_the_time(tmp_path):
+    log = read_flight_log(_log(tmp_path, "t_ms   alt_ft\n0   0\n500   100\n1000   50\n"))
+    np.testing.assert_allclose(log.time_s, [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(log.altitude_m, [0.0, 30.48, 15.24])
+    log = read_flight_log(_log(tmp_path, "t_s,alt_m,tilt\n0,0,1\n1,10,2\n"))
+    np.testing.assert_allclose(log.time_s, [0.0, 1.0])

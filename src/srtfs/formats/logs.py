@@ -72,7 +72,8 @@ def _time_score(header: str) -> int | None:
     """How surely a header names the time (None: not a time column): 2 with a time unit, 0
     without one; a bracketed unit that is no time ("Time-Axial Accel (Gs)") is no time column."""
     low = header.lower()
-    if "time" not in low and _bare(header) != "t":
+    suffixed = re.fullmatch(r"t[_\s]+(\S+)", _bare(header))  # t_s, t_ms, "t ms"
+    if "time" not in low and _bare(header) != "t" and not (suffixed and suffixed.group(1) in TIMES):
         return None
     factor, unknown = _unit(header, TIMES)
     return None if unknown is not None else 2 if factor is not None else 0
