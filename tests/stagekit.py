@@ -110,3 +110,26 @@ def certain_two_stage(folder):
     path = pathlib.Path(folder) / "two.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
+
+
+def certain_three_stage(folder):
+    """certain_two_stage with a middle stage (a copy of the sustainer on the booster's tables)
+    between them: the booster burns 3.9 s and separates 1 s later, the middle lights 1 s after
+    that (5.9 s), burns 3.45 s and separates 1 s after its burnout (10.35 s). Its path."""
+    import copy
+
+    import yaml
+
+    path = certain_two_stage(folder)
+    data = yaml.safe_load(path.read_text())
+    booster, sustainer = data["stages"]
+    middle = {**copy.deepcopy(sustainer), "name": "middle",
+              "separation": {"trigger": "burnout", "delay": "1 s"}, "ignition": {"delay": "1 s"},
+              "recovery": [{"name": "middle_chute", "cd_area": "1 m^2", "deploy": "apogee"}]}
+    middle["rocket"].pop("geometry")
+    middle["rocket"]["aerodynamics"] = copy.deepcopy(booster["rocket"]["aerodynamics"])
+    sustainer["ignition"] = {"delay": "2 s"}
+    data["stages"] = [booster, middle, sustainer]
+    path = path.with_name("three.yaml")
+    path.write_text(yaml.safe_dump(data))
+    return path

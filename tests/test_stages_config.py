@@ -324,3 +324,24 @@ def test_a_timed_separation_on_the_rail_or_in_the_burn_is_warned_of(tmp_path):
     assert found["1 s"] == ["stages.booster.separation at 1 s, during its motor's burn (to 3.9 s): "
                             "the booster tumbles on under thrust as a point mass"]
     assert found["6 s"] == []
+
+
+def test_a_top_stage_ignition_time_before_the_middle_stage_separates_is_refused(tmp_path):
+    # the middle stage lights at 5.9 s and burns 3.45 s: its burnout separation is at 10.35 s,
+    # not at its burn time plus the delay (4.45 s) counted from launch
+    import yaml
+
+    from srtfs.config import load_config
+    from srtfs.errors import ConfigError
+    from stagekit import certain_three_stage
+
+    path = certain_three_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][2]["ignition"] = {"time": "8 s"}
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match=r"stages\.sustainer\.ignition\.time.*8 s is before the "
+                                          r"separation from middle at 10\.35 s"):
+        load_config(path)
+    data["stages"][2]["ignition"] = {"time": "11 s"}
+    path.write_text(yaml.safe_dump(data))
+    assert load_config(path).stages[2].ignition.time == 11.0

@@ -152,17 +152,47 @@ def check_stack(stages: list[Stage]) -> None:
                              f"twice ({', '.join(owners)}); names must be unique across stages")
 
 
+def _burn_s(stage) -> float | None:
+    data = stage.motor.data
+    if data is None:
+        return None
+    return float(data.burn_time_s) * float(stage.motor.burn_time_scale)
+
+
+def nominal_timeline(stages: list[Stage]) -> list[dict]:
+    """Each stage's nominal ``ignition_s``, ``burnout_s`` and ``separation_s`` (since launch,
+    bottom first; None where unknown before flying: after an altitude separation, or without the
+    motor file read). A stage lights at launch (the bottom one) or after the separation below it,
+    so a middle stage's burnout separation comes after its own ignition plus its burn."""
+    out: list[dict] = []
+    for i, stage in enumerate(stages):
+        below = out[-1]["separation_s"] if out else None
+        ignition = stage.ignition
+        if i == 0:
+            lit = 0.0
+        elif ignition is not None and ignition.time is not None:
+            lit = float(ignition.time) if below is None else max(float(ignition.time), below)
+        elif below is not None:
+            lit = below + (float(ignition.delay) if ignition is not None else 0.0)
+        else:
+            lit = None
+        burn = _burn_s(stage)
+        burnout = lit + burn if lit is not None and burn is not None else None
+        separation = None
+        if stage.separation is not None:
+            separation = stage.separation.nominal_time_s(burnout)
+        out.append({"ignition_s": lit, "burnout_s": burnout, "separation_s": separation})
+    return out
+
+
 def check_ignition_times(stages: list[Stage]) -> None:
     """An ignition ``time`` may not come before the separation it follows (motor files read)."""
-    for lower, upper in zip(stages[:-1], stages[1:], strict=True):
+    timeline = nominal_timeline(stages)
+    for i, (lower, upper) in enumerate(zip(stages[:-1], stages[1:], strict=True)):
         ignition = upper.ignition
         if ignition is None or ignition.time is None:
             continue
-        data = lower.motor.data
-        burn_s = None
-        if data is not None:
-            burn_s = float(data.burn_time_s) * float(lower.motor.burn_time_scale)
-        separation_s = lower.separation.nominal_time_s(burn_s)
+        separation_s = timeline[i]["separation_s"]
         if separation_s is not None and ignition.time < separation_s:
             raise ValueError(
                 f"stages.{upper.name}.ignition.time: {ignition.time:g} s is before the "
