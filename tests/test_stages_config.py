@@ -345,3 +345,27 @@ def test_a_top_stage_ignition_time_before_the_middle_stage_separates_is_refused(
     data["stages"][2]["ignition"] = {"time": "11 s"}
     path.write_text(yaml.safe_dump(data))
     assert load_config(path).stages[2].ignition.time == 11.0
+
+
+def test_a_middle_stage_s_timed_separation_inside_its_burn_or_before_it_flies_free_is_warned_of(tmp_path):
+    # the middle stage flies free at 4.9 s, lights at 5.9 s and burns out at 9.35 s
+    import yaml
+
+    from srtfs.analysis.rocket import flight_warnings, rocket_summary
+    from srtfs.config import load_config
+    from stagekit import certain_three_stage
+
+    path = certain_three_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    found = {}
+    for when in ("4 s", "7 s", "12 s"):
+        data["stages"][1]["separation"] = {"trigger": "time", "time": when}
+        path.write_text(yaml.safe_dump(data))
+        cfg = load_config(path)
+        found[when] = [w for w in rocket_summary(cfg)["warnings"] if "separation at" in w]
+        assert [w for w in flight_warnings(cfg) if "separation at" in w] == found[when]  # run says it too
+    assert found["4 s"] == ["stages.middle.separation at 4 s, before the middle separates from the "
+                            "booster (at 4.9 s): the stage above leaves it as soon as it flies free"]
+    assert found["7 s"] == ["stages.middle.separation at 7 s, during its motor's burn (5.9 to 9.35 s): "
+                            "the middle tumbles on under thrust as a point mass"]
+    assert found["12 s"] == []

@@ -256,9 +256,9 @@ def flight_warnings(cfg) -> list[str]:
     out = [f"{_margin_text(phase, margin)}; `srtfs check` shows the rocket's CG and CP"
            for phase, margin in margins.items() if margin < 0.0]
     if stack:
-        from srtfs.analysis.stack import early_separation
+        from srtfs.analysis.stack import early_separations
 
-        out += early_separation(cfg.stage_list()[0], summary["stages"][0])
+        out += early_separations(cfg.stage_list(), summary["stages"][0])
     return out
 
 

@@ -124,7 +124,7 @@ def stack_summary(cfg) -> dict:
     if summary["recovery"] and not entries[-1]["recovery"]:
         summary["warnings"].append(f"the top stage {entries[-1]['name']!r} has no recovery device: "
                                    "it comes down ballistic")
-    summary["warnings"] += early_separation(stages[0], bottom)
+    summary["warnings"] += early_separations(stages, bottom)
     for entry in entries[1:]:
         margin = entry["static_margin_ignition_cal"]
         if margin < 1.0:
@@ -162,3 +162,26 @@ def early_separation(stage, entry: dict) -> list[str]:
         return [f"{where}, during its motor's burn (to {burn_s:g} s): the {stage.name} tumbles on "
                 "under thrust as a point mass"]
     return []
+
+
+def early_separations(stages, bottom: dict) -> list[str]:
+    """early_separation of the bottom stage, and of each middle stage a timed separation before
+    it flies free of the stage below or before its own motor burns out (nominal times)."""
+    from srtfs.config.models_stages import nominal_timeline
+
+    out = early_separation(stages[0], bottom)
+    timeline = nominal_timeline(stages)
+    for i, stage in enumerate(stages[1:-1], start=1):
+        sep = stage.separation
+        if sep.trigger != "time":
+            continue
+        when, below = sep.nominal_time_s(None), timeline[i - 1]["separation_s"]
+        lit, burnout = timeline[i]["ignition_s"], timeline[i]["burnout_s"]
+        where = f"stages.{stage.name}.separation at {when:g} s"
+        if below is not None and when < below:
+            out.append(f"{where}, before the {stage.name} separates from the {stages[i - 1].name} "
+                       f"(at {below:g} s): the stage above leaves it as soon as it flies free")
+        elif lit is not None and burnout is not None and when < burnout:
+            out.append(f"{where}, during its motor's burn ({lit:g} to {burnout:g} s): the "
+                       f"{stage.name} tumbles on under thrust as a point mass")
+    return out
