@@ -193,7 +193,13 @@ def test_body_selection(stack, capsys):
     assert booster["events"]["apogee_agl_m"]["mean"] == pytest.approx(
         batch.events["booster"]["apogee_agl_m"][ok].mean(), rel=1e-12)
     assert top == run_json(capsys, "stats", str(path), "--json", "--body", "sustainer")
+    assert (top["body"], booster["body"]) == ("sustainer", "booster")  # whose figures these are
     cep = run_json(capsys, "cep", str(path), "--json", "--body", "booster")
+    assert cep["body"] == "booster"
+    assert run_json(capsys, "cep", str(path), "--json")["body"] == "sustainer"
+    capsys.readouterr()
+    assert main(["stats", str(path), "--body", "booster"]) == 0
+    assert capsys.readouterr().out.startswith("body: booster\n")
     assert cep["mean_landing"]["east_m"] == pytest.approx(
         batch.events["booster"]["landing_east_m"][ok].mean(), rel=1e-12)
     compare = run_json(capsys, "compare", str(path), "--apogee", "600", "--json", "--body",

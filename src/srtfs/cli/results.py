@@ -74,6 +74,14 @@ def store_inputs(path: pathlib.Path) -> list[pathlib.Path]:
     return [path, *(pathlib.Path(str(name)) for name in named if name)]
 
 
+def _body_name(res) -> str | None:
+    """The name of the body ``res`` is, on a multi-stage store (None on a one-body store)."""
+    store = getattr(res, "_results", res)
+    if len(store.bodies) < 2:
+        return None
+    return getattr(res, "name", None) if res is not store else store.bodies[0]
+
+
 def _open_body(path: pathlib.Path, body: str | None):
     """The store's top stage, or the body ``--body NAME`` names (exit 2 listing the bodies)."""
     res = _open(path)
@@ -249,6 +257,9 @@ def stats(
     res = _open_body(results, body)
     _require_success(res, results)
     out = event_statistics(res)
+    named = _body_name(res)
+    if named is not None:
+        out["body"] = named
     if level is not None:
         from srtfs.analysis.intervals import event_intervals
 
@@ -269,6 +280,8 @@ def stats(
         return
     from srtfs.render.tables import history_table, stats_table
 
+    if named is not None:
+        out_console.print(f"body: {named}", markup=False)
     show_table(stats_table(out, failure_breakdown(res)))
     if level is not None:
         from srtfs.render.sensitivity import stats_ci_table
@@ -305,6 +318,9 @@ def cep(
     res = _open_body(results, body)
     _require_success(res, results)
     zone = landing_zone(res, chosen)
+    named = _body_name(res)
+    if named is not None:
+        zone["body"] = named
     if level is not None:
         from srtfs.analysis.cep import successful_landings
         from srtfs.analysis.intervals import cep_intervals
@@ -320,6 +336,8 @@ def cep(
         return
     from srtfs.render.tables import cep_table
 
+    if named is not None:
+        out_console.print(f"body: {named}", markup=False)
     show_table(cep_table(zone))
     if level is not None:
         from srtfs.render.sensitivity import cep_ci_table
