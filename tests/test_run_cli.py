@@ -233,6 +233,37 @@ def test_an_upper_motor_that_never_lit_is_not_said_to_burn(tmp_path, capsys):
     assert "still burning" not in err and "motor burned" not in err, err
 
 
+def test_an_upper_motor_lit_after_its_apogee_is_warned_of(tmp_path, capsys):
+    # a sustainer lit 60 s after separation with no inhibits: it coasts over its apogee first
+    # and fires on the way down; the ignition is allowed, so the flights are "ok", but say so
+    import yaml
+
+    from srtfs.analysis.stats import lit_after_apogee
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    data = yaml.safe_load(path.read_text())
+    data["stages"][1]["ignition"] = {"delay": "60 s"}
+    path.write_text(yaml.safe_dump(data))
+    capsys.readouterr()
+    out = tmp_path / "late.h5"
+    assert main(["run", str(path), "-o", str(out), "--flights", "2", "-q", "--workers", "1"]) == 0
+    err = " ".join(capsys.readouterr().err.split())
+    assert re.search(r"warning: in 2 of 2 flights the sustainer's motor lit after its apogee \(from \d+\.\d\d s; "
+                     r"apogee at \d+\.\d\d s\): it fires on the way down", err), err
+    res = srtfs.open_results(out)
+    hit = lit_after_apogee(res)
+    assert set(hit) == {"sustainer"}  # (the booster has no ignition of its own)
+    ev = res.events
+    assert hit["sustainer"]["earliest_s"] == float(np.min(ev["ignition_time_s"]))
+    assert hit["sustainer"]["earliest_s"] > float(np.max(ev["apogee_time_s"]))
+    capsys.readouterr()
+    (tmp_path / "ok").mkdir()
+    assert main(["run", str(certain_two_stage(tmp_path / "ok")), "-o", str(tmp_path / "ok.h5"), "--flights", "2",
+                 "-q", "--workers", "1"]) == 0
+    assert "after its apogee" not in capsys.readouterr().err
+
+
 def test_flights_max_time_ended_before_apogee_get_the_max_time_hint(tmp_path, capsys):
     # tiny.yaml reaches apogee after ~6.8 s (its stats); a max_time of 3 s ends every flight
     # climbing: status 3, "never reached apogee", and the hint had sent to `srtfs check`

@@ -171,3 +171,21 @@ def landed_under_thrust(results) -> dict[str, dict]:
             found[name] = {"flights": int(burning.sum()), "of": int(flown.sum()),
                            "latest_s": float(landing.max())}
     return found
+
+
+def lit_after_apogee(results) -> dict[str, dict]:
+    """Per body: the flights whose last motor lit after the body's apogee (``ignition_time_s`` >
+    ``apogee_time_s``: an upper stage's ignition delay longer than its coast, so it fires on the
+    way down), as {"flights", "of", "earliest_s", "apogee_s"} (the earliest such ignition and
+    the median apogee of those flights); bodies without one are left out."""
+    found = {}
+    for name, ev, flown, _ in _powered_bodies(results):
+        if "ignition_time_s" not in ev or "apogee_time_s" not in ev:
+            continue
+        lit, apogee = (np.asarray(ev[k], dtype=float) for k in ("ignition_time_s", "apogee_time_s"))
+        with np.errstate(invalid="ignore"):
+            late = flown & np.isfinite(lit) & np.isfinite(apogee) & (lit > apogee)
+        if late.any():
+            found[name] = {"flights": int(late.sum()), "of": int(flown.sum()),
+                           "earliest_s": float(lit[late].min()), "apogee_s": float(np.median(apogee[late]))}
+    return found

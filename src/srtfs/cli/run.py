@@ -223,12 +223,13 @@ def _complete(out: Path) -> bool:
 
 def _after_the_flights(path: Path, cfg, res=None) -> None:
     """Warn (with --quiet and --json too) of canopies that opened while their motor burned, of
-    flights that reached the ground burning, and of a static margin lost at the Mach flown
+    an upper motor lit after its body's apogee, of flights that reached the ground burning, and
+    of a static margin lost at the Mach flown
     (``res``: the store's ``Results`` when already read)."""
     import numpy as np
 
     from srtfs.analysis.rocket import mach_margin_warning
-    from srtfs.analysis.stats import landed_under_thrust, opened_under_thrust
+    from srtfs.analysis.stats import landed_under_thrust, lit_after_apogee, opened_under_thrust
     from srtfs.store import open_results
 
     res = res if res is not None else open_results(path)
@@ -250,6 +251,12 @@ def _after_the_flights(path: Path, cfg, res=None) -> None:
             f"motor burned (from {hit['earliest_s']:.2f} s; {until}): the thrust then pushes along the "
             "flight path, a rough model of such a flight; a later deployment (its deploy or delay) "
             "avoids it", markup=False)
+    for name, hit in lit_after_apogee(res).items():
+        err_console.print(
+            f"warning: in {hit['flights']} of {hit['of']} flights the {name}'s motor lit after its apogee "
+            f"(from {hit['earliest_s']:.2f} s; apogee at {hit['apogee_s']:.2f} s): it fires on the way down; "
+            f"a shorter stages.{name}.ignition delay or time, or its max_tilt inhibit, keeps it from lighting "
+            "so", markup=False)
     for name, hit in landed_under_thrust(res).items():
         who = "the rocket" if len(res.bodies) == 1 else f"the {name}"
         err_console.print(
