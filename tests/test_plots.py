@@ -76,3 +76,40 @@ def test_an_interrupted_figure_leaves_no_half_written_png(tmp_path, monkeypatch)
     with pytest.raises(KeyboardInterrupt):
         plots._save(fig, tmp_path / "a.png")
     assert list(tmp_path.iterdir()) == []
+
+
+def _titles(monkeypatch, argv) -> dict[str, str]:
+    """The title of each figure `srtfs ...` writes, by file name."""
+    from srtfs.cli import main
+
+    titles = {}
+    save = plots._save
+
+    def keep(fig, path):
+        titles[pathlib.Path(path).name] = fig.axes[0].get_title()
+        return save(fig, path)
+
+    monkeypatch.setattr(plots, "_save", keep)
+    assert main([str(a) for a in argv]) == 0
+    return titles
+
+
+def test_every_figure_of_a_multi_stage_store_names_its_body(tmp_path, monkeypatch):
+    # a booster's apogee histogram and envelopes read like the rocket's before: only the
+    # landing scatter said whose it was, and only with --body
+    from stagekit import StackBatch, write_store
+
+    store = tmp_path / "stack.h5"
+    write_store(store, StackBatch(seed=5, flights=40, keep=8))
+    top = _titles(monkeypatch, ["plot", store, "-o", tmp_path / "top"])
+    assert set(top) == {"altitude_agl_m.png", "speed_mps.png", "acceleration_mps2.png",
+                        "landing_scatter.png", "apogee_histogram.png"}
+    assert all("of the sustainer" in t for t in top.values()), top
+    low = _titles(monkeypatch, ["plot", store, "-o", tmp_path / "low", "--body", "booster"])
+    assert all("of the booster" in t for t in low.values()), low
+    one = _titles(monkeypatch, ["compare", store, "--body", "booster", "--apogee", "600",
+                                "--plot", tmp_path / "c.png"])
+    assert "of the booster" in one["c.png"], one
+    env = _titles(monkeypatch, ["stats", store, "--body", "booster", "--history",
+                                "altitude_agl_m", "--plot", tmp_path / "e.png"])
+    assert "of the booster" in env["e.png"], env

@@ -272,7 +272,8 @@ def stats(
         from srtfs.core.records import TRAJECTORY_UNITS
         from srtfs.render.plots import envelope_figure
 
-        envelope_figure(envelope["time_s"], envelope, history, TRAJECTORY_UNITS.get(history, ""), plot)
+        envelope_figure(envelope["time_s"], envelope, history, TRAJECTORY_UNITS.get(history, ""), plot,
+                        named)
     if as_json:
         if envelope is not None:
             out["history"] = {"variable": history, **envelope}
@@ -406,15 +407,16 @@ def plot(
     except OSError as exc:
         fail(f"-o {output}: cannot create the folder ({exc.strerror or exc})")
     written = []
+    named = _body_name(res)  # every figure of a multi-stage store says whose it is
     for var in PLOT_VARS:
         env = history_envelope(res, var)
         written.append(plots.envelope_figure(env["time_s"], env, var, TRAJECTORY_UNITS[var],
-                                             output / f"{var}.png"))
+                                             output / f"{var}.png", named))
     east, north, _ = successful_landings(res)
-    written.append(plots.landing_scatter(east, north, zone, output / "landing_scatter.png", body))
+    written.append(plots.landing_scatter(east, north, zone, output / "landing_scatter.png", named))
     ok = np.asarray(res.status) == 0
     apogee_m = np.asarray(res.events["apogee_agl_m"], float)[ok]
-    written.append(plots.apogee_histogram(apogee_m, output / "apogee_histogram.png"))
+    written.append(plots.apogee_histogram(apogee_m, output / "apogee_histogram.png", body=named))
     if with_sensitivity:
         from srtfs.analysis.sensitivity import ranked, sensitivity
         from srtfs.render.sensitivity import tornado
@@ -460,7 +462,7 @@ def compare(
 
             ok = np.asarray(res.status) == 0
             apogee_histogram(np.asarray(res.events["apogee_agl_m"], float)[ok], plot_path,
-                             measured_m=measured_m)
+                             measured_m=measured_m, body=_body_name(res))
     else:
         from srtfs.formats import read_flight_log
 
@@ -473,7 +475,7 @@ def compare(
             from srtfs.render.plots import log_overlay
 
             env = history_envelope(res, "altitude_agl_m")
-            log_overlay(env["time_s"], env, log, plot_path)
+            log_overlay(env["time_s"], env, log, plot_path, _body_name(res))
     if as_json:
         _print_json(out)
         return

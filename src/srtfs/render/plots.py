@@ -47,13 +47,19 @@ def _envelope(ax, time_s, stats, label: str) -> None:
     ax.plot(t, mean, color="#08306b", lw=1.5, label=label)
 
 
-def envelope_figure(time_s, stats: dict, var: str, unit: str, path) -> pathlib.Path:
-    """Mean line, ±σ band and min/max band of ``var`` against time."""
+def _whose(body: str | None) -> str:
+    return f" of the {body}" if body else ""
+
+
+def envelope_figure(time_s, stats: dict, var: str, unit: str, path,
+                    body: str | None = None) -> pathlib.Path:
+    """Mean line, ±σ band and min/max band of ``var`` against time; ``body`` names the body of
+    a multi-stage store in the title."""
     fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "mean")
     ax.set_xlabel("time since launch [s]")
     ax.set_ylabel(_label(var, unit))
-    ax.set_title(f"{_label(var, '')}: every flight still flying")
+    ax.set_title(f"{_label(var, '')}{_whose(body)}: every flight still flying")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     return _save(fig, path)
@@ -88,15 +94,16 @@ def landing_scatter(east_m, north_m, zone: dict, path, body: str | None = None) 
     ax.autoscale_view()
     ax.set_xlabel("east of the pad [m]")
     ax.set_ylabel("north of the pad [m]")
-    whose = f" of the {body}" if body else ""
-    ax.set_title(f"Landing zone{whose} ({zone['flights']} landings)")
+    ax.set_title(f"Landing zone{_whose(body)} ({zone['flights']} landings)")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
     return _save(fig, path)
 
 
-def apogee_histogram(apogee_m, path, measured_m: float | None = None) -> pathlib.Path:
-    """Histogram of apogees with the mean and mean ± 2σ lines (and a measurement if given)."""
+def apogee_histogram(apogee_m, path, measured_m: float | None = None,
+                     body: str | None = None) -> pathlib.Path:
+    """Histogram of apogees with the mean and mean ± 2σ lines (and a measurement if given);
+    ``body`` names the body of a multi-stage store in the title."""
     from srtfs.analysis.stats import summary
 
     x = np.asarray(apogee_m, float)
@@ -114,20 +121,21 @@ def apogee_histogram(apogee_m, path, measured_m: float | None = None) -> pathlib
         ax.axvline(measured_m, color="#d73027", lw=2, label=f"measured {measured_m:.0f} m")
     ax.set_xlabel("apogee above the pad [m]")
     ax.set_ylabel("flights")
-    ax.set_title(f"Apogee ({s['count']} flights)")
+    ax.set_title(f"Apogee{_whose(body)} ({s['count']} flights)")
     ax.legend(loc="best")
     return _save(fig, path)
 
 
-def log_overlay(time_s, stats: dict, log, path) -> pathlib.Path:
-    """A flight log's altitude over the predicted altitude envelope."""
+def log_overlay(time_s, stats: dict, log, path, body: str | None = None) -> pathlib.Path:
+    """A flight log's altitude over the predicted altitude envelope (of ``body``, named in the
+    title, on a multi-stage store)."""
     fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "predicted mean")
     ax.plot(np.asarray(log.time_s, float), np.asarray(log.altitude_m, float), color="#d73027",
             lw=1.2, label="measured")
     ax.set_xlabel("time since launch [s]")
     ax.set_ylabel("altitude above the pad [m]")
-    ax.set_title("Measured flight against the prediction")
+    ax.set_title(f"Measured flight against the prediction{_whose(body)}")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     return _save(fig, path)
