@@ -214,3 +214,25 @@ def test_a_site_longitude_written_0_to_360_is_drawn_at_minus_180_to_180(tmp_path
     site = next(p for p in root.iter(f"{KML_NS}Placemark") if p.find(f"{KML_NS}name").text == "Launch site")
     lon, lat = (float(v) for v in site.find(f".//{KML_NS}coordinates").text.split(",")[:2])
     np.testing.assert_allclose([lon, lat], [-105.0, 40.0], atol=1e-9)  # 255 deg east = 105 deg west
+
+
+def test_a_mean_landing_west_and_south_of_the_pad_reads_west_and_south(tmp_path):
+    # it read "-979 m east, -12 m north of the pad" before
+    from srtfs.render import offset_text
+
+    rng = np.random.default_rng(3)
+    east, north = rng.normal(-979.0, 50.0, 200), rng.normal(-120.0, 30.0, 200)
+    res = types.SimpleNamespace(events={"landing_east_m": east, "landing_north_m": north},
+                                status=np.zeros(east.size, np.int8), site=SITE)
+    zone = landing_zone(res, levels=(50, 90))
+    e, n, idx = successful_landings(res)
+    lat, lon = landing_geodetic(res, idx)
+    path = landing_kml(tmp_path / "w.kml", zone, SITE, (lat, lon, ring_index(e, n, zone)))
+    mean = next(p for p in _folders(path)["CEP rings"].findall("k:Placemark", NS)
+                if p.find("k:name", NS).text == "Mean landing point")
+    text = mean.find("k:description", NS).text
+    m = zone["mean_landing"]
+    assert text == f"{-m['east_m']:,.0f} m west, {-m['north_m']:,.0f} m south of the pad", text
+    assert "-" not in text
+    assert offset_text(0.3, -0.4) == "0 m east, 0 m north of the pad"
+    assert offset_text(1234.6, 7.0) == "1,235 m east, 7 m north of the pad"

@@ -13,3 +13,10 @@ def whole(value: float, digits: int = 0) -> str:
     """A distance for a sentence or a table: '1,234' (``digits`` decimals), '0' for what rounds
     to zero from below (not '-0')."""
     return unsigned_zero(f"{value:,.{digits}f}")
+
+
+def offset_text(east_m: float, north_m: float, of: str = "the pad") -> str:
+    """'979 m west, 12 m north of the pad': the side named, never a negative distance."""
+    ew = f"{whole(abs(east_m))} m {'west' if east_m < 0 and whole(abs(east_m)) != '0' else 'east'}"
+    ns = f"{whole(abs(north_m))} m {'south' if north_m < 0 and whole(abs(north_m)) != '0' else 'north'}"
+    return f"{ew}, {ns} of {of}"

@@ -8,7 +8,7 @@ import numpy as np
 import simplekml
 
 from srtfs import geo
-from srtfs.render import whole
+from srtfs.render import offset_text
 
 # Landing placemarks drawn at most (evenly spaced over the flights) so a 100,000-flight KML
 # stays a few hundred kilobytes; the rings and ellipses use every flight.
@@ -109,7 +109,7 @@ def _ring_folder(kml, zone: dict) -> None:
     mean = zone["mean_landing"]
     lat0, lon0 = mean["latitude_deg"], mean["longitude_deg"]
     pnt = folder.newpoint(name="Mean landing point", coords=[(lon0, lat0)])
-    pnt.description = f"{whole(mean['east_m'])} m east, {whole(mean['north_m'])} m north of the pad"
+    pnt.description = offset_text(mean['east_m'], mean['north_m'])
     levels = sorted(zone["cep_m"].items(), key=lambda kv: kv[1])
     for i, (level, radius_m) in enumerate(levels):
         lons, lats = geo.geodesic_ring(lat0, lon0, radius_m, segments=RING_SEGMENTS)

@@ -9,7 +9,7 @@ import numpy as np
 import simplekml
 
 from srtfs import geo
-from srtfs.render import whole
+from srtfs.render import offset_text
 from srtfs.render.kml import RING_RGB, RING_SEGMENTS, _ccw, _polygon, _site_folder
 
 BASELINE_RGB = (160, 160, 160)
@@ -30,7 +30,7 @@ def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=Non
         return
     lat, lon = _latlon(site, east, north)
     pnt = folder.newpoint(name=f"{label} mean landing", coords=[(lon, lat)])
-    pnt.description = f"{whole(east)} m east, {whole(north)} m north of the pad"
+    pnt.description = offset_text(east, north)
     rings = sorted(((k, r) for k, r in cep_m.items() if math.isfinite(r)), key=lambda kv: kv[1])
     for i, (level, radius_m) in enumerate(rings):
         lons, lats = geo.geodesic_ring(lat, lon, radius_m, segments=RING_SEGMENTS)
