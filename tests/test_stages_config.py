@@ -302,24 +302,32 @@ def test_a_misspelt_stage_in_a_key_gets_a_suggestion():
         with_values(cfg, {"stages.boostr.rocket.dry_mass": 5})
 
 
-def test_a_timed_separation_on_the_rail_or_in_the_burn_is_warned_of(tmp_path):
-    # two_stage.yaml's booster motor (Cesaroni M1670) burns 3.9 s; the stack leaves its 5.2 m
-    # rail in well under a second: a separation at 0.1 s is on the rail, one at 1 s in the burn
+def _separation_warnings(path, stage: int, times) -> dict[str, list[str]]:
+    """``check``'s separation warnings for each timed separation of stage ``stage`` (``run``
+    says the same ones, asserted here)."""
     import yaml
 
     from srtfs.analysis.rocket import flight_warnings, rocket_summary
     from srtfs.config import load_config
-    from stagekit import certain_two_stage
 
-    path = certain_two_stage(tmp_path)
     data = yaml.safe_load(path.read_text())
     found = {}
-    for when in ("0.1 s", "1 s", "6 s"):
-        data["stages"][0]["separation"] = {"trigger": "time", "time": when}
+    for when in times:
+        data["stages"][stage]["separation"] = {"trigger": "time", "time": when}
         path.write_text(yaml.safe_dump(data))
         cfg = load_config(path)
         found[when] = [w for w in rocket_summary(cfg)["warnings"] if "separation at" in w]
         assert [w for w in flight_warnings(cfg) if "separation at" in w] == found[when]  # run says it too
+    return found
+
+
+def test_a_timed_separation_on_the_rail_or_in_the_burn_is_warned_of(tmp_path):
+    # two_stage.yaml's booster motor (Cesaroni M1670) burns 3.9 s; the stack leaves its 5.2 m
+    # rail in well under a second: a separation at 0.1 s is on the rail, one at 1 s in the burn
+
+    from stagekit import certain_two_stage
+
+    found = _separation_warnings(certain_two_stage(tmp_path), 0, ("0.1 s", "1 s", "6 s"))
     assert len(found["0.1 s"]) == 1 and "before the stack leaves the rail" in found["0.1 s"][0]
     assert found["1 s"] == ["stages.booster.separation at 1 s, during its motor's burn (to 3.9 s): "
                             "the booster tumbles on under thrust as a point mass"]
@@ -349,21 +357,10 @@ def test_a_top_stage_ignition_time_before_the_middle_stage_separates_is_refused(
 
 def test_a_middle_stage_s_timed_separation_inside_its_burn_or_before_it_flies_free_is_warned_of(tmp_path):
     # the middle stage flies free at 4.9 s, lights at 5.9 s and burns out at 9.35 s
-    import yaml
 
-    from srtfs.analysis.rocket import flight_warnings, rocket_summary
-    from srtfs.config import load_config
     from stagekit import certain_three_stage
 
-    path = certain_three_stage(tmp_path)
-    data = yaml.safe_load(path.read_text())
-    found = {}
-    for when in ("4 s", "7 s", "12 s"):
-        data["stages"][1]["separation"] = {"trigger": "time", "time": when}
-        path.write_text(yaml.safe_dump(data))
-        cfg = load_config(path)
-        found[when] = [w for w in rocket_summary(cfg)["warnings"] if "separation at" in w]
-        assert [w for w in flight_warnings(cfg) if "separation at" in w] == found[when]  # run says it too
+    found = _separation_warnings(certain_three_stage(tmp_path), 1, ("4 s", "7 s", "12 s"))
     assert found["4 s"] == ["stages.middle.separation at 4 s, before the middle separates from the "
                             "booster (at 4.9 s): the stage above leaves it as soon as it flies free"]
     assert found["7 s"] == ["stages.middle.separation at 7 s, during its motor's burn (5.9 to 9.35 s): "
