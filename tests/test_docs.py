@@ -38,6 +38,19 @@ def test_help_has_an_example(name, capsys):
     assert "<bool>" not in out, f"`srtfs {name} --help` shows a flag as taking a value"
 
 
+def test_each_command_s_summary_is_its_first_paragraph_in_one_line(capsys, monkeypatch):
+    # `srtfs --help` lists each command with its help's first paragraph; a docstring's line
+    # breaks there had broken `sensitivity`'s and `import`'s summaries mid-sentence
+    monkeypatch.setenv("COLUMNS", "400")
+    assert main(["--help"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    summary = next(line for line in lines if " sensitivity " in line)
+    assert "standardised regression coefficients with R², and Sobol" in summary, summary
+    assert "design (uncertainty.design: sobol)." in summary, summary
+    summary = next(line for line in lines if " import " in line)
+    assert "IMPORT_NOTES.md listing every approximation; `srtfs check` and `srtfs run`" in summary, summary
+
+
 @pytest.mark.parametrize("name", sorted(set(_command_names()) | set(SPEC_COMMANDS)))
 def test_command_documented(name):
     text = (ROOT / "docs" / "cli.md").read_text(encoding="utf-8")

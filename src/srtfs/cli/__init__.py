@@ -47,6 +47,18 @@ def _register() -> None:
                 raise
             _UNAVAILABLE[:] = [exc]
             return
+    _one_line_summaries()
+
+
+def _one_line_summaries() -> None:
+    """Each command's line in ``srtfs --help``: its help's first paragraph as one line (Typer
+    keeps the docstring's line breaks there, so a summary of two lines broke mid-sentence)."""
+    import inspect
+
+    for info in app.registered_commands:
+        if info.short_help is None and info.help is None and info.callback is not None:
+            first = (inspect.getdoc(info.callback) or "").split("\n\n")[0]
+            info.short_help = " ".join(first.split()) or None
 
 
 # The console script's process ends with its command: a young generation this size spares it
