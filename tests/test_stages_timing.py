@@ -198,3 +198,34 @@ def test_a_stage_s_own_knobs_disperse_its_own_motor(tmp_path, nominal):
     # a hotter sustainer flies higher: the apogee rises with it over the flights' own scatter
     apogee = np.asarray(res.events["apogee_agl_m"])
     assert np.corrcoef(thrust, apogee)[0, 1] > 0.9
+
+
+@pytest.mark.filterwarnings("ignore::srtfs.errors.FlightWarning", "ignore::srtfs.errors.FlightsFailedWarning")
+def test_a_middle_stage_timed_to_separate_before_it_flies_free_separates_then_and_lights_on_its_own(tmp_path):
+    # the middle's separation (4 s) is due before the booster leaves it (≈ 4.9 s): the middle and
+    # the top part at once as the booster separates; the middle body, a point mass, still lights
+    # at its planned time (1 s after it flew free) by the ignition rules, a tilt limit refusing it
+    def early(tilt):
+        def change(middle):
+            middle["separation"] = {"trigger": "time", "time": "4 s"}
+            if tilt:
+                middle["ignition"]["max_tilt"] = "20 deg"
+        return change
+    for tilt in (False, True):
+        res = srtfs.open_results(run(three(early(tilt)), tmp_path / f"e{tilt}.h5", flights=1, workers=1))
+        booster, middle = res.body("booster").events, res.body("middle").events
+        freed = float(booster["separation_time_s"][0])
+        assert 4.5 < freed < 5.5
+        np.testing.assert_allclose(middle["separation_time_s"][0], freed, rtol=0, atol=0)
+        np.testing.assert_allclose(res.events["separation_time_s"][0], freed, rtol=0, atol=0)
+        np.testing.assert_allclose(res.events["ignition_time_s"][0], freed + 2.0, atol=1e-9)  # the top's own
+        assert int(res.status[0]) == 0
+        if tilt:
+            assert STATUS_CODES[int(res.body("middle").status[0])] == \
+                "upper stage not ignited: tilt beyond ignition.max_tilt"
+            assert math.isnan(middle["ignition_time_s"][0])
+            np.testing.assert_allclose(middle["burnout_time_s"][0], booster["burnout_time_s"][0])
+        else:
+            assert int(res.body("middle").status[0]) == 0
+            np.testing.assert_allclose(middle["ignition_time_s"][0], freed + 1.0, atol=1e-9)
+            np.testing.assert_allclose(middle["burnout_time_s"][0] - middle["ignition_time_s"][0], 3.45, atol=0.02)

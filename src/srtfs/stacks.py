@@ -69,6 +69,10 @@ def _separation(stage) -> dict:
                 separation_altitude_m=np.nan if sep.altitude is None else float(sep.altitude))
 
 
+_IGNITION_KEYS = ("ignition_delay_s", "ignition_time_s", "ignition_max_tilt_rad", "ignition_min_speed_mps",
+                  "ignition_min_altitude_m", "ignition_failed")
+
+
 def _ignition(stage, values: dict) -> dict:
     ign = stage.ignition
     failed = values.get(f"stages.{stage.name}.ignition.failed", 0.0)
@@ -120,7 +124,8 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
     for k in range(top):  # a lower stage: the stacks up to its separation, then itself alone
         p = own[k][1]
         alone = replace(p, config_index=np.full(n, float(len(vehicles) + k)), point_mass=np.ones(n),
-                        tumble_cd_area_m2=np.full(n, stages[k].tumble_drag_area_m2))
+                        tumble_cd_area_m2=np.full(n, stages[k].tumble_drag_area_m2),
+                        **{key: getattr(stacks[k], key) for key in _IGNITION_KEYS})  # a motor left unlit lights
         paths.append(BodyPath(stages[k].name, None, stacks[:k + 1] + [alone]))
     every = vehicles + [own[k][0] for k in range(top)]  # a lone lower stage: its own drag under canopy
     return [replace(path, vehicles=every) for path in paths]

@@ -221,9 +221,12 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
         grid_next = (math.floor(t * inv_output + 1e-9) + 1.0) * output_dt  # steps end on the grid
         h = min(h, grid_next - t)
         if te <= t + TIME_TOL_S:  # reached, or an event moved the times (te = -inf): search again
-            t_other = t_ign if pending_ignition else _sep_time(p, tb, sep_at) if seg < n_seg - 1 else math.nan
+            sep = _sep_time(p, tb, sep_at) if seg < n_seg - 1 else math.nan
+            t_other = t_ign if pending_ignition and not sep <= t_ign else sep  # the earlier (NaN: not known)
             te = _next_time_event(t, max_time, tb, burnout_done, ev[I_APO_T], deploy_t, dev, triggers, n_dev,
                                   t_other, vehicle[0][0], vehicle[7], p.burn_time_scale)
+            if sep <= t + TIME_TOL_S:  # a separation due on entering the segment: this step, at its start
+                te = t
         if te - t > TIME_TOL_S:
             h = min(h, te - t)
         burning = t < tb - TIME_TOL_S and t >= t_ign - TIME_TOL_S
@@ -407,7 +410,7 @@ def fly_one(i, b, fp, devices, triggers, layers, wind_tables, wind_index, motors
             vehicle = _segment(p, t_new, t_ign, motors, oxs, fus, aeros, config_f, si)
             tb, t_ign = vehicle[6], vehicle[7]
             burnout_done = tb <= t_new
-            pending_ignition = p.point_mass == 0.0
+            pending_ignition = p.point_mass == 0.0 or pending_ignition  # (a body left unlit keeps its own)
             if pending_ignition and t_ign <= t_new + TIME_TOL_S:  # no delay: its inhibits now
                 pending_ignition = False
                 vehicle, tb, burnout_done, ign_code, lit = _ignite(p, y1, vehicle, tb, burnout_done, ign_code)

@@ -309,8 +309,10 @@ def _ignite(p, y, vehicle, tb, burnout_done, code):
 def _inhibited(p, y):
     """The status code of an ignition its inhibits forbid (tilt from vertical, speed, altitude)
     or that fails although they allow it (the drawn failure: an igniter never fired cannot
-    fail), else 0."""
-    if math.acos(min(max(y[BZ], -1.0), 1.0)) > p.ignition_max_tilt_rad:
+    fail), else 0. A separated body is a point mass tumbling with no attitude: any tilt limit
+    refuses it."""
+    tilt = math.pi if p.point_mass != 0.0 else math.acos(min(max(y[BZ], -1.0), 1.0))
+    if tilt > p.ignition_max_tilt_rad:
         return ST_INHIBIT_TILT
     if math.sqrt(y[VE] ** 2 + y[VN] ** 2 + y[VU] ** 2) < p.ignition_min_speed_mps:
         return ST_INHIBIT_SPEED
