@@ -21,7 +21,6 @@ comparison between candidates is not Monte Carlo noise.
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,7 +37,6 @@ ANGLE_DECIMALS = 3  # candidates closer than 0.001° are the same batch (memo ke
 REFINE_EVALUATIONS = 16
 REFINE_XATOL_DEG = 0.25
 AIM_TOL_M = 0.5  # a mean landing point this close to the aim is on it (100 flights: CEP50 ~ 100 m)
-_ANGLE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")  # a number, its unit
 AIMED_SIMPLEX_DEG = 0.5  # the simplex's step after Newton steps aimed the landing point
 POLISH_EVALUATIONS = 4  # of the refinement, kept for the simplex after the Newton steps
 
@@ -202,14 +200,13 @@ def _measure(objective: Objective, zone: dict) -> tuple[float, dict]:
 def parse_range(text: str, option: str, low: float, high: float) -> tuple[float, float]:
     """``"80:90"`` → (80.0, 90.0); ``"85"`` → (85.0, 85.0); degrees within [low, high]. Values
     may carry units, a unit after the last value applying to bare ones (``"1.4:1.5 rad"``)."""
-    parts = [_ANGLE.match(p) for p in str(text).split(":")]
+    from srtfs.config.units import parse_option, split_number
+
+    parts = [split_number(p) for p in str(text).split(":")]
     if len(parts) not in (1, 2) or not all(parts):
         raise InputError(f"{option}: expected degrees as LOW:HIGH or one value, got {text!r}")
-    from srtfs.config import parse_quantity
-
-    unit = parts[-1].group(2)
-    values = [parse_quantity(f"{p.group(1)} {p.group(2) or unit}" if p.group(2) or unit
-                             else float(p.group(1)), "deg", option) for p in parts]
+    unit = parts[-1][1]
+    values = [parse_option(f"{number} {own or unit}", "deg", option) for number, own in parts]
     if not all(map(math.isfinite, values)):
         raise InputError(f"{option}: expected degrees as LOW:HIGH or one value, got {text!r}")
     lo, hi = values[0], values[-1]

@@ -33,7 +33,6 @@ from srtfs.core.records import STATUS_CODES
 from srtfs.errors import InputError
 
 LAT_FIRST = " (LAT,LON: the latitude first)"
-_LEADING_NUMBER = re.compile(r"^\s*[-+]?(?:\d+\.?\d*|\.\d+)")  # a value starts with its number
 QUARTER_ALTITUDE_MIN_M = 457.2  # 1,500 ft, 14 CFR 101.25(g)
 APOGEE_PERCENTILE = 99.0
 SIGMA = 3.0  # 14 CFR 101.29(b)(7)
@@ -163,11 +162,11 @@ def lat_lon_deg(parts, option: str) -> tuple[float, float]:
     """(latitude, longitude) in degrees of two texts, each a number of degrees or an angle with
     units (``"40 deg"``, ``"0.7 rad"``); ValueError for a text that is no number, InputError
     naming ``option`` for a unit of another kind (``"40 m"``)."""
-    from srtfs.config.units import parse_option
+    from srtfs.config.units import parse_option, split_number
 
     values = []
     for part in parts:
-        if not _LEADING_NUMBER.match(part):  # ("nan" is a float, refused by check_lat_lon)
+        if split_number(part) is None:  # ("nan" is a float, refused by check_lat_lon)
             values.append(float(part))
         else:
             values.append(parse_option(part, "deg", option))

@@ -165,10 +165,17 @@ MassFlow = _quantity_type("kg/s")
 Dimensionless = _quantity_type("")
 
 
+def split_number(text: str) -> tuple[str, str] | None:
+    """``"45 deg"`` → ("45", "deg"), ``"0.4"`` → ("0.4", ""): a value's number and its unit
+    text, as the config's quantities are read; None when the text starts with no number."""
+    found = _NUMBER.match(str(text))
+    return (found.group(1), found.group(2)) if found else None
+
+
 def parse_option(text: str, unit: str, option: str) -> float:
     """A command-line value with optional units in the SI ``unit`` (``"45 deg"``, ``"0.8 rad"``,
     ``"95 %"``): a bare number is already in ``unit`` (and needs no pint); a unit of another kind,
     or no number, raises ConfigError naming ``option``."""
-    found = _NUMBER.match(str(text))
-    value = float(found.group(1)) if found and not found.group(2) else str(text).strip()
+    found = split_number(text)
+    value = float(found[0]) if found and not found[1] else str(text).strip()
     return parse_quantity(value, unit, option)
