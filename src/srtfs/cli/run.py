@@ -209,7 +209,7 @@ def run(
                 stop_requested.set()
         if stop_requested.is_set():
             raise interrupted_at_the_end(total, out)
-    _all_failed(path)
+    _all_failed(path, res)
 
 
 def _complete(out: Path) -> bool:
@@ -335,31 +335,30 @@ def _rail_separation_hint(res, code: int | None) -> str | None:
             "rail exit (a later separation.time, or trigger: burnout)")
 
 
-def _all_failed(path: Path) -> None:
-    """Exit 1 (a run that failed) when no flight succeeded; the store is kept for inspection."""
-    from srtfs.store import any_succeeded, open_results
+def _all_failed(path: Path, res=None) -> None:
+    """Exit 1 (a run that failed) when no flight succeeded (``res``: the store's ``Results`` when
+    already read, as the summary read it); the store is kept for inspection."""
+    from srtfs.store import open_results
 
-    if any_succeeded(path):
+    res = res if res is not None else open_results(path)
+    if res.ok.any():
         return
+    import numpy as np
+
     from srtfs.analysis.stats import failure_breakdown, failure_text
+    from srtfs.core.phases import ST_NO_APOGEE
+    from srtfs.core.records import STATUS_CODES
     from srtfs.errors import RunError
 
-    res = open_results(path)
-    if not res.ok.any():
-        import numpy as np
-
-        from srtfs.core.phases import ST_NO_APOGEE
-        from srtfs.core.records import STATUS_CODES
-
-        counts = failure_breakdown(res)
-        reasons = failure_text(counts)
-        code = {text: c for c, text in STATUS_CODES.items()}.get(next(iter(counts), None))
-        hint = _failed_hints().get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
-        if code == ST_NO_APOGEE and not np.isfinite(np.asarray(res.events["landing_time_s"], float)).any():
-            hint = ("they were still climbing when simulation.max_time ended them: a longer max_time lets "
-                    "them reach apogee and land")
-        hint = _rail_separation_hint(res, code) or hint
-        raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
+    counts = failure_breakdown(res)
+    reasons = failure_text(counts)
+    code = {text: c for c, text in STATUS_CODES.items()}.get(next(iter(counts), None))
+    hint = _failed_hints().get(code, "see `srtfs check` for the rocket's margins and thrust-to-weight")
+    if code == ST_NO_APOGEE and not np.isfinite(np.asarray(res.events["landing_time_s"], float)).any():
+        hint = ("they were still climbing when simulation.max_time ended them: a longer max_time lets "
+                "them reach apogee and land")
+    hint = _rail_separation_hint(res, code) or hint
+    raise RunError(f"{path}: every flight failed ({reasons or res.flights}); {hint}")
 
 
 def _compile_notice() -> None:
