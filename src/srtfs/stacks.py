@@ -69,10 +69,6 @@ def _separation(stage) -> dict:
                 separation_altitude_m=np.nan if sep.altitude is None else float(sep.altitude))
 
 
-_IGNITION_KEYS = ("ignition_delay_s", "ignition_time_s", "ignition_max_tilt_rad", "ignition_min_speed_mps",
-                  "ignition_min_altitude_m", "ignition_failed")
-
-
 def _ignition(stage, values: dict) -> dict:
     ign = stage.ignition
     failed = values.get(f"stages.{stage.name}.ignition.failed", 0.0)
@@ -101,7 +97,7 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
         own.append((build_vehicle(scfg, profiles), build_params(scfg, n, _stage_values(values, st.name), profiles)))
     lengths = np.array([float(st.rocket.length) for st in stages])
     offset = [float(lengths[j + 1:].sum()) for j in range(len(stages))]
-    vehicles, stacks = [], []
+    vehicles, stacks, ignitions = [], [], []
     for c, st in enumerate(stages):  # the stack of stages c..top flies on stage c's tables and motor
         veh, p = own[c]
         parts = []
@@ -116,7 +112,8 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
                       propellant_cg_m=p.propellant_cg_m + shift, nozzle_x_m=p.nozzle_x_m + shift,
                       oxidizer_cg_m=p.oxidizer_cg_m + shift, fuel_cg_m=p.fuel_cg_m + shift,
                       config_index=np.full(n, float(c)))
-        extra = (_separation(st) if c < top else {}) | (_ignition(st, values) if c > 0 else {})
+        ignitions.append(_ignition(st, values) if c > 0 else {})
+        extra = (_separation(st) if c < top else {}) | ignitions[c]
         stacks.append(replace(seg, **{k: np.broadcast_to(np.asarray(v, float), (n,)).copy()
                                       for k, v in extra.items()}))
         vehicles.append(veh)
@@ -125,7 +122,7 @@ def body_paths(cfg: Config, n: int, values: dict | None = None, profiles=None) -
         p = own[k][1]
         alone = replace(p, config_index=np.full(n, float(len(vehicles) + k)), point_mass=np.ones(n),
                         tumble_cd_area_m2=np.full(n, stages[k].tumble_drag_area_m2),
-                        **{key: getattr(stacks[k], key) for key in _IGNITION_KEYS})  # a motor left unlit lights
+                        **{key: getattr(stacks[k], key) for key in ignitions[k]})  # a motor left unlit lights
         paths.append(BodyPath(stages[k].name, None, stacks[:k + 1] + [alone]))
     every = vehicles + [own[k][0] for k in range(top)]  # a lone lower stage: its own drag under canopy
     return [replace(path, vehicles=every) for path in paths]

@@ -356,19 +356,17 @@ def _kept_rows(shape: tuple[int, ...]) -> np.ndarray:
     if not size:
         return np.full(shape, np.nan, np.float32)
     pool = _LOCAL.__dict__.setdefault("kept", [])
-    for slot in range(len(pool)):
-        if sys.getrefcount(pool[slot]) == 2:  # (the pool's reference and this call's argument)
-            if pool[slot].size < size:  # a free one too small: a larger one in its place
-                pool[slot] = np.empty(int(1.25 * size), np.float32)
-            rows = pool[slot][:size].reshape(shape)
-            rows.fill(np.nan)
-            return rows
-    if len(pool) < POOLED:
-        pool.append(np.empty(int(1.25 * size), np.float32))
-        rows = pool[-1][:size].reshape(shape)
-        rows.fill(np.nan)
-        return rows
-    return np.full(shape, np.nan, np.float32)
+    free = [slot for slot in range(len(pool)) if sys.getrefcount(pool[slot]) == 2]  # (the pool's, the call's)
+    if free and pool[free[0]].size >= size:
+        slot = free[0]
+    elif free or len(pool) < POOLED:  # a free one too small, or room: a new one of this size
+        slot = free[0] if free else len(pool)
+        pool[slot:slot + 1] = [np.empty(int(1.25 * size), np.float32)]
+    else:
+        return np.full(shape, np.nan, np.float32)
+    rows = pool[slot][:size].reshape(shape)
+    rows.fill(np.nan)
+    return rows
 
 
 def _merge(samples, counts, kept_row, traj, hist: HistoryAccumulator) -> None:
