@@ -311,27 +311,27 @@ def extend_with_standard(height, pressure, temp, dew, speed, direction):
 # --- reading ----------------------------------------------------------------------------------------
 
 
-def is_forecast_file(path: str | Path) -> bool:
-    """True for a JSON or netCDF file (a forecast), False for a text sounding."""
-    p = Path(path)
-    if p.suffix.lower() in (".json", ".nc", ".nc4", ".netcdf", ".cdf"):
-        return True
+def _forecast_head(p: Path) -> bytes | None:
+    """A file's first bytes when they are a forecast's (JSON, or netCDF/HDF5), else None (a
+    text file, or one that cannot be read)."""
     try:
         head = _head(p)
     except FormatError:
-        return False
-    return head.startswith((b"CDF", b"\x89HDF")) or head.lstrip()[:1] in (b"{", b"[")
+        return None
+    return head if head.startswith((b"CDF", b"\x89HDF")) or head.lstrip()[:1] in (b"{", b"[") else None
+
+
+def is_forecast_file(path: str | Path) -> bool:
+    """True for a JSON or netCDF file (a forecast), False for a text sounding."""
+    p = Path(path)
+    return p.suffix.lower() in (".json", ".nc", ".nc4", ".netcdf", ".cdf") or _forecast_head(p) is not None
 
 
 def looks_like_forecast(path: str | Path) -> bool:
-    """Whether a file's first bytes are a forecast's (JSON, or netCDF/HDF5), whatever its name."""
-    try:
-        head = _head(Path(path))
-    except FormatError:
-        return False
-    if head.startswith(b"\x89HDF"):
-        return not _is_results_store(Path(path))
-    return head.startswith(b"CDF") or head.lstrip()[:1] in (b"{", b"[")
+    """Whether a file's first bytes are a forecast's (JSON, or netCDF/HDF5 other than a
+    results store), whatever its name."""
+    head = _forecast_head(Path(path))
+    return head is not None and not (head.startswith(b"\x89HDF") and _is_results_store(Path(path)))
 
 
 def looks_like_sounding(path: str | Path) -> bool:
