@@ -17,6 +17,8 @@ def whole(value: float, digits: int = 0) -> str:
 
 def offset_text(east_m: float, north_m: float, of: str = "the pad") -> str:
     """'979 m west, 12 m north of the pad': the side named, never a negative distance."""
-    ew = f"{whole(abs(east_m))} m {'west' if east_m < 0 and whole(abs(east_m)) != '0' else 'east'}"
-    ns = f"{whole(abs(north_m))} m {'south' if north_m < 0 and whole(abs(north_m)) != '0' else 'north'}"
-    return f"{ew}, {ns} of {of}"
+    def side(value: float, ahead: str, behind: str) -> str:
+        text = whole(abs(value))
+        return f"{text} m {behind if value < 0 and text != '0' else ahead}"
+
+    return f"{side(east_m, 'east', 'west')}, {side(north_m, 'north', 'south')} of {of}"
