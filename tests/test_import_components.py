@@ -138,6 +138,9 @@ def test_overrides():
     # A stage overridden with its subcomponents: the whole stage weighs 1.5 kg at its CG.
     got = structure("stage_override.ork")
     np.testing.assert_allclose([got.mass_kg, got.cg_m], [1.5, base.cg_m], rtol=1e-9)
+    # Its pitch inertia is OpenRocket's (MassCalculation): the 1.5 kg is a point at the
+    # children's CG, the children keep their own inertias at their own masses (not scaled to it).
+    np.testing.assert_allclose(got.pitch_inertia_kgm2, base.pitch_inertia_kgm2, rtol=1e-9)
 
 
 def test_per_stage_mass_of_a_two_stage_design():

@@ -47,6 +47,22 @@ def test_liftoff_mass_and_cg_match_openrocket(name, examples, tmp_path):
                                    err_msg=f"{name} / {sim_name}: liftoff CG")
 
 
+@pytest.mark.parametrize("name", ONE_STAGE)
+def test_dry_pitch_inertia_matches_openrocket(name, examples, tmp_path):
+    """OpenRocket's ``Longitudinal moment of inertia`` 0.2 s after burnout (the dry vehicle and
+    the spent casing; four significant digits in the file) within 2 %. The Dual parachute
+    design overrides its stage's mass with 'override subcomponents': OpenRocket puts the
+    override at the parts' CG and keeps the parts' own inertias (0.208 kg m², not 0.273)."""
+    design = examples / f"{name}.ork"
+    sim = read_ork(design).simulations[0]
+    burnout = next(t for t, kind in sim.events if kind == "burnout")
+    i = int(np.searchsorted(sim.series["Time"], burnout + 0.2))
+    result = srtfs.import_ork(design, tmp_path, simulation=sim.name)
+    np.testing.assert_allclose(result.config.rocket.dry_pitch_inertia,
+                               sim.series["Longitudinal moment of inertia"][i], rtol=0.02,
+                               err_msg=f"{name}: dry pitch inertia")
+
+
 def test_three_stage_design_per_stage_masses(examples):
     """The per-stage mass model: stages plus motors at t = 0 add up to OpenRocket's liftoff
     mass and CG."""

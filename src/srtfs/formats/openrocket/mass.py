@@ -5,8 +5,9 @@ weighs them (facts from its ``SymmetricComponent``, ``Transition``, ``BodyTube``
 
 Materials: bulk densities (kg/m^3) times volume; surface densities (kg/m^2) times canopy area;
 line densities (kg/m) times cord or shroud length. Overrides: a component's override mass
-replaces its own (with "override subcomponents" it stands for its whole subtree; an assembly's
-override sits at its children's CG); an override CG is measured from the component's front
+replaces its own (with "override subcomponents" it stands for its whole subtree's mass, while
+the parts keep their own inertias at their own masses, as OpenRocket's ``MassCalculation``
+does; an assembly's override sits at its children's CG); an override CG is measured from the component's front
 (with "override subcomponents" the subtree's mass moves there too). Pitch inertia is about
 an axis through the CG, perpendicular to the rocket axis.
 """
@@ -14,7 +15,7 @@ an axis through the CG, perpendicular to the rocket axis.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -37,11 +38,14 @@ CROSS_SECTION_VOLUME = {"square": 1.0, "rounded": 0.99, "airfoil": 0.85}  # FinS
 
 @dataclass(frozen=True)
 class Body:
-    """A point mass with its own pitch inertia about its CG."""
+    """A point mass with its own pitch inertia about its CG. ``weightless``: counted in the
+    pitch inertia (its own and, with its mass, the parallel-axis term) but not in the mass or
+    CG, as OpenRocket counts the parts an override with "override subcomponents" stands for."""
 
     mass_kg: float
     x_m: float
     inertia_kgm2: float = 0.0
+    weightless: bool = False
 
 
 @dataclass
@@ -53,10 +57,11 @@ class MassProperties:
 
 
 def combine(bodies: list[Body]) -> MassProperties:
-    mass = sum(b.mass_kg for b in bodies)
+    weighed = [b for b in bodies if not b.weightless]
+    mass = sum(b.mass_kg for b in weighed)
     if mass <= 0:
         return MassProperties(0.0, 0.0, 0.0, bodies)
-    cg = sum(b.mass_kg * b.x_m for b in bodies) / mass
+    cg = sum(b.mass_kg * b.x_m for b in weighed) / mass
     inertia = sum(b.inertia_kgm2 + b.mass_kg * (b.x_m - cg) ** 2 for b in bodies)
     return MassProperties(mass, cg, inertia, bodies)
 
@@ -279,23 +284,21 @@ def structure(node: Placed) -> MassProperties:
     if override_mass is not None:
         if own is None:  # an assembly: the override sits at its children's CG
             kids = combine(children)
-            if sub_mass and kids.mass_kg > 0:
-                scale = override_mass / kids.mass_kg
-                children = [Body(b.mass_kg * scale, b.x_m, b.inertia_kgm2 * scale) for b in children]
-            else:
-                own_bodies = [Body(override_mass, kids.cg_m if kids.mass_kg > 0 else node.x_m)]
+            own_bodies = [Body(override_mass, kids.cg_m if kids.mass_kg > 0 else node.x_m)]
         else:
             scale = override_mass / own.mass_kg if own.mass_kg > 0 else 0.0
             inertia = own.inertia_kgm2 * scale if scale else override_mass * node.length_m**2 / 12
             own_bodies = [Body(override_mass, own.x_m, inertia)]
-            if sub_mass:
-                children = []
+        if sub_mass:  # the parts weigh nothing more but keep their inertias (MassCalculation)
+            children = [replace(b, weightless=True) for b in children]
     if override_cg is not None:
         target = node.x_m + override_cg
         own_bodies = [Body(b.mass_kg, target, b.inertia_kgm2) for b in own_bodies]
-        if sub_cg and children:
-            shift = target - combine(children).cg_m
-            children = [Body(b.mass_kg, b.x_m + shift, b.inertia_kgm2) for b in children]
+        kids = combine(children)
+        if sub_cg and kids.mass_kg > 0:
+            shift = target - kids.cg_m
+            children = [b if b.weightless else Body(b.mass_kg, b.x_m + shift, b.inertia_kgm2)
+                        for b in children]
     return combine(own_bodies + children)
 
 
