@@ -4,6 +4,10 @@ CEP_p is the empirical p-quantile (numpy's default linear interpolation) of the 
 distances of the landing points from their mean (SPEC §4, PHYSICS.md §6). The k-σ ellipse of
 a bivariate normal scatter has semi-axes k·√λ of the sample covariance (ddof = 1) and
 contains 1 − exp(−k²/2) of the points.
+
+A map (KML, landing scatter) draws a ring or an ellipse only where it describes an area: from
+at least ``MIN_ZONE_LANDINGS`` landings (two put every CEP at half their separation and flatten
+the ellipses into a line), never a ring of 0 m nor an ellipse without width.
 """
 
 from __future__ import annotations
@@ -16,6 +20,7 @@ from srtfs.errors import InputError, RunError
 
 DEFAULT_LEVELS: tuple[float, ...] = (25, 50, 75, 90, 95, 99)
 DEFAULT_SIGMAS: tuple[float, ...] = (1, 2, 3)
+MIN_ZONE_LANDINGS = 3  # landings a map needs to draw CEP rings and dispersion ellipses
 MIN_LEVEL = 1.0  # a level below 1 % is surely a fraction written for a percentage (0.5 for 50)
 
 
@@ -96,6 +101,8 @@ def dispersion_ellipses(east_m, north_m, sigmas: Sequence[float] = DEFAULT_SIGMA
         cov = np.cov(np.vstack([east, north]), ddof=1)
         eigval, eigvec = np.linalg.eigh(cov)  # ascending
         lam_minor, lam_major = np.clip(eigval, 0.0, None)
+        if lam_minor <= 64.0 * np.finfo(float).eps * lam_major:
+            lam_minor = 0.0  # landings on one line (two always are): no width, not rounding noise
         v_east, v_north = eigvec[:, 1]
         # rounded so an axis a hair west of north reads 0°, not 180°
         bearing_deg = float(np.round(np.degrees(np.arctan2(v_east, v_north)), 9) % 180.0)
@@ -151,12 +158,31 @@ def landing_zone(results, levels: Sequence[float] = DEFAULT_LEVELS) -> dict:
     }
 
 
+def drawn_rings(zone: dict) -> list[tuple[str, float]]:
+    """(level key, radius_m) of the CEP rings a map draws, smallest first: none from fewer
+    than ``MIN_ZONE_LANDINGS`` landings, none of 0 m (every landing at the mean point)."""
+    if zone.get("flights", MIN_ZONE_LANDINGS) < MIN_ZONE_LANDINGS:
+        return []
+    rings = sorted(zone["cep_m"].items(), key=lambda kv: kv[1])
+    return [(level, float(r)) for level, r in rings if np.isfinite(r) and r > 0.0]
+
+
+def drawn_ellipses(zone: dict) -> list[dict]:
+    """The dispersion ellipses a map draws: none from fewer than ``MIN_ZONE_LANDINGS``
+    landings, none without width (landings on one line or at one point)."""
+    if zone.get("flights", MIN_ZONE_LANDINGS) < MIN_ZONE_LANDINGS:
+        return []
+    return [e for e in zone.get("ellipses", [])
+            if np.isfinite(e["semi_major_m"]) and np.isfinite(e["semi_minor_m"])
+            and e["semi_minor_m"] > 0.0]
+
+
 def ring_index(east_m, north_m, zone: dict) -> np.ndarray:
-    """Index (in ``zone["cep_m"]`` order, sorted by radius) of the smallest CEP ring holding
-    each point; ``len(cep_m)`` for points outside every ring."""
+    """Index (in ``drawn_rings(zone)`` order, by radius) of the smallest drawn CEP ring holding
+    each point; the number of drawn rings for points outside every ring (or when none is)."""
     mean = zone["mean_landing"]
     radius_m = np.hypot(np.asarray(east_m) - mean["east_m"], np.asarray(north_m) - mean["north_m"])
-    radii = np.sort(np.asarray(list(zone["cep_m"].values()), dtype=float))
+    radii = np.asarray([r for _, r in drawn_rings(zone)], dtype=float)
     return np.searchsorted(radii, radius_m, side="left")
 
 

@@ -22,3 +22,38 @@ def offset_text(east_m: float, north_m: float, of: str = "the pad") -> str:
         return f"{text} m {behind if value < 0 and text != '0' else ahead}"
 
     return f"{side(east_m, 'east', 'west')}, {side(north_m, 'north', 'south')} of {of}"
+
+
+def landings_text(count: int) -> str:
+    """'1 landing', '2 landings'."""
+    return f"{count} landing" if count == 1 else f"{count} landings"
+
+
+def zone_note(zone: dict) -> str | None:
+    """What a map of the landing zone (``analysis.cep.landing_zone``) leaves out and why, in a
+    sentence or two; None when it draws every CEP ring and ellipse."""
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS, drawn_ellipses, drawn_rings
+
+    n, radii = zone["flights"], zone["cep_m"]
+    need = (f"CEP rings and dispersion ellipses need at least {MIN_ZONE_LANDINGS} landings: "
+            "none drawn")
+    if n == 1:
+        return f"{need} (the CEP radii of one landing are 0 m, its ellipses undefined)."
+    if n < MIN_ZONE_LANDINGS:
+        half = whole(max(radii.values(), default=0.0), 1)
+        return (f"{need} (with {n}, every CEP radius is half their separation, {half} m, and "
+                "the ellipses have no width).")
+    rings = drawn_rings(zone)
+    notes = []
+    if not rings and radii:
+        notes.append("Every landing at one point: the CEP radii and ellipses are 0 m and are "
+                     "not drawn.")
+    else:
+        drawn = {level for level, _ in rings}
+        zero = [f"CEP{level}" for level in radii if level not in drawn]
+        if zero:
+            notes.append(f"{', '.join(zero)} {'is' if len(zero) == 1 else 'are'} 0 m: not drawn.")
+        if zone.get("ellipses") and not drawn_ellipses(zone):
+            notes.append("The landings lie on one line: the ellipses have no width and are not "
+                         "drawn.")
+    return " ".join(notes) or None

@@ -8,7 +8,8 @@ import numpy as np
 import simplekml
 
 from srtfs import geo
-from srtfs.render import offset_text
+from srtfs.analysis.cep import drawn_ellipses, drawn_rings
+from srtfs.render import landings_text, offset_text, zone_note
 
 # Landing placemarks drawn at most (evenly spaced over the flights) so a 100,000-flight KML
 # stays a few hundred kilobytes; the rings and ellipses use every flight.
@@ -86,7 +87,8 @@ def _landing_folder(kml, landings, levels: list[str], body_index: int = 0) -> No
     folder = kml.newfolder(name="Landing points")
     drawn = f"all {n}" if pick.size == n else f"{pick.size} of {n} (evenly spaced)"
     folder.description = (f"Landing points drawn: {drawn}; at most {MAX_LANDING_PLACEMARKS}. "
-                          "Colour: the smallest CEP ring holding the point.")
+                          + ("Colour: the smallest CEP ring holding the point." if levels else
+                             "No CEP ring drawn."))
     styles = {}
     for i in pick.tolist() if n else []:
         k = int(ring[i])
@@ -97,20 +99,27 @@ def _landing_folder(kml, landings, levels: list[str], body_index: int = 0) -> No
             style.iconstyle.icon.href = _icon(body_index)
             style.labelstyle.scale = 0
             styles[k] = style
-        where = f"inside CEP{levels[k]}" if k < len(levels) else "outside every CEP ring"
+        where = (f"inside CEP{levels[k]}" if k < len(levels) else
+                 "outside every CEP ring" if levels else "")
         label = f"flight {int(flights[i]) + 1}" if flights is not None else f"landing {i + 1}"
         pnt = folder.newpoint(name=label, coords=[(float(lon[i]), float(lat[i]))],
                               description=where)
         pnt.style = styles[k]
 
 
-def _ring_folder(kml, zone: dict) -> None:
+def _ring_folder(kml, zone: dict, note: str | None) -> None:
+    """The mean landing point and the CEP rings worth drawing (``analysis.cep.drawn_rings``);
+    nothing for a lone landing (its placemark is the mean)."""
+    if zone["flights"] < 2:
+        return
     folder = kml.newfolder(name="CEP rings")
+    if note:
+        folder.description = note
     mean = zone["mean_landing"]
     lat0, lon0 = mean["latitude_deg"], mean["longitude_deg"]
     pnt = folder.newpoint(name="Mean landing point", coords=[(lon0, lat0)])
     pnt.description = offset_text(mean['east_m'], mean['north_m'])
-    levels = sorted(zone["cep_m"].items(), key=lambda kv: kv[1])
+    levels = drawn_rings(zone)
     for i, (level, radius_m) in enumerate(levels):
         lons, lats = geo.geodesic_ring(lat0, lon0, radius_m, segments=RING_SEGMENTS)
         _polygon(folder, f"CEP{level} {radius_m:.0f} m", _ccw(lons, lats),
@@ -119,11 +128,13 @@ def _ring_folder(kml, zone: dict) -> None:
 
 
 def _ellipse_folder(kml, zone: dict, site: dict) -> None:
+    """The ellipses with an area (``analysis.cep.drawn_ellipses``); no folder without one."""
+    ellipses = drawn_ellipses(zone)
+    if not ellipses:
+        return
     folder = kml.newfolder(name="Dispersion ellipses")
     mean = zone["mean_landing"]
-    for i, e in enumerate(zone.get("ellipses", [])):
-        if not np.isfinite(e["semi_major_m"]):
-            continue
+    for i, e in enumerate(ellipses):
         east, north = geo.ellipse_offsets(e["semi_major_m"], e["semi_minor_m"], e["orientation_deg"],
                                           segments=RING_SEGMENTS)  # in the pad's frame, as the covariance
         lons, lats = geo.pad_polygon(site["latitude_deg"], site["longitude_deg"], mean["east_m"] + east,
@@ -169,19 +180,23 @@ def _zone_folders(parent, zone: dict | None, landings, trajectory, failures, bod
         if failures is not None and len(failures[2]):
             _failure_folder(parent, failures)
         return
-    levels = [k for k, _ in sorted(zone["cep_m"].items(), key=lambda kv: kv[1])]
+    levels = [k for k, _ in drawn_rings(zone)]
     _landing_folder(parent, landings, levels, body_index)
     if failures is not None and len(failures[2]):
         _failure_folder(parent, failures)
-    _ring_folder(parent, zone)
+    _ring_folder(parent, zone, zone_note(zone))
     _ellipse_folder(parent, zone, site)
     if trajectory is not None:
         rgb = BODY_TRAJECTORY_RGB[body_index % len(BODY_TRAJECTORY_RGB)]
         _trajectory_folder(parent, trajectory, rgb)
 
 
-def _flights(zone: dict | None) -> int:
-    return 0 if zone is None else zone["flights"]
+def _summary(zone: dict | None, of: str = "") -> str:
+    """'12 successful landings[ of booster]', and what the map leaves out (``zone_note``)."""
+    n = 0 if zone is None else zone["flights"]
+    text = f"{n} successful {'landing' if n == 1 else 'landings'}{of}"
+    note = None if zone is None else zone_note(zone)
+    return f"{text}. {note}" if note else text
 
 
 def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: str = "srtfs",
@@ -194,7 +209,7 @@ def landing_kml(path, zone: dict, site: dict, landings, trajectory=None, name: s
     labels) of the failure landings, or None.
     """
     kml = simplekml.Kml(name=name)
-    kml.document.description = f"{_flights(zone)} successful landings"
+    kml.document.description = _summary(zone)
     _site_folder(kml, site)
     _zone_folders(kml, zone, landings, trajectory, failures, 0, site)
     path = pathlib.Path(path)
@@ -208,11 +223,12 @@ def bodies_kml(path, site: dict, bodies: list[dict], name: str = "srtfs"):
     ``bodies``: dicts with ``name``, ``zone``, ``landings``, ``trajectory``, ``failures``."""
     kml = simplekml.Kml(name=name)
     kml.document.description = ", ".join(
-        f"{b['name']}: {_flights(b['zone'])} landings" for b in bodies)
+        f"{b['name']}: {landings_text(0 if b['zone'] is None else b['zone']['flights'])}"
+        for b in bodies)
     _site_folder(kml, site)
     for i, body in enumerate(bodies):
         folder = kml.newfolder(name=body["name"])
-        folder.description = f"{_flights(body['zone'])} successful landings of {body['name']}"
+        folder.description = _summary(body["zone"], f" of {body['name']}")
         _zone_folders(folder, body["zone"], body["landings"], body.get("trajectory"),
                       body.get("failures"), i, site)
     path = pathlib.Path(path)

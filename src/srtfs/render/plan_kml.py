@@ -22,8 +22,12 @@ def _latlon(site: dict, east_m: float, north_m: float) -> tuple[float, float]:
     return float(np.ravel(lat)[0]), float(np.ravel(lon)[0])
 
 
-def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=None) -> None:
-    """Mean landing point and the CEP rings about it (skipped when not finite)."""
+def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=None,
+                landings: int | None = None) -> None:
+    """Mean landing point and the CEP rings about it: none of 0 m or not finite, none from
+    fewer than ``MIN_ZONE_LANDINGS`` landings (``landings``: the point's successful flights)."""
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+
     east, north = mean["east_m"], mean["north_m"]
     if not (math.isfinite(east) and math.isfinite(north)):
         folder.description = "no successful landing"
@@ -31,7 +35,12 @@ def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=Non
     lat, lon = _latlon(site, east, north)
     pnt = folder.newpoint(name=f"{label} mean landing", coords=[(lon, lat)])
     pnt.description = offset_text(east, north)
-    rings = sorted(((k, r) for k, r in cep_m.items() if math.isfinite(r)), key=lambda kv: kv[1])
+    if landings is not None and landings < MIN_ZONE_LANDINGS:
+        folder.description = (f"{landings} successful landing{'' if landings == 1 else 's'}: "
+                              f"CEP rings need at least {MIN_ZONE_LANDINGS}, none drawn")
+        return
+    rings = sorted(((k, r) for k, r in cep_m.items() if math.isfinite(r) and r > 0.0),
+                   key=lambda kv: kv[1])
     for i, (level, radius_m) in enumerate(rings):
         lons, lats = geo.geodesic_ring(lat, lon, radius_m, segments=RING_SEGMENTS)
         colour = rgb or RING_RGB[round(i * (len(RING_RGB) - 1) / max(len(rings) - 1, 1))]
@@ -50,9 +59,11 @@ def sweep_kml(path, result: dict, site: dict, name: str = "srtfs sweep") -> path
     for i, point in enumerate(result["points"]):
         label = _point_label(point["vary"])
         folder = kml.newfolder(name=f"p{i:04d}: {label}")
-        _zone_rings(folder, site, point["mean_landing"], point["cep_m"], label)
+        _zone_rings(folder, site, point["mean_landing"], point["cep_m"], label,
+                    landings=point.get("succeeded"))
         for name, body in point.get("bodies", {}).items():  # (a multi-stage sweep's lower bodies)
-            _zone_rings(folder.newfolder(name=name), site, body["mean_landing"], body["cep_m"], f"{label} {name}")
+            _zone_rings(folder.newfolder(name=name), site, body["mean_landing"], body["cep_m"],
+                        f"{label} {name}", landings=body.get("succeeded"))
     path = pathlib.Path(path)
     kml.save(str(path), format=False)
     return path

@@ -12,6 +12,7 @@ DPI = 120
 RING_COLOURS = ("#1a9850", "#91cf60", "#d9ef8b", "#fee08b", "#fc8d59", "#d73027")
 ELLIPSE_COLOURS = ("#08519c", "#3182bd", "#6baed6")
 SCATTER_POINTS_MAX = 20000  # points drawn in the scatter (evenly spaced); rings use every flight
+FEW_LANDINGS = 50  # a scatter of fewer landings draws larger points
 
 
 def subplots(*args, figsize, **kwargs):
@@ -40,10 +41,15 @@ def _label(var: str, unit: str) -> str:
 
 
 def _envelope(ax, time_s, stats, label: str) -> None:
+    """The min–max and ±σ bands and the mean line; a band of no width (one flight: σ
+    undefined, min = max) is not drawn nor named in the legend."""
     t = np.asarray(time_s, dtype=float)
     mean, std = np.asarray(stats["mean"], float), np.asarray(stats["std"], float)
-    ax.fill_between(t, stats["min"], stats["max"], color="#c6dbef", label="min–max", lw=0)
-    ax.fill_between(t, mean - std, mean + std, color="#6baed6", label="mean ± σ", lw=0)
+    low, high = np.asarray(stats["min"], float), np.asarray(stats["max"], float)
+    if np.any(high > low):
+        ax.fill_between(t, low, high, color="#c6dbef", label="min–max", lw=0)
+    if np.any(std > 0):
+        ax.fill_between(t, mean - std, mean + std, color="#6baed6", label="mean ± σ", lw=0)
     ax.plot(t, mean, color="#08306b", lw=1.5, label=label)
 
 
@@ -67,23 +73,28 @@ def envelope_figure(time_s, stats: dict, var: str, unit: str, path,
 
 def landing_scatter(east_m, north_m, zone: dict, path, body: str | None = None) -> pathlib.Path:
     """Landing points, CEP rings and dispersion ellipses about the mean, the pad, equal axes;
-    ``body`` names the body of a multi-stage store in the title."""
+    ``body`` names the body of a multi-stage store in the title. Only the rings and ellipses
+    with an area are drawn (``analysis.cep.drawn_rings``, ``drawn_ellipses``), the rest said
+    under the axes (``render.zone_note``)."""
+    from srtfs.analysis.cep import drawn_ellipses, drawn_rings
+    from srtfs.render import landings_text, zone_note
+
     east, north = np.asarray(east_m, float), np.asarray(north_m, float)
     if east.size > SCATTER_POINTS_MAX:
         pick = np.linspace(0, east.size - 1, SCATTER_POINTS_MAX).round().astype(int)
         east, north = east[pick], north[pick]
     fig, ax = subplots(figsize=(9, 7))
-    ax.scatter(east, north, s=4, color="#525252", alpha=0.5, lw=0, label="landings")
+    few = east.size < FEW_LANDINGS  # drawn larger: a lone landing is not lost under the mean mark
+    ax.scatter(east, north, s=36 if few else 4, color="#525252", alpha=0.8 if few else 0.5, lw=0,
+               label="landings", zorder=3)
     mean = zone["mean_landing"]
     centre = (mean["east_m"], mean["north_m"])
-    rings = sorted(zone["cep_m"].items(), key=lambda kv: kv[1])
+    rings = drawn_rings(zone)
     for i, (level, radius_m) in enumerate(rings):
         colour = RING_COLOURS[round(i * (len(RING_COLOURS) - 1) / max(len(rings) - 1, 1))]
         ax.add_patch(Circle(centre, radius_m, fill=False, color=colour, lw=1.5,
                             label=f"CEP{level} {radius_m:.0f} m"))
-    for i, e in enumerate(zone.get("ellipses", [])):
-        if not np.isfinite(e["semi_major_m"]):
-            continue
+    for i, e in enumerate(drawn_ellipses(zone)):
         ax.add_patch(Ellipse(centre, 2 * e["semi_major_m"], 2 * e["semi_minor_m"],
                              angle=90.0 - e["orientation_deg"], fill=False, ls="--", lw=1.2,
                              color=ELLIPSE_COLOURS[min(i, 2)], label=f"{e['sigma']:g}σ ellipse"))
@@ -94,9 +105,15 @@ def landing_scatter(east_m, north_m, zone: dict, path, body: str | None = None) 
     ax.autoscale_view()
     ax.set_xlabel("east of the pad [m]")
     ax.set_ylabel("north of the pad [m]")
-    ax.set_title(f"Landing zone{_whose(body)} ({zone['flights']} landings)")
+    ax.set_title(f"Landing zone{_whose(body)} ({landings_text(zone['flights'])})")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize="small")
+    note = zone_note(zone)
+    if note:
+        import textwrap
+
+        ax.text(0.01, 0.01, textwrap.fill(note, 70), transform=ax.transAxes, fontsize="small",
+                va="bottom", bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
     return _save(fig, path)
 
 

@@ -10,7 +10,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from srtfs.render import unsigned_zero, whole
+from srtfs.render import landings_text, unsigned_zero, whole, zone_note
 
 M_PER_FT = 0.3048  # international foot, exact (1959 international yard and pound agreement)
 HISTORY_ROWS = 25  # rows of a subsampled history table
@@ -166,10 +166,11 @@ def coordinates_table(events: dict, ci: bool = False) -> Table:
 
 
 def cep_table(zone: dict) -> Group:
-    """Mean landing point, CEP radii and dispersion ellipses."""
+    """Mean landing point, CEP radii and dispersion ellipses; a line on what a map leaves out
+    (a zone of too few landings, rings of 0 m: ``render.zone_note``)."""
     m = zone["mean_landing"]
     head = Text(
-        f"{zone['flights']} landings; mean landing point {fmt(m['east_m'])} m east, "
+        f"{landings_text(zone['flights'])}; mean landing point {fmt(m['east_m'])} m east, "
         f"{fmt(m['north_m'])} m north of the pad "
         f"({m.get('latitude_deg', float('nan')):.6f}, {m.get('longitude_deg', float('nan')):.6f})"
     )
@@ -189,6 +190,9 @@ def cep_table(zone: dict) -> Group:
     if d:
         parts.append(Text(f"distance from the pad: mean {fmt(d['mean'])} m, "
                           f"std {fmt(d['std'])} m, max {fmt(d['max'])} m"))
+    note = zone_note(zone)
+    if note:
+        parts.append(Text(note))
     return Group(*parts)
 
 
@@ -256,7 +260,16 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flo
     if zone is not None:
         c = zone["cep_m"]
         ml = zone["mean_landing"]
-        lines.append(f"landing: mean {whole(ml['east_m'])} m east, {whole(ml['north_m'])} m north; "
-                     f"CEP50 {c['50']:,.0f} m, CEP90 {c['90']:,.0f} m")
+        from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+
+        n = zone.get("flights", MIN_ZONE_LANDINGS)
+        where = f"{whole(ml['east_m'])} m east, {whole(ml['north_m'])} m north"
+        if n == 1:
+            lines.append(f"landing: {where} (one landing: no CEP)")
+        elif n < MIN_ZONE_LANDINGS:
+            lines.append(f"landing: mean {where} ({n} landings: no CEP, it needs at least "
+                         f"{MIN_ZONE_LANDINGS})")
+        else:
+            lines.append(f"landing: mean {where}; CEP50 {c['50']:,.0f} m, CEP90 {c['90']:,.0f} m")
     lines.append(f"failures: {stats['failed']} of {stats['flights']}")
     return "\n".join(lines)
