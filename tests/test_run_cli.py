@@ -349,3 +349,15 @@ def test_the_sobol_rounding_note_shows_with_quiet(tmp_path, capsys):
     captured = capsys.readouterr()
     assert captured.out == "" and "note: a Sobol design over 3 inputs" in captured.err, captured.err
     assert "= 10 flights (asked 7)" in captured.err
+
+
+def test_the_summary_names_the_side_of_the_pad_the_mean_landing_is_on():
+    # it read "landing: mean -979 m east, -120 m north" for a landing west and south of the pad
+    from srtfs.render.tables import run_summary_line
+
+    stats = {"flights": 50, "failed": 0, "events": {"apogee_agl_m": {"mean": 3000.0, "std": 20.0}}}
+    zone = {"flights": 50, "cep_m": {"50": 210.0, "90": 480.0},
+            "mean_landing": {"east_m": -979.4, "north_m": -120.2}}
+    text = run_summary_line("x.h5", stats, zone, 1.0)
+    assert "landing: mean 979 m west, 120 m south of the pad; CEP50 210 m, CEP90 480 m" in text
+    assert "-979" not in text

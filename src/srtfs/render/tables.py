@@ -10,7 +10,7 @@ from rich.console import Group
 from rich.table import Table
 from rich.text import Text
 
-from srtfs.render import landings_text, unsigned_zero, whole, zone_note
+from srtfs.render import landings_text, offset_text, unsigned_zero, zone_note
 
 M_PER_FT = 0.3048  # international foot, exact (1959 international yard and pound agreement)
 HISTORY_ROWS = 25  # rows of a subsampled history table
@@ -263,7 +263,7 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flo
         from srtfs.analysis.cep import MIN_ZONE_LANDINGS
 
         n = zone.get("flights", MIN_ZONE_LANDINGS)
-        where = f"{whole(ml['east_m'])} m east, {whole(ml['north_m'])} m north"
+        where = offset_text(ml["east_m"], ml["north_m"])
         if n == 1:
             lines.append(f"landing: {where} (one landing: no CEP)")
         elif n < MIN_ZONE_LANDINGS:
