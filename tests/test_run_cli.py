@@ -361,3 +361,8 @@ def test_the_summary_names_the_side_of_the_pad_the_mean_landing_is_on():
     text = run_summary_line("x.h5", stats, zone, 1.0)
     assert "landing: mean 979 m west, 120 m south of the pad; CEP50 210 m, CEP90 480 m" in text
     assert "-979" not in text
+    from srtfs.render.tables import cep_table
+
+    zone.update(ellipses=[], distance_from_pad_m={})
+    head = cep_table(zone).renderables[0].plain
+    assert head.startswith("50 landings; mean landing point 979 m west, 120 m south of the pad (")

@@ -170,8 +170,7 @@ def cep_table(zone: dict) -> Group:
     (a zone of too few landings, rings of 0 m: ``render.zone_note``)."""
     m = zone["mean_landing"]
     head = Text(
-        f"{landings_text(zone['flights'])}; mean landing point {fmt(m['east_m'])} m east, "
-        f"{fmt(m['north_m'])} m north of the pad "
+        f"{landings_text(zone['flights'])}; mean landing point {offset_text(m['east_m'], m['north_m'])} "
         f"({m.get('latitude_deg', float('nan')):.6f}, {m.get('longitude_deg', float('nan')):.6f})"
     )
     rings = _table("CEP about the mean landing point")
