@@ -159,3 +159,110 @@ def test_a_log_in_milliseconds_under_a_bare_time_header_is_noted(tmp_path):
         assert not any("on the pad" in n for n in notes), notes
         if not noted:
             np.testing.assert_allclose(out["apogee_time_s"]["measured"], 10.0, atol=0.05)
+
+
+def test_rows_repeating_a_time_count_once():
+    # a logger export that writes each descent row three times, and one time with three
+    # readings: each time is one sample (its readings' mean), not three
+    grid = np.arange(0.0, 20.25, 0.5)
+    t = np.arange(0.0, 20.0, 0.5)
+    z = np.interp(t, [0, 10, 20], [0, 100, 10])
+    # predicted mean: the log on the way up, 4 m above it after the apogee (t > 10 s)
+    res = _results(np.full(50, 100.0) + np.linspace(-5, 5, 50), apogee_time_s=np.full(50, 10.0), time_s=grid,
+                   mean_altitude_m=np.interp(grid, t, z) + np.where(grid > 10.0, 4.0, 0.0))
+    times, heights = [], []
+    for a, b in zip(t, z, strict=True):
+        reps = [b - 1.0, b, b + 1.0] if a == 5.0 else [b] * (3 if a > 10.0 else 1)
+        times += [a] * len(reps)
+        heights += reps
+    log = types.SimpleNamespace(time_s=np.array(times), altitude_m=np.array(heights), source="dup.csv")
+    out = compare_log(res, log)
+    # 21 samples at t <= 10 s differ by 0, 19 after by 4 m: RMS = 4 sqrt(19/40) m
+    np.testing.assert_allclose(out["altitude_rms_m"], 4.0 * np.sqrt(19 / 40), rtol=1e-9)
+    assert out["rms_samples"] == 40
+    np.testing.assert_allclose((out["measured"], out["apogee_time_s"]["measured"]), (100.0, 10.0))
+    assert any("40 rows repeat the time of the row before" in n for n in out["notes"]), out
+    # a log cut short while climbing is refused even when its last row is written twice
+    climbing = types.SimpleNamespace(time_s=np.array([0.0, 1.0, 2.0, 2.0]),
+                                     altitude_m=np.array([0.0, 20.0, 35.0, 35.0]), source="cut.csv")
+    with pytest.raises(InputError, match="holds no apogee"):
+        compare_log(res, climbing)
+
+
+def _sine_prediction():
+    # a made-up flight: 100 m sin(pi t / 20 s) until it lands at 20 s; apogee 100 m at 10 s
+    grid = np.arange(0.0, 30.0, 0.05)
+    mean = np.where(grid <= 20.0, 100.0 * np.sin(np.pi * np.minimum(grid, 20.0) / 20.0), np.nan)
+    rng = np.random.default_rng(11)
+    return _results(100.0 + rng.normal(0.0, 5.0, 400), apogee_time_s=10.0 + rng.normal(0.0, 0.2, 400),
+                    time_s=grid, mean_altitude_m=mean)
+
+
+def test_a_log_with_time_on_the_pad_is_aligned_at_lift_off():
+    # 60 s on the pad (barometer noise 0.3 m, one 4 m gust at 30 s), then the predicted flight
+    res = _sine_prediction()
+    rng = np.random.default_rng(4)
+    pad_t = np.arange(0.0, 60.0, 0.1)
+    pad_z = rng.normal(0.0, 0.3, pad_t.size)
+    pad_z[300] = 4.0
+    fly_t = np.arange(0.0, 20.0 + 1e-9, 0.1)
+    log = types.SimpleNamespace(time_s=np.concatenate([pad_t, fly_t + 60.0]), source="pad.csv",
+                                altitude_m=np.concatenate([pad_z, 100.0 * np.sin(np.pi * fly_t / 20.0)]))
+    out = compare_log(res, log)
+    np.testing.assert_allclose(out["apogee_time_s"]["measured"], 10.0, atol=0.05)
+    np.testing.assert_allclose(out["time_shift_s"], -60.0, atol=0.05)
+    assert out["apogee_time_s"]["within_2sigma"] is True
+    assert out["altitude_rms_m"] < 0.2, out["altitude_rms_m"]
+    assert 190 <= out["rms_samples"] <= 201, out["rms_samples"]  # the flight's rows, not the pad's
+    assert len(out["notes"]) == 1 and "on the pad" in out["notes"][0] and "shifted by -60.0" in out["notes"][0], out
+    # the same flight logged from lift-off is not moved
+    trimmed = types.SimpleNamespace(time_s=fly_t, altitude_m=100.0 * np.sin(np.pi * fly_t / 20.0), source="ok.csv")
+    out = compare_log(res, trimmed)
+    assert out["time_shift_s"] == 0.0 and out["notes"] == []
+    np.testing.assert_allclose(out["apogee_time_s"]["measured"], 10.0, atol=1e-9)
+
+
+def test_real_logs_with_time_on_the_pad_prepended(shared_data, tmp_path):
+    # the measured logs with 60 s of pad rows (their first altitude) written before them
+    from srtfs.formats import read_flight_log
+
+    for csv in sorted((shared_data / "flights").glob("*.csv")):
+        log = read_flight_log(csv)
+        t, z = np.asarray(log.time_s, float), np.asarray(log.altitude_m, float)
+        i = int(np.argmax(z))
+        rng = np.random.default_rng(17)
+        grid = np.arange(0.0, t.max() + 0.05, 0.05)
+        res = _results(z[i] + rng.normal(0.0, 15.0, 4001), apogee_time_s=t[i] + rng.normal(0.0, 0.3, 4001),
+                       time_s=grid, mean_altitude_m=np.interp(grid, t, z) + 2.0)
+        trimmed = compare_log(res, log)
+        pad = np.arange(0.0, 60.0, 0.1)
+        path = tmp_path / csv.name
+        path.write_text("Time (s),Altitude (m)\n" + "".join(
+            f"{a:.5f},{b:.5f}\n" for a, b in zip(np.concatenate([pad, t + 60.0]),
+                                                 np.concatenate([np.full(pad.size, z[0]), z]), strict=True)))
+        out = compare_log(res, read_flight_log(path))
+        np.testing.assert_allclose(out["apogee_time_s"]["measured"], t[i], atol=0.02, err_msg=csv.name)
+        np.testing.assert_allclose(out["altitude_rms_m"], trimmed["altitude_rms_m"], atol=0.1, err_msg=csv.name)
+        assert abs(out["rms_samples"] - trimmed["rms_samples"]) <= 2, (csv.name, out["rms_samples"])
+        np.testing.assert_allclose(out["measured"], trimmed["measured"], atol=1e-4)  # (written to 5 decimals)
+
+
+def test_an_altos_export_against_a_prediction():
+    # the synthetic AltOS fixture: 2 s of pad rows at negative times, boost at t = 0, apogee
+    # 342.94 m at 9.10 s of boost; against a prediction of the same profile its clock is kept
+    import pathlib
+
+    from srtfs.formats import read_flight_log
+
+    log = read_flight_log(pathlib.Path(__file__).parent / "data" / "altos_export_synthetic.csv")
+    grid = np.arange(0.0, 30.0, 0.05)
+    coast = np.clip(grid - 1.5, 0.0, None)
+    up = np.where(grid <= 1.5, 25.0 * grid**2, 56.25 + 75.0 * coast - 4.905 * coast**2)
+    mean = np.where(grid <= 9.1, up, np.clip(343.0 - 20.0 * (grid - 9.1), 0.0, None))
+    rng = np.random.default_rng(2)
+    res = _results(343.0 + rng.normal(0.0, 10.0, 400), apogee_time_s=9.1 + rng.normal(0.0, 0.2, 400),
+                   time_s=grid, mean_altitude_m=mean)
+    out = compare_log(res, log)
+    np.testing.assert_allclose((out["measured"], out["apogee_time_s"]["measured"]), (342.94, 9.10), atol=0.06)
+    np.testing.assert_allclose(out["time_shift_s"], 0.0, atol=0.06)
+    assert out["altitude_rms_m"] < 1.0, out

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import pathlib
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -305,3 +307,42 @@ def test_a_bare_t_with_a_unit_suffix_is_the_time(tmp_path):
     np.testing.assert_allclose(log.altitude_m, [0.0, 30.48, 15.24])
     log = read_flight_log(_log(tmp_path, "t_s,alt_m,tilt\n0,0,1\n1,10,2\n"))
     np.testing.assert_allclose(log.time_s, [0.0, 1.0])
+
+
+# --- Altus Metrum AltOS exports (AltosUI "Export Data", CSV) ----------------------------------------
+
+ALTOS_FIXTURE = pathlib.Path(__file__).parent / "data" / "altos_export_synthetic.csv"  # made-up values
+
+
+def test_an_altos_export_is_read_by_its_height_above_the_pad():
+    # the header line starts with '#' like AltOS's comments; its 'altitude' columns are above sea
+    # level (the barometer's, the GPS's; the fixture's pad is at 1400 m) and 'height' is above the
+    # pad, in metres; 'time' is in seconds from boost, negative on the pad
+    log = read_flight_log(ALTOS_FIXTURE)
+    assert log.time_s.size == 38
+    np.testing.assert_allclose(log.time_s[:5], [-2.0, -1.5, -1.0, -0.5, 0.0])
+    np.testing.assert_allclose(log.altitude_m[:5], 0.0)
+    i = int(np.argmax(log.altitude_m))
+    np.testing.assert_allclose((log.time_s[i], log.altitude_m[i]), (9.10, 342.94))
+    np.testing.assert_allclose(log.columns["altitude"] - log.altitude_m, 1400.0, atol=0.01)
+    assert log.columns["state"][i] == 6  # drogue: AltOS's state numbers are kept as a column
+    assert log.altitude_unit is not None and log.time_unit is not None  # the format fixes m and s
+
+
+def test_an_older_altos_export_with_its_clock_column(tmp_path):
+    # version 5: 'clock' (ticks / 100 since power-on) beside 'time' (s from boost), two speeds
+    header = ("#version,serial,flight,call,time,clock,rssi,lqi,state,state_name,acceleration,pressure,"
+              "altitude,height,accel_speed,baro_speed,temperature,battery_voltage,drogue_voltage,main_voltage")
+    rows = [f"5, 2301, 4,N0CALL, {t:8.2f}, {t + 912.4:8.2f},  -80, 100, {s},{n:>8s},    0.00,  85000.00,"
+            f" {h + 1610.0:8.2f}, {h:8.2f},    0.00,    0.00, 20.0, 3.90, 3.80, 3.80"
+            for t, h, s, n in ((-1.0, 0.0, 2, "pad"), (0.0, 0.0, 3, "boost"), (2.0, 90.0, 5, "coast"),
+                               (5.0, 150.0, 6, "drogue"), (9.0, 60.0, 6, "drogue"))]
+    log = read_flight_log(_log(tmp_path, "# Main deploy: 150\n" + header + "\n" + "\n".join(rows) + "\n"))
+    np.testing.assert_allclose(log.time_s, [-1.0, 0.0, 2.0, 5.0, 9.0])
+    np.testing.assert_allclose(log.altitude_m, [0.0, 0.0, 90.0, 150.0, 60.0])
+    # saved again by a spreadsheet that dropped the header's '#': still its height, not 'altitude'
+    log = read_flight_log(_log(tmp_path, header.lstrip("#") + "\n" + "\n".join(rows) + "\n"))
+    np.testing.assert_allclose(log.altitude_m, [0.0, 0.0, 90.0, 150.0, 60.0])
+    # an AltOS header without its height column is refused, naming the column it needs
+    with pytest.raises(FormatError, match="'height'"):
+        read_flight_log(_log(tmp_path, header.replace(",height", "") + "\n" + "\n".join(rows) + "\n"))

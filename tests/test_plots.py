@@ -113,3 +113,19 @@ def test_every_figure_of_a_multi_stage_store_names_its_body(tmp_path, monkeypatc
     env = _titles(monkeypatch, ["stats", store, "--body", "booster", "--history",
                                 "altitude_agl_m", "--plot", tmp_path / "e.png"])
     assert "of the booster" in env["e.png"], env
+
+
+def test_overlay_draws_a_log_with_pad_time_at_its_aligned_times(tmp_path, monkeypatch):
+    # compare shifts a log that began 60 s before lift-off by its time_shift_s; the figure
+    # draws it there (its apogee at 10 s, over the predicted one), the pad time left out
+    t = np.linspace(0.0, 20.0, 201)
+    env = _envelope(t)
+    log = types.SimpleNamespace(time_s=np.concatenate([np.arange(0.0, 60.0, 0.5), t + 60.0]),
+                                altitude_m=np.concatenate([np.zeros(120), env["mean"]]))
+    figures = []
+    monkeypatch.setattr(plots, "_save", lambda fig, path: figures.append(fig) or pathlib.Path(path))
+    plots.log_overlay(t, env, log, tmp_path / "overlay.png", time_shift_s=-60.0)
+    (line,) = [ln for ln in figures[0].axes[0].get_lines() if ln.get_label() == "measured"]
+    x, y = np.asarray(line.get_xdata(), float), np.asarray(line.get_ydata(), float)
+    np.testing.assert_allclose(x[np.argmax(y)], 10.0, atol=0.1)
+    assert x.min() >= -1.0 - 1e-9, x.min()

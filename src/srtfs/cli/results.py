@@ -475,7 +475,7 @@ def compare(
             from srtfs.render.plots import log_overlay
 
             env = history_envelope(res, "altitude_agl_m")
-            log_overlay(env["time_s"], env, log, plot_path, _body_name(res))
+            log_overlay(env["time_s"], env, log, plot_path, _body_name(res), out["time_shift_s"])
     if as_json:
         _print_json(out)
         return

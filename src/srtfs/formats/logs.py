@@ -31,8 +31,10 @@ class FlightLog:
     altitude_m: np.ndarray  # AGL, as the altimeter recorded it
     source: str
     columns: dict[str, np.ndarray] = field(default_factory=dict)
-    altitude_unit: str | None = None  # the altitude header's unit as written (None: it gives none, metres assumed)
-    time_unit: str | None = None  # the time header as written when it gives a unit (None: seconds assumed)
+    # the altitude and time headers as written when they give a unit, or their format does (an
+    # AltOS export: "height (m, AltOS)"); None: none given, metres and seconds assumed
+    altitude_unit: str | None = None
+    time_unit: str | None = None
 
 
 def _bare(header: str) -> str:
@@ -184,8 +186,16 @@ def read_flight_log(
     Lines starting with '#' are comments; a preamble above the header (a title line) is
     skipped when a later line among the first few names a time and an altitude column.
     """
-    lines = [("" if raw.lstrip().startswith("#") else raw) for raw in read_lines(path)]
+    raw_lines = read_lines(path)
+    altos = _altos_header(raw_lines)
+    lines = [("" if raw.lstrip().startswith("#") else raw) for raw in raw_lines]
+    if altos is not None:  # its 'altitude' columns are above sea level; 'height' is above the pad
+        lines[altos] = raw_lines[altos].strip().lstrip("#")
+        time_column, altitude_column = time_column or "time", altitude_column or "height"
     line, header, rows = _header(path, lines)
+    if altos is not None and altitude_column == "height" and "height" not in [h.lower() for h in header]:
+        raise FormatError(str(path), line, "an AltOS export without its 'height' column (metres above the "
+                          "pad, which compare needs; its 'altitude' is above sea level)")
     it = (
         _named(path, header, time_column, line) if time_column else _pick(header, rows, _time_score)
     )
@@ -217,9 +227,29 @@ def read_flight_log(
         raise FormatError(str(path), None, f"'{header[it]}' does not advance over the log's {len(kept)} rows "
                           f"(from {time[0]:g} to {time[-1]:g} s): not a flight's times")
     altitude = np.array([v[ia] for _, v in kept]) * _scale(path, line, header[ia], LENGTHS, "length")
-    unit, time_unit = _unit(header[ia], LENGTHS)[0], _unit(header[it], TIMES)[0]
-    return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}),
-                     None if unit is None else header[ia], None if time_unit is None else header[it])
+    units = [header[ia] if _unit(header[ia], LENGTHS)[0] else None,
+             header[it] if _unit(header[it], TIMES)[0] else None]
+    if altos is not None:  # the format fixes its units
+        units = [f"{header[ia]} (m, AltOS)", f"{header[it]} (s, AltOS)"]
+    return FlightLog(time, altitude, str(path), _other_columns(header, kept, {it, ia}), *units)
+
+
+# Altus Metrum's AltOS CSV (AltosUI "Export Data"): '#' comment lines, then a header that starts
+# with '#' too, "#version,serial,flight[,call],time,...,height,...": time in seconds from boost
+# (negative on the pad), height in metres above the pad; its 'altitude' columns are above sea level.
+ALTOS_HEADER = ("version", "serial", "flight")
+
+
+def _altos_header(lines: list[str]) -> int | None:
+    """The index of an AltOS export's header line (None: the file is no AltOS export)."""
+    for j, raw in enumerate(lines):
+        text = raw.strip()
+        names = [c.strip().lower() for c in text.lstrip("#").split(",")]
+        if tuple(names[:3]) == ALTOS_HEADER and "time" in names:
+            return j
+        if text and not text.startswith("#"):  # (the header, its '#' taken off by a spreadsheet)
+            return None
+    return None
 
 
 EXPECTED = "expected a CSV whose header names a time column ('Time (s)') and an altitude AGL column ('Altitude (ft)')"

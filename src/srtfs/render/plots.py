@@ -143,13 +143,19 @@ def apogee_histogram(apogee_m, path, measured_m: float | None = None,
     return _save(fig, path)
 
 
-def log_overlay(time_s, stats: dict, log, path, body: str | None = None) -> pathlib.Path:
+PAD_SHOWN_S = 1.0  # of a log shifted to its lift-off, the pad time drawn before it
+
+
+def log_overlay(time_s, stats: dict, log, path, body: str | None = None,
+                time_shift_s: float = 0.0) -> pathlib.Path:
     """A flight log's altitude over the predicted altitude envelope (of ``body``, named in the
-    title, on a multi-stage store)."""
+    title, on a multi-stage store); the log's times moved by ``time_shift_s`` (compare's, for a
+    log that began on the pad: its time there before the last PAD_SHOWN_S is left out)."""
     fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "predicted mean")
-    ax.plot(np.asarray(log.time_s, float), np.asarray(log.altitude_m, float), color="#d73027",
-            lw=1.2, label="measured")
+    t = np.asarray(log.time_s, float) + time_shift_s
+    shown = t >= -PAD_SHOWN_S if time_shift_s != 0.0 else np.ones(t.size, bool)
+    ax.plot(t[shown], np.asarray(log.altitude_m, float)[shown], color="#d73027", lw=1.2, label="measured")
     ax.set_xlabel("time since launch [s]")
     ax.set_ylabel("altitude above the pad [m]")
     ax.set_title(f"Measured flight against the prediction{_whose(body)}")

@@ -238,6 +238,9 @@ def compare_table(result: dict) -> Group:
     if "altitude_rms_m" in result:
         parts.append(Text(f"RMS of measured − predicted mean altitude: "
                           f"{fmt(result['altitude_rms_m'])} m over {result['rms_samples']} samples"))
+    if result.get("time_shift_s"):
+        parts.append(Text(f"the log's times shifted by {result['time_shift_s']:+.2f} s: its lift-off from "
+                          "the pad set at the prediction's"))
     return Group(*parts)
 
 
