@@ -7,7 +7,9 @@ Targets (issue #15): mass and CG within 1 %, apogee within 5 %, an import under 
 from __future__ import annotations
 
 import json
+import re
 import time
+import zipfile
 
 import numpy as np
 import pytest
@@ -158,3 +160,18 @@ def test_a_motor_file_several_stages_share_is_written_once(examples, tmp_path):
                               simulation="Simulation 3")
     written = [str(p) for p in result.files]
     assert len(written) == len(set(written)), written
+
+
+def test_a_stage_keeps_its_own_unique_name_past_a_clash(examples, tmp_path):
+    """OpenRocket's three-stage example with its stages named 'Booster_2', 'Booster', 'Booster'
+    (top first): the top stage's name is its own alone, so it stays `booster_2`; the two
+    boosters are `booster` (bottom) and `booster_3`, noted."""
+    text = zipfile.ZipFile(examples / f"{THREE_STAGE}.ork").read("rocket.ork").decode("utf-8")
+    names = iter(["Booster_2", "Booster", "Booster"])
+    text = re.sub(r"<stage>\s*<name>[^<]*</name>", lambda _: f"<stage><name>{next(names)}</name>", text)
+    design = tmp_path / "renamed.ork"
+    design.write_text(text, encoding="utf-8")
+    result = srtfs.import_ork(design, tmp_path / "out")
+    assert [s.name for s in result.config.stage_list()] == ["booster", "booster_3", "booster_2"]
+    notes = result.notes_path.read_text()
+    assert "OpenRocket's stage 'Booster' (2nd from the top) is named 'booster_3'" in notes

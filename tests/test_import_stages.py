@@ -105,3 +105,39 @@ def test_imported_two_stage_flies(imported):
     assert set(flown.bodies) == {"sustainer", "booster"}
     booster = flown.body("booster")
     assert flown.events["apogee_agl_m"][0] > booster.events["apogee_agl_m"][0] > 0
+
+
+def _renamed(tmp_path, top: str, bottom: str) -> pathlib.Path:
+    """The two-stage design with its stages named ``top`` (the sustainer) and ``bottom``."""
+    text = DESIGN.read_text(encoding="utf-8")
+    text = text.replace("<name>Sustainer</name>", f"<name>{top}</name>", 1)
+    text = text.replace("<name>Booster</name>", f"<name>{bottom}</name>", 1)
+    path = tmp_path / "renamed.ork"
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_two_stages_of_one_name_are_numbered_bottom_first_with_a_note(tmp_path, capsys):
+    """OpenRocket lets two stages share a name; the config's must be unique: the bottom one keeps
+    it, the one above is numbered, a note says so, and `srtfs check` takes the config."""
+    result = srtfs.import_ork(_renamed(tmp_path, "Stage", "Stage"), tmp_path / "out",
+                              motors_dir=MOTORS)
+    assert [s.name for s in result.config.stage_list()] == ["stage", "stage_2"]
+    notes = result.notes_path.read_text()
+    assert "OpenRocket's stage 'Stage' (1st from the top) is named 'stage_2'" in notes
+    assert "named 'stage' in the config" not in notes  # (the bottom one keeps its name: no note)
+    assert main(["check", str(result.config_path), "--json"]) == 0
+    assert [s["name"] for s in json.loads(capsys.readouterr().out)["stages"]] == ["stage", "stage_2"]
+
+
+def test_a_stage_named_as_a_stored_variable_is_renamed_not_refused(tmp_path, capsys):
+    """A stage called 'Mach' or 'Status' would put its store group beside the dataset of that
+    name, which a config refuses: the import numbers it and notes why."""
+    result = srtfs.import_ork(_renamed(tmp_path, "Mach", "Status"), tmp_path / "out",
+                              motors_dir=MOTORS)
+    assert [s.name for s in result.config.stage_list()] == ["status_2", "mach_2"]
+    notes = result.notes_path.read_text()
+    assert "OpenRocket's stage 'Mach' (1st from the top) is named 'mach_2'" in notes
+    assert "'mach' is the name of a stored event or variable" in notes
+    assert main(["check", str(result.config_path)]) == 0
+    capsys.readouterr()

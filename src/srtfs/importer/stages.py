@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from srtfs.config.models_stages import BROADSIDE_CD
+from srtfs.core.records import RESERVED_BODY_NAMES
 from srtfs.formats.openrocket import Placed, combine, stage_mass, walk
 from srtfs.formats.openrocket.layout import fin_count, fin_points, polygon_area_centroid, profile
 from srtfs.formats.openrocket.mass import Body, outer_samples, overrides
@@ -89,12 +90,32 @@ def _separation_setting(stage: Placed, config_id: str | None) -> tuple[str, floa
             part.checked("separationaltitude", (el.findtext("separationaltitude") or "0").strip() or "0"))
 
 
-def _names(order: list[Placed]) -> list[str]:
-    used: set[str] = set()
-    return [word(tree.part.name, "stage", used, lower=True) for tree in order]
+def _ordinal(n: int) -> str:
+    return f"{n}{'th' if 10 <= n % 100 <= 20 else {1: 'st', 2: 'nd', 3: 'rd'}.get(n % 10, 'th')}"
 
 
-def _motors(order, mounts, sim, folder: Path | None) -> list[ImportedMotor]:
+def _names(order: list[Placed], notes: list[str]) -> list[str]:
+    """The stages' config names (bottom first): OpenRocket's, made words. A name that is one
+    stage's alone stays; where stages share one (OpenRocket allows it) the bottom one keeps it and
+    those above are numbered _2, _3, ... past every name taken; a name of a stored event or
+    variable (a body's store group sits beside those) is numbered too. Each numbered one: a note."""
+    bases = [word(tree.part.name, "stage", lower=True) for tree in order]
+    own = {b for b in bases if bases.count(b) == 1 and b not in RESERVED_BODY_NAMES}
+    used = own | RESERVED_BODY_NAMES
+    names = []
+    for k, (tree, base) in enumerate(zip(order, bases, strict=True)):
+        name = base if base in own else word(tree.part.name, "stage", used, lower=True)
+        if name != base:
+            why = (f"'{base}' is the name of a stored event or variable" if base in RESERVED_BODY_NAMES
+                   else f"a stage below is also '{base}', and the config's stage names are unique")
+            notes.append(f"stage '{name}': OpenRocket's stage '{tree.part.name}' "
+                         f"({_ordinal(len(order) - k)} from the top) is named '{name}' in the "
+                         f"config: {why}")
+        names.append(name)
+    return names
+
+
+def _motors(order, names, mounts, sim, folder: Path | None) -> list[ImportedMotor]:
     """Each stage's motor (bottom first): from ``folder`` by designation, else rebuilt from
     the stored flight, top stage first: the top burn's samples hold its motor alone. A lower
     stage with the same motor as a stage above takes that one: in OpenRocket 24.12's stored
@@ -112,12 +133,13 @@ def _motors(order, mounts, sim, folder: Path | None) -> list[ImportedMotor]:
             if hit is not None:
                 out[k] = from_file(mount, *hit)
                 continue
-        same = next((m for m in out[k + 1:] if m.designation == mount.designation
-                     and m.manufacturer == mount.manufacturer), None)
-        if same is not None:  # a lower burn's Motor mass series is not reliable (below)
+        above = next((j for j in range(k + 1, len(order)) if out[j].designation == mount.designation
+                      and out[j].manufacturer == mount.manufacturer), None)
+        if above is not None:  # a lower burn's Motor mass series is not reliable (below)
+            same = out[above]
             out[k] = ImportedMotor(**{**same.__dict__, "delays": (
                 "P" if mount.delay_s is None else f"{mount.delay_s:g}"), "source": same.source + (
-                f"; the same motor as the stage above for stage '{order[k].part.name}'")})
+                f"; the same motor as stage '{names[above]}' above")})
             continue
         if sim is not None and len(windows) == len(order):
             carried = sum(m.total_kg for m in out[k + 1:])
@@ -279,8 +301,8 @@ def build_stages(design, design_path, sim, config_id, flying, motors_dir, drag_f
     n = len(order)
     mounts = [the_mount(tree, design_path, config_id, sim) for tree in order]
     folder = Path(motors_dir) if motors_dir is not None else None
-    motors = _motors(order, mounts, sim, folder)
-    names = _names(order)
+    names = _names(order, notes)
+    motors = _motors(order, names, mounts, sim, folder)
     seps, igns, ign_s, sep_s, sep_text, ign_text = _timeline(order, mounts, motors, sim,
                                                              config_id, notes, names)
     sep_or = sorted({t for t, kind in sim.events if kind == "stageseparation"}) if sim else []
