@@ -75,7 +75,20 @@ def test_api_config_matches_the_mass_model(tmp_path):
     np.testing.assert_allclose([fins.root_chord, fins.tip_chord, fins.span, fins.sweep,
                                 fins.position], [0.1, 0.05, 0.06, 0.05, 0.9])
     assert cfg.rocket.geometry.nose.shape == "conical"
-    np.testing.assert_allclose(cfg.rocket.geometry.roughness, 20e-6)  # "smooth" paint
+    # the "smooth" paint's 20 µm is in the CD table's build-up; the config's geometry leaves the
+    # roughness out (srtfs's build-up, its only reader, does not run beside the table)
+    assert "roughness" not in cfg.rocket.geometry.written
+    assert "finish's roughness, 20 µm" in result.notes_path.read_text(encoding="utf-8")
+
+
+@pytest.mark.parametrize("design", ["base.ork", "two_stage_flying.ork"])
+def test_an_imported_config_checks_without_an_unused_key_note(design, tmp_path, capsys):
+    import json
+
+    result = srtfs.import_ork(DATA / design, tmp_path, motors_dir=MOTORS)
+    code, stdout, err = run_cli(["check", str(result.config_path), "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(stdout)["notes"] == [] and "note:" not in err, err
 
 
 def test_zipped_design_equals_bare_xml(tmp_path):

@@ -81,14 +81,42 @@ def _given_tables(aero, key: str, file: str | None) -> tuple[dict, list[str]]:
     return tables, sources
 
 
+def drag_is_built_up(rocket) -> bool:
+    """Whether the drag comes from the build-up of ``rocket.geometry`` (barrowman: true, no CD
+    given otherwise)."""
+    aero = rocket.aerodynamics
+    return rocket.geometry is not None and aero.barrowman and not aero.has_cd_source()
+
+
 def _uses_barrowman(rocket, tables: dict, ras) -> tuple[bool, bool]:
     """(normal force from Barrowman, drag from the build-up)."""
     aero, geometry = rocket.aerodynamics, rocket.geometry is not None
     normal = geometry and (
         aero.barrowman or not (ras is not None or {"cn_alpha", "cp"} <= set(tables))
     )
-    drag = geometry and aero.barrowman and not aero.has_cd_source()
-    return normal, drag
+    return normal, drag_is_built_up(rocket)
+
+
+def unused_drag_notes(rocket, prefix: str = "") -> list[str]:
+    """The note for a written ``rocket.geometry.roughness`` when the drag does not come from
+    the build-up, its only reader: the constant cd, the CD tables or the RASAero export replace
+    it. ``prefix``: the stage's ("stages.<name>."), "" for a one-stage config. (``fins.thickness``
+    and ``motor.diameter`` are read by the build-up alone too, but the one is required and the
+    other describes the motor: not noted.)"""
+    geometry, aero, key = rocket.geometry, rocket.aerodynamics, f"{prefix}rocket.aerodynamics"
+    if geometry is None or "roughness" not in geometry.written or drag_is_built_up(rocket):
+        return []
+    tables = [name for name in ("cd_power_off", "cd_power_on") if getattr(aero, name) is not None]
+    if aero.cd is not None:
+        sources = [f"the constant cd ({key}.cd)"]
+    else:
+        sources = [f"the CD table{'s' * (len(tables) > 1)} ({key}.{', '.join(tables)})"] * bool(tables)
+        sources += [f"the RASAero export's CD ({key}.rasaero)"] * (aero.rasaero is not None)
+    if not sources:
+        return []
+    verb = "replace" if len(tables) > 1 or len(sources) > 1 else "replaces"
+    return [f"{prefix}rocket.geometry.roughness unused: {' and '.join(sources)} {verb} the drag "
+            "build-up, which alone reads it"]
 
 
 def _from_data(tables: dict, ras, mach: np.ndarray, shape) -> dict[str, np.ndarray]:

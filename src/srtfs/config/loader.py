@@ -121,6 +121,13 @@ def revalidate(cfg: Config, data: dict) -> Config:
     new = _validate(data, cfg.base_dir, source)
     new._source_path, new._base_dir, new._source_name = cfg.source_path, cfg.base_dir, cfg._source_name
     new.wind._written = cfg.wind.written
+    before = dict(_stage_pairs(cfg))
+    for prefix, stage in _stage_pairs(new):
+        geo, old = stage.rocket.geometry, before.get(prefix)
+        if geo is not None and old is not None and old.rocket.geometry is not None:
+            was = old.rocket.geometry
+            changed = {f for f in type(geo).model_fields if getattr(geo, f) != getattr(was, f)}
+            geo._written = was.written | changed
     return attach_files(new, source, previous=cfg).checked()
 
 
@@ -259,6 +266,10 @@ def attach_files(cfg: Config, source: str | None, previous: Config | None = None
     from srtfs.config.weather import attach_weather
 
     attach_weather(cfg, source, previous)
+    from srtfs.config.aero_tables import unused_drag_notes
+
+    for prefix, stage in _stage_pairs(cfg):
+        cfg._notes.extend(unused_drag_notes(stage.rocket, prefix))
     try:
         resolve_uncertainty(cfg, final=True)
     except ValueError as exc:

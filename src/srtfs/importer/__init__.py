@@ -101,7 +101,8 @@ def _write_drag(path: Path, frame, sim, drag_table, notes: list[str]) -> None:
     elevation = sim.condition("launchaltitude", 0.0) if sim is not None else 0.0
     mach, cd = aero.buildup_cd(frame, elevation)
     notes.append("drag: srtfs drag build-up from the geometry (friction with the surface "
-                 "finish, nose, fins, boattail, base) plus OpenRocket's launch-lug, "
+                 f"finish's roughness, {frame.roughness_m * 1e6:g} µm, nose, fins, boattail, base) "
+                 "plus OpenRocket's launch-lug, "
                  "rail-button and rounded/airfoil fin-edge drag; the same table power-on "
                  "and power-off, as OpenRocket")
     write_table(path, mach, cd, "srtfs drag build-up of the imported geometry")

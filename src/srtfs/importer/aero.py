@@ -56,12 +56,14 @@ class Airframe:
     extra_fins: list[tuple[dict, str]] = field(default_factory=list)  # a stack's other fin sets
 
     def geometry(self) -> dict:
+        """The config's ``rocket.geometry``, without ``roughness``: the import writes a CD
+        table (the build-up with the design's finish), so srtfs's build-up, its only reader,
+        does not run."""
         out = {"nose": dict(self.nose)}
         if self.fins:
             out["fins"] = dict(self.fins)
         if self.boattail:
             out["boattail"] = dict(self.boattail)
-        out["roughness"] = self.roughness_m
         return out
 
     def core(self) -> bm.Airframe:

@@ -283,10 +283,12 @@ def _top_aero(tree, sim, drag_from_simulation, sep_or, out, prefix, notes):
     elevation = sim.condition("launchaltitude", 0.0) if sim is not None else 0.0
     mach, cd = aero.buildup_cd(frame, elevation)
     source = "srtfs drag build-up of the top stage's geometry"
-    if drag_from_simulation:
-        table = aero.simulation_cd(sim, sep_or[-1] if sep_or else -math.inf)
-        if table is not None:
-            mach, cd, source = *table, f"OpenRocket simulation '{sim.name}' after the last separation"
+    table = aero.simulation_cd(sim, sep_or[-1] if sep_or else -math.inf) if drag_from_simulation else None
+    if table is not None:
+        mach, cd, source = *table, f"OpenRocket simulation '{sim.name}' after the last separation"
+    else:
+        notes.append(f"top stage: the drag build-up of its CD table takes the surface finish's "
+                     f"roughness, {frame.roughness_m * 1e6:g} µm")
     path = out / "aero" / f"{prefix}_cd.csv"
     write_table(path, mach, cd, source)
     return frame, {"barrowman": True, "cd_power_off": f"aero/{path.name}",

@@ -6,7 +6,8 @@
 #              propellant = 4.89 kg), an ogive nose and four trapezoidal fins: a 10,000 ft-class
 #              university rocket (about 10,400 ft AGL nominal).
 #   aero       Barrowman normal force and centre of pressure from the geometry below; CD from the
-#              table in aero/example_cd.csv (srtfs's own drag build-up of this geometry).
+#              table in aero/example_cd.csv (srtfs's own drag build-up of this geometry, at the
+#              default 20 um roughness: the table replaces the build-up, so no roughness here).
 name: example
 site:
   latitude: 32.99 deg
@@ -42,7 +43,6 @@ rocket:
     fins: {count: 4, root_chord: 0.3 m, tip_chord: 0.12 m, span: 0.15 m, sweep: 0.18 m,
            position: 2.85 m, thickness: 4 mm}
     boattail: {length: 0.1 m, aft_diameter: 5 in, position: 3.1 m}
-    roughness: 20 um
 motor:
   thrust_curve: motors/N2500_example.eng
   position: 3.2 m
