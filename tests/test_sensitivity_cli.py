@@ -98,6 +98,7 @@ def test_sensitivity_json_and_table(stores, tmp_path):
     data = json.loads(out)
     entry = data["targets"]["apogee_agl_m"]
     assert set(entry["inputs"]["rocket.dry_mass"]) >= {"src", "share", "sobol_first", "sobol_total"}
+    assert "body" not in data  # a one-body store names none, as stats and cep
     assert (tmp_path / "t.png").stat().st_size > 1000
     rc, out, _ = cli("sensitivity", res.path, "--target", "max_mach")
     assert rc == 0 and "S total" in out and "motor.thrust_scale" in out
@@ -335,6 +336,15 @@ def test_sensitivity_of_a_booster(tmp_path, capsys):
     assert out["body"] == "booster"
     assert max(inputs, key=lambda k: inputs[k]["share"] or 0.0) == "recovery.booster_chute.failed", inputs
     assert main(["sensitivity", str(store), "--body", "nobody"]) == 2
+    # without --body: the top stage's figures, named so in the JSON and the text, as stats and cep
+    capsys.readouterr()
+    assert main(["sensitivity", str(store), "--target", "landing_time_s", "--json"]) == 0
+    top = json.loads(capsys.readouterr().out)
+    assert top["body"] == "sustainer" and set(top["targets"]) == {"landing_time_s"}
+    assert main(["stats", str(store), "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["body"] == top["body"]
+    assert main(["sensitivity", str(store), "--target", "landing_time_s"]) == 0
+    assert capsys.readouterr().out.startswith("body: sustainer\n")
 
 
 def test_an_input_whose_changes_all_failed_has_no_sobol_index(tmp_path):

@@ -12,6 +12,7 @@ from srtfs.cli.outputs import print_json as _print_json
 from srtfs.cli.results import (
     OVERWRITE,
     RESULTS_ARG,
+    _body_name,
     _open_body,
     _require_success,
     body_option,
@@ -45,8 +46,9 @@ def sensitivity(
     res = _open_body(results, body)
     _require_success(res, results)
     out = analyse(res, chosen)
-    if body is not None:
-        out["body"] = body
+    named = _body_name(res) or body  # (the top stage's on a multi-stage store, as stats and cep)
+    if named is not None:
+        out["body"] = named
     if plot is not None:
         from srtfs.render.sensitivity import tornado
 
@@ -56,8 +58,8 @@ def sensitivity(
         return
     from srtfs.render.sensitivity import sensitivity_tables
 
-    if body is not None:
-        out_console.print(f"body: {body}", markup=False)
+    if named is not None:
+        out_console.print(f"body: {named}", markup=False)
     show_table(sensitivity_tables(out, ranked))
     if plot is not None:
         out_console.print(f"wrote {plot}")
