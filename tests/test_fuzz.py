@@ -171,9 +171,10 @@ def reference(tmp_path_factory):
 
 
 def _damage(draw, ref_bytes: bytes, names, attrs, path: pathlib.Path) -> str:
-    # Bytes flipped anywhere in the file ("flip", "zero") can make HDF5 2.0 itself loop forever
-    # decoding a damaged global heap (seen in this campaign, inside H5HG__cache_heap_deserialize):
-    # no reader can guard against that, so they run only with SRTFS_FUZZ_ANYWHERE=1.
+    # Bytes flipped anywhere in the file ("flip", "zero") made HDF5 2.0 itself loop forever
+    # decoding a damaged global heap (inside H5HG__cache_heap_deserialize); srtfs.store.heaps now
+    # names that damage first, but a damaged B-tree node (a sibling address zeroed) can still
+    # crash libhdf5, which would end this in-process campaign: SRTFS_FUZZ_ANYWHERE=1 only.
     kinds = ["truncate", "chunk", "chunk", "chunk", "remove", "attribute"]
     if os.environ.get("SRTFS_FUZZ_ANYWHERE"):
         kinds += ["flip", "flip", "zero"]

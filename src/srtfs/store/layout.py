@@ -16,6 +16,7 @@ from srtfs.core.records import (
     TRAJECTORY_UNITS,
 )
 from srtfs.errors import StoreError
+from srtfs.store import heaps
 from srtfs.store.memory import is_dataset
 
 FORMAT = "srtfs"
@@ -80,7 +81,7 @@ def open_file(path, mode: str) -> h5py.File:
     if not is_hdf5:
         raise store_error(path, "not an HDF5 file (expected an srtfs results store)")
     try:
-        return h5py.File(p, mode)
+        f = h5py.File(p, mode)
     except OSError as exc:
         from srtfs.store.lock import being_written
 
@@ -93,6 +94,12 @@ def open_file(path, mode: str) -> h5py.File:
             reason = f"truncated: {int(cut[1]):,} of its {int(cut[2]):,} bytes are there"
         raise StoreError(f"damaged store: {path}: cannot be opened ({reason}); fly it again with "
                          "`srtfs run ... --overwrite`") from None
+    try:  # before any string attribute is read: a damaged heap would hang libhdf5
+        heaps.check(f, path)
+    except BaseException:
+        f.close()
+        raise
+    return f
 
 
 GROUPS = ("params", "events", "trajectories", "history")  # SPEC §3's groups

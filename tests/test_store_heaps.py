@@ -1,0 +1,159 @@
+"""A store whose HDF5 global heap (its string attributes) is damaged so that libhdf5 would read
+it forever: every reader names it in one line, exit 2, instead of hanging (docs/store.md)."""
+
+from __future__ import annotations
+
+import os
+import pathlib
+import subprocess
+import sys
+
+import h5py
+import pytest
+
+import srtfs
+from clikit import TINY, assert_contract, cli
+from srtfs.errors import StoreError
+from srtfs.store import heaps
+
+CLI = [sys.executable, "-c", "import sys; from srtfs.cli import main; sys.exit(main(sys.argv[1:]))"]
+HANG_S = 60  # far beyond a command on a 3-flight store (about 2 s): a hang fails, not waits
+
+
+@pytest.fixture(scope="module")
+def store(tmp_path_factory) -> pathlib.Path:
+    path = tmp_path_factory.mktemp("heaps") / "tiny.h5"
+    rc, _, err = cli("run", TINY, "-o", path, "--flights", 3, "--workers", 1, "--quiet")
+    assert rc == 0, err
+    return path
+
+
+def collections(data: bytes) -> list[tuple[int, list[tuple[int, int, int]]]]:
+    """Every global heap collection of an HDF5 file's bytes (file format spec, III.E, 8-byte
+    lengths): its offset and its objects' (offset, heap index, size), up to the free space."""
+    found, at = [], data.find(b"GCOL\x01")
+    while at != -1:
+        end, p, objects = at + int.from_bytes(data[at + 8:at + 16], "little"), at + 16, []
+        while p + 16 <= end:
+            index, size = int.from_bytes(data[p:p + 2], "little"), int.from_bytes(data[p + 8:p + 16], "little")
+            objects.append((p, index, size))
+            if index == 0:  # the free space, always last
+                break
+            p += 16 + (size + 7) // 8 * 8
+        found.append((at, objects))
+        at = data.find(b"GCOL\x01", at + 1)
+    return found
+
+
+def zeroed_header(data: bytes) -> tuple[bytes, int]:
+    """The first collection's first object header zeroed (index 0, size 0)."""
+    at, objects = collections(data)[0]
+    first = objects[0][0]
+    return data[:first] + bytes(16) + data[first + 16:], at
+
+
+def size_into_free_space(data: bytes) -> tuple[bytes, int]:
+    """One byte flipped in the size of the object before a collection's free space, so that the
+    next object header is read 32 bytes into the free space (zeros: index 0, size 0)."""
+    for at, objects in collections(data):
+        if len(objects) >= 2 and objects[-1][1] == 0 and objects[-1][2] >= 64:
+            (p, _, size), (free, _, _) = objects[-2], objects[-1]
+            bit = next(b for b in (0x20, 0x40, 0x80) if not size & b)
+            assert data[free + bit:free + bit + 16] == bytes(16)  # the free space is zeros
+            return data[:p + 8] + bytes([data[p + 8] ^ bit]) + data[p + 9:], at
+    raise AssertionError("no collection with free space in the store")
+
+
+def run(*args) -> tuple[int, str]:
+    try:
+        proc = subprocess.run([*CLI, *map(str, args)], capture_output=True, text=True, timeout=HANG_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"srtfs {' '.join(map(str, args))} hung on a damaged global heap")
+    return proc.returncode, proc.stderr
+
+
+@pytest.mark.parametrize(("command", "damage"), [("stats", zeroed_header), ("stats", size_into_free_space),
+                                               ("cep", zeroed_header), ("resume", size_into_free_space)])
+def test_a_heap_libhdf5_would_read_forever_is_named(store, tmp_path, command, damage):
+    # libhdf5 2.0 walks a collection by its objects' sizes and stands still on a size of 0:
+    # `srtfs stats` (and every reader, and --resume) hung before the first line of output
+    data, at = damage(store.read_bytes())
+    out = tmp_path / "d.h5"
+    out.write_bytes(data)
+    args = ("run", "-o", out, "--resume", "--quiet", "--workers", 1) if command == "resume" else (command, out)
+    rc, err = run(*args)
+    assert_contract(rc, err)
+    assert rc == 2 and err.startswith(f"error: damaged store: {out}: the heap of its string "
+                                      f"attributes at byte {at:,} is damaged"), err
+    assert "--overwrite" in err
+    assert out.read_bytes() == data  # a refused resume changes no byte
+
+
+def test_the_python_api_raises_the_store_error(store, tmp_path):
+    data, at = size_into_free_space(store.read_bytes())
+    out = tmp_path / "d.h5"
+    out.write_bytes(data)
+    code = ("import sys, srtfs\nfrom srtfs.errors import StoreError\ntry:\n    srtfs.open_results(sys.argv[1])\n"
+            "except StoreError as exc:\n    print(exc)")
+    try:
+        proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True,
+                              timeout=HANG_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail("srtfs.open_results hung on a damaged global heap")
+    assert proc.stdout.startswith(f"damaged store: {out}: the heap of its string attributes at "
+                                  f"byte {at:,}"), proc.stdout + proc.stderr
+
+
+def test_the_walk_follows_libhdf5(store):
+    # a collection of 4096 bytes, 8-byte lengths: object headers (index, size) at given offsets
+    def collection(*headers: tuple[int, int, int]) -> bytes:
+        data = bytearray(4096)
+        data[:16] = b"GCOL\x01" + bytes(3) + (4096).to_bytes(8, "little")
+        for at, index, size in headers:
+            data[at:at + 16] = index.to_bytes(2, "little") + bytes(6) + size.to_bytes(8, "little")
+        return bytes(data)
+
+    free = 4096 - 40  # after a 4-byte object (16 + 8 bytes) at byte 16
+    assert not heaps.stalls(collection((16, 1, 4), (40, 0, free)))
+    assert heaps.stalls(collection((16, 1, 4), (40, 0, 0)))  # a free space of size 0
+    assert heaps.stalls(collection((16, 1, 4 + 64), (40, 0, free)))  # lands in the zeros
+    assert not heaps.stalls(collection((16, 1, 5000), (40, 0, free)))  # off the end: an error
+    assert not heaps.stalls(collection((16, 1, 4), (40, 0, free - 8)))  # 8 bytes left: free
+    # every collection of an intact store walks to its end
+    assert collections(store.read_bytes())
+    assert heaps.stalled_collection(store, [(0, store.stat().st_size)]) is None
+
+
+def test_a_file_is_walked_once_per_version(store, tmp_path, monkeypatch):
+    out = tmp_path / "s.h5"
+    out.write_bytes(store.read_bytes())
+    walked = []
+    real = heaps.stalled_collection
+    monkeypatch.setattr(heaps, "stalled_collection", lambda *a: walked.append(a[0]) or real(*a))
+    res = srtfs.open_results(out)
+    res.trajectories["east_m"][0]
+    res.verify()
+    assert walked == [str(out)]
+    out.write_bytes(size_into_free_space(store.read_bytes())[0])  # the file written again, later
+    os.utime(out, ns=(out.stat().st_atime_ns, out.stat().st_mtime_ns + 10**9))
+    with pytest.raises(StoreError, match="the heap of its string attributes"):
+        res.trajectories["east_m"][0]
+    assert len(walked) == 2
+
+
+def test_a_chunk_index_giving_under_4_bytes_is_named_not_a_crash(store, tmp_path):
+    # a chunk's size zeroed in its (version 1) B-tree key: libhdf5 2.0 checks a Fletcher-32 sum
+    # before the chunk's buffer and dies of a segmentation fault (exit -11, no message)
+    data = bytearray(store.read_bytes())
+    with h5py.File(store, "r") as f:
+        info = f["events/apogee_agl_m"].id.get_chunk_info(0)
+    child = data.find(info.byte_offset.to_bytes(8, "little"))  # the child address after its key
+    key = child - 24  # size (4), filter mask (4), the chunk's offset and the element's (2 x 8)
+    assert int.from_bytes(data[key:key + 4], "little") == info.size
+    data[key:key + 4] = bytes(4)
+    out = tmp_path / "d.h5"
+    out.write_bytes(bytes(data))
+    rc, err = run("stats", out)
+    assert_contract(rc, err)
+    assert rc == 2 and err.startswith(f"error: damaged store: {out}: the chunk index of "
+                                      "events/apogee_agl_m gives a chunk of under 4 bytes"), err
