@@ -23,6 +23,14 @@ def cli(*args) -> tuple[int, str, str]:
     return rc, out.getvalue(), err.getvalue()
 
 
+def tiny_store(folder: pathlib.Path) -> pathlib.Path:
+    """A complete store of the tiny rocket (3 flights, one worker) in ``folder``."""
+    path = folder / "tiny.h5"
+    rc, _, err = cli("run", TINY, "-o", path, "--flights", 3, "--workers", 1, "--quiet")
+    assert rc == 0, err
+    return path
+
+
 def errors(stderr: str) -> list[str]:
     return [line for line in stderr.splitlines() if line.startswith("error:")]
 

@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import srtfs
-from clikit import SMALL, TINY, assert_contract, cli, tiny_data, write_config
+from clikit import SMALL, TINY, assert_contract, cli, tiny_data, tiny_store, write_config
 from fuzzkit import BINARY, EXAMPLES, mutated_config, mutated_text
 from mckit import datasets
 
@@ -123,10 +123,7 @@ def test_fuzz_yaml_text(text):
 
 @pytest.fixture(scope="module")
 def log_store(tmp_path_factory) -> pathlib.Path:
-    path = tmp_path_factory.mktemp("fuzz") / "tiny.h5"
-    rc, _, err = cli("run", TINY, "-o", path, "--flights", 3, "--workers", 1, "--quiet")
-    assert rc == 0, err
-    return path
+    return tiny_store(tmp_path_factory.mktemp("fuzz"))
 
 
 @settings(max_examples=EXAMPLES["files"], **SETTINGS)

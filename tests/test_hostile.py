@@ -17,7 +17,7 @@ import pytest
 import yaml
 
 import srtfs
-from clikit import SMALL, TINY, assert_contract, cli, tiny_data, write_config
+from clikit import SMALL, TINY, assert_contract, cli, tiny_data, tiny_store, write_config
 from mckit import datasets
 
 CLI = [sys.executable, "-c", "import sys; from srtfs.cli import main; sys.exit(main(sys.argv[1:]))"]
@@ -26,11 +26,7 @@ CLI = [sys.executable, "-c", "import sys; from srtfs.cli import main; sys.exit(m
 @pytest.fixture(scope="module")
 def store(tmp_path_factory) -> pathlib.Path:
     """A complete store of the tiny rocket (3 flights)."""
-    folder = tmp_path_factory.mktemp("hostile")
-    path = folder / "tiny.h5"
-    rc, _, err = cli("run", TINY, "-o", path, "--flights", 3, "--workers", 1, "--quiet")
-    assert rc == 0, err
-    return path
+    return tiny_store(tmp_path_factory.mktemp("hostile"))
 
 
 # --- usage errors ------------------------------------------------------------------------------

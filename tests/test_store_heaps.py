@@ -12,7 +12,7 @@ import h5py
 import pytest
 
 import srtfs
-from clikit import TINY, assert_contract, cli
+from clikit import assert_contract, tiny_store
 from srtfs.errors import StoreError
 from srtfs.store import heaps
 
@@ -22,10 +22,7 @@ HANG_S = 60  # far beyond a command on a 3-flight store (about 2 s): a hang fail
 
 @pytest.fixture(scope="module")
 def store(tmp_path_factory) -> pathlib.Path:
-    path = tmp_path_factory.mktemp("heaps") / "tiny.h5"
-    rc, _, err = cli("run", TINY, "-o", path, "--flights", 3, "--workers", 1, "--quiet")
-    assert rc == 0, err
-    return path
+    return tiny_store(tmp_path_factory.mktemp("heaps"))
 
 
 def collections(data: bytes) -> list[tuple[int, list[tuple[int, int, int]]]]:
