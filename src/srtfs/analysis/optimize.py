@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from srtfs.analysis import zones
+from srtfs.analysis.cep import MIN_ZONE_LANDINGS
 from srtfs.errors import InputError, RunError
 
 DEFAULT_FLIGHTS = 100  # per candidate unless given: at most simulation.flights
@@ -189,12 +190,14 @@ def _measure(objective: Objective, zone: dict) -> tuple[float, dict]:
             per_body[name] = measure(*ring, objective.polygons)
     key = "excursion_m" if objective.kind == "keep_in" else "clearance_m"
     metrics = {"bodies": {name: {key: v} for name, v in per_body.items()}}
+    # a ring of 1 or 2 landings (0 m, half their separation) is no zone: behind every pointing with one
+    degenerate = any(0 < zone_of(zone, name)["flights"] < MIN_ZONE_LANDINGS for name in per_body)
     if objective.kind == "keep_in":
         excursion_m = max(per_body.values())
-        return (KEEP_IN_WEIGHT * excursion_m + distance_m,
+        return (math.inf if degenerate else KEEP_IN_WEIGHT * excursion_m + distance_m,
                 {"target_distance_m": distance_m, "excursion_m": excursion_m, **metrics})
     clearance_m = min(per_body.values())
-    return -clearance_m, {"target_distance_m": None, "clearance_m": clearance_m, **metrics}
+    return math.inf if degenerate else -clearance_m, {"target_distance_m": None, "clearance_m": clearance_m, **metrics}
 
 
 def parse_range(text: str, option: str, low: float, high: float) -> tuple[float, float]:
@@ -381,7 +384,12 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     """The best rail pointing and its landing zone, with the config's own pointing as baseline:
     the ``srtfs optimize --json`` object (SPEC §4)."""
     if evaluator is None:
+        given = flights is not None
         flights = int(flights or min(cfg.simulation.flights, DEFAULT_FLIGHTS))
+        if objective.kind != "target" and flights < MIN_ZONE_LANDINGS and cfg.uncertainty.design != "sobol":
+            raise InputError(f"{'--flights' if given else 'simulation.flights'} {flights}: --"
+                             f"{objective.kind.replace('_', '-')} weighs each pointing's CEP99 ring, which needs "
+                             f"at least {MIN_ZONE_LANDINGS} landings; give --flights {MIN_ZONE_LANDINGS} or more")
         seed = int(cfg.simulation.seed if seed is None else seed)
         evaluator = LandingEvaluator(cfg, flights, seed, workers)
     for option, (lo, hi), bounds in (("--elevation", elevation_deg, (0.0, 90.0)),
@@ -423,6 +431,7 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
     searched = [k for k in scores if _in_range(k, elevation_deg, azimuth_deg)]
     best = min(searched, key=lambda k: scores[k][0])
     if math.isinf(scores[best][0]):
+        _few_everywhere(objective, evaluator, searched, baseline_key)
         whose = f"the {objective.body or evaluator(*baseline_key)['body']}'s"
         raise RunError(f"optimize: {whose} flights failed at every pointing searched ({len(scores)} batches; "
                        f"at the config's: {_failed_text(evaluator(*baseline_key), objective.body)}); no "
@@ -438,6 +447,21 @@ def optimize(cfg, objective: Objective, elevation_deg=(80.0, 90.0), azimuth_deg=
         "flights": evaluator.flights,
         "baseline": baseline,
     }
+
+
+def _few_everywhere(objective: Objective, evaluator, searched, baseline_key) -> None:
+    """RunError when every pointing searched ranked last for a ring of too few landings (some
+    landed, fewer than ``MIN_ZONE_LANDINGS``): no zone to choose from, and more flights help."""
+    if not any(zone_of(evaluator(*k), objective.body)["flights"] for k in searched):
+        return  # (every flight lost everywhere: said by the caller)
+    base = evaluator(*baseline_key)
+    few = [n for n in scored_bodies(objective, base) if 0 < zone_of(base, n)["flights"] < MIN_ZONE_LANDINGS]
+    name = (few or scored_bodies(objective, base))[0]
+    one, lost = zone_of(base, name), sum(zone_of(base, name)["failures"].values())
+    failed = f"; {_failed_text(base, name)}" if lost else ""
+    raise RunError(f"optimize: the {name}'s CEP99 ring needs at least {MIN_ZONE_LANDINGS} successful landings, "
+                   f"and it had fewer at every pointing searched ({len(searched)} batches; at the config's: "
+                   f"{one['flights']} of {one['flights'] + lost}{failed}); fly more --flights")
 
 
 def _failed_text(zone: dict, body: str | None) -> str:

@@ -43,27 +43,45 @@ def _sobol_note(cfg, flights: int | None) -> None:
         _sobol_flights(cfg, flights or cfg.simulation.flights)
 
 
-def sweep_table(result: dict, body: str | None = None) -> Table:
+def sweep_table(result: dict, body: str | None = None):
     """Apogee mean ± 2σ, mean landing point, landing distance and CEP50/90 per point: of the top
-    stage, or of the lower body ``body`` of a multi-stage sweep."""
+    stage, or of the lower body ``body`` of a multi-stage sweep. The CEP of a point of fewer than
+    3 successful landings is no landing zone: marked, and a note under the table names them."""
     from srtfs.config import quantity_unit
+    from srtfs.render import FEW_MARK, few_landings
 
     keys = list(result["points"][0]["vary"]) if result["points"] else []
     heads = [key.replace(".", ". ") + (f" ({quantity_unit(key)})" if quantity_unit(key) not in ("", "1") else "")
              for key in keys]  # (a dotted key may break after its dots)
     heads += ["apogee (m)", "± 2σ (m)", "east (m)", "north (m)", "range (m)", "CEP50 (m)", "CEP90 (m)"]
-    rows = []
+    rows, few = [], []
     for point in result["points"]:
         p = {**point, **point["bodies"][body]} if body is not None else point
         two_sigma = 2 * p["apogee_agl_m"]["std"] if p["apogee_agl_m"]["std"] is not None else None
+        no_zone = few_landings(p.get("succeeded"))
+        if no_zone:
+            few.append((", ".join(f"{k}={p['vary'][k]:g}" for k in keys), p["succeeded"]))
         rows.append([*(f"{p['vary'][k]:g}" for k in keys),
                      _fmt(p["apogee_agl_m"]["mean"]), _fmt(two_sigma),
                      _fmt(p["mean_landing"]["east_m"]), _fmt(p["mean_landing"]["north_m"]),
                      _fmt(p["landing_distance_m"]["mean"]),
-                     _fmt(p["cep_m"]["50"]), _fmt(p["cep_m"]["90"])])
+                     *((FEW_MARK,) * 2 if no_zone else (_fmt(p["cep_m"]["50"]), _fmt(p["cep_m"]["90"])))])
     whose = f"the {body}'s " if body is not None else ""
-    return _number_table(f"Sweep ({whose}east, north: the mean landing point; range: the mean landing "
-                         "distance)", heads, rows)
+    table = _number_table(f"Sweep ({whose}east, north: the mean landing point; range: the mean landing "
+                          "distance)", heads, rows)
+    return _with_few_note(table, f"{whose}CEP of fewer than {{n}} successful landings is no landing zone",
+                          few)
+
+
+def _with_few_note(table: Table, subject: str, few: list[tuple[str, int]]):
+    """The table, and under it the note on its cells of too few landings (``render.few_landings_note``)."""
+    from rich.console import Group
+    from rich.text import Text
+
+    from srtfs.render import few_landings_note
+
+    note = few_landings_note(subject, "0 m from one landing, half their separation from two", few)
+    return table if note is None else Group(table, Text(note))
 
 
 def _number_table(title: str, heads: list[str], rows: list[list[str]]) -> Table:
@@ -244,24 +262,36 @@ def parse_target(text: str) -> tuple[float, float]:
     return lat, lon
 
 
-def optimize_table(result: dict) -> Table:
-    """Best pointing against the config's own pointing."""
+def optimize_table(result: dict):
+    """Best pointing against the config's own pointing. The CEP of a pointing (a body) of fewer
+    than 3 successful landings is no landing zone, nor the keep-in or avoid measure of its CEP99
+    ring: marked, and a note under the table names them."""
+    from srtfs.render import FEW_MARK, few_landings
+
     heads = ["", "elev. (°)", "azim. (°)", "east (m)", "north (m)", "CEP50 (m)", "CEP90 (m)", "CEP99 (m)",
              _metric_name(result)]
     base = result["baseline"]
-    rows = []
+    ring_measure = result["objective"] != "target"  # (a target weighs the mean landing point alone)
+    rows, few = [], []
     for label, point, entry in (("best", result["best"], result), ("config", base, base)):
         angles = [f"{point['launch.elevation']:.2f}", f"{point['launch.azimuth']:.2f}"]
         # a multi-stage config: a row per body (its measure where the objective weighs it)
         bodies = entry.get("bodies") or {None: entry}
         for name, one in bodies.items():
             where = one["mean_landing"]
-            rows.append([label if name is None else f"{label}: {name}", *angles,
+            row_label = label if name is None else f"{label}: {name}"
+            no_zone = few_landings(one.get("succeeded"))
+            if no_zone:
+                few.append((row_label, one["succeeded"]))
+            metric = _metric(one, result["objective"])
+            rows.append([row_label, *angles,
                          *((_fmt(None),) * 2 if where is None else (_fmt(where["east_m"]), _fmt(where["north_m"]))),
-                         *(_fmt((one["cep_m"] or {}).get(k)) for k in ("50", "90", "99")),
-                         _fmt(_metric(one, result["objective"]), 1)])
-    return _number_table(f"Rail pointing ({result['objective'].replace('_', '-')}; east, north: the "
-                         "mean landing point)", heads, rows)
+                         *(FEW_MARK if no_zone else _fmt((one["cep_m"] or {}).get(k)) for k in ("50", "90", "99")),
+                         FEW_MARK if no_zone and ring_measure and metric is not None else _fmt(metric, 1)])
+    table = _number_table(f"Rail pointing ({result['objective'].replace('_', '-')}; east, north: the "
+                          "mean landing point)", heads, rows)
+    ring = ", nor the measure of its CEP99 ring" if ring_measure else ""
+    return _with_few_note(table, f"CEP of fewer than {{n}} successful landings is no landing zone{ring}", few)
 
 
 def _metric_name(result: dict) -> str:

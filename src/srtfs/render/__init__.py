@@ -29,6 +29,33 @@ def landings_text(count: int) -> str:
     return f"{count} landing" if count == 1 else f"{count} landings"
 
 
+FEW_MARK = "—*"  # a table's cell of a CEP (an ellipse) of too few landings: no zone, see the note
+FEW_LISTED = 8  # entries a few-landings note names before "and N more"
+
+
+def few_landings_note(subject: str, why: str, few: list[tuple[str, int]]) -> str | None:
+    """The line under a table whose ``FEW_MARK`` cells are of too few landings: '* CEP of fewer
+    than 3 successful landings is no landing zone (why; --json keeps the numbers): wind.speed=1
+    (1 landing), ...'; None when ``few`` (label, landings) is empty."""
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+
+    if not few:
+        return None
+    named = [f"{label} ({landings_text(n)})" for label, n in few[:FEW_LISTED]]
+    if len(few) > FEW_LISTED:
+        named.append(f"and {len(few) - FEW_LISTED} more")
+    return (f"{FEW_MARK[-1]} {subject.format(n=MIN_ZONE_LANDINGS)} ({why}; --json keeps the numbers): "
+            f"{', '.join(named)}")
+
+
+def few_landings(count) -> bool:
+    """Whether ``count`` successful landings (None: not known) are too few for a landing zone
+    (``analysis.cep.MIN_ZONE_LANDINGS``), though at least one."""
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+
+    return count is not None and 0 < count < MIN_ZONE_LANDINGS
+
+
 def zone_note(zone: dict) -> str | None:
     """What a map of the landing zone (``analysis.cep.landing_zone``) leaves out and why, in a
     sentence or two; None when it draws every CEP ring and ellipse."""

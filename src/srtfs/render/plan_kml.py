@@ -80,15 +80,17 @@ def _polygons_folder(kml, polygons, title: str, rgb) -> None:
 
 
 def _body_rings(folder, site, entry: dict, label: str, rgb=None) -> None:
-    """A pointing's rings: of its one body, or of every body of a multi-stage config that landed."""
+    """A pointing's rings: of its one body, or of every body of a multi-stage config that landed
+    (none of a body of fewer than ``MIN_ZONE_LANDINGS`` successful landings: ``succeeded``)."""
     bodies = entry.get("bodies")
     if not bodies:
-        _zone_rings(folder, site, entry["mean_landing"], entry["cep_m"], label, rgb)
+        _zone_rings(folder, site, entry["mean_landing"], entry["cep_m"], label, rgb,
+                    landings=entry.get("succeeded"))
         return
     for name, one in bodies.items():
         if one["mean_landing"] is not None:
             _zone_rings(folder.newfolder(name=name), site, one["mean_landing"], one["cep_m"],
-                        f"{label} {name}", rgb)
+                        f"{label} {name}", rgb, landings=one.get("succeeded"))
 
 
 def optimize_kml(path, result: dict, site: dict, objective, name: str = "srtfs optimize"
