@@ -154,3 +154,43 @@ def test_a_chunk_index_giving_under_4_bytes_is_named_not_a_crash(store, tmp_path
     assert_contract(rc, err)
     assert rc == 2 and err.startswith(f"error: damaged store: {out}: the chunk index of "
                                       "events/apogee_agl_m gives a chunk of under 4 bytes"), err
+
+
+@pytest.fixture(scope="module")
+def sweep_file(tmp_path_factory) -> pathlib.Path:
+    out = tmp_path_factory.mktemp("sweep") / "wind.h5"
+    rc, _, err = cli("sweep", TINY, "--vary", "wind.speed=0,6", "--flights", 3, "-o", out, "--workers", 1,
+                     "--json")
+    assert rc == 0, err
+    return out
+
+
+@pytest.mark.parametrize("damage", [zeroed_header, size_into_free_space])
+def test_a_sweep_file_whose_heap_libhdf5_would_read_forever_is_named(sweep_file, tmp_path, damage):
+    # read_summary opened the sweep file with h5py alone: its first string (vary_keys) never came back
+    import shutil
+
+    data, at = damage(sweep_file.read_bytes())
+    out = tmp_path / sweep_file.name
+    out.write_bytes(data)
+    shutil.copytree(sweep_file.with_name("wind_points"), tmp_path / "wind_points")
+    code = ("import sys\nfrom srtfs.analysis.sweep import read_summary\nfrom srtfs.errors import StoreError\n"
+            "try:\n    read_summary(sys.argv[1])\nexcept StoreError as exc:\n    print(exc)")
+    try:
+        proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True,
+                              timeout=HANG_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail("read_summary hung on a damaged global heap")
+    said = (f"damaged sweep file: {out}: the heap of its string attributes at byte {at:,} is damaged "
+            "(HDF5 would never finish reading it); the same `srtfs sweep` with --resume writes it again")
+    assert proc.stdout.startswith(said), proc.stdout + proc.stderr
+    rc, err = run("stats", out)  # a reader of stores given the sweep file: its own words, not a store's
+    assert_contract(rc, err)
+    assert rc == 2 and err.startswith(f"error: {said}"), err
+    # what the message says mends it: the sweep resumed keeps its points and writes the file again
+    rc, err = run("sweep", TINY, "--vary", "wind.speed=0,6", "--flights", 3, "-o", out, "--workers", 1,
+                  "--resume", "--json")
+    assert rc == 0, err
+    from srtfs.analysis.sweep import read_summary
+
+    assert read_summary(out)["points"] == read_summary(sweep_file)["points"]

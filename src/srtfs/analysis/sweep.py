@@ -356,12 +356,15 @@ def read_summary(path: str | Path) -> dict:
     """``{"points": [...], "stores": [Path, ...], "keys": [...]}`` from a sweep file."""
     import h5py
 
+    from srtfs.store import heaps
+
     path = Path(path)
     try:
         f = h5py.File(path, "r")
     except OSError:
         raise InputError(f"{path}: not a readable sweep file") from None
     with f:
+        heaps.check(f, path)  # before any string is read: a damaged heap would hang libhdf5
         if f.attrs.get("format") != FORMAT:
             raise InputError(f"{path}: not an srtfs sweep file (write one with `srtfs sweep`)")
         g = f["summary"]

@@ -49,7 +49,20 @@ def check(f: h5py.File, path) -> None:
         what = (f"the heap of its string attributes at byte {where:,} is damaged (HDF5 would never "
                 "finish reading it)" if where is not None else
                 f"the chunk index of {short} gives a chunk of under 4 bytes (HDF5 would crash reading it)")
+        if is_sweep(f):
+            from srtfs.store.layout import damaged_sweep
+
+            raise damaged_sweep(path, what)
         raise damaged(path, what, repairable=False)
+
+
+def is_sweep(f: h5py.File) -> bool:
+    """Whether ``f`` is laid out as the summary file of `srtfs sweep` (its groups' names, which
+    need no string attribute read): a /summary group and no /events."""
+    try:
+        return "summary" in f and "events" not in f
+    except Exception:  # noqa: BLE001 - a damaged root group: a store's message
+        return False
 
 
 def stalls(collection: bytes, length: int = 8) -> bool:

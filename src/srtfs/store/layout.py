@@ -64,6 +64,13 @@ def damaged(path, what: str, repairable: bool = True) -> StoreError:
     return StoreError(f"damaged store: {path}: {what}; {hint}")
 
 
+def damaged_sweep(path, what: str) -> StoreError:
+    """The message of a damaged summary file of `srtfs sweep`: a resume of the sweep writes it
+    again from its point stores (it keeps the points done)."""
+    return StoreError(f"damaged sweep file: {path}: {what}; the same `srtfs sweep` with --resume "
+                      "writes it again from its point stores")
+
+
 def open_file(path, mode: str) -> h5py.File:
     """Open an existing store ('r' or 'r+'); StoreError when missing, not HDF5 or damaged."""
     from srtfs.formats.files import kind
