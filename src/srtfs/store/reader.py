@@ -230,6 +230,11 @@ class Results:
             if key not in f.attrs:
                 raise KeyError(f"attribute {key}")
         _check_shapes(f, self.path)
+        if self._memory is None:  # (an in-memory store has no chunk index to lose)
+            from srtfs.store import repair
+
+            if lost := repair.lost_ranges(f):  # written chunks an index lost: NaN, no error
+                raise damaged(self.path, repair.describe_lost(lost))
         events = f["events"]
         self.status = events["status"][()].astype(np.int8)
         datasets = {n: d for n, d in events.items() if n != "status" and not is_group(d)}

@@ -103,6 +103,34 @@ def damaged_ranges(f: h5py.File, include_trajectories: bool = True) -> list[tupl
     return out
 
 
+def _indexed_rows(ds: h5py.Dataset) -> set[int]:
+    """The first rows of the chunks ``ds``'s chunk index holds (written chunks)."""
+    rows: set[int] = set()
+    ds.id.chunk_iter(lambda c: rows.add(int(c.chunk_offset[0])))
+    return rows
+
+
+def lost_ranges(f: h5py.File) -> list[tuple[int, int, str]]:
+    """(first flight, last flight + 1, dataset) of every chunk of /events and /params that holds
+    a flight its status records as flown but that its dataset's chunk index does not hold: a
+    damaged index (an entry count zeroed) reads such a chunk as fill values, NaN, without an
+    error. A flight is flown once all its chunk's data is written (status last), so an
+    interrupted store's chunks not flown yet are not counted."""
+    out = []
+    groups = [(f["events"], [*f["params"].values()])]
+    groups += [(g, []) for g in f["events"].values() if isinstance(g, h5py.Group)]  # a body's own
+    for group, more in groups:
+        flown = group["status"][()] != STATUS_NOT_FLOWN
+        for ds in [*(d for n, d in group.items() if n != "status"), *more]:
+            if not isinstance(ds, h5py.Dataset) or ds.chunks is None or ds.ndim != 1:
+                continue  # (a format-1 store's contiguous events, a body's group)
+            step, written = ds.chunks[0], _indexed_rows(ds)
+            for start in range(0, min(ds.shape[0], flown.size), step):
+                if start not in written and flown[start:start + step].any():
+                    out.append((start, min(start + step, ds.shape[0]), ds.name))
+    return out
+
+
 def damaged_other(f: h5py.File) -> list[str]:
     """Names of the grid and history datasets that fail to read."""
     out = []
@@ -116,14 +144,26 @@ def damaged_other(f: h5py.File) -> list[str]:
     return out
 
 
-def describe(ranges) -> str:
-    """'flights 5-9 (events/apogee_agl_m, ...)' for a message."""
+def _named(ranges) -> tuple[str, str]:
+    """('events/apogee_agl_m, ...', '5-9, 20-24') of (first, last + 1, dataset) ranges."""
     spans = sorted({(a, b) for a, b, _ in ranges})
     text = ", ".join(f"{a}" if b - a == 1 else f"{a}-{b - 1}" for a, b in spans[:4])
     more = " ..." if len(spans) > 4 else ""
     names = sorted({n.lstrip("/") for _, _, n in ranges})
-    shown = ", ".join(names[:3]) + (" ..." if len(names) > 3 else "")
-    return f"checksum failure in {shown} (flights {text}{more})"
+    return ", ".join(names[:3]) + (" ..." if len(names) > 3 else ""), text + more
+
+
+def describe(ranges) -> str:
+    """'checksum failure in events/apogee_agl_m, ... (flights 5-9)' for a message."""
+    shown, flights = _named(ranges)
+    return f"checksum failure in {shown} (flights {flights})"
+
+
+def describe_lost(ranges) -> str:
+    """'the chunk index of events/apogee_agl_m has lost ... (flights 4-7 ...)' for a message."""
+    shown, flights = _named(ranges)
+    return (f"the chunk index of {shown} has lost written chunks (flights {flights} would read as "
+            "NaN)")
 
 
 def _history_ok(f: h5py.File) -> bool:
@@ -148,7 +188,7 @@ def _fold_ok(f: h5py.File) -> bool:
 def needed(f: h5py.File) -> bool:
     """Whether a complete store has damage a resume would repair (read only)."""
     try:
-        return bool(damaged_ranges(f)) or not _history_ok(f)
+        return bool(damaged_ranges(f)) or bool(lost_ranges(f)) or not _history_ok(f)
     except (OSError, ValueError, RuntimeError, KeyError):
         return True
 
@@ -170,6 +210,10 @@ def repair(f: h5py.File, path) -> list[int]:
             reset_rows(ds, 0, ds.shape[0])
     status_ds = f["events/status"]
     staged = set(accumulators.pending(f))
+    try:
+        lost = lost_ranges(f)
+    except (OSError, ValueError, RuntimeError, KeyError):
+        lost = []  # (a status that cannot be read: its chunks are discarded below)
     discarded = []
     for c in range(math.ceil(flights / size)):
         start, stop = c * size, min(flights, (c + 1) * size)
@@ -182,6 +226,7 @@ def repair(f: h5py.File, path) -> list[int]:
         if stored:
             ok = all(readable(ds, start, stop) for ds in per_flight(f))
             ok = ok and all(readable(ds, start, min(stop, keep)) for ds in trajectories(f))
+            ok = ok and not any(a < stop and start < b for a, b, _ in lost)
             if ok and c in staged:
                 try:
                     accumulators.verify(f, c)
