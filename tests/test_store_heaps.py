@@ -12,7 +12,7 @@ import h5py
 import pytest
 
 import srtfs
-from clikit import assert_contract, tiny_store
+from clikit import TINY, assert_contract, cli, tiny_store
 from srtfs.errors import StoreError
 from srtfs.store import heaps
 
