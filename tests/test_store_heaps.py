@@ -86,17 +86,22 @@ def test_a_heap_libhdf5_would_read_forever_is_named(store, tmp_path, command, da
     assert out.read_bytes() == data  # a refused resume changes no byte
 
 
+def store_error_of(imports: str, call: str, path) -> subprocess.CompletedProcess:
+    """``call(path)`` in a fresh interpreter, its StoreError printed; a hang fails the test."""
+    code = (f"import sys\n{imports}\nfrom srtfs.errors import StoreError\ntry:\n    {call}(sys.argv[1])\n"
+            "except StoreError as exc:\n    print(exc)")
+    try:
+        return subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True, text=True,
+                              timeout=HANG_S)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"{call} hung on a damaged global heap")
+
+
 def test_the_python_api_raises_the_store_error(store, tmp_path):
     data, at = size_into_free_space(store.read_bytes())
     out = tmp_path / "d.h5"
     out.write_bytes(data)
-    code = ("import sys, srtfs\nfrom srtfs.errors import StoreError\ntry:\n    srtfs.open_results(sys.argv[1])\n"
-            "except StoreError as exc:\n    print(exc)")
-    try:
-        proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True,
-                              timeout=HANG_S)
-    except subprocess.TimeoutExpired:
-        pytest.fail("srtfs.open_results hung on a damaged global heap")
+    proc = store_error_of("import srtfs", "srtfs.open_results", out)
     assert proc.stdout.startswith(f"damaged store: {out}: the heap of its string attributes at "
                                   f"byte {at:,}"), proc.stdout + proc.stderr
 
@@ -174,13 +179,7 @@ def test_a_sweep_file_whose_heap_libhdf5_would_read_forever_is_named(sweep_file,
     out = tmp_path / sweep_file.name
     out.write_bytes(data)
     shutil.copytree(sweep_file.with_name("wind_points"), tmp_path / "wind_points")
-    code = ("import sys\nfrom srtfs.analysis.sweep import read_summary\nfrom srtfs.errors import StoreError\n"
-            "try:\n    read_summary(sys.argv[1])\nexcept StoreError as exc:\n    print(exc)")
-    try:
-        proc = subprocess.run([sys.executable, "-c", code, str(out)], capture_output=True, text=True,
-                              timeout=HANG_S)
-    except subprocess.TimeoutExpired:
-        pytest.fail("read_summary hung on a damaged global heap")
+    proc = store_error_of("from srtfs.analysis.sweep import read_summary", "read_summary", out)
     said = (f"damaged sweep file: {out}: the heap of its string attributes at byte {at:,} is damaged "
             "(HDF5 would never finish reading it); the same `srtfs sweep` with --resume writes it again")
     assert proc.stdout.startswith(said), proc.stdout + proc.stderr
