@@ -266,3 +266,20 @@ def test_an_altos_export_against_a_prediction():
     np.testing.assert_allclose((out["measured"], out["apogee_time_s"]["measured"]), (342.94, 9.10), atol=0.06)
     np.testing.assert_allclose(out["time_shift_s"], 0.0, atol=0.06)
     assert out["altitude_rms_m"] < 1.0, out
+
+
+def test_a_log_timed_from_its_boost_keeps_its_clock_and_says_nothing_of_a_shift(tmp_path):
+    # an AltOS export (time 0 at boost, pad rows before it) lifts off 2 m up at 0.28 s: against a
+    # prediction lifting off within milliseconds of it, the note said "shifted by +0.00 s"
+    import pathlib
+
+    from srtfs.formats import read_flight_log
+
+    log = read_flight_log(pathlib.Path(__file__).parent / "data" / "altos_export_synthetic.csv")
+    grid = np.arange(0.0, 30.0, 0.01)
+    liftoff = 0.2828  # where the log passes 2 m over its pad level (its rows at 0.25 s and 0.30 s)
+    mean = np.where(grid < liftoff, 2.0 * grid / liftoff, 2.0 + 40.0 * (grid - liftoff))
+    res = _results(np.full(50, 343.0), apogee_time_s=np.full(50, 9.1), time_s=grid, mean_altitude_m=mean)
+    out = compare_log(res, log)
+    assert out["time_shift_s"] == 0.0
+    assert not any("shifted" in n for n in out["notes"]), out["notes"]

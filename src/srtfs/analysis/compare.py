@@ -87,6 +87,7 @@ def altitude_rms_m(results, time_s, altitude_m) -> tuple[float, int]:
 
 
 PAD_BAND_M, PAD_WAIT_S = 2.0, 1.0  # a log that stays this near its pad level this long began on the pad
+SHIFT_MIN_S = 0.005  # a lift-off within this of the prediction's: the log's own clock (0.00 s said)
 FEET_RATIO_BAND = (2.8, 3.8)  # a log apogee this many times the predicted mean: feet read as metres? (1 m = 3.28 ft)
 MS_RATIO_BAND = (300.0, 3000.0)  # a log apogee time this many times the predicted mean: milliseconds read as seconds?
 
@@ -176,6 +177,7 @@ def compare_log(results, log) -> dict:
         waited, liftoff, shift = 0.0, math.nan, 0.0  # (its pad time is in the same wrong unit)
     else:
         waited, liftoff, shift = _align_at_liftoff(results, t, z, i)
+        shift = 0.0 if abs(shift) < SHIFT_MIN_S else shift  # (a log timed from its boost, as AltOS's)
     if shift != 0.0:
         notes.append(
             f"the log stays within {PAD_BAND_M:g} m of its start for {waited:.1f} s: time on the pad before "
