@@ -12,7 +12,7 @@ import h5py
 import pytest
 
 import srtfs
-from clikit import TINY, assert_contract, cli, tiny_store
+from clikit import TINY, assert_contract, cli, errors, tiny_store
 from srtfs.errors import StoreError
 from srtfs.store import heaps
 
@@ -193,3 +193,45 @@ def test_a_sweep_file_whose_heap_libhdf5_would_read_forever_is_named(sweep_file,
     from srtfs.analysis.sweep import read_summary
 
     assert read_summary(out)["points"] == read_summary(sweep_file)["points"]
+
+
+@pytest.mark.parametrize(("kind", "model"), [("store", "forecast"), ("store", "sounding"),
+                                             ("sweep", "forecast")])
+def test_a_damaged_store_given_as_the_weather_file_is_named(store, sweep_file, tmp_path, kind, model):
+    # the weather readers opened an HDF5 file with h5py alone to read its `format` attribute
+    # (is it a results store?): a damaged heap there never came back
+    data, at = zeroed_header((store if kind == "store" else sweep_file).read_bytes())
+    out = tmp_path / "weather.h5"
+    out.write_bytes(data)
+    said = (f"damaged {'store' if kind == 'store' else 'sweep file'}: {out}: the heap of its string "
+            f"attributes at byte {at:,} is damaged (HDF5 would never finish reading it)")
+    rc, err = run("weather", out, "--at", "40,-105")
+    assert_contract(rc, err)
+    assert rc == 2 and err.startswith(f"error: {said}"), err
+    from clikit import tiny_data, write_config
+
+    data = tiny_data()
+    data["atmosphere"] = {"model": model, "file": str(out)}
+    if model == "forecast":
+        data["atmosphere"]["time"] = "2026-06-20T14:00Z"
+    rc, err = run("check", write_config(tmp_path, data))
+    assert_contract(rc, err)
+    assert rc == 2 and said in err, err
+    assert len(errors(err)) == 1, err
+
+
+def test_a_damaged_heap_in_a_netcdf_forecast_is_named_as_the_forecast_s(tmp_path):
+    # an HDF5 file laid out as neither a store nor a sweep file (a netCDF-4 forecast): its own
+    # file named, not "fly it again"
+    with h5py.File(tmp_path / "g.nc", "w") as f:
+        f.attrs["title"] = "a forecast"
+        f.attrs["history"] = "downloaded"
+        f.create_dataset("t", data=[1.0, 2.0])
+    data, at = zeroed_header((tmp_path / "g.nc").read_bytes())
+    out = tmp_path / "f.nc"
+    out.write_bytes(data)
+    rc, err = run("weather", out, "--at", "40,-105")
+    assert_contract(rc, err)
+    assert rc == 2 and err.startswith(f"error: {out}: the heap of its string attributes at byte {at:,} "
+                                      "is damaged"), err
+    assert "srtfs run" not in err, err

@@ -33,6 +33,19 @@ _checked: dict[tuple, tuple] = {}  # (path, dev, inode, size, mtime) -> (stalled
 def check(f: h5py.File, path) -> None:
     """StoreError (damaged store) when libhdf5 would never finish reading a collection of ``f``,
     or would crash reading a chunk its index gives fewer bytes than its checksum."""
+    what = damage(f)
+    if what is not None:
+        from srtfs.store.layout import damaged
+
+        if is_sweep(f):
+            from srtfs.store.layout import damaged_sweep
+
+            raise damaged_sweep(path, what)
+        raise damaged(path, what, repairable=False)
+
+
+def damage(f: h5py.File) -> str | None:
+    """What libhdf5 could not survive reading in ``f`` (any HDF5 file), in words, or None."""
     name = f.filename
     st = os.stat(name)
     key = (os.path.realpath(name), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
@@ -43,17 +56,21 @@ def check(f: h5py.File, path) -> None:
         where = stalled_collection(name, gaps, _length_size(f))
         _checked[key] = (where, short)
     where, short = _checked[key]
-    if where is not None or short is not None:
-        from srtfs.store.layout import damaged
+    if where is not None:
+        return (f"the heap of its string attributes at byte {where:,} is damaged (HDF5 would never "
+                "finish reading it)")
+    if short is not None:
+        return f"the chunk index of {short} gives a chunk of under 4 bytes (HDF5 would crash reading it)"
+    return None
 
-        what = (f"the heap of its string attributes at byte {where:,} is damaged (HDF5 would never "
-                "finish reading it)" if where is not None else
-                f"the chunk index of {short} gives a chunk of under 4 bytes (HDF5 would crash reading it)")
-        if is_sweep(f):
-            from srtfs.store.layout import damaged_sweep
 
-            raise damaged_sweep(path, what)
-        raise damaged(path, what, repairable=False)
+def is_store_like(f: h5py.File) -> bool:
+    """Whether ``f`` is laid out as a results store or a sweep's summary file (its groups'
+    names, which need no string attribute read)."""
+    try:
+        return is_sweep(f) or "events" in f or "params" in f
+    except Exception:  # noqa: BLE001 - a damaged root group
+        return False
 
 
 def is_sweep(f: h5py.File) -> bool:
