@@ -108,6 +108,36 @@ def test_the_optimize_table_marks_a_pointing_of_fewer_than_3_landings():
     assert _rows(_text(optimize_table(aimed)))["config"][-1] == "5.0"
 
 
+def test_the_optimize_summary_says_the_config_s_ring_is_of_fewer_than_3_landings():
+    # the line under the table quoted "config's pointing: 12 m outside" as a ring's measure
+    # while the table marked that row's ring as no zone
+    from srtfs.cli.plan import _verdict
+
+    result = {"objective": "keep_in", "best": {"launch.elevation": 84.0, "launch.azimuth": 90.0},
+              **_entry(48, 300.0, 0.0),
+              "baseline": {"launch.elevation": 85.0, "launch.azimuth": 0.0, **_entry(2, 60.0, 12.0)}}
+    line = _verdict(result)
+    assert "config's pointing: 12 m outside" in line, line
+    assert "2 landings" in line and "fewer than 3" in line, line
+    avoid = {**result, "objective": "avoid", "clearance_m": 40.0,
+             "baseline": {**result["baseline"], "clearance_m": -5.0}}
+    line = _verdict(avoid)
+    assert "config's pointing: -5 m" in line and "2 landings" in line and "fewer than 3" in line, line
+    # a ring of 3 landings or more is a zone: nothing said
+    enough = {**result, "baseline": {**result["baseline"], "succeeded": 3}}
+    assert "fewer than" not in _verdict(enough) and "landings" not in _verdict(enough), _verdict(enough)
+    # two bodies: the one whose ring is of too few landings is named
+    booster, sustainer = _entry(1, 0.0, 30.0), _entry(40, 90.0, 12.0)
+    two = {**result, "bodies": {"booster": _entry(40, 80.0, 0.0), "sustainer": _entry(48, 300.0, 0.0)},
+           "body": "sustainer",
+           "baseline": {**result["baseline"], "excursion_m": 30.0,
+                        "bodies": {"booster": booster, "sustainer": sustainer}}}
+    line = _verdict(two)
+    assert "config's pointing: 30 m outside" in line, line
+    assert "booster's" in line and "1 landing" in line and "fewer than 3" in line, line
+    assert "40 landings" not in line, line
+
+
 # --- the search ------------------------------------------------------------------------------
 
 def _zone(east_m, north_m, ring_m, flights):

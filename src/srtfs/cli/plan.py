@@ -325,21 +325,39 @@ def _verdict(result: dict) -> str:
             whose = f"every body's ({', '.join(weighed)}) CEP99 ring"
             if kind == "keep_in":
                 where = "inside the zone" if best == 0 else f"{best:,.0f} m outside the zone{_worst(result, kind)}"
-                return (f"{whose} {where} (config's pointing: {base:,.0f} m outside{_worst(result['baseline'], kind)}); "
+                return (f"{whose} {where} (config's pointing: {base:,.0f} m outside{_worst(result['baseline'], kind)}"
+                        f"{_few_base(result, kind)}); "
                         f"mean landing of the {result['body']} {result['target_distance_m']:,.0f} m from "
                         "the zone's centroid")
             return (f"{whose} clears the hazards by {best:,.0f} m{_worst(result, kind)} (config's pointing: "
-                    f"{base:,.0f} m{_worst(result['baseline'], kind)}; negative means overlap)")
+                    f"{base:,.0f} m{_worst(result['baseline'], kind)}{_few_base(result, kind)}; negative means overlap)")
     if kind == "target":
         nearer = f"{base - best:,.0f} m closer than" if best <= base else \
             f"{best - base:,.0f} m farther than"  # (the config's pointing outside the range searched)
         return f"lands {best:,.0f} m from the target, {nearer} the config's pointing ({base:,.0f} m)"
     if kind == "keep_in":
         where = "inside the zone" if best == 0 else f"{best:,.0f} m outside the zone"
-        return (f"CEP99 ring {where} (config's pointing: {base:,.0f} m outside); "
+        return (f"CEP99 ring {where} (config's pointing: {base:,.0f} m outside{_few_base(result, kind)}); "
                 f"mean landing {result['target_distance_m']:,.0f} m from the zone's centroid")
     return (f"CEP99 ring clears the hazards by {best:,.0f} m (config's pointing: "
-            f"{base:,.0f} m; negative means overlap)")
+            f"{base:,.0f} m{_few_base(result, kind)}; negative means overlap)")
+
+
+def _few_base(result: dict, kind: str) -> str:
+    """', a ring of 2 landings, fewer than 3: no landing zone' (of a multi-stage config: 'the
+    booster's ring of 1 landing ...'): said after the config's pointing's keep-in or avoid measure
+    when a ring it weighs is of too few landings (the table's ``FEW_MARK``), else ""."""
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+    from srtfs.render import few_landings, landings_text
+
+    base = result["baseline"]
+    weighed = {name: one for name, one in (base.get("bodies") or {}).items() if _metric(one, kind) is not None}
+    if len(weighed) > 1:
+        few = [f"the {name}'s ring of {landings_text(one['succeeded'])}" for name, one in weighed.items()
+               if few_landings(one.get("succeeded"))]
+    else:
+        few = [f"a ring of {landings_text(base['succeeded'])}"] if few_landings(base.get("succeeded")) else []
+    return f", {' and '.join(few)}, fewer than {MIN_ZONE_LANDINGS}: no landing zone" if few else ""
 
 
 def _warn_lost(result: dict) -> None:
