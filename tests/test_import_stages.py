@@ -130,6 +130,19 @@ def test_two_stages_of_one_name_are_numbered_bottom_first_with_a_note(tmp_path, 
     assert [s["name"] for s in json.loads(capsys.readouterr().out)["stages"]] == ["stage", "stage_2"]
 
 
+def test_a_missing_motor_names_its_stage_as_the_config_does(tmp_path):
+    """Two stages named 'Stage' in OpenRocket are 'stage' and 'stage_2' in the config: the error of
+    a motor not found names the stage by its config name (OpenRocket's beside it), not 'Stage'."""
+    from srtfs.errors import InputError
+
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(InputError) as caught:
+        srtfs.import_ork(_renamed(tmp_path, "Stage", "Stage"), tmp_path / "out", motors_dir=tmp_path / "empty")
+    said = str(caught.value)
+    # the top stage's motor is looked for first (a lower stage may take the same motor)
+    assert "motor Test T100 of stage 'stage_2' (OpenRocket's 'Stage') not found" in said, said
+
+
 def test_a_stage_named_as_a_stored_variable_is_renamed_not_refused(tmp_path, capsys):
     """A stage called 'Mach' or 'Status' would put its store group beside the dataset of that
     name, which a config refuses: the import numbers it and notes why."""

@@ -151,8 +151,8 @@ def _motors(order, names, mounts, sim, folder: Path | None) -> list[ImportedMoto
                    f"simulation '{sim.name}' holds {len(windows)} motor burns for "
                    f"{len(order)} stages")
             raise MotorNotFound(
-                f"motor {mount.manufacturer} {mount.designation} of stage '{order[k].part.name}' "
-                f"not found {where}, and {how} to rebuild it from; give --motors DIR")
+                f"motor {mount.manufacturer} {mount.designation} of stage '{names[k]}' (OpenRocket's "
+                f"'{order[k].part.name}') not found {where}, and {how} to rebuild it from; give --motors DIR")
     return out
 
 
