@@ -169,6 +169,31 @@ def test_a_lone_landing_scatter_names_no_ring_and_an_envelope_of_one_flight_no_s
     assert _legend(kept[-1]) == ["min–max", "mean ± σ", "mean"]
 
 
+@pytest.mark.parametrize("flights", [1, 3])
+def test_the_envelope_title_of_one_flight_says_one_flight(figures, tmp_path, capsys, flights):
+    # "every flight still flying" read as a statistic over flights a store of one does not have
+    import pathlib
+
+    import srtfs
+    from srtfs.cli import main
+
+    plots, kept = figures
+    config = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+    store = srtfs.run(srtfs.load_config(config), tmp_path / "s.h5", flights=flights, workers=1)
+    assert main(["plot", str(store), "-o", str(tmp_path / "p")]) == 0
+    capsys.readouterr()
+    titles = [fig.axes[0].get_title() for fig in kept if fig.axes[0].get_title().startswith("altitude")]
+    assert len(titles) == 1, titles
+    if flights == 1:
+        assert titles[0].endswith(": the flight") and "every" not in titles[0], titles
+    else:
+        assert titles[0].endswith(": every flight still flying"), titles
+    t = np.linspace(0.0, 10.0, 11)  # an envelope without counts: σ undefined, one flight
+    plots.envelope_figure(t, {"mean": t, "std": np.full(t.size, np.nan), "min": t, "max": t},
+                          "speed_mps", "m/s", "v.png", body="booster")
+    assert kept[-1].axes[0].get_title() == "speed of the booster: the flight"
+
+
 @pytest.mark.parametrize("flights", [1, 2])
 def test_cep_and_kml_commands_on_a_store_of_few_flights(tmp_path, capsys, flights):
     import pathlib

@@ -57,15 +57,25 @@ def _whose(body: str | None) -> str:
     return f" of the {body}" if body else ""
 
 
+def _one_flight(stats: dict) -> bool:
+    """Whether an envelope is of one flight: never more than one flying (its ``count``), or,
+    without counts, a σ undefined at every time."""
+    if "count" in stats:
+        count = np.asarray(stats["count"])
+        return count.size > 0 and int(count.max()) == 1
+    return not np.isfinite(np.asarray(stats["std"], float)).any()
+
+
 def envelope_figure(time_s, stats: dict, var: str, unit: str, path,
                     body: str | None = None) -> pathlib.Path:
     """Mean line, ±σ band and min/max band of ``var`` against time; ``body`` names the body of
-    a multi-stage store in the title."""
+    a multi-stage store in the title, which says "the flight" of an envelope of one flight."""
     fig, ax = subplots(figsize=(8, 4.5))
     _envelope(ax, time_s, stats, "mean")
     ax.set_xlabel("time since launch [s]")
     ax.set_ylabel(_label(var, unit))
-    ax.set_title(f"{_label(var, '')}{_whose(body)}: every flight still flying")
+    whom = "the flight" if _one_flight(stats) else "every flight still flying"
+    ax.set_title(f"{_label(var, '')}{_whose(body)}: {whom}")
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best")
     return _save(fig, path)
