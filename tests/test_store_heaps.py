@@ -14,7 +14,7 @@ import pytest
 import srtfs
 from clikit import TINY, assert_contract, cli, errors, tiny_store
 from srtfs.errors import StoreError
-from srtfs.store import heaps
+from srtfs.formats import heaps
 
 CLI = [sys.executable, "-c", "import sys; from srtfs.cli import main; sys.exit(main(sys.argv[1:]))"]
 HANG_S = 60  # far beyond a command on a 3-flight store (about 2 s): a hang fails, not waits
@@ -199,25 +199,29 @@ def test_a_sweep_file_whose_heap_libhdf5_would_read_forever_is_named(sweep_file,
                                              ("sweep", "forecast")])
 def test_a_damaged_store_given_as_the_weather_file_is_named(store, sweep_file, tmp_path, kind, model):
     # the weather readers opened an HDF5 file with h5py alone to read its `format` attribute
-    # (is it a results store?): a damaged heap there never came back
-    data, at = zeroed_header((store if kind == "store" else sweep_file).read_bytes())
-    out = tmp_path / "weather.h5"
-    out.write_bytes(data)
-    said = (f"damaged {'store' if kind == 'store' else 'sweep file'}: {out}: the heap of its string "
-            f"attributes at byte {at:,} is damaged (HDF5 would never finish reading it)")
-    rc, err = run("weather", out, "--at", "40,-105")
-    assert_contract(rc, err)
-    assert rc == 2 and err.startswith(f"error: {said}"), err
+    # (is it a results store?): a damaged heap there never came back. Laid out as a store or a
+    # sweep file (its groups), it is refused as an intact one is: the wrong file for the weather
     from clikit import tiny_data, write_config
 
-    data = tiny_data()
-    data["atmosphere"] = {"model": model, "file": str(out)}
-    if model == "forecast":
-        data["atmosphere"]["time"] = "2026-06-20T14:00Z"
-    rc, err = run("check", write_config(tmp_path, data))
-    assert_contract(rc, err)
-    assert rc == 2 and said in err, err
-    assert len(errors(err)) == 1, err
+    source = store if kind == "store" else sweep_file
+    said = {}
+    for name, data in (("intact", source.read_bytes()), ("damaged", zeroed_header(source.read_bytes())[0])):
+        out = tmp_path / name / "weather.h5"
+        out.parent.mkdir()
+        out.write_bytes(data)
+        rc, err = run("weather", out, "--at", "40,-105")
+        assert_contract(rc, err)
+        assert rc == 2, err
+        config = tiny_data()
+        config["atmosphere"] = {"model": model, "file": str(out)}
+        if model == "forecast":
+            config["atmosphere"]["time"] = "2026-06-20T14:00Z"
+        rc, check_err = run("check", write_config(out.parent, config))
+        assert_contract(rc, check_err)
+        assert rc == 2 and len(errors(check_err)) == 1, check_err
+        said[name] = (err.replace(str(out.parent), "<dir>"), check_err.replace(str(out.parent), "<dir>"))
+    assert said["damaged"] == said["intact"]
+    assert "is an srtfs results store, not a weather file" in said["damaged"][0]
 
 
 def test_a_damaged_heap_in_a_netcdf_forecast_is_named_as_the_forecast_s(tmp_path):

@@ -348,19 +348,20 @@ def looks_like_sounding(path: str | Path) -> bool:
 
 
 def _is_results_store(p: Path) -> bool:
-    """Whether an HDF5 file is an srtfs results store (its ``format`` attribute). A file libhdf5
-    would never finish reading (or would crash on) is named before any attribute is read: a
-    store or sweep file as damaged (StoreError), any other HDF5 file as unreadable."""
+    """Whether an HDF5 file is an srtfs results store or sweep file (its ``format`` attribute).
+    A file libhdf5 would never finish reading (or would crash on) is told before any attribute
+    is read: laid out as a store or sweep file, it is one (the caller says so); any other HDF5
+    file is named unreadable."""
     import h5py
 
-    from srtfs.store import heaps
+    from srtfs.formats import heaps
 
     try:
         with h5py.File(p, "r") as f:
             what = heaps.damage(f)
             if what is not None:
                 if heaps.is_store_like(f):
-                    heaps.check(f, p)
+                    return True
                 raise FormatError(str(p), None, f"{what}; download or write the file again")
             return str(f.attrs.get("format", "")).startswith("srtfs")
     except (OSError, ValueError):
