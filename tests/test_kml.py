@@ -236,3 +236,15 @@ def test_a_mean_landing_west_and_south_of_the_pad_reads_west_and_south(tmp_path)
     assert "-" not in text
     assert offset_text(0.3, -0.4) == "0 m east, 0 m north of the pad"
     assert offset_text(1234.6, 7.0) == "1,235 m east, 7 m north of the pad"
+
+
+def test_a_lone_failure_landing_is_one_landing():
+    # the failure folder read "1 landings of flights with a failed recovery device"
+    import simplekml
+
+    from srtfs.render import kml as kml_module
+
+    doc = simplekml.Kml()
+    kml_module._failure_folder(doc, (np.array([32.99]), np.array([-106.97]), ["flight 3: main failed"]))
+    text = doc.kml()
+    assert "1 landing of flights with a failed recovery device" in text and "1 landings" not in text

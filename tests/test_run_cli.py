@@ -366,3 +366,14 @@ def test_the_summary_names_the_side_of_the_pad_the_mean_landing_is_on():
     zone.update(ellipses=[], distance_from_pad_m={})
     head = cep_table(zone).renderables[0].plain
     assert head.startswith("50 landings; mean landing point 979 m west, 120 m south of the pad (")
+
+
+def test_the_summary_of_one_slow_flight_reads_as_english():
+    # it read "1 flights in 26.3 s (0 flights/s)"
+    from srtfs.render.tables import run_summary_line
+
+    one = {"flights": 1, "failed": 0, "events": {"apogee_agl_m": {"mean": 3031.5, "std": float("nan")}}}
+    assert run_summary_line("x.h5", one, None, 26.3).startswith("1 flight in 26.3 s (0.038 flights/s) -> x.h5")
+    many = dict(one, flights=500)
+    assert run_summary_line("x.h5", many, None, 2.0).startswith("500 flights in 2.0 s (250 flights/s)")
+    assert "(5 flights/s)" in run_summary_line("x.h5", dict(one, flights=10), None, 2.0)

@@ -149,7 +149,7 @@ def _failure_folder(kml, failures) -> None:
     """Landings of the flights whose recovery (or ignition) failed, each with its label."""
     lat, lon, labels = failures
     folder = kml.newfolder(name="Failure landings")
-    folder.description = (f"{len(labels)} landings of flights with a failed recovery device or "
+    folder.description = (f"{landings_text(len(labels))} of flights with a failed recovery device or "
                           "ignition (failure_probability draws)")
     style = simplekml.Style()
     style.iconstyle.color = _kml_color(FAILURE_RGB)

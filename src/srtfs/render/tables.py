@@ -250,8 +250,10 @@ def run_summary_line(path, stats: dict, zone: dict | None, elapsed_s: float, flo
     ap = stats["events"].get("apogee_agl_m", {})
     flown = stats["flights"] if flown is None else flown
     now = "" if flown == stats["flights"] else f" ({flown:,} flown now)"
-    lines = [f"{stats['flights']} flights{now} in {elapsed_s:.1f} s ({flown / max(elapsed_s, 1e-9):,.0f} "
-             f"flights/s) -> {path}"]
+    rate = flown / max(elapsed_s, 1e-9)  # (under 10 a second: two figures, not "0 flights/s")
+    total = stats["flights"]
+    lines = [f"{total} flight{'' if total == 1 else 's'}{now} in {elapsed_s:.1f} s "
+             f"({f'{rate:,.0f}' if rate >= 10 else f'{rate:.2g}'} flights/s) -> {path}"]
     if ap and ap.get("mean") is not None and math.isfinite(ap["mean"]):  # (none: every flight failed)
         m, s = ap["mean"], ap.get("std")
         if s is not None and math.isfinite(s):
