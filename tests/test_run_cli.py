@@ -377,3 +377,23 @@ def test_the_summary_of_one_slow_flight_reads_as_english():
     many = dict(one, flights=500)
     assert run_summary_line("x.h5", many, None, 2.0).startswith("500 flights in 2.0 s (250 flights/s)")
     assert "(5 flights/s)" in run_summary_line("x.h5", dict(one, flights=10), None, 2.0)
+
+
+def test_a_multi_stage_run_says_whose_figures_its_summary_gives(tmp_path, capsys):
+    # the summary gave the top stage's apogee and landing without naming it (stats and cep do)
+    import json
+
+    from stagekit import certain_two_stage
+
+    path = certain_two_stage(tmp_path)
+    assert main(["run", str(path), "-o", str(tmp_path / "a.h5"), "--flights", "3", "--workers", "1"]) == 0
+    out = capsys.readouterr().out
+    assert ("(apogee, landing and failures of the top stage, sustainer; `srtfs stats --body NAME` for "
+            "the others: booster)") in out, out
+    assert main(["run", str(path), "-o", str(tmp_path / "b.h5"), "--flights", "3", "--workers", "1",
+                 "--json", "-q"]) == 0
+    assert json.loads(capsys.readouterr().out)["body"] == "sustainer"
+    tiny = pathlib.Path(__file__).parent / "data" / "tiny.yaml"
+    assert main(["run", str(tiny), "-o", str(tmp_path / "c.h5"), "--flights", "3", "--workers", "1",
+                 "--json", "-q"]) == 0
+    assert "body" not in json.loads(capsys.readouterr().out)  # one body: nothing to say

@@ -409,6 +409,8 @@ def run_report(path: Path, elapsed_s: float, start_done: int = 0, res=None) -> t
               "elapsed_s": elapsed_s, "flights_per_s": flown / max(elapsed_s, 1e-9),
               "apogee_agl_m": stats["events"].get("apogee_agl_m"),
               "mean_landing": zone["mean_landing"] if zone else None, "cep_m": zone["cep_m"] if zone else None}
+    if len(res.bodies) > 1:  # whose figures (the top stage's), as stats and cep say
+        report["body"] = res.bodies[0]
     if res.convergence:
         import json
 
@@ -429,6 +431,11 @@ def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = 
         print_json(report)
         return
     out_console.print(run_summary_line(path, stats, zone, elapsed_s, report["flown"]), markup=False)
+    if "body" in report:
+        others = ", ".join(n for n in res.bodies if n != report["body"]) if res is not None else ""
+        out_console.print(f"(apogee, landing and failures of the top stage, {report['body']}; "
+                          f"`srtfs stats --body NAME` for the others{': ' + others if others else ''})",
+                          markup=False)
     if report.get("convergence"):
         from srtfs.render.sensitivity import convergence_line
 
