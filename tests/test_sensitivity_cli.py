@@ -6,6 +6,7 @@ import contextlib
 import io
 import json
 import pathlib
+import re
 import time
 
 import numpy as np
@@ -299,7 +300,7 @@ def test_no_numpy_warnings_for_too_few_flights(small, tmp_path):
     one = _synthetic_store(tmp_path / "one.h5", 1, 2)
     rc, out, err = cli("sensitivity", one, "--plot", tmp_path / "one.png")
     assert rc == 0 and "warning" not in err, err
-    assert "1 flight," in out and "no spread (or too few flights)" in out
+    assert "1 flight," in out and "too few successful flights for the regression of" in out
     rc, out, err = cli("sensitivity", one, "--json")
     assert rc == 0 and "warning" not in err and "NaN" not in out
     assert json.loads(out)["targets"]["apogee_agl_m"]["r2"] is None
@@ -310,7 +311,11 @@ def test_no_numpy_warnings_for_too_few_flights(small, tmp_path):
     _set_event(sparse, "main_time_s", main_s)
     rc, out, err = cli("sensitivity", sparse, "--target", "main_time_s")
     assert rc == 0 and "warning" not in err, err
-    assert "no spread (or too few flights) to analyse for main_time_s" in out
+    # a main that opened in two flights: too few for the fit, said with what it needs
+    assert re.search(r"too few successful flights for the regression of (\d+) dispersed inputs \(2 used; it "
+                     r"needs at least (\d+)\) for main_time_s: fly more flights", out), out
+    n = int(re.search(r"regression of (\d+) dispersed", out).group(1))
+    assert f"needs at least {n + 2})" in out
 
 
 def test_sensitivity_of_a_booster(tmp_path, capsys):

@@ -186,11 +186,12 @@ def _sensitivity(results, targets, level: float, resamples: int, seed: int) -> d
         elif sobol and used < ROUGH_BASE_SAMPLES:
             rough.append(f"{target}: Sobol indices from {used} base samples are rough (their "
                          f"intervals say how rough; {ROUGH_BASE_SAMPLES} or more settle them)")
-    out["notes"] = _notes(out, bool(sources), sobol, NOISE_INPUT in sources) + rough
+    out["notes"] = _notes(out, bool(sources), sobol, NOISE_INPUT in sources, x.shape[1]) + rough
     return out
 
 
-def _notes(out: dict, noisy: bool, sobol: bool, lumped: bool) -> list[str]:
+def _notes(out: dict, noisy: bool, sobol: bool, lumped: bool, columns: int) -> list[str]:
+    """The notes under the tables; ``columns``: the dispersed inputs the regression fits."""
     notes = []
     low = [t for t, e in out["targets"].items() if e["low_r2"]]
     if low:
@@ -209,8 +210,14 @@ def _notes(out: dict, noisy: bool, sobol: bool, lumped: bool) -> list[str]:
                      "out (its flights failed: status not 0), so its share cannot be told and is null; "
                      "`srtfs stats` counts those failures")
     dead = [t for t, e in out["targets"].items() if e["r2"] is None or not np.isfinite(e["r2"])]
-    if dead:
-        notes.append(f"no spread (or too few flights) to analyse for {', '.join(dead)}")
+    few = [t for t in dead if out["targets"][t]["flights_used"] <= columns + 1]
+    if few:  # (src: a fit of 1 + columns coefficients wants more flights than that)
+        used = sorted({out["targets"][t]["flights_used"] for t in few})
+        notes.append(f"too few successful flights for the regression of {columns} dispersed inputs "
+                     f"({'/'.join(map(str, used))} used; it needs at least {columns + 2}) for "
+                     f"{', '.join(few)}: fly more flights")
+    if set(dead) - set(few):
+        notes.append(f"no spread to analyse for {', '.join(t for t in dead if t not in few)}")
     return notes
 
 
