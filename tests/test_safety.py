@@ -205,6 +205,12 @@ def test_body_selection(stack, capsys):
     compare = run_json(capsys, "compare", str(path), "--apogee", "600", "--json", "--body",
                        "booster")
     assert compare["predicted"]["mean"] == pytest.approx(booster["events"]["apogee_agl_m"]["mean"])
+    # compare names the body too (it gave the top stage's prediction without saying so)
+    assert compare["body"] == "booster"
+    assert run_json(capsys, "compare", str(path), "--apogee", "600", "--json")["body"] == "sustainer"
+    capsys.readouterr()
+    assert main(["compare", str(path), "--apogee", "600"]) == 0
+    assert capsys.readouterr().out.startswith("body: sustainer\n")
     for command in (["stats"], ["cep"], ["kml", "-o", "x.kml"], ["plot", "-o", "plots"],
                     ["compare", "--apogee", "600"]):
         capsys.readouterr()

@@ -476,11 +476,16 @@ def compare(
 
             env = history_envelope(res, "altitude_agl_m")
             log_overlay(env["time_s"], env, log, plot_path, _body_name(res), out["time_shift_s"])
+    named = _body_name(res)  # (whose prediction, on a multi-stage store: as stats and cep say)
+    if named is not None:
+        out["body"] = named
     if as_json:
         _print_json(out)
         return
     from srtfs.render.tables import compare_table
 
+    if named is not None:
+        out_console.print(f"body: {named}", markup=False)
     show_table(compare_table(out))
     if plot_path is not None:
         out_console.print(f"wrote {plot_path}")
