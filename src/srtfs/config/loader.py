@@ -121,7 +121,7 @@ def revalidate(cfg: Config, data: dict) -> Config:
     new = _validate(data, cfg.base_dir, source)
     new._source_path, new._base_dir, new._source_name = cfg.source_path, cfg.base_dir, cfg._source_name
     new.wind._written = cfg.wind.written
-    before = dict(_stage_pairs(cfg))
+    before = dict(_stage_pairs(cfg))  # a geometry's: its source's keys and those now changed
     for prefix, stage in _stage_pairs(new):
         geo, old = stage.rocket.geometry, before.get(prefix)
         if geo is not None and old is not None and old.rocket.geometry is not None:

@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 from typing import Annotated, Any
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, ValidationInfo
+from pydantic import BaseModel, BeforeValidator, ConfigDict, PrivateAttr, ValidationInfo
 
 from srtfs.config.units import KINDS, Unit, UnitMismatch, convert
 
@@ -23,6 +23,19 @@ class StrictModel(BaseModel):
         return type(self) is type(other) and self.model_dump() == other.model_dump()
 
     __hash__ = None  # type: ignore[assignment]
+
+
+class WrittenKeys(StrictModel):
+    """A section that remembers the keys the user wrote (its notes on keys nothing reads): a
+    config derived by ``with_values`` is given its source's (the loader's ``revalidate``), as its
+    own ``model_fields_set`` holds every field."""
+
+    _written: frozenset | None = PrivateAttr(default=None)
+
+    @property
+    def written(self) -> frozenset:
+        """The keys of this section the user wrote in the config."""
+        return self._written if self._written is not None else frozenset(self.model_fields_set)
 
 
 def resolve_path(value: Any, info: ValidationInfo) -> str:

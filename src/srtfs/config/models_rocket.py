@@ -6,7 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import Field, PrivateAttr, model_validator
 
-from srtfs.config.models_base import FilePath, StrictModel, TableSpec
+from srtfs.config.models_base import FilePath, StrictModel, TableSpec, WrittenKeys
 from srtfs.config.plausible import Plausible
 from srtfs.config.units import Dimensionless, Inertia, Length, Mass
 
@@ -36,19 +36,11 @@ class BoattailGeometry(StrictModel):
     position: Annotated[Length, Field(ge=0.0)]
 
 
-class Geometry(StrictModel):
+class Geometry(WrittenKeys):  # (written: the unused-roughness note, ``aero_tables``)
     nose: NoseGeometry
     fins: FinGeometry | None = None
     boattail: BoattailGeometry | None = None
     roughness: Annotated[Length, Field(ge=0.0)] = 20e-6
-    # the keys the user wrote (a config derived by with_values keeps its source's, and the keys it
-    # changed: its own model_fields_set holds every field)
-    _written: frozenset | None = PrivateAttr(default=None)
-
-    @property
-    def written(self) -> frozenset:
-        """The geometry keys the user wrote (the unused-roughness note, ``aero_tables``)."""
-        return self._written if self._written is not None else frozenset(self.model_fields_set)
 
 
 class Aerodynamics(StrictModel):

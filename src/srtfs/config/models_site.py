@@ -14,7 +14,7 @@ from pydantic import (
     model_validator,
 )
 
-from srtfs.config.models_base import FilePath, StrictModel, resolve_path
+from srtfs.config.models_base import FilePath, StrictModel, WrittenKeys, resolve_path
 from srtfs.config.plausible import Plausible
 from srtfs.config.units import (
     Angle,
@@ -140,7 +140,7 @@ class WindLevelsSpec(StrictModel):
         return self
 
 
-class Wind(StrictModel):
+class Wind(WrittenKeys):  # (written: ``config.weather``'s unused-key note)
     speed: Annotated[Speed, Field(ge=0.0), Plausible(high=MAX_SPEED_MPS, unit="m/s")] = 0.0
     direction: Angle = 0.0
     reference_height: Annotated[Length, Field(gt=0.0), Plausible(high=1e5, unit="m")] = 10.0
@@ -153,15 +153,6 @@ class Wind(StrictModel):
     # set by the loader from `levels`: the resolved levels and the user's own profile keys
     _levels_data: object = PrivateAttr(default=None)
     _given: dict | None = PrivateAttr(default=None)
-    # the keys the user wrote (a config derived by with_values keeps its source's: its own
-    # model_fields_set holds every field)
-    _written: frozenset | None = PrivateAttr(default=None)
-
-    @property
-    def written(self) -> frozenset:
-        """The wind keys the user wrote in the config (``config.weather``'s unused-key note)."""
-        return self._written if self._written is not None else frozenset(self.model_fields_set)
-
     @model_serializer(mode="wrap")
     def _as_written(self, handler):
         """Dump the user's keys: the table the loader derives from `levels` is not shown."""
