@@ -161,9 +161,15 @@ def landing_zone(results, levels: Sequence[float] = DEFAULT_LEVELS) -> dict:
 def drawn_rings(zone: dict) -> list[tuple[str, float]]:
     """(level key, radius_m) of the CEP rings a map draws, smallest first: none from fewer
     than ``MIN_ZONE_LANDINGS`` landings, none of 0 m (every landing at the mean point)."""
-    if zone.get("flights", MIN_ZONE_LANDINGS) < MIN_ZONE_LANDINGS:
+    return rings_to_draw(zone["cep_m"], zone.get("flights"))
+
+
+def rings_to_draw(cep_m: dict, landings: int | None = None) -> list[tuple[str, float]]:
+    """``drawn_rings`` of CEP radii by level from ``landings`` successful landings (None: not
+    known, drawn), a sweep point's or a pointing's: finite, above 0 m, smallest first."""
+    if landings is not None and landings < MIN_ZONE_LANDINGS:
         return []
-    rings = sorted(zone["cep_m"].items(), key=lambda kv: kv[1])
+    rings = sorted(cep_m.items(), key=lambda kv: kv[1])
     return [(level, float(r)) for level, r in rings if np.isfinite(r) and r > 0.0]
 
 

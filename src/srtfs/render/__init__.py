@@ -24,9 +24,10 @@ def offset_text(east_m: float, north_m: float, of: str = "the pad") -> str:
     return f"{side(east_m, 'east', 'west')}, {side(north_m, 'north', 'south')} of {of}"
 
 
-def landings_text(count: int) -> str:
-    """'1 landing', '2 landings'."""
-    return f"{count} landing" if count == 1 else f"{count} landings"
+def landings_text(count: int, adjective: str = "") -> str:
+    """'1 landing', '2 landings' ('2 successful landings' with an ``adjective``)."""
+    kind = f"{adjective} " if adjective else ""
+    return f"{count} {kind}landing" if count == 1 else f"{count} {kind}landings"
 
 
 FEW_MARK = "—*"  # a table's cell of a CEP (an ellipse) of too few landings: no zone, see the note

@@ -194,7 +194,7 @@ def _zone_folders(parent, zone: dict | None, landings, trajectory, failures, bod
 def _summary(zone: dict | None, of: str = "") -> str:
     """'12 successful landings[ of booster]', and what the map leaves out (``zone_note``)."""
     n = 0 if zone is None else zone["flights"]
-    text = f"{n} successful {'landing' if n == 1 else 'landings'}{of}"
+    text = f"{landings_text(n, 'successful')}{of}"
     note = None if zone is None else zone_note(zone)
     return f"{text}. {note}" if note else text
 

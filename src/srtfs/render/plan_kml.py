@@ -9,7 +9,7 @@ import numpy as np
 import simplekml
 
 from srtfs import geo
-from srtfs.render import offset_text
+from srtfs.render import landings_text, offset_text
 from srtfs.render.kml import RING_RGB, RING_SEGMENTS, _ccw, _polygon, _site_folder
 
 BASELINE_RGB = (160, 160, 160)
@@ -26,7 +26,7 @@ def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=Non
                 landings: int | None = None) -> None:
     """Mean landing point and the CEP rings about it: none of 0 m or not finite, none from
     fewer than ``MIN_ZONE_LANDINGS`` landings (``landings``: the point's successful flights)."""
-    from srtfs.analysis.cep import MIN_ZONE_LANDINGS
+    from srtfs.analysis.cep import MIN_ZONE_LANDINGS, rings_to_draw
 
     east, north = mean["east_m"], mean["north_m"]
     if not (math.isfinite(east) and math.isfinite(north)):
@@ -36,11 +36,10 @@ def _zone_rings(folder, site: dict, mean: dict, cep_m: dict, label: str, rgb=Non
     pnt = folder.newpoint(name=f"{label} mean landing", coords=[(lon, lat)])
     pnt.description = offset_text(east, north)
     if landings is not None and landings < MIN_ZONE_LANDINGS:
-        folder.description = (f"{landings} successful landing{'' if landings == 1 else 's'}: "
+        folder.description = (f"{landings_text(landings, 'successful')}: "
                               f"CEP rings need at least {MIN_ZONE_LANDINGS}, none drawn")
         return
-    rings = sorted(((k, r) for k, r in cep_m.items() if math.isfinite(r) and r > 0.0),
-                   key=lambda kv: kv[1])
+    rings = rings_to_draw(cep_m)
     for i, (level, radius_m) in enumerate(rings):
         lons, lats = geo.geodesic_ring(lat, lon, radius_m, segments=RING_SEGMENTS)
         colour = rgb or RING_RGB[round(i * (len(RING_RGB) - 1) / max(len(rings) - 1, 1))]
