@@ -454,6 +454,7 @@ def compare(
     output_file(plot_path, "--plot", inputs=[*store_inputs(results), flight_log], overwrite=overwrite)
     res = _open_body(results, body)
     _require_success(res, results)
+    named = _body_name(res)  # (whose prediction, on a multi-stage store: as stats and cep say)
     if apogee is not None:
         measured_m = parse_length_m(" ".join([apogee, *extra]), "--apogee")
         out = comparison.compare_apogee(res, measured_m)
@@ -462,7 +463,7 @@ def compare(
 
             ok = np.asarray(res.status) == 0
             apogee_histogram(np.asarray(res.events["apogee_agl_m"], float)[ok], plot_path,
-                             measured_m=measured_m, body=_body_name(res))
+                             measured_m=measured_m, body=named)
     else:
         from srtfs.formats import read_flight_log
 
@@ -475,8 +476,7 @@ def compare(
             from srtfs.render.plots import log_overlay
 
             env = history_envelope(res, "altitude_agl_m")
-            log_overlay(env["time_s"], env, log, plot_path, _body_name(res), out["time_shift_s"])
-    named = _body_name(res)  # (whose prediction, on a multi-stage store: as stats and cep say)
+            log_overlay(env["time_s"], env, log, plot_path, named, out["time_shift_s"])
     if named is not None:
         out["body"] = named
     if as_json:
