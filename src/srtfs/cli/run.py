@@ -421,7 +421,8 @@ def run_report(path: Path, elapsed_s: float, start_done: int = 0, res=None) -> t
     return report, stats, zone
 
 
-def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = False, res=None) -> None:
+def _summary(path: Path, elapsed_s: float, start_done: int, as_json: bool, res) -> None:
+    """The run's closing lines (or its --json object) from ``res``, the store's ``Results``."""
     from srtfs.render.tables import run_summary_line
 
     report, stats, zone = run_report(path, elapsed_s, start_done, res)
@@ -432,7 +433,7 @@ def _summary(path: Path, elapsed_s: float, start_done: int = 0, as_json: bool = 
         return
     out_console.print(run_summary_line(path, stats, zone, elapsed_s, report["flown"]), markup=False)
     if "body" in report:
-        others = ", ".join(n for n in res.bodies if n != report["body"]) if res is not None else ""
+        others = ", ".join(n for n in res.bodies if n != report["body"])
         out_console.print(f"(apogee, landing and failures of the top stage, {report['body']}; "
                           f"`srtfs stats --body NAME` for the others{': ' + others if others else ''})",
                           markup=False)
