@@ -149,13 +149,16 @@ class KeepIn:
 
 
 def _pairs(text: str) -> list[tuple[float, float]]:
-    out = []
-    for item in text.split(";"):
-        parts = [p.strip() for p in item.split(",")]
-        if len(parts) != 2:
-            raise ValueError(item)
-        out.append(lat_lon_deg(parts, "--keep-in"))
-    return out
+    return [lat_lon_text(item, "--keep-in") for item in text.split(";")]
+
+
+def lat_lon_text(text: str, option: str) -> tuple[float, float]:
+    """``"LAT,LON"`` in degrees (``lat_lon_deg`` of its two parts); ValueError for a text that
+    is not two comma-separated numbers."""
+    parts = [p.strip() for p in str(text).split(",")]
+    if len(parts) != 2:
+        raise ValueError(text)
+    return lat_lon_deg(parts, option)
 
 
 def lat_lon_deg(parts, option: str) -> tuple[float, float]:

@@ -248,13 +248,10 @@ def _site(cfg) -> dict:
 def parse_target(text: str) -> tuple[float, float]:
     """``"32.995,-106.960"`` → (32.995, -106.96), degrees; each may carry an angle's units
     (``"40 deg,-105 deg"``)."""
-    from srtfs.analysis.safety import check_lat_lon, lat_lon_deg
+    from srtfs.analysis.safety import check_lat_lon, lat_lon_text
 
-    parts = [p.strip() for p in text.split(",")]
     try:
-        if len(parts) != 2:
-            raise ValueError(text)
-        lat, lon = lat_lon_deg(parts, "--target")
+        lat, lon = lat_lon_text(text, "--target")
     except ValueError:
         raise InputError(f"--target: expected LAT,LON in degrees, got {text!r}") from None
 

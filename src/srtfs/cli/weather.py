@@ -14,13 +14,10 @@ from srtfs.errors import InputError
 def _site(text: str | None) -> tuple[float | None, float | None]:
     if text is None:
         return None, None
-    from srtfs.analysis.safety import lat_lon_deg
+    from srtfs.analysis.safety import lat_lon_text
 
-    parts = [p.strip() for p in text.split(",")]
     try:
-        if len(parts) != 2:
-            raise ValueError(text)
-        lat, lon = lat_lon_deg(parts, "--at")  # each may carry an angle's units ("40 deg")
+        lat, lon = lat_lon_text(text, "--at")  # each may carry an angle's units ("40 deg")
     except ValueError:
         raise InputError(f"--at: expected LAT,LON in degrees (e.g. 32.99,-106.97), got {text!r}") from None
     if not (-90.0 <= lat <= 90.0 and -180.0 <= lon <= 360.0):  # (it had read "outside the grid")
